@@ -1,0 +1,16 @@
+//! obstacle_forecaster: forecasts where moving obstacles will be, from their past positions,
+//! with weak-form SINDy (see README.md and `../shared/reference`).
+//!
+//! Module directions: [`engine`] is pure math and imports nothing of the project; [`sim`] knows only
+//! [`engine::Sample`]; [`bag`] knows [`msgs`]; [`node`] and [`replay`] are the only places where the
+//! engine meets ROS types, and they share one per-obstacle [`pipeline`].
+
+pub mod bag;
+pub mod cli;
+pub mod engine;
+pub mod eval;
+pub mod msgs;
+pub mod node;
+pub mod pipeline;
+pub mod replay;
+pub mod sim;

@@ -1,0 +1,2 @@
+//! Baselines with the [`super::Predictor`] interface: hold, constant-velocity and
+//! constant-acceleration Kalman filters (being written).

@@ -1,0 +1,1 @@
+//! Bag in → the node's per-obstacle pipeline → bag out (being written).

@@ -1,0 +1,73 @@
+//! Helpers shared by the integration tests: Python virtual environments from PyPI and paths.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// The repository root.
+pub fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// The built `obstacle_forecaster` binary.
+pub fn bin() -> PathBuf {
+    PathBuf::from(env!("CARGO_BIN_EXE_obstacle_forecaster"))
+}
+
+/// A Python virtual environment under `target/test-venvs/<name>` holding `packages` (pip
+/// requirement strings), created once and reused; creation is serialized by a file lock so
+/// parallel tests never build the same venv twice. Returns the venv's `python`.
+///
+/// Panics (failing the test) with pip's output when the install fails: tests need real
+/// packages from PyPI, never mocks of them.
+pub fn venv(name: &str, packages: &[&str]) -> PathBuf {
+    let root = repo().join("target").join("test-venvs");
+    std::fs::create_dir_all(&root).expect("create target/test-venvs");
+    let lock = std::fs::File::create(root.join(format!("{name}.lock"))).expect("lock file");
+    lock.lock().expect("lock venv");
+    let dir = root.join(name);
+    let python = dir.join("bin").join("python");
+    let stamp = dir.join(".installed");
+    let want = packages.join("\n");
+    if std::fs::read_to_string(&stamp).ok().as_deref() != Some(want.as_str()) {
+        let _ = std::fs::remove_dir_all(&dir);
+        run_ok(Command::new("python3").args(["-m", "venv"]).arg(&dir), "python3 -m venv");
+        run_ok(
+            Command::new(&python)
+                .args(["-m", "pip", "install", "--quiet", "--disable-pip-version-check"])
+                .args(packages),
+            "pip install",
+        );
+        std::fs::write(&stamp, &want).expect("write venv stamp");
+    }
+    python
+}
+
+/// Runs a command, panicking with its output when it fails.
+pub fn run_ok(cmd: &mut Command, what: &str) -> std::process::Output {
+    let out = cmd.output().unwrap_or_else(|e| panic!("{what}: cannot start: {e}"));
+    if !out.status.success() {
+        panic!(
+            "{what} failed ({}):\nstdout:\n{}\nstderr:\n{}",
+            out.status,
+            String::from_utf8_lossy(&out.stdout),
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    out
+}
+
+/// A fixture file under `tests/fixtures`.
+pub fn fixture(rel: &str) -> PathBuf {
+    repo().join("tests").join("fixtures").join(rel)
+}
+
+/// A fresh temporary directory (removed when dropped).
+pub fn tempdir() -> tempfile::TempDir {
+    tempfile::tempdir().expect("tempdir")
+}
+
+/// True when `p` exists.
+pub fn exists(p: &Path) -> bool {
+    p.exists()
+}

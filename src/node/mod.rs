@@ -1,1 +1,11 @@
-//! (being written)
+//! The ROS 2 node: parameters and command line, discovery, and the async node on ros2-client.
+//!
+//! [`params`], [`params_file`], [`ros_args`] and [`names`] turn the command line and parameter
+//! files into validated settings; [`discovery`] builds the DDS participant from the ROS_*
+//! environment; the node itself feeds each obstacle's samples through [`crate::pipeline`].
+
+pub mod discovery;
+pub mod names;
+pub mod params;
+pub mod params_file;
+pub mod ros_args;

@@ -1,0 +1,586 @@
+//! The node's parameters: their names, types, units, defaults and validation.
+//!
+//! Every parameter is declared as a ROS 2 parameter (visible to `ros2 param list` and rclpy's
+//! parameter client). Values come, in increasing priority, from the defaults below, the
+//! `--params-file` files (see [`super::params_file`]) and `-p NAME:=VALUE` assignments.
+//! [`NodeParams::from_values`] validates the whole set and names the offending key.
+//!
+//! Parameters marked *runtime* may be set while the node runs; the change takes effect at the
+//! next refit. The others (topics, QoS) are fixed at start and a set request is refused.
+//! The engine's tuning parameters appear under `engine.` (see [`super::engine_params`]).
+
+use ros2_client::parameters::ParameterValue;
+use serde_yaml::Value;
+use std::collections::BTreeMap;
+use thiserror::Error;
+
+/// A parameter problem, always naming the key.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum ParamError {
+    /// The key is not a parameter of this node.
+    #[error("parameter `{0}`: unknown parameter (see docs/parameters.md)")]
+    Unknown(String),
+    /// The value has the wrong type.
+    #[error("parameter `{key}`: expected {expected}, got {got}")]
+    Type {
+        key: String,
+        expected: &'static str,
+        got: String,
+    },
+    /// The value is of the right type but not allowed.
+    #[error("parameter `{key}`: {why}")]
+    Invalid { key: String, why: String },
+    /// The parameter cannot change while the node runs.
+    #[error("parameter `{0}` is fixed at start; restart the node to change it")]
+    ReadOnly(String),
+}
+
+/// Input message type of one obstacle topic.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum InputType {
+    /// geometry_msgs/msg/PoseStamped (default).
+    PoseStamped,
+    /// geometry_msgs/msg/PoseWithCovarianceStamped.
+    PoseWithCovarianceStamped,
+    /// nav_msgs/msg/Odometry.
+    Odometry,
+    /// geometry_msgs/msg/PointStamped.
+    PointStamped,
+}
+
+impl InputType {
+    /// Parses `geometry_msgs/msg/PoseStamped`, `geometry_msgs/PoseStamped` or `PoseStamped`.
+    pub fn parse(s: &str) -> Option<Self> {
+        let short = s.rsplit('/').next().unwrap_or(s);
+        let pkg_ok = |pkg: &str| !s.contains('/') || s.starts_with(pkg);
+        match short {
+            "PoseStamped" if pkg_ok("geometry_msgs") => Some(Self::PoseStamped),
+            "PoseWithCovarianceStamped" if pkg_ok("geometry_msgs") => Some(Self::PoseWithCovarianceStamped),
+            "Odometry" if pkg_ok("nav_msgs") => Some(Self::Odometry),
+            "PointStamped" if pkg_ok("geometry_msgs") => Some(Self::PointStamped),
+            _ => None,
+        }
+    }
+    /// The full ROS type name, e.g. `geometry_msgs/msg/PoseStamped`.
+    pub fn ros_name(&self) -> &'static str {
+        match self {
+            Self::PoseStamped => "geometry_msgs/msg/PoseStamped",
+            Self::PoseWithCovarianceStamped => "geometry_msgs/msg/PoseWithCovarianceStamped",
+            Self::Odometry => "nav_msgs/msg/Odometry",
+            Self::PointStamped => "geometry_msgs/msg/PointStamped",
+        }
+    }
+}
+
+/// Reliability asked of the input subscriptions.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Reliability {
+    /// Best effort: matches reliable and best-effort publishers (the default).
+    BestEffort,
+    /// Reliable: matches only reliable publishers.
+    Reliable,
+}
+
+/// One obstacle input.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ObstacleSpec {
+    /// Topic as given (resolved against the namespace and remapped later).
+    pub topic: String,
+    /// Obstacle id; outputs go to `<id>/predicted_path` and `<id>/forecast`.
+    pub id: String,
+    /// Message type on the topic.
+    pub input_type: InputType,
+}
+
+/// Static description of one parameter.
+#[derive(Clone, Debug)]
+pub struct ParamSpec {
+    /// Parameter name.
+    pub name: &'static str,
+    /// Default value (also fixes the type).
+    pub default: ParameterValue,
+    /// Unit, or `-`.
+    pub unit: &'static str,
+    /// May be set while running (takes effect at the next refit).
+    pub runtime: bool,
+    /// One-line description.
+    pub doc: &'static str,
+}
+
+fn s(v: &str) -> ParameterValue {
+    ParameterValue::String(v.to_string())
+}
+
+/// The node-level parameters (the engine's follow under `engine.`).
+pub fn node_specs() -> Vec<ParamSpec> {
+    use ParameterValue as P;
+    let spec = |name, default, unit, runtime, doc| ParamSpec {
+        name,
+        default,
+        unit,
+        runtime,
+        doc,
+    };
+    vec![
+        spec("obstacle_topics", P::StringArray(vec![]), "-", false, "Pose topics, one per obstacle (required, at least one)."),
+        spec("obstacle_ids", P::StringArray(vec![]), "-", false, "Obstacle ids, one per topic; empty: the topic without a trailing `/pose` and leading `/`."),
+        spec("obstacle_types", P::StringArray(vec![]), "-", false, "Message type per topic (PoseStamped, PoseWithCovarianceStamped, Odometry, PointStamped); empty: all PoseStamped; one entry: for all."),
+        spec("prediction_period", P::Double(0.1), "s", true, "Time between refits of one obstacle (a refit runs on the first sample after the period)."),
+        spec("horizon", P::Double(2.0), "s", true, "How far ahead each forecast reaches."),
+        spec("time_step", P::Double(0.1), "s", true, "Step between forecast poses."),
+        spec("stale_timeout", P::Double(1.0), "s", true, "An obstacle silent this long (wall time) publishes one `stale` forecast, then nothing until it reappears."),
+        spec("max_sample_rate", P::Double(200.0), "Hz", true, "Samples closer than 1/rate to the previous kept one are skipped (bounds the buffer and fit cost)."),
+        spec("input_reliability", s("best_effort"), "-", false, "`best_effort` (matches reliable and best-effort publishers) or `reliable`."),
+        spec("input_depth", P::Integer(10), "messages", false, "KeepLast depth of the input subscriptions."),
+        spec("output_depth", P::Integer(5), "messages", false, "KeepLast depth of the (reliable, volatile) output publishers."),
+        spec("publish_markers", P::Boolean(true), "-", false, "Publish visualization_msgs/MarkerArray on `markers_topic`."),
+        spec("markers_topic", s("~/markers"), "-", false, "MarkerArray topic (`~` is the node's private namespace)."),
+        spec("publish_diagnostics", P::Boolean(true), "-", false, "Publish diagnostic_msgs/DiagnosticArray (fit time, latency, counters) on `diagnostics_topic`."),
+        spec("diagnostics_topic", s("/diagnostics"), "-", false, "DiagnosticArray topic."),
+        spec("diagnostics_period", P::Double(1.0), "s", true, "Time between diagnostics messages."),
+        spec("path_frame_override", s(""), "-", true, "When not empty, the frame_id written on outputs instead of the input's (no transform is applied)."),
+        spec("marker_lifetime", P::Double(0.5), "s", true, "Lifetime of published markers (0: forever)."),
+    ]
+}
+
+/// The validated node-level parameters.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NodeParams {
+    /// Inputs, one per obstacle.
+    pub obstacles: Vec<ObstacleSpec>,
+    /// s between refits.
+    pub prediction_period_s: f64,
+    /// Forecast horizon, s.
+    pub horizon_s: f64,
+    /// Forecast step, s.
+    pub time_step_s: f64,
+    /// Silence before `stale`, s.
+    pub stale_timeout_s: f64,
+    /// Input decimation limit, Hz.
+    pub max_sample_rate_hz: f64,
+    /// Input reliability.
+    pub input_reliability: Reliability,
+    /// Input KeepLast depth.
+    pub input_depth: usize,
+    /// Output KeepLast depth.
+    pub output_depth: usize,
+    /// Publish markers.
+    pub publish_markers: bool,
+    /// Marker topic (unresolved).
+    pub markers_topic: String,
+    /// Publish diagnostics.
+    pub publish_diagnostics: bool,
+    /// Diagnostics topic (unresolved).
+    pub diagnostics_topic: String,
+    /// s between diagnostics messages.
+    pub diagnostics_period_s: f64,
+    /// Output frame override (empty: input frame).
+    pub path_frame_override: String,
+    /// Marker lifetime, s.
+    pub marker_lifetime_s: f64,
+}
+
+/// Converts a YAML value to a parameter value of the type of `like` (ints are accepted for
+/// doubles, as users write `horizon: 2`).
+pub fn yaml_to_param(key: &str, v: &Value, like: &ParameterValue) -> Result<ParameterValue, ParamError> {
+    use ParameterValue as P;
+    let got = || match v {
+        Value::Null => "null".to_string(),
+        Value::Bool(b) => format!("bool {b}"),
+        Value::Number(n) => format!("number {n}"),
+        Value::String(s) => format!("string {s:?}"),
+        Value::Sequence(_) => "a list".to_string(),
+        Value::Mapping(_) => "a map".to_string(),
+        Value::Tagged(_) => "a tagged value".to_string(),
+    };
+    let ty = |expected| ParamError::Type {
+        key: key.to_string(),
+        expected,
+        got: got(),
+    };
+    let seq = |expected| v.as_sequence().ok_or_else(|| ty(expected));
+    Ok(match like {
+        P::Boolean(_) => P::Boolean(v.as_bool().ok_or_else(|| ty("a bool"))?),
+        P::Integer(_) => P::Integer(v.as_i64().ok_or_else(|| ty("an integer"))?),
+        P::Double(_) => P::Double(v.as_f64().ok_or_else(|| ty("a number"))?),
+        P::String(_) => P::String(v.as_str().ok_or_else(|| ty("a string"))?.to_string()),
+        P::StringArray(_) => P::StringArray(
+            seq("a list of strings")?
+                .iter()
+                .map(|x| x.as_str().map(str::to_string).ok_or_else(|| ty("a list of strings")))
+                .collect::<Result<_, _>>()?,
+        ),
+        P::DoubleArray(_) => P::DoubleArray(
+            seq("a list of numbers")?
+                .iter()
+                .map(|x| x.as_f64().ok_or_else(|| ty("a list of numbers")))
+                .collect::<Result<_, _>>()?,
+        ),
+        P::IntegerArray(_) => P::IntegerArray(
+            seq("a list of integers")?
+                .iter()
+                .map(|x| x.as_i64().ok_or_else(|| ty("a list of integers")))
+                .collect::<Result<_, _>>()?,
+        ),
+        P::BooleanArray(_) => P::BooleanArray(
+            seq("a list of bools")?
+                .iter()
+                .map(|x| x.as_bool().ok_or_else(|| ty("a list of bools")))
+                .collect::<Result<_, _>>()?,
+        ),
+        P::ByteArray(_) | P::NotSet => return Err(ty("a supported value")),
+    })
+}
+
+/// Coerces a value set at run time (e.g. from rclpy) to the declared type: an integer for a
+/// double is accepted; anything else must match.
+pub fn coerce(key: &str, v: &ParameterValue, like: &ParameterValue) -> Result<ParameterValue, ParamError> {
+    use ParameterValue as P;
+    match (like, v) {
+        (P::Double(_), P::Integer(i)) => Ok(P::Double(*i as f64)),
+        (P::DoubleArray(_), P::IntegerArray(a)) => Ok(P::DoubleArray(a.iter().map(|&i| i as f64).collect())),
+        // An empty array arrives typed however the client guessed.
+        (P::StringArray(_), _) if is_empty_array(v) => Ok(P::StringArray(vec![])),
+        (P::DoubleArray(_), _) if is_empty_array(v) => Ok(P::DoubleArray(vec![])),
+        _ if std::mem::discriminant(like) == std::mem::discriminant(v) => Ok(v.clone()),
+        _ => Err(ParamError::Type {
+            key: key.to_string(),
+            expected: type_name(like),
+            got: type_name(v).to_string(),
+        }),
+    }
+}
+
+fn is_empty_array(v: &ParameterValue) -> bool {
+    use ParameterValue as P;
+    match v {
+        P::IntegerArray(a) => a.is_empty(),
+        P::DoubleArray(a) => a.is_empty(),
+        P::BooleanArray(a) => a.is_empty(),
+        P::StringArray(a) => a.is_empty(),
+        _ => false,
+    }
+}
+
+/// A short type name for messages.
+pub fn type_name(v: &ParameterValue) -> &'static str {
+    use ParameterValue as P;
+    match v {
+        P::NotSet => "not set",
+        P::Boolean(_) => "a bool",
+        P::Integer(_) => "an integer",
+        P::Double(_) => "a double",
+        P::String(_) => "a string",
+        P::ByteArray(_) => "a byte array",
+        P::BooleanArray(_) => "a bool array",
+        P::IntegerArray(_) => "an integer array",
+        P::DoubleArray(_) => "a double array",
+        P::StringArray(_) => "a string array",
+    }
+}
+
+/// Parameter values by name.
+pub type Values = BTreeMap<String, ParameterValue>;
+
+fn get<'a>(v: &'a Values, key: &str) -> &'a ParameterValue {
+    v.get(key).unwrap_or(&ParameterValue::NotSet)
+}
+fn f(v: &Values, key: &str) -> Result<f64, ParamError> {
+    match get(v, key) {
+        ParameterValue::Double(x) if x.is_finite() => Ok(*x),
+        ParameterValue::Double(x) => Err(ParamError::Invalid {
+            key: key.into(),
+            why: format!("must be finite, got {x}"),
+        }),
+        other => Err(ParamError::Type {
+            key: key.into(),
+            expected: "a double",
+            got: type_name(other).into(),
+        }),
+    }
+}
+fn pos(v: &Values, key: &str) -> Result<f64, ParamError> {
+    let x = f(v, key)?;
+    if x > 0.0 {
+        Ok(x)
+    } else {
+        Err(ParamError::Invalid {
+            key: key.into(),
+            why: format!("must be > 0, got {x}"),
+        })
+    }
+}
+fn b(v: &Values, key: &str) -> Result<bool, ParamError> {
+    match get(v, key) {
+        ParameterValue::Boolean(x) => Ok(*x),
+        other => Err(ParamError::Type {
+            key: key.into(),
+            expected: "a bool",
+            got: type_name(other).into(),
+        }),
+    }
+}
+fn st(v: &Values, key: &str) -> Result<String, ParamError> {
+    match get(v, key) {
+        ParameterValue::String(x) => Ok(x.clone()),
+        other => Err(ParamError::Type {
+            key: key.into(),
+            expected: "a string",
+            got: type_name(other).into(),
+        }),
+    }
+}
+fn sa(v: &Values, key: &str) -> Result<Vec<String>, ParamError> {
+    match get(v, key) {
+        ParameterValue::StringArray(x) => Ok(x.clone()),
+        other => Err(ParamError::Type {
+            key: key.into(),
+            expected: "a string array",
+            got: type_name(other).into(),
+        }),
+    }
+}
+fn depth(v: &Values, key: &str) -> Result<usize, ParamError> {
+    match get(v, key) {
+        ParameterValue::Integer(x) if (1..=10_000).contains(x) => Ok(*x as usize),
+        ParameterValue::Integer(x) => Err(ParamError::Invalid {
+            key: key.into(),
+            why: format!("must be in 1..=10000, got {x}"),
+        }),
+        other => Err(ParamError::Type {
+            key: key.into(),
+            expected: "an integer",
+            got: type_name(other).into(),
+        }),
+    }
+}
+
+/// The obstacle id a topic gets by default: `/uav1/pose` → `uav1`, `/mocap/a` → `mocap/a`.
+pub fn default_id(topic: &str) -> String {
+    let t = topic.trim_start_matches('~').trim_start_matches('/');
+    t.strip_suffix("/pose").unwrap_or(t).to_string()
+}
+
+fn check_topic_syntax(key: &str, t: &str) -> Result<(), ParamError> {
+    super::names::resolve(t, "/", "n")
+        .map(|_| ())
+        .map_err(|e| ParamError::Invalid {
+            key: key.into(),
+            why: e.to_string(),
+        })
+}
+
+impl NodeParams {
+    /// Validates a full set of node-level values (defaults merged in beforehand).
+    pub fn from_values(v: &Values) -> Result<Self, ParamError> {
+        let topics = sa(v, "obstacle_topics")?;
+        if topics.is_empty() {
+            return Err(ParamError::Invalid {
+                key: "obstacle_topics".into(),
+                why: "must list at least one pose topic, e.g. -p obstacle_topics:=\"['/uav/pose']\"".into(),
+            });
+        }
+        for t in &topics {
+            check_topic_syntax("obstacle_topics", t)?;
+        }
+        let ids = sa(v, "obstacle_ids")?;
+        if !ids.is_empty() && ids.len() != topics.len() {
+            return Err(ParamError::Invalid {
+                key: "obstacle_ids".into(),
+                why: format!(
+                    "has {} entries for {} obstacle_topics (give one per topic or none)",
+                    ids.len(),
+                    topics.len()
+                ),
+            });
+        }
+        let types = sa(v, "obstacle_types")?;
+        if types.len() > 1 && types.len() != topics.len() {
+            return Err(ParamError::Invalid {
+                key: "obstacle_types".into(),
+                why: format!(
+                    "has {} entries for {} obstacle_topics (give one per topic, one for all, or none)",
+                    types.len(),
+                    topics.len()
+                ),
+            });
+        }
+        let mut obstacles = Vec::new();
+        for (i, topic) in topics.iter().enumerate() {
+            let id = if ids.is_empty() {
+                default_id(topic)
+            } else {
+                ids[i].trim_matches('/').to_string()
+            };
+            check_topic_syntax("obstacle_ids", &format!("/{id}/predicted_path"))?;
+            if obstacles.iter().any(|o: &ObstacleSpec| o.id == id) {
+                return Err(ParamError::Invalid {
+                    key: "obstacle_ids".into(),
+                    why: format!("obstacle id `{id}` occurs twice"),
+                });
+            }
+            let ty = match types.len() {
+                0 => "PoseStamped",
+                1 => types[0].as_str(),
+                _ => types[i].as_str(),
+            };
+            let input_type = InputType::parse(ty).ok_or_else(|| ParamError::Invalid {
+                key: "obstacle_types".into(),
+                why: format!("`{ty}` is not one of PoseStamped, PoseWithCovarianceStamped, Odometry, PointStamped"),
+            })?;
+            obstacles.push(ObstacleSpec {
+                topic: topic.clone(),
+                id,
+                input_type,
+            });
+        }
+        let horizon_s = pos(v, "horizon")?;
+        let time_step_s = pos(v, "time_step")?;
+        if time_step_s > horizon_s {
+            return Err(ParamError::Invalid {
+                key: "time_step".into(),
+                why: format!("must be ≤ horizon ({horizon_s} s), got {time_step_s}"),
+            });
+        }
+        let steps = (horizon_s / time_step_s - 1e-9).ceil();
+        if steps > 200.0 {
+            return Err(ParamError::Invalid {
+                key: "time_step".into(),
+                why: format!(
+                    "horizon / time_step = {steps} steps; at most 200 keep a forecast message well under 64 KiB"
+                ),
+            });
+        }
+        let input_reliability = match st(v, "input_reliability")?.as_str() {
+            "best_effort" => Reliability::BestEffort,
+            "reliable" => Reliability::Reliable,
+            other => {
+                return Err(ParamError::Invalid {
+                    key: "input_reliability".into(),
+                    why: format!("must be `best_effort` or `reliable`, got `{other}`"),
+                })
+            }
+        };
+        let markers_topic = st(v, "markers_topic")?;
+        check_topic_syntax("markers_topic", &markers_topic)?;
+        let diagnostics_topic = st(v, "diagnostics_topic")?;
+        check_topic_syntax("diagnostics_topic", &diagnostics_topic)?;
+        let marker_lifetime_s = f(v, "marker_lifetime")?;
+        if marker_lifetime_s < 0.0 {
+            return Err(ParamError::Invalid {
+                key: "marker_lifetime".into(),
+                why: format!("must be ≥ 0, got {marker_lifetime_s}"),
+            });
+        }
+        Ok(Self {
+            obstacles,
+            prediction_period_s: pos(v, "prediction_period")?,
+            horizon_s,
+            time_step_s,
+            stale_timeout_s: pos(v, "stale_timeout")?,
+            max_sample_rate_hz: pos(v, "max_sample_rate")?,
+            input_reliability,
+            input_depth: depth(v, "input_depth")?,
+            output_depth: depth(v, "output_depth")?,
+            publish_markers: b(v, "publish_markers")?,
+            markers_topic,
+            publish_diagnostics: b(v, "publish_diagnostics")?,
+            diagnostics_topic,
+            diagnostics_period_s: pos(v, "diagnostics_period")?,
+            path_frame_override: st(v, "path_frame_override")?,
+            marker_lifetime_s,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn defaults() -> Values {
+        node_specs()
+            .into_iter()
+            .map(|s| (s.name.to_string(), s.default))
+            .collect()
+    }
+
+    #[test]
+    fn derives_ids_and_types() {
+        let mut v = defaults();
+        v.insert(
+            "obstacle_topics".into(),
+            ParameterValue::StringArray(vec!["/uav1/pose".into(), "/mocap/a".into()]),
+        );
+        v.insert(
+            "obstacle_types".into(),
+            ParameterValue::StringArray(vec!["PoseStamped".into(), "nav_msgs/msg/Odometry".into()]),
+        );
+        let p = NodeParams::from_values(&v).unwrap();
+        assert_eq!(p.obstacles[0].id, "uav1");
+        assert_eq!(p.obstacles[1].id, "mocap/a");
+        assert_eq!(p.obstacles[1].input_type, InputType::Odometry);
+        assert_eq!(p.horizon_s, 2.0);
+    }
+
+    #[test]
+    fn invalid_values_name_the_key() {
+        let base = {
+            let mut v = defaults();
+            v.insert(
+                "obstacle_topics".into(),
+                ParameterValue::StringArray(vec!["/uav/pose".into()]),
+            );
+            v
+        };
+        let check = |key: &str, val: ParameterValue| {
+            let mut v = base.clone();
+            v.insert(key.into(), val);
+            let e = NodeParams::from_values(&v).unwrap_err();
+            assert!(e.to_string().contains(&format!("`{key}`")), "{e}");
+        };
+        check("obstacle_topics", ParameterValue::StringArray(vec![]));
+        check(
+            "obstacle_topics",
+            ParameterValue::StringArray(vec!["/bad topic".into()]),
+        );
+        check(
+            "obstacle_ids",
+            ParameterValue::StringArray(vec!["a".into(), "b".into()]),
+        );
+        check("obstacle_types", ParameterValue::StringArray(vec!["Twist".into()]));
+        check("horizon", ParameterValue::Double(-1.0));
+        check("horizon", ParameterValue::Double(f64::NAN));
+        check("time_step", ParameterValue::Double(5.0));
+        check("time_step", ParameterValue::Double(0.0001));
+        check("input_reliability", ParameterValue::String("sometimes".into()));
+        check("input_depth", ParameterValue::Integer(0));
+        check("prediction_period", ParameterValue::String("fast".into()));
+        let mut v = base.clone();
+        v.insert(
+            "obstacle_topics".into(),
+            ParameterValue::StringArray(vec!["/a/pose".into(), "/a/pose".into()]),
+        );
+        assert!(NodeParams::from_values(&v).unwrap_err().to_string().contains("twice"));
+    }
+
+    #[test]
+    fn yaml_values_convert_by_declared_type() {
+        let like = ParameterValue::Double(0.0);
+        assert_eq!(
+            yaml_to_param("horizon", &Value::from(2), &like).unwrap(),
+            ParameterValue::Double(2.0)
+        );
+        let e = yaml_to_param("horizon", &Value::from("x"), &like).unwrap_err();
+        assert!(e.to_string().contains("`horizon`"));
+        let seq: Value = serde_yaml::from_str("['/a/pose', '/b/pose']").unwrap();
+        assert_eq!(
+            yaml_to_param("obstacle_topics", &seq, &ParameterValue::StringArray(vec![])).unwrap(),
+            ParameterValue::StringArray(vec!["/a/pose".into(), "/b/pose".into()])
+        );
+        assert_eq!(
+            coerce("horizon", &ParameterValue::Integer(3), &like).unwrap(),
+            ParameterValue::Double(3.0)
+        );
+        assert!(coerce("horizon", &ParameterValue::String("3".into()), &like).is_err());
+    }
+}

@@ -1,0 +1,206 @@
+//! ROS 2 parameter YAML files (`--params-file`), read as `rcl_yaml_param_parser` reads them.
+//!
+//! ```yaml
+//! obstacle_forecaster:          # or /ns/obstacle_forecaster, /**, /**/obstacle_forecaster
+//!   ros__parameters:
+//!     horizon: 2.0
+//!     engine:
+//!       ensemble_members: 20    # nested maps become dotted names: engine.ensemble_members
+//! ```
+//!
+//! A node key without a leading `/` is taken from the root namespace (rcl prepends `/`).
+//! Nested namespace keys (`robot: { obstacle_forecaster: { ros__parameters: … } }`) are joined
+//! with `/`. `*` matches one name token, `**` any number. Every matching section applies, in
+//! file order.
+
+use serde_yaml::Value;
+use std::path::Path;
+use thiserror::Error;
+
+/// A problem with a parameter file.
+#[derive(Debug, Error)]
+pub enum ParamsFileError {
+    /// The file could not be read.
+    #[error("cannot read parameter file {path}: {source}")]
+    Io { path: String, source: std::io::Error },
+    /// The file is not YAML.
+    #[error("parameter file {path} is not valid YAML: {source}")]
+    Yaml { path: String, source: serde_yaml::Error },
+    /// The YAML does not have the ROS 2 layout.
+    #[error("parameter file {path}: {what}")]
+    Layout { path: String, what: String },
+}
+
+/// The parameters a file gives the node `fq_name` (e.g. `/obstacle_forecaster`), as
+/// (dotted name, value) pairs in file order.
+pub fn load(path: &Path, fq_name: &str) -> Result<Vec<(String, Value)>, ParamsFileError> {
+    let p = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|source| ParamsFileError::Io {
+        path: p.clone(),
+        source,
+    })?;
+    parse(&text, fq_name).map_err(|e| match e {
+        ParamsFileError::Yaml { source, .. } => ParamsFileError::Yaml {
+            path: p.clone(),
+            source,
+        },
+        ParamsFileError::Layout { what, .. } => ParamsFileError::Layout { path: p.clone(), what },
+        other => other,
+    })
+}
+
+/// Like [`load`], from the file's text.
+pub fn parse(text: &str, fq_name: &str) -> Result<Vec<(String, Value)>, ParamsFileError> {
+    let doc: Value = serde_yaml::from_str(text).map_err(|source| ParamsFileError::Yaml {
+        path: String::new(),
+        source,
+    })?;
+    let layout = |what: String| ParamsFileError::Layout {
+        path: String::new(),
+        what,
+    };
+    let mut out = Vec::new();
+    match doc {
+        Value::Null => return Ok(out),
+        Value::Mapping(m) => {
+            let mut sections = Vec::new();
+            collect_sections(&m, String::new(), &mut sections).map_err(layout)?;
+            for (pattern, params) in sections {
+                if matches_node(&pattern, fq_name) {
+                    flatten(&params, String::new(), &mut out).map_err(layout)?;
+                }
+            }
+        }
+        _ => return Err(layout("the top level must be a map of node names".into())),
+    }
+    Ok(out)
+}
+
+fn key_str(k: &Value) -> Result<String, String> {
+    match k {
+        Value::String(s) => Ok(s.clone()),
+        other => Err(format!("key {other:?} is not a string")),
+    }
+}
+
+/// Finds every `ros__parameters` map and the node path leading to it.
+fn collect_sections(m: &serde_yaml::Mapping, prefix: String, out: &mut Vec<(String, Value)>) -> Result<(), String> {
+    for (k, v) in m {
+        let k = key_str(k)?;
+        if k == "ros__parameters" {
+            if prefix.is_empty() {
+                return Err("`ros__parameters` must sit under a node name".into());
+            }
+            let v = if v.is_null() {
+                Value::Mapping(Default::default())
+            } else {
+                v.clone()
+            };
+            if !v.is_mapping() {
+                return Err(format!("`{prefix}: ros__parameters` must be a map"));
+            }
+            out.push((prefix.clone(), v));
+            continue;
+        }
+        let path = if prefix.is_empty() {
+            if k.starts_with('/') {
+                k.clone()
+            } else {
+                format!("/{k}")
+            }
+        } else {
+            format!("{}/{}", prefix, k.trim_start_matches('/'))
+        };
+        match v {
+            Value::Mapping(inner) => collect_sections(inner, path, out)?,
+            _ => return Err(format!("`{path}` must hold `ros__parameters:` (a map), found a value")),
+        }
+    }
+    Ok(())
+}
+
+fn flatten(v: &Value, prefix: String, out: &mut Vec<(String, Value)>) -> Result<(), String> {
+    match v {
+        Value::Mapping(m) => {
+            for (k, v) in m {
+                let k = key_str(k)?;
+                let name = if prefix.is_empty() { k } else { format!("{prefix}.{k}") };
+                flatten(v, name, out)?;
+            }
+            Ok(())
+        }
+        _ => {
+            out.push((prefix, v.clone()));
+            Ok(())
+        }
+    }
+}
+
+/// True when the node-name pattern (with `*` and `**` tokens) matches the fully qualified
+/// node name.
+pub fn matches_node(pattern: &str, fq_name: &str) -> bool {
+    let p: Vec<&str> = pattern.split('/').filter(|s| !s.is_empty()).collect();
+    let n: Vec<&str> = fq_name.split('/').filter(|s| !s.is_empty()).collect();
+    glob(&p, &n)
+}
+
+fn glob(p: &[&str], n: &[&str]) -> bool {
+    match p.first() {
+        None => n.is_empty(),
+        Some(&"**") => (0..=n.len()).any(|k| glob(&p[1..], &n[k..])),
+        Some(&"*") => !n.is_empty() && glob(&p[1..], &n[1..]),
+        Some(tok) => n.first() == Some(tok) && glob(&p[1..], &n[1..]),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn node_section_wildcard_and_nesting() {
+        let text = r#"
+/**:
+  ros__parameters:
+    use_sim_time: false
+    horizon: 1.0
+obstacle_forecaster:
+  ros__parameters:
+    horizon: 2.5
+    engine:
+      ensemble_members: 10
+other_node:
+  ros__parameters:
+    horizon: 9.0
+"#;
+        let got = parse(text, "/obstacle_forecaster").unwrap();
+        let names: Vec<_> = got.iter().map(|(n, _)| n.as_str()).collect();
+        assert_eq!(names, ["use_sim_time", "horizon", "horizon", "engine.ensemble_members"]);
+        assert_eq!(got[2].1, Value::from(2.5));
+        // In a namespace, the bare key (root namespace) no longer matches; the wildcard does.
+        let got = parse(text, "/robot/obstacle_forecaster").unwrap();
+        assert_eq!(got.len(), 2);
+        let nested = "robot:\n  obstacle_forecaster:\n    ros__parameters:\n      horizon: 3.0\n";
+        assert_eq!(
+            parse(nested, "/robot/obstacle_forecaster").unwrap()[0].1,
+            Value::from(3.0)
+        );
+        assert!(matches_node("/**/obstacle_forecaster", "/a/b/obstacle_forecaster"));
+        assert!(matches_node("/*/obstacle_forecaster", "/a/obstacle_forecaster"));
+        assert!(!matches_node("/*/obstacle_forecaster", "/obstacle_forecaster"));
+    }
+
+    #[test]
+    fn layout_errors_are_clear() {
+        assert!(matches!(parse("[1, 2]", "/n"), Err(ParamsFileError::Layout { .. })));
+        assert!(matches!(parse("n: 3", "/n"), Err(ParamsFileError::Layout { .. })));
+        assert!(matches!(
+            parse("n: {ros__parameters: [1]}", "/n"),
+            Err(ParamsFileError::Layout { .. })
+        ));
+        assert!(matches!(
+            parse("n: {ros__parameters: {a: 1}", "/n"),
+            Err(ParamsFileError::Yaml { .. })
+        ));
+    }
+}

@@ -1,1 +1,13 @@
-//! (being written)
+//! rosbag2 MCAP bags: a writer ([`BagWriter`]) that produces what rosbag2 produces, a reader
+//! ([`read_bag`]) that copes with what real recorders write (compressed or not, indexed or not,
+//! truncated), pose extraction ([`poses`]) and a small `t,x,y,z` CSV reader/writer ([`csv`]).
+
+pub mod error;
+pub mod metadata;
+pub mod qos;
+pub mod writer;
+
+pub use error::BagError;
+pub use metadata::{BagMetadata, TopicMeta};
+pub use qos::{Durability, History, Qos, Reliability};
+pub use writer::{BagWriter, ChunkCompression, TopicId, WriterOptions, WrittenBag};

@@ -1,14 +1,166 @@
-//! `obstacle_forecaster eval` (being written).
+//! `obstacle_forecaster eval FILE`: scores forecasting methods on a trajectory file.
+//!
+//! See [`crate::eval`] for the protocols and metrics, and docs/horizon_table.md for results.
+
+use crate::engine::config::EngineConfig;
+use crate::eval::data::{self, TimeUnit};
+use crate::eval::methods::{Method, Setup};
+use crate::eval::protocol::{Options, Protocol};
+use crate::eval::{evaluate, plot, table};
+use anyhow::{bail, Context};
+use std::path::PathBuf;
+
+/// `--method` values: one method or `all`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum MethodArg {
+    /// Weak-form SINDy (the product).
+    Wsindy,
+    /// Finite-difference SINDy.
+    Sindy,
+    /// Finite-difference SINDy with the ensemble.
+    Esindy,
+    /// Constant-velocity Kalman filter.
+    CvKf,
+    /// Constant-acceleration Kalman filter.
+    CaKf,
+    /// Hold the last position.
+    Hold,
+    /// Every method above, on the same forecast times.
+    All,
+}
+
+impl MethodArg {
+    fn methods(self) -> Vec<Method> {
+        match self {
+            MethodArg::Wsindy => vec![Method::Wsindy],
+            MethodArg::Sindy => vec![Method::Sindy],
+            MethodArg::Esindy => vec![Method::Esindy],
+            MethodArg::CvKf => vec![Method::CvKf],
+            MethodArg::CaKf => vec![Method::CaKf],
+            MethodArg::Hold => vec![Method::Hold],
+            MethodArg::All => Method::ALL.to_vec(),
+        }
+    }
+}
 
 /// Arguments of `eval`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Everything else (placeholder until the command is written).
-    #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
-    pub rest: Vec<String>,
+    /// Trajectory file: CSV with header t,x,y,z (extra columns ignored) or t,id,x,y,z
+    /// (multi-track), a Gazebo .txt (with --time-unit ms), or the word `projectile`.
+    pub file: String,
+    /// Unit of the file's time column.
+    #[arg(long, value_enum, default_value = "s")]
+    pub time_unit: TimeUnit,
+    /// Method to score.
+    #[arg(long, value_enum, default_value = "all")]
+    pub method: MethodArg,
+    /// Protocol.
+    #[arg(long, value_enum, default_value = "horizon")]
+    pub protocol: Protocol,
+    /// Horizon protocol: forecast span, s.
+    #[arg(long, default_value_t = 2.0)]
+    pub horizon: f64,
+    /// Horizon protocol: time between forecasts, s.
+    #[arg(long, default_value_t = 0.1)]
+    pub every: f64,
+    /// Noise level: std as a fraction of the mean column RMS (thesis: 0 or 0.02).
+    #[arg(long, default_value_t = 0.0)]
+    pub noise: f64,
+    /// Noise seed (thesis: 100).
+    #[arg(long, default_value_t = 100)]
+    pub noise_seed: u64,
+    /// Engine settings: a ROS 2 parameter YAML (`obstacle_forecaster: ros__parameters: {engine: {...}}`,
+    /// or the engine keys directly under ros__parameters), or a plain YAML/JSON mapping of engine keys.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Print one JSON object per method per line.
+    #[arg(long)]
+    pub json: bool,
+    /// Draw truth vs forecasts and error vs lead time to this SVG file.
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
+}
+
+/// Reads the engine configuration from a parameter file (see `--config`).
+pub fn load_config(path: &std::path::Path) -> anyhow::Result<EngineConfig> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("{}: cannot read", path.display()))?;
+    let doc: serde_yaml::Value = serde_yaml::from_str(&text)
+        .with_context(|| format!("{}: not valid YAML", path.display()))?;
+    let Some(map) = doc.as_mapping() else {
+        bail!("{}: expected a YAML mapping", path.display())
+    };
+    // The first node's ros__parameters, if any.
+    let params = map
+        .values()
+        .find_map(|v| v.as_mapping().and_then(|m| m.get("ros__parameters")))
+        .cloned()
+        .unwrap_or_else(|| doc.clone());
+    let Some(pm) = params.as_mapping() else {
+        bail!("{}: ros__parameters is not a mapping", path.display())
+    };
+    let mut engine = serde_yaml::Mapping::new();
+    if let Some(e) = pm.get("engine") {
+        let Some(e) = e.as_mapping() else {
+            bail!("{}: `engine` is not a mapping", path.display())
+        };
+        engine.extend(e.clone());
+    }
+    for (k, v) in pm {
+        if let Some(rest) = k.as_str().and_then(|k| k.strip_prefix("engine.")) {
+            engine.insert(rest.into(), v.clone());
+        }
+    }
+    let value = if engine.is_empty() {
+        params.clone()
+    } else {
+        serde_yaml::Value::Mapping(engine)
+    };
+    let cfg: EngineConfig = serde_yaml::from_value(value)
+        .with_context(|| format!("{}: engine settings", path.display()))?;
+    cfg.validate()
+        .with_context(|| format!("{}", path.display()))?;
+    Ok(cfg)
 }
 
 /// Runs `eval`.
-pub fn main(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("`eval` is not implemented yet")
+pub fn main(args: Args) -> anyhow::Result<()> {
+    let engine = match &args.config {
+        Some(p) => load_config(p)?,
+        None => EngineConfig::default(),
+    };
+    let tracks = data::load(&args.file, args.time_unit)?;
+    let window_s = args.protocol.preset().map(|p| (p.wmin, p.wmax));
+    let setup = Setup {
+        gap_s: engine.gap_s,
+        engine,
+        window_s,
+    };
+    let opts = Options {
+        horizon_s: args.horizon,
+        every_s: args.every,
+        noise: args.noise,
+        noise_seed: args.noise_seed,
+    };
+    let report = evaluate(
+        &args.file,
+        &tracks,
+        &args.method.methods(),
+        args.protocol,
+        &opts,
+        &setup,
+        args.plot.is_some(),
+    )?;
+    if args.json {
+        for r in &report.results {
+            println!("{}", table::json_line(r));
+        }
+    } else {
+        print!("{}", table::text_table(&report.results));
+    }
+    if let Some(p) = &args.plot {
+        plot::plot(&report, &p.to_string_lossy())?;
+    }
+    Ok(())
 }

@@ -1,2 +1,512 @@
-//! Baselines with the [`super::Predictor`] interface: hold, constant-velocity and
-//! constant-acceleration Kalman filters (being written).
+//! Baselines with the [`Predictor`] interface: hold the last position, a constant-velocity
+//! Kalman filter and a constant-acceleration Kalman filter — the motion models robotics already
+//! uses, to score weak SINDy against.
+//!
+//! All three clean their input with [`History`] (non-finite values and non-increasing time are
+//! rejected and counted; a step longer than `gap_s` restarts the history, and the Kalman filters
+//! restart with it).
+//!
+//! # Kalman models (per axis, the three axes independent and alike)
+//! - **CV** (`cv-kf`): state `[p, v]`; white-noise acceleration of power spectral density `q`
+//!   (m²/s³), discretised exactly for each (non-uniform) step `dt`:
+//!   `Q = q [[dt³/3, dt²/2], [dt²/2, dt]]`.
+//! - **CA** (`ca-kf`): state `[p, v, a]`; white-noise jerk of PSD `q` (m²/s⁵):
+//!   `Q = q [[dt⁵/20, dt⁴/8, dt³/6], [dt⁴/8, dt³/3, dt²/2], [dt³/6, dt²/2, dt]]`.
+//! - Measurement: position with variance `r` (m²).
+//! - Start: `p` = first sample, `v` = 0, `a` = 0, with standard deviations
+//!   `sqrt(r)`, `init_speed_sd` (m/s) and `init_accel_sd` (m/s²).
+//!
+//! Defaults ([`KalmanConfig::cv`], [`KalmanConfig::ca`]): `r = (0.05 m)²`, `q = 1 m²/s³` (CV) and
+//! `q = 10 m²/s⁵` (CA), `init_speed_sd = 10 m/s`, `init_accel_sd = 10 m/s²` — a generic
+//! "manoeuvring object measured to 5 cm" tuning, chosen once and not per data set.
+//!
+//! The forecast is the filter's prediction `x_k = F(τ_k) x`, `P_k = F P Fᵀ + Q(τ_k)` at the lead
+//! times `τ_k`; its position covariance plus `r` (the truth that arrives is itself a measurement)
+//! is `Forecast::cov`, and the 50 % / 90 % bands are the radii of that Gaussian:
+//! `sqrt(χ²_d(p) · σ²)`, where `d` is the number of axes that moved in the history (so planar data
+//! with a constant z gets the 2-D quantile) and `σ²` the per-axis variance (the same on every axis).
+//!
+//! # Hold (`hold`)
+//! The path is the last accepted position. Its band is not probabilistic: the radius
+//! `speed · τ_k`, with `speed` the least-squares speed over the last `speed_window_s` of history
+//! (50 % band: half of that), i.e. "as far as it would get if it kept moving". With fewer than two
+//! samples in that span the band is zero.
+
+use super::history::{History, HistoryLimits};
+use super::{Forecast, ForecastRequest, HistoryStats, Predictor, PushOutcome, Sample, Status};
+use nalgebra::{SMatrix, SVector};
+
+/// Most forecast steps a baseline produces for one request (guards absurd requests).
+pub const MAX_STEPS: usize = 100_000;
+
+/// χ² quantiles for 1, 2, 3 degrees of freedom at 50 % and 90 %.
+const CHI2_50: [f64; 3] = [0.454_936_4, 1.386_294_4, 2.365_973_9];
+const CHI2_90: [f64; 3] = [2.705_543_5, 4.605_170_2, 6.251_388_6];
+
+/// Number of steps of a request: `ceil(horizon_s / dt_s - 1e-9)`, 0 for invalid requests, at most
+/// [`MAX_STEPS`].
+pub fn steps_of(req: &ForecastRequest) -> usize {
+    if !(req.horizon_s.is_finite() && req.dt_s.is_finite() && req.horizon_s > 0.0 && req.dt_s > 0.0)
+    {
+        return 0;
+    }
+    let n = (req.horizon_s / req.dt_s - 1e-9).ceil();
+    if n < 1.0 {
+        0
+    } else {
+        (n as usize).min(MAX_STEPS)
+    }
+}
+
+/// Number of axes whose coordinate changed over the samples (at least 1).
+fn moving_axes(samples: &[Sample]) -> usize {
+    let Some(first) = samples.first() else {
+        return 3;
+    };
+    let d = (0..3)
+        .filter(|&a| samples.iter().any(|s| s.p[a] != first.p[a]))
+        .count();
+    d.max(1)
+}
+
+/// A forecast holding `p` at the lead times of `req` from `t_last`, with zero spread.
+fn hold_forecast(t_last: f64, p: [f64; 3], req: &ForecastRequest, status: Status) -> Forecast {
+    let n = steps_of(req);
+    let t: Vec<f64> = (0..n).map(|k| t_last + (k + 1) as f64 * req.dt_s).collect();
+    Forecast {
+        t,
+        median: vec![p; n],
+        mean: vec![p; n],
+        cov: vec![[[0.0; 3]; 3]; n],
+        band50: vec![0.0; n],
+        band90: vec![0.0; n],
+        members: 1,
+        status,
+        model: None,
+        window_s: 0.0,
+        window_samples: 0,
+    }
+}
+
+/// Settings of [`Hold`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HoldConfig {
+    /// A step longer than this, s, restarts the history.
+    pub gap_s: f64,
+    /// Span of recent history, s, whose least-squares speed sets the band.
+    pub speed_window_s: f64,
+}
+
+impl Default for HoldConfig {
+    fn default() -> Self {
+        Self {
+            gap_s: 1.0,
+            speed_window_s: 0.5,
+        }
+    }
+}
+
+/// Hold the last position (see the module doc for its band).
+#[derive(Clone, Debug)]
+pub struct Hold {
+    cfg: HoldConfig,
+    hist: History,
+}
+
+impl Hold {
+    /// A hold predictor.
+    pub fn new(cfg: HoldConfig) -> Self {
+        let limits = HistoryLimits {
+            max_age_s: cfg.speed_window_s.max(0.0),
+            max_samples: 4096,
+            gap_s: cfg.gap_s,
+        };
+        Self {
+            cfg,
+            hist: History::new(limits),
+        }
+    }
+}
+
+/// Least-squares velocity (m/s) of the samples: slope of p against t per axis; `None` with fewer
+/// than two samples or no time spread.
+pub fn ls_velocity(samples: &[Sample]) -> Option<[f64; 3]> {
+    if samples.len() < 2 {
+        return None;
+    }
+    let n = samples.len() as f64;
+    let t0 = samples[0].t;
+    let tm = samples.iter().map(|s| s.t - t0).sum::<f64>() / n;
+    let stt: f64 = samples.iter().map(|s| (s.t - t0 - tm).powi(2)).sum();
+    if !(stt > 0.0) {
+        return None;
+    }
+    let mut v = [0.0; 3];
+    for (a, va) in v.iter_mut().enumerate() {
+        let pm = samples.iter().map(|s| s.p[a]).sum::<f64>() / n;
+        *va = samples
+            .iter()
+            .map(|s| (s.t - t0 - tm) * (s.p[a] - pm))
+            .sum::<f64>()
+            / stt;
+    }
+    v.iter().all(|x| x.is_finite()).then_some(v)
+}
+
+impl Predictor for Hold {
+    fn name(&self) -> &'static str {
+        "hold"
+    }
+    fn push(&mut self, s: Sample) -> PushOutcome {
+        self.hist.push(s)
+    }
+    fn forecast(&mut self, req: &ForecastRequest) -> Forecast {
+        let Some(last) = self.hist.last().copied() else {
+            return hold_forecast(0.0, [0.0; 3], req, Status::InsufficientData);
+        };
+        let status = Status::Ok;
+        let window = self.hist.window(self.cfg.speed_window_s);
+        let speed = ls_velocity(window)
+            .map(|v| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt())
+            .unwrap_or(0.0);
+        let (span, count) = (
+            window.last().map(|s| s.t).unwrap_or(0.0) - window[0].t,
+            window.len(),
+        );
+        let mut f = hold_forecast(last.t, last.p, req, status);
+        for (k, (b50, b90)) in f.band50.iter_mut().zip(f.band90.iter_mut()).enumerate() {
+            let lead = (k + 1) as f64 * req.dt_s;
+            *b90 = speed * lead;
+            *b50 = 0.5 * speed * lead;
+        }
+        if !f.band90.iter().all(|x| x.is_finite()) {
+            f.band50.iter_mut().for_each(|x| *x = 0.0);
+            f.band90.iter_mut().for_each(|x| *x = 0.0);
+        }
+        f.window_s = span;
+        f.window_samples = count;
+        f
+    }
+    fn reset(&mut self) {
+        self.hist.clear();
+    }
+    fn stats(&self) -> HistoryStats {
+        self.hist.stats()
+    }
+}
+
+/// Noise settings of a Kalman baseline (see the module doc).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct KalmanConfig {
+    /// Process-noise power spectral density: of acceleration (CV, m²/s³) or of jerk (CA, m²/s⁵).
+    pub q: f64,
+    /// Position measurement variance, m².
+    pub r: f64,
+    /// Initial velocity standard deviation, m/s.
+    pub init_speed_sd: f64,
+    /// Initial acceleration standard deviation, m/s² (CA only).
+    pub init_accel_sd: f64,
+    /// A step longer than this, s, restarts the history and the filter.
+    pub gap_s: f64,
+}
+
+impl KalmanConfig {
+    /// Default CV settings: `q = 1 m²/s³`, `r = (0.05 m)²`.
+    pub fn cv() -> Self {
+        Self {
+            q: 1.0,
+            r: 0.05 * 0.05,
+            init_speed_sd: 10.0,
+            init_accel_sd: 10.0,
+            gap_s: 1.0,
+        }
+    }
+    /// Default CA settings: `q = 10 m²/s⁵`, `r = (0.05 m)²`.
+    pub fn ca() -> Self {
+        Self {
+            q: 10.0,
+            r: 0.05 * 0.05,
+            init_speed_sd: 10.0,
+            init_accel_sd: 10.0,
+            gap_s: 1.0,
+        }
+    }
+}
+
+/// A linear Gaussian filter of `N` states per axis (position first), the same covariance for the
+/// three axes (they share `F`, `Q`, `H`, `R`, so their covariances coincide).
+#[derive(Clone, Debug)]
+struct AxisFilter<const N: usize> {
+    cfg: KalmanConfig,
+    /// State per axis: column `a` is axis `a`.
+    x: SMatrix<f64, N, 3>,
+    /// Per-axis state covariance.
+    p: SMatrix<f64, N, N>,
+    /// Time of the last update, s.
+    t: f64,
+    /// Updates since the (re)start.
+    updates: usize,
+}
+
+impl<const N: usize> AxisFilter<N> {
+    fn new(cfg: KalmanConfig) -> Self {
+        Self {
+            cfg,
+            x: SMatrix::zeros(),
+            p: SMatrix::zeros(),
+            t: 0.0,
+            updates: 0,
+        }
+    }
+
+    fn transition(dt: f64) -> SMatrix<f64, N, N> {
+        let mut f = SMatrix::<f64, N, N>::identity();
+        for i in 0..N {
+            let mut c = 1.0;
+            for j in (i + 1)..N {
+                c *= dt / (j - i) as f64;
+                f[(i, j)] = c;
+            }
+        }
+        f
+    }
+
+    /// Exact discretisation of white noise on the highest derivative, PSD `q`.
+    fn process(&self, dt: f64) -> SMatrix<f64, N, N> {
+        // Q_ij = q dt^(2N-1-i-j) / ((2N-1-i-j) (N-1-i)! (N-1-j)!) with i, j counted from position.
+        let fact = |k: usize| (1..=k).map(|v| v as f64).product::<f64>();
+        let mut q = SMatrix::<f64, N, N>::zeros();
+        for i in 0..N {
+            for j in 0..N {
+                let e = 2 * N - 1 - i - j;
+                q[(i, j)] =
+                    self.cfg.q * dt.powi(e as i32) / (e as f64 * fact(N - 1 - i) * fact(N - 1 - j));
+            }
+        }
+        q
+    }
+
+    fn start(&mut self, s: &Sample) {
+        self.x = SMatrix::zeros();
+        for a in 0..3 {
+            self.x[(0, a)] = s.p[a];
+        }
+        self.p = SMatrix::zeros();
+        self.p[(0, 0)] = self.cfg.r;
+        if N > 1 {
+            self.p[(1, 1)] = self.cfg.init_speed_sd.powi(2);
+        }
+        if N > 2 {
+            self.p[(2, 2)] = self.cfg.init_accel_sd.powi(2);
+        }
+        self.t = s.t;
+        self.updates = 1;
+    }
+
+    fn update(&mut self, s: &Sample) {
+        let dt = s.t - self.t;
+        let f = Self::transition(dt);
+        let x = f * self.x;
+        let p = f * self.p * f.transpose() + self.process(dt);
+        let innov_var = p[(0, 0)] + self.cfg.r;
+        let k: SVector<f64, N> = p.column(0) / innov_var;
+        let mut xn = x;
+        for a in 0..3 {
+            let innov = s.p[a] - x[(0, a)];
+            for i in 0..N {
+                xn[(i, a)] += k[i] * innov;
+            }
+        }
+        // Joseph form keeps P symmetric positive semi-definite.
+        let mut ikh = SMatrix::<f64, N, N>::identity();
+        for i in 0..N {
+            ikh[(i, 0)] -= k[i];
+        }
+        let pn = ikh * p * ikh.transpose() + k * k.transpose() * self.cfg.r;
+        if xn.iter().all(|v| v.is_finite()) && pn.iter().all(|v| v.is_finite()) {
+            self.x = xn;
+            self.p = (pn + pn.transpose()) * 0.5;
+            self.t = s.t;
+            self.updates += 1;
+        } else {
+            // Numerically hopeless step (e.g. absurd magnitudes): restart from this sample.
+            self.start(s);
+        }
+    }
+
+    /// Position mean and per-axis position variance (plus `r`) at lead time `tau`.
+    fn predict(&self, tau: f64) -> ([f64; 3], f64) {
+        let f = Self::transition(tau);
+        let x = f * self.x;
+        let p = f * self.p * f.transpose() + self.process(tau);
+        ([x[(0, 0)], x[(0, 1)], x[(0, 2)]], p[(0, 0)] + self.cfg.r)
+    }
+}
+
+/// A Kalman-filter baseline with `N` states per axis: `N = 2` is CV, `N = 3` is CA.
+#[derive(Clone, Debug)]
+pub struct KalmanPredictor<const N: usize> {
+    name: &'static str,
+    hist: History,
+    filter: AxisFilter<N>,
+}
+
+/// Constant-velocity Kalman filter (`cv-kf`).
+pub type CvKalman = KalmanPredictor<2>;
+/// Constant-acceleration Kalman filter (`ca-kf`).
+pub type CaKalman = KalmanPredictor<3>;
+
+impl CvKalman {
+    /// A CV Kalman baseline.
+    pub fn new(cfg: KalmanConfig) -> Self {
+        Self::build("cv-kf", cfg)
+    }
+}
+
+impl CaKalman {
+    /// A CA Kalman baseline.
+    pub fn new(cfg: KalmanConfig) -> Self {
+        Self::build("ca-kf", cfg)
+    }
+}
+
+impl<const N: usize> KalmanPredictor<N> {
+    fn build(name: &'static str, cfg: KalmanConfig) -> Self {
+        // The history only serves cleaning, the moving-axes test and reporting the span used.
+        let limits = HistoryLimits {
+            max_age_s: 5.0,
+            max_samples: 2048,
+            gap_s: cfg.gap_s,
+        };
+        Self {
+            name,
+            hist: History::new(limits),
+            filter: AxisFilter::new(cfg),
+        }
+    }
+
+    /// The settings in force.
+    pub fn config(&self) -> KalmanConfig {
+        self.filter.cfg
+    }
+}
+
+impl<const N: usize> Predictor for KalmanPredictor<N> {
+    fn name(&self) -> &'static str {
+        self.name
+    }
+    fn push(&mut self, s: Sample) -> PushOutcome {
+        let out = self.hist.push(s);
+        match out {
+            PushOutcome::Accepted if self.filter.updates > 0 => self.filter.update(&s),
+            PushOutcome::Accepted | PushOutcome::AcceptedAfterGap => self.filter.start(&s),
+            PushOutcome::Rejected(_) => {}
+        }
+        out
+    }
+    fn forecast(&mut self, req: &ForecastRequest) -> Forecast {
+        let Some(last) = self.hist.last().copied() else {
+            return hold_forecast(0.0, [0.0; 3], req, Status::InsufficientData);
+        };
+        if self.filter.updates < 2 {
+            let mut f = hold_forecast(last.t, last.p, req, Status::InsufficientData);
+            f.window_samples = self.hist.len();
+            return f;
+        }
+        let d = moving_axes(self.hist.as_slice());
+        let n = steps_of(req);
+        let mut f = hold_forecast(last.t, last.p, req, Status::Ok);
+        for k in 0..n {
+            let tau = (k + 1) as f64 * req.dt_s;
+            let (p, var) = self.filter.predict(tau);
+            if !(p.iter().all(|v| v.is_finite()) && var.is_finite() && var >= 0.0) {
+                // Keep the contract (all finite): hold from here on.
+                let prev = if k == 0 { last.p } else { f.median[k - 1] };
+                for j in k..n {
+                    f.median[j] = prev;
+                    f.mean[j] = prev;
+                }
+                f.status = Status::Diverged;
+                break;
+            }
+            f.median[k] = p;
+            f.mean[k] = p;
+            f.cov[k] = [[var, 0.0, 0.0], [0.0, var, 0.0], [0.0, 0.0, var]];
+            f.band50[k] = (CHI2_50[d - 1] * var).sqrt();
+            f.band90[k] = (CHI2_90[d - 1] * var).sqrt();
+        }
+        let slice = self.hist.as_slice();
+        f.window_s = last.t - slice[0].t;
+        f.window_samples = slice.len();
+        f
+    }
+    fn reset(&mut self) {
+        self.hist.clear();
+        self.filter.updates = 0;
+    }
+    fn stats(&self) -> HistoryStats {
+        self.hist.stats()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn req(h: f64, dt: f64) -> ForecastRequest {
+        ForecastRequest {
+            horizon_s: h,
+            dt_s: dt,
+        }
+    }
+
+    #[test]
+    fn process_noise_matches_closed_forms() {
+        let f2 = AxisFilter::<2>::new(KalmanConfig {
+            q: 2.0,
+            ..KalmanConfig::cv()
+        });
+        let q = f2.process(0.5);
+        assert!((q[(0, 0)] - 2.0 * 0.125 / 3.0).abs() < 1e-15);
+        assert!((q[(0, 1)] - 2.0 * 0.25 / 2.0).abs() < 1e-15);
+        assert!((q[(1, 1)] - 2.0 * 0.5).abs() < 1e-15);
+        let f3 = AxisFilter::<3>::new(KalmanConfig {
+            q: 1.0,
+            ..KalmanConfig::ca()
+        });
+        let q = f3.process(2.0);
+        assert!((q[(0, 0)] - 32.0 / 20.0).abs() < 1e-12);
+        assert!((q[(0, 1)] - 16.0 / 8.0).abs() < 1e-12);
+        assert!((q[(0, 2)] - 8.0 / 6.0).abs() < 1e-12);
+        assert!((q[(1, 2)] - 4.0 / 2.0).abs() < 1e-12);
+        let f = AxisFilter::<3>::transition(2.0);
+        assert_eq!((f[(0, 1)], f[(0, 2)], f[(1, 2)]), (2.0, 2.0, 2.0));
+    }
+
+    #[test]
+    fn too_few_samples_is_insufficient_but_finite() {
+        let mut kf = CvKalman::new(KalmanConfig::cv());
+        let f = kf.forecast(&req(1.0, 0.1));
+        assert_eq!((f.len(), f.status), (10, Status::InsufficientData));
+        kf.push(Sample::new(1.0, [1.0, 2.0, 3.0]));
+        let f = kf.forecast(&req(1.0, 0.1));
+        assert_eq!(f.status, Status::InsufficientData);
+        assert!(f.median.iter().all(|p| *p == [1.0, 2.0, 3.0]) && f.is_finite());
+        assert_eq!(kf.forecast(&req(-1.0, 0.1)).len(), 0);
+        assert_eq!(kf.forecast(&req(1.0, f64::NAN)).len(), 0);
+    }
+
+    #[test]
+    fn hold_band_grows_with_recent_speed() {
+        let mut h = Hold::new(HoldConfig::default());
+        for i in 0..10 {
+            h.push(Sample::new(
+                i as f64 * 0.1,
+                [2.0 * i as f64 * 0.1, 0.0, 0.0],
+            ));
+        }
+        let f = h.forecast(&req(1.0, 0.5));
+        assert_eq!(f.median, vec![[1.8, 0.0, 0.0]; 2]);
+        assert!((f.band90[0] - 1.0).abs() < 1e-9 && (f.band90[1] - 2.0).abs() < 1e-9);
+    }
+}

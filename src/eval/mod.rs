@@ -1,1 +1,184 @@
-//! (being written)
+//! Scoring forecasting methods on trajectory files: `obstacle_forecaster eval`.
+//!
+//! - [`data`]: reading trajectory files (CSV, Gazebo `.txt`, multi-track CSV, the projectile).
+//! - [`noise`]: the thesis' noise model and moving average.
+//! - [`methods`]: the methods by `--method` name.
+//! - [`protocol`]: thesis and horizon protocols (how samples are fed, when forecasts are made).
+//! - [`metrics`]: ADE / FDE / RMSE / coverage / counts / refit-time percentiles.
+//! - [`table`]: the readable table and the JSON lines.
+//! - [`plot`]: truth vs forecasts and error vs horizon, as SVG.
+
+pub mod data;
+pub mod methods;
+pub mod metrics;
+pub mod noise;
+pub mod plot;
+pub mod protocol;
+pub mod table;
+
+use crate::engine::Sample;
+use methods::{Method, Setup};
+use metrics::{error_by_lead, summarize, Summary};
+use protocol::{KeptForecast, Options, Protocol};
+
+/// What can go wrong in an evaluation.
+#[derive(Debug, thiserror::Error)]
+pub enum EvalError {
+    /// The file cannot be read.
+    #[error("{path}: cannot read: {source}")]
+    Io {
+        /// File.
+        path: String,
+        /// Cause.
+        #[source]
+        source: std::io::Error,
+    },
+    /// A line of the file is malformed.
+    #[error("{path}: line {line}: {msg}")]
+    Parse {
+        /// File.
+        path: String,
+        /// 1-based line number.
+        line: usize,
+        /// What is wrong.
+        msg: String,
+    },
+    /// The file holds no usable sample.
+    #[error("{path}: no usable samples (need a header line and rows t,x,y,z)")]
+    Empty {
+        /// File.
+        path: String,
+    },
+    /// A method cannot be built.
+    #[error("method {method}: {msg}")]
+    Method {
+        /// Method name.
+        method: String,
+        /// Why.
+        msg: String,
+    },
+    /// An option is out of range.
+    #[error("{0}")]
+    Options(String),
+    /// The plot cannot be drawn or written.
+    #[error("plot {path}: {msg}")]
+    Plot {
+        /// Output file.
+        path: String,
+        /// Why.
+        msg: String,
+    },
+}
+
+/// The evaluation of one method on one file.
+#[derive(Clone, Debug)]
+pub struct MethodResult {
+    /// The file (as given).
+    pub file: String,
+    /// Method.
+    pub method: Method,
+    /// Protocol.
+    pub protocol: Protocol,
+    /// Noise level used.
+    pub noise: f64,
+    /// Tracks with at least one scored forecast.
+    pub tracks: usize,
+    /// Scores.
+    pub summary: Summary,
+    /// Mean Euclidean error per lead bin, (lead s, m).
+    pub by_lead: Vec<(f64, f64)>,
+    /// The forecasts on the first track (for plots).
+    pub kept: Vec<KeptForecast>,
+}
+
+/// A whole evaluation: every method on the same file and forecast times.
+#[derive(Clone, Debug)]
+pub struct Report {
+    /// The first track's clean samples (for plots).
+    pub first_truth: Vec<Sample>,
+    /// The first track's name.
+    pub first_name: String,
+    /// Number of tracks in the file.
+    pub tracks_in_file: usize,
+    /// One result per method, in the order asked.
+    pub results: Vec<MethodResult>,
+}
+
+/// Evaluates `methods` on the tracks of `file` under `protocol`.
+pub fn evaluate(
+    file: &str,
+    tracks: &[data::Track],
+    methods: &[Method],
+    protocol: Protocol,
+    opts: &Options,
+    setup: &Setup,
+    keep_first: bool,
+) -> Result<Report, EvalError> {
+    if !(opts.horizon_s.is_finite() && opts.horizon_s > 0.0 && opts.horizon_s <= 600.0) {
+        return Err(EvalError::Options(format!(
+            "--horizon {} must be in (0, 600] s",
+            opts.horizon_s
+        )));
+    }
+    if !(opts.every_s.is_finite() && opts.every_s >= 1e-3) {
+        return Err(EvalError::Options(format!(
+            "--every {} must be >= 0.001 s",
+            opts.every_s
+        )));
+    }
+    if !(opts.noise.is_finite() && (0.0..=10.0).contains(&opts.noise)) {
+        return Err(EvalError::Options(format!(
+            "--noise {} must be in [0, 10]",
+            opts.noise
+        )));
+    }
+    let prepared: Vec<_> = tracks
+        .iter()
+        .enumerate()
+        .map(|(i, t)| protocol::prepare(t, i, protocol, opts))
+        .collect();
+    let horizon = match protocol {
+        Protocol::Horizon => Some(opts.horizon_s),
+        _ => None,
+    };
+    let mut results = Vec::new();
+    for &m in methods {
+        let mut cycles = Vec::new();
+        let mut kept = Vec::new();
+        let mut used = 0;
+        for (i, (input, truth)) in prepared.iter().enumerate() {
+            let run =
+                protocol::run_track(m, setup, protocol, opts, input, truth, keep_first && i == 0)?;
+            if run.cycles.iter().any(|c| !c.steps.is_empty()) {
+                used += 1;
+            }
+            if i == 0 {
+                kept = run.kept;
+            }
+            cycles.extend(run.cycles);
+        }
+        let bin = match protocol.preset() {
+            Some(p) => p.pred / 10.0,
+            None => (0.05f64).min(opts.horizon_s / 10.0),
+        };
+        results.push(MethodResult {
+            file: file.to_string(),
+            method: m,
+            protocol,
+            noise: opts.noise,
+            tracks: used,
+            summary: summarize(&cycles, horizon, m == Method::Hold),
+            by_lead: error_by_lead(&cycles, bin),
+            kept,
+        });
+    }
+    Ok(Report {
+        first_truth: tracks
+            .first()
+            .map(|t| t.samples.clone())
+            .unwrap_or_default(),
+        first_name: tracks.first().map(|t| t.name.clone()).unwrap_or_default(),
+        tracks_in_file: tracks.len(),
+        results,
+    })
+}

@@ -1,0 +1,282 @@
+//! Trajectory files for evaluation: CSV with a header (`t,x,y,z`, extra columns ignored), the
+//! seed's Gazebo `.txt` files (time in ms, trailing comma; read with [`TimeUnit::Ms`]),
+//! multi-track CSV (`t,id,x,y,z`: split into one [`Track`] per id), and the thesis' projectile
+//! formula.
+//!
+//! Columns: when the header names an `id` column the file is multi-track and the time column is
+//! the one named `t`/`time`/`times`/`timestamp` (else the first) and the positions the ones named
+//! `x`,`y`,`z` (else the three after `id`); otherwise time is column 0 and x, y, z are columns 1–3.
+//! Blank lines are skipped. A row whose needed fields are missing or not numbers is an error
+//! naming the file and line. Rows that parse but carry NaN/Inf, or whose time does not increase
+//! within their track, are dropped and counted (as the thesis reference does), never used.
+
+use super::EvalError;
+use crate::engine::Sample;
+use std::path::Path;
+
+/// Unit of the time column.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+pub enum TimeUnit {
+    /// Seconds.
+    S,
+    /// Milliseconds (the seed's Gazebo files).
+    Ms,
+}
+
+impl TimeUnit {
+    /// Seconds per unit.
+    pub fn scale(self) -> f64 {
+        match self {
+            TimeUnit::S => 1.0,
+            TimeUnit::Ms => 1e-3,
+        }
+    }
+}
+
+/// One obstacle's trajectory: cleaned samples (t in s, strictly increasing; p in m).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Track {
+    /// Name: the file's name, with `#id` for a track of a multi-track file.
+    pub name: String,
+    /// Clean samples, strictly increasing time.
+    pub samples: Vec<Sample>,
+    /// Rows dropped for non-finite values or non-increasing time.
+    pub dropped: usize,
+}
+
+impl Track {
+    /// Duration, s (0 for fewer than two samples).
+    pub fn duration(&self) -> f64 {
+        match (self.samples.first(), self.samples.last()) {
+            (Some(a), Some(b)) => b.t - a.t,
+            _ => 0.0,
+        }
+    }
+}
+
+/// The thesis' projectile (`src/generate_projectile_data.py`): dt = 0.05 s, t in [0, 15.5),
+/// start (30, 40, 60) m, v0 = 40 m/s at 30°, g = 9.81 m/s² on y and z.
+pub fn projectile() -> Track {
+    let (dt, v0, th, g) = (0.05_f64, 40.0_f64, 30.0_f64.to_radians(), 9.81);
+    let n = (15.5 / dt).ceil() as usize; // numpy.arange(0, 15.5, 0.05) has 310 points
+    let samples = (0..n)
+        .map(|i| {
+            let t = i as f64 * dt;
+            Sample::new(
+                t,
+                [
+                    30.0 + v0 * th.cos() * t,
+                    40.0 + v0 * th.sin() * t - 0.5 * g * t * t,
+                    60.0 + v0 * th.cos() * t - 0.5 * g * t * t,
+                ],
+            )
+        })
+        .collect();
+    Track {
+        name: "projectile".into(),
+        samples,
+        dropped: 0,
+    }
+}
+
+/// Loads `spec`: the word `projectile`, or a file path.
+pub fn load(spec: &str, unit: TimeUnit) -> Result<Vec<Track>, EvalError> {
+    if spec == "projectile" {
+        return Ok(vec![projectile()]);
+    }
+    let path = Path::new(spec);
+    let text = std::fs::read_to_string(path).map_err(|e| EvalError::Io {
+        path: spec.to_string(),
+        source: e,
+    })?;
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| spec.to_string());
+    parse(&text, spec, &name, unit)
+}
+
+fn bad(path: &str, line: usize, msg: impl Into<String>) -> EvalError {
+    EvalError::Parse {
+        path: path.to_string(),
+        line,
+        msg: msg.into(),
+    }
+}
+
+/// Parses the text of a trajectory file (`path` is used in errors, `name` names the tracks).
+pub fn parse(text: &str, path: &str, name: &str, unit: TimeUnit) -> Result<Vec<Track>, EvalError> {
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty());
+    let Some((hline, header)) = lines.next() else {
+        return Err(EvalError::Empty {
+            path: path.to_string(),
+        });
+    };
+    let cols: Vec<String> = header
+        .split(',')
+        .map(|c| c.trim().trim_matches('"').to_ascii_lowercase())
+        .collect();
+    if cols
+        .iter()
+        .all(|c| c.parse::<f64>().is_ok() || c.is_empty())
+    {
+        return Err(bad(
+            path,
+            hline + 1,
+            "expected a header line (e.g. `t,x,y,z`), found numbers",
+        ));
+    }
+    let find = |names: &[&str]| cols.iter().position(|c| names.contains(&c.as_str()));
+    let id_col = find(&["id", "track_id", "ped_id", "obstacle_id"]);
+    let (t_col, xyz) = match id_col {
+        Some(id) => {
+            let t = find(&["t", "time", "times", "timestamp"]).unwrap_or(0);
+            let xyz = match (find(&["x"]), find(&["y"]), find(&["z"])) {
+                (Some(x), Some(y), Some(z)) => [x, y, z],
+                _ => [id + 1, id + 2, id + 3],
+            };
+            (t, xyz)
+        }
+        None => (0, [1, 2, 3]),
+    };
+    let need = [t_col, xyz[0], xyz[1], xyz[2]]
+        .into_iter()
+        .chain(id_col)
+        .max()
+        .unwrap_or(0)
+        + 1;
+    if cols.len() < need {
+        return Err(bad(
+            path,
+            hline + 1,
+            format!(
+                "header has {} columns, need at least {need} (t,x,y,z)",
+                cols.len()
+            ),
+        ));
+    }
+    // (track key, rows) in order of first appearance.
+    let mut tracks: Vec<(String, Vec<Sample>, usize)> = Vec::new();
+    for (i, line) in lines {
+        let lineno = i + 1;
+        let fields: Vec<&str> = line.split(',').map(|f| f.trim()).collect();
+        if fields.len() < need {
+            return Err(bad(
+                path,
+                lineno,
+                format!("{} fields, need at least {need}", fields.len()),
+            ));
+        }
+        let num = |c: usize| -> Result<f64, EvalError> {
+            fields[c].parse::<f64>().map_err(|_| {
+                bad(
+                    path,
+                    lineno,
+                    format!(
+                        "column {} (`{}`): `{}` is not a number",
+                        c + 1,
+                        cols[c],
+                        fields[c]
+                    ),
+                )
+            })
+        };
+        let t = num(t_col)? * unit.scale();
+        let p = [num(xyz[0])?, num(xyz[1])?, num(xyz[2])?];
+        let key = id_col.map(|c| fields[c].to_string()).unwrap_or_default();
+        let idx = match tracks.iter().position(|(k, _, _)| *k == key) {
+            Some(j) => j,
+            None => {
+                tracks.push((key, Vec::new(), 0));
+                tracks.len() - 1
+            }
+        };
+        let (_, rows, dropped) = &mut tracks[idx];
+        let ok = t.is_finite()
+            && p.iter().all(|v| v.is_finite())
+            && rows.last().map_or(true, |l: &Sample| t > l.t);
+        if ok {
+            rows.push(Sample::new(t, p));
+        } else {
+            *dropped += 1;
+        }
+    }
+    if tracks.iter().all(|(_, r, _)| r.is_empty()) {
+        return Err(EvalError::Empty {
+            path: path.to_string(),
+        });
+    }
+    Ok(tracks
+        .into_iter()
+        .map(|(k, samples, dropped)| Track {
+            name: if id_col.is_some() {
+                format!("{name}#{k}")
+            } else {
+                name.to_string()
+            },
+            samples,
+            dropped,
+        })
+        .collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn gazebo_ms_trailing_comma_and_drops() {
+        let txt = "t,x_0,x_1,x_2,\n1000,1,2,3,\n1020,1,2,4,\n1020,9,9,9,\n1010,9,9,9,\n1040,nan,0,0,\n\n1060,1,2,5,\n";
+        let tr = parse(txt, "f.txt", "f.txt", TimeUnit::Ms).unwrap();
+        assert_eq!(tr.len(), 1);
+        assert_eq!(tr[0].samples.len(), 3);
+        assert_eq!(tr[0].dropped, 3);
+        assert!((tr[0].samples[1].t - 1.02).abs() < 1e-12);
+    }
+
+    #[test]
+    fn multi_track_split() {
+        let txt = "t,id,x,y,z\n0,1,0,0,0\n0,2,5,5,0\n0.4,1,1,0,0\n0.4,2,6,5,0\n0.8,1,2,0,0\n";
+        let tr = parse(txt, "a.csv", "a.csv", TimeUnit::S).unwrap();
+        assert_eq!(
+            tr.iter()
+                .map(|t| (t.name.as_str(), t.samples.len()))
+                .collect::<Vec<_>>(),
+            vec![("a.csv#1", 3), ("a.csv#2", 2)]
+        );
+    }
+
+    #[test]
+    fn errors_name_line() {
+        let e = parse(
+            "t,x,y,z\n0,1,2,3\n0.1,1,oops,3\n",
+            "b.csv",
+            "b.csv",
+            TimeUnit::S,
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.contains("b.csv") && e.contains("line 3") && e.contains("oops"),
+            "{e}"
+        );
+        let e = parse("t,x,y,z\n0,1,2\n", "b.csv", "b.csv", TimeUnit::S)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("line 2"), "{e}");
+        assert!(matches!(
+            parse("\n\n", "c", "c", TimeUnit::S),
+            Err(EvalError::Empty { .. })
+        ));
+    }
+
+    #[test]
+    fn projectile_matches_numpy_arange() {
+        let p = projectile();
+        assert_eq!(p.samples.len(), 310);
+        assert_eq!(p.samples[0].p, [30.0, 40.0, 60.0]);
+    }
+}

@@ -9,7 +9,14 @@
 use serde::{Deserialize, Serialize};
 
 pub mod baselines;
+pub mod config;
+pub mod ensemble;
 pub mod history;
+pub mod integrate;
+pub mod library;
+pub mod regress;
+pub mod select;
+pub mod weak;
 
 /// One position sample.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]

@@ -1,0 +1,439 @@
+//! Integrating an identified model on a fixed output grid, with a blow-up guard; and the
+//! model-based initial state.
+//!
+//! State `x = (p, v)` (6, positions relative to the window's reference point, m and m/s).
+//! The model is `ṗ = v`, `v̇_e = Σ_c ξ_ec θ_c(p, v)` (see `library.rs`).
+//!
+//! * **Affine models** (only `1, x, y, z, vx, vy, vz` active — the default library) are integrated
+//!   *exactly*: with the augmented state `(p, v, 1)` the model is `ẋ = M x` (7 × 7), and one
+//!   propagator `E = exp(M dt)` (scaling and squaring with a Taylor series, accurate to rounding)
+//!   advances every output step. That makes 20 members × 20 steps nearly free.
+//! * **Nonlinear models** (position monomials of degree ≥ 2 active) use adaptive Dormand–Prince
+//!   5(4) (rtol 1e-9, atol 1e-9 m) between output times, with a cap on the total number of steps.
+//!
+//! Guard: every output step must be finite, with speed ≤ `max_speed_mps` and acceleration ≤
+//! `max_accel_mps2`; otherwise the integration stops with a [`Blowup`]. [`growth_rate`] gives the
+//! largest real part of the eigenvalues of the linear part, checked before a model is trusted.
+
+use super::library::{Column, Library};
+use nalgebra::{DMatrix, SMatrix};
+
+/// Why an integration was stopped.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum Blowup {
+    /// A value became NaN or infinite.
+    #[error("non-finite state")]
+    NonFinite,
+    /// Speed above the limit.
+    #[error("speed above the limit")]
+    Speed,
+    /// Acceleration above the limit.
+    #[error("acceleration above the limit")]
+    Accel,
+    /// The adaptive integrator needed too many steps (stiff or exploding model).
+    #[error("too many integration steps")]
+    Stiff,
+}
+
+/// Physical limits of a forecast.
+#[derive(Clone, Copy, Debug)]
+pub struct Limits {
+    /// m/s.
+    pub max_speed: f64,
+    /// m/s².
+    pub max_accel: f64,
+}
+
+type M7 = SMatrix<f64, 7, 7>;
+
+/// True when only affine columns carry non-zero coefficients.
+pub fn is_affine(coef: &DMatrix<f64>, lib: &Library) -> bool {
+    (0..lib.n_cols()).all(|c| lib.is_affine(c) || (0..3).all(|e| coef[(e, c)] == 0.0))
+}
+
+/// The 7 × 7 generator of the affine part, state `(p, v, 1)`.
+pub fn generator(coef: &DMatrix<f64>, lib: &Library) -> M7 {
+    let mut m = M7::zeros();
+    for i in 0..3 {
+        m[(i, 3 + i)] = 1.0;
+    }
+    for e in 0..3 {
+        m[(3 + e, 6)] = coef[(e, 0)];
+        for j in 0..3 {
+            m[(3 + e, j)] = coef[(e, lib.pos_col(j))];
+            m[(3 + e, 3 + j)] = coef[(e, lib.vel_col(j))];
+        }
+    }
+    m
+}
+
+/// `exp(A)` by scaling and squaring with a degree-18 Taylor series (‖A/2^s‖₁ ≤ 0.5).
+pub fn expm<const N: usize>(a: &SMatrix<f64, N, N>) -> SMatrix<f64, N, N> {
+    let norm = (0..N)
+        .map(|j| (0..N).map(|i| a[(i, j)].abs()).sum::<f64>())
+        .fold(0.0, f64::max);
+    if !norm.is_finite() {
+        return SMatrix::from_element(f64::NAN);
+    }
+    let s = if norm > 0.5 {
+        (norm / 0.5).log2().ceil() as i32
+    } else {
+        0
+    };
+    let a = a / 2f64.powi(s);
+    let mut term = SMatrix::<f64, N, N>::identity();
+    let mut sum = term;
+    for k in 1..=18 {
+        term = term * a / k as f64;
+        sum += term;
+    }
+    for _ in 0..s {
+        sum = sum * sum;
+    }
+    sum
+}
+
+/// Largest real part of the eigenvalues of the linear part `[[0, I], [B, C]]`, 1/s.
+pub fn growth_rate(coef: &DMatrix<f64>, lib: &Library) -> f64 {
+    let g = generator(coef, lib);
+    let a: SMatrix<f64, 6, 6> = g.fixed_view::<6, 6>(0, 0).into_owned();
+    if !a.iter().all(|x| x.is_finite()) {
+        return f64::INFINITY;
+    }
+    // block-diagonal (axis-decoupled) models: closed form per axis
+    let coupled = (0..3)
+        .any(|e| (0..3).any(|j| j != e && (a[(3 + e, j)] != 0.0 || a[(3 + e, 3 + j)] != 0.0)));
+    if !coupled {
+        let mut r = f64::NEG_INFINITY;
+        for e in 0..3 {
+            let (b, c) = (a[(3 + e, e)], a[(3 + e, 3 + e)]);
+            let disc = c * c + 4.0 * b;
+            let re = if disc >= 0.0 {
+                0.5 * (c + disc.sqrt())
+            } else {
+                0.5 * c
+            };
+            r = r.max(re);
+        }
+        return r;
+    }
+    a.complex_eigenvalues()
+        .iter()
+        .map(|z| z.re)
+        .fold(f64::NEG_INFINITY, f64::max)
+}
+
+/// Acceleration of the (general) model at relative position `p`, velocity `v`.
+pub fn accel(
+    coef: &DMatrix<f64>,
+    lib: &Library,
+    p: [f64; 3],
+    v: [f64; 3],
+    buf: &mut [f64],
+) -> [f64; 3] {
+    lib.eval_pos(p, buf);
+    let mut out = [0.0; 3];
+    for (e, o) in out.iter_mut().enumerate() {
+        let mut s = 0.0;
+        for (c, col) in lib.columns().iter().enumerate() {
+            let k = coef[(e, c)];
+            if k == 0.0 {
+                continue;
+            }
+            s += k * match *col {
+                Column::Vel(i) => v[i],
+                _ => buf[c],
+            };
+        }
+        *o = s;
+    }
+    out
+}
+
+fn check(x: &[f64; 6], a: [f64; 3], lim: &Limits) -> Result<(), Blowup> {
+    if !x.iter().chain(a.iter()).all(|v| v.is_finite()) {
+        return Err(Blowup::NonFinite);
+    }
+    if (x[3] * x[3] + x[4] * x[4] + x[5] * x[5]).sqrt() > lim.max_speed {
+        return Err(Blowup::Speed);
+    }
+    if (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt() > lim.max_accel {
+        return Err(Blowup::Accel);
+    }
+    Ok(())
+}
+
+/// States at `dt, 2 dt, …, n dt` after `x0`. Affine models exactly, others by Dormand–Prince.
+pub fn simulate(
+    coef: &DMatrix<f64>,
+    lib: &Library,
+    x0: [f64; 6],
+    dt: f64,
+    n: usize,
+    lim: &Limits,
+) -> Result<Vec<[f64; 6]>, Blowup> {
+    let mut out = Vec::with_capacity(n);
+    if is_affine(coef, lib) {
+        let m = generator(coef, lib);
+        let e = expm(&(m * dt));
+        let mut x = nalgebra::SVector::<f64, 7>::from_fn(|i, _| if i < 6 { x0[i] } else { 1.0 });
+        for _ in 0..n {
+            x = e * x;
+            let xs: [f64; 6] = std::array::from_fn(|i| x[i]);
+            let a = m * x;
+            check(&xs, [a[3], a[4], a[5]], lim)?;
+            out.push(xs);
+        }
+        return Ok(out);
+    }
+    let mut buf = vec![0.0; lib.n_pos()];
+    let mut f = |x: &[f64; 6]| -> [f64; 6] {
+        let a = accel(coef, lib, [x[0], x[1], x[2]], [x[3], x[4], x[5]], &mut buf);
+        [x[3], x[4], x[5], a[0], a[1], a[2]]
+    };
+    let mut x = x0;
+    let mut h = dt / 4.0;
+    let mut steps = 0usize;
+    for _ in 0..n {
+        let mut rem = dt;
+        while rem > 1e-15 * dt {
+            steps += 1;
+            if steps > 20_000 {
+                return Err(Blowup::Stiff);
+            }
+            let hh = h.min(rem);
+            let (xn, err) = dopri_step(&mut f, &x, hh);
+            let sc: f64 = (0..6)
+                .map(|i| (err[i] / (1e-9 + 1e-9 * x[i].abs().max(xn[i].abs()))).powi(2))
+                .sum::<f64>()
+                / 6.0;
+            let en = sc.sqrt();
+            if !en.is_finite() {
+                return Err(Blowup::NonFinite);
+            }
+            if en <= 1.0 {
+                x = xn;
+                rem -= hh;
+            }
+            h = hh * (0.9 * en.max(1e-10).powf(-0.2)).clamp(0.2, 5.0);
+        }
+        let d = f(&x);
+        check(&x, [d[3], d[4], d[5]], lim)?;
+        out.push(x);
+    }
+    Ok(out)
+}
+
+fn dopri_step(
+    f: &mut impl FnMut(&[f64; 6]) -> [f64; 6],
+    x: &[f64; 6],
+    h: f64,
+) -> ([f64; 6], [f64; 6]) {
+    const C: [[f64; 6]; 6] = [
+        [1.0 / 5.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        [3.0 / 40.0, 9.0 / 40.0, 0.0, 0.0, 0.0, 0.0],
+        [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0, 0.0, 0.0, 0.0],
+        [
+            19372.0 / 6561.0,
+            -25360.0 / 2187.0,
+            64448.0 / 6561.0,
+            -212.0 / 729.0,
+            0.0,
+            0.0,
+        ],
+        [
+            9017.0 / 3168.0,
+            -355.0 / 33.0,
+            46732.0 / 5247.0,
+            49.0 / 176.0,
+            -5103.0 / 18656.0,
+            0.0,
+        ],
+        [
+            35.0 / 384.0,
+            0.0,
+            500.0 / 1113.0,
+            125.0 / 192.0,
+            -2187.0 / 6784.0,
+            11.0 / 84.0,
+        ],
+    ];
+    const E: [f64; 7] = [
+        71.0 / 57600.0,
+        0.0,
+        -71.0 / 16695.0,
+        71.0 / 1920.0,
+        -17253.0 / 339200.0,
+        22.0 / 525.0,
+        -1.0 / 40.0,
+    ];
+    let mut k = [[0.0; 6]; 7];
+    k[0] = f(x);
+    for s in 0..6 {
+        let mut y = *x;
+        for (j, kj) in k.iter().enumerate().take(s + 1) {
+            for i in 0..6 {
+                y[i] += h * C[s][j] * kj[i];
+            }
+        }
+        k[s + 1] = f(&y);
+    }
+    let mut xn = *x;
+    for (j, kj) in k.iter().enumerate().take(6) {
+        for i in 0..6 {
+            xn[i] += h * C[5][j] * kj[i];
+        }
+    }
+    let mut err = [0.0; 6];
+    for (j, kj) in k.iter().enumerate() {
+        for i in 0..6 {
+            err[i] += h * E[j] * kj[i];
+        }
+    }
+    (xn, err)
+}
+
+/// The state at local time 0 that makes the affine model's trajectory closest (weighted least
+/// squares) to the observed relative positions `p` at local times `t` (≤ 0, increasing).
+///
+/// The trajectory is linear in the state: `p(Δ) = R(Δ) (x, 1)` with `R(Δ) = [I 0 0] exp(MΔ)`, which
+/// is propagated backwards from Δ = 0 sample by sample with a degree-12 Taylor series (steps with
+/// ‖MΔ‖₁ ≤ 0.25: error below 1e-15). Returns `None` for non-affine models or singular fits.
+pub fn fit_initial_state(
+    coef: &DMatrix<f64>,
+    lib: &Library,
+    t: &[f64],
+    p: &[[f64; 3]],
+    w: &[f64],
+) -> Option<[f64; 6]> {
+    if !is_affine(coef, lib) || t.len() < 3 {
+        return None;
+    }
+    let m = generator(coef, lib);
+    let norm = (0..7)
+        .map(|j| (0..7).map(|i| m[(i, j)].abs()).sum::<f64>())
+        .fold(0.0, f64::max);
+    let mut r = SMatrix::<f64, 3, 7>::zeros();
+    for i in 0..3 {
+        r[(i, i)] = 1.0;
+    }
+    let mut nrm = SMatrix::<f64, 6, 6>::zeros();
+    let mut rhs = SMatrix::<f64, 6, 1>::zeros();
+    let mut at = 0.0;
+    let mut used = 0;
+    for k in (0..t.len()).rev() {
+        if w[k] <= 0.0 {
+            continue;
+        }
+        let span = t[k] - at;
+        let nsub = ((span.abs() * norm / 0.25).ceil() as usize).max(1);
+        if nsub > 10_000 {
+            return None;
+        }
+        let hm = m * (span / nsub as f64);
+        for _ in 0..nsub {
+            let mut term = r;
+            let mut acc = r;
+            for j in 1..=12 {
+                term = term * hm / j as f64;
+                acc += term;
+            }
+            r = acc;
+        }
+        at = t[k];
+        let a: SMatrix<f64, 3, 6> = r.fixed_view::<3, 6>(0, 0).into_owned();
+        let y = SMatrix::<f64, 3, 1>::from_fn(|i, _| p[k][i] - r[(i, 6)]);
+        nrm += a.transpose() * a * w[k];
+        rhs += a.transpose() * y * w[k];
+        used += 1;
+    }
+    if used < 3 {
+        return None;
+    }
+    let scale = (0..6).map(|i| nrm[(i, i)]).fold(0.0, f64::max);
+    let reg = nrm + SMatrix::<f64, 6, 6>::identity() * (1e-13 * scale);
+    let x = reg.cholesky()?.solve(&rhs);
+    let out: [f64; 6] = std::array::from_fn(|i| x[i]);
+    out.iter().all(|v| v.is_finite()).then_some(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::engine::config::Coupling;
+
+    #[test]
+    fn expm_matches_rotation() {
+        let mut a = SMatrix::<f64, 2, 2>::zeros();
+        a[(0, 1)] = -3.0;
+        a[(1, 0)] = 3.0;
+        let e = expm(&a);
+        assert!((e[(0, 0)] - 3f64.cos()).abs() < 1e-14 && (e[(1, 0)] - 3f64.sin()).abs() < 1e-14);
+    }
+
+    #[test]
+    fn affine_and_dopri_agree_on_oscillator() {
+        let lib = Library::new(Coupling::Axis, 2);
+        let mut coef = DMatrix::zeros(3, lib.n_cols());
+        coef[(0, lib.pos_col(0))] = -4.0;
+        coef[(0, lib.vel_col(0))] = -0.2;
+        coef[(1, 0)] = -9.81;
+        let lim = Limits {
+            max_speed: 100.0,
+            max_accel: 100.0,
+        };
+        let x0 = [1.0, 0.0, 0.0, 0.0, 2.0, 0.0];
+        let exact = simulate(&coef, &lib, x0, 0.1, 20, &lim).unwrap();
+        // same model plus a zero-effect nonlinear column forces Dormand–Prince
+        let mut c2 = coef.clone();
+        c2[(2, 4)] = 1e-300;
+        let rk = simulate(&c2, &lib, x0, 0.1, 20, &lim).unwrap();
+        for (a, b) in exact.iter().zip(&rk) {
+            for i in 0..6 {
+                assert!((a[i] - b[i]).abs() < 1e-7, "{a:?} {b:?}");
+            }
+        }
+        let t = 2.0;
+        assert!((exact[19][1] - (2.0 * t - 0.5 * 9.81 * t * t)).abs() < 1e-11);
+        // x decays, y and z are ballistic (eigenvalue 0)
+        assert!(growth_rate(&coef, &lib).abs() < 1e-12);
+    }
+
+    #[test]
+    fn blowup_is_flagged() {
+        let lib = Library::new(Coupling::Axis, 1);
+        let mut coef = DMatrix::zeros(3, lib.n_cols());
+        coef[(0, 1)] = 25.0; // ẍ = 25 x: growth rate 5 / s
+        assert!((growth_rate(&coef, &lib) - 5.0).abs() < 1e-12);
+        let lim = Limits {
+            max_speed: 100.0,
+            max_accel: 50.0,
+        };
+        assert!(simulate(&coef, &lib, [1.0, 0.0, 0.0, 0.0, 0.0, 0.0], 0.1, 20, &lim).is_err());
+    }
+
+    #[test]
+    fn initial_state_fit_recovers_state() {
+        let lib = Library::new(Coupling::Axis, 1);
+        let mut coef = DMatrix::zeros(3, lib.n_cols());
+        let w = 1.3;
+        coef[(0, lib.pos_col(0))] = -w * w;
+        coef[(1, lib.pos_col(1))] = -w * w;
+        coef[(2, 0)] = -9.81;
+        // truth: x = cos(w t), y = sin(w t), z = 2 t - g t²/2 (local t <= 0), state at 0: (1, 0, 0, 0, w, 2)
+        let t: Vec<f64> = (0..40)
+            .map(|i| -1.5 + (i as f64).powf(1.1) * 0.0344)
+            .filter(|&x| x <= 0.0)
+            .collect();
+        let p: Vec<[f64; 3]> = t
+            .iter()
+            .map(|&s| [(w * s).cos(), (w * s).sin(), 2.0 * s - 4.905 * s * s])
+            .collect();
+        let wts = vec![1.0; t.len()];
+        let x = fit_initial_state(&coef, &lib, &t, &p, &wts).unwrap();
+        let want = [1.0, 0.0, 0.0, 0.0, w, 2.0];
+        for i in 0..6 {
+            assert!((x[i] - want[i]).abs() < 1e-9, "{x:?}");
+        }
+    }
+}

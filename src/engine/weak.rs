@@ -1,0 +1,462 @@
+//! Test functions, quadrature on the real (non-uniform) stamps, and the weak linear system.
+//!
+//! For the second-order model `p̈_i = Σ_j ξ_ij θ_j(p) + Σ_j ζ_ij ṗ_j` (see `library.rs`), multiply by
+//! a test function φ_k with compact support and integrate by parts (φ and φ' vanish at the ends):
+//!
+//! `∫ φ_k'' p_i dt = Σ_j ξ_ij ∫ φ_k θ_j(p) dt − Σ_j ζ_ij ∫ φ_k' p_j dt`
+//!
+//! Only positions appear: no derivative of (noisy) data is ever taken. Row k of the system is
+//! `G[k, :] ξ_i = b[k, i]` with `G[k, j] = ∫φ_k θ_j` for position columns, `G[k, v_j] = −∫φ_k' p_j`
+//! for velocity columns and `b[k, i] = ∫φ_k'' p_i`.
+//!
+//! **Test functions** (Messenger & Bortz): `φ(t) = (1 − s²)^q`, `s = (t − c)/h`, q ≥ 3 (config
+//! `test_fn_exponent`, default 4 as the thesis' p = 4). **Support rule** (deterministic, documented
+//! instead of a spectral corner, which is unreliable on 15-sample windows): `2h = max(support_frac ·
+//! T, support_min_steps · median step)`, capped at 0.8 T, where T is the window length. **Placement**:
+//! one test function centred on each sample whose support fits inside the window and holds at least
+//! 3 samples, evenly thinned to at most `test_functions_max`. Nothing is random, nothing loops
+//! until a condition holds, so short windows cannot hang (PySINDy issues #327/#335).
+//!
+//! **Quadrature**: the data are interpolated by the local cubic through the four samples around
+//! each interval (one-sided at the ends), and `φ·interpolant` is integrated per interval (split at
+//! the support ends) with Gauss–Legendre of `q + 2` nodes — exact for data that are cubic in time
+//! on each stencil, so ballistic data give the weak system to rounding on *any* stamps, and smooth
+//! data converge as O(Δt⁴). Position monomials are evaluated on the interpolated positions.
+//!
+//! Times are local (`t − t_ref`, `t_ref` = last sample) and positions relative to `p_ref` (the last
+//! sample) so that the system is well conditioned for any absolute time or coordinate.
+
+use super::library::Library;
+use super::Sample;
+use faer::Mat;
+use nalgebra::DMatrix;
+
+/// Why no weak system could be built.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum WeakError {
+    /// Too few samples in the window.
+    #[error("weak form: {have} samples, need at least {need}")]
+    TooFewSamples {
+        /// Samples offered.
+        have: usize,
+        /// Samples needed.
+        need: usize,
+    },
+    /// Too few admissible test functions (supports that fit the window with ≥ 3 samples).
+    #[error("weak form: {have} admissible test functions, need at least {need}")]
+    TooFewTestFunctions {
+        /// Admissible test functions.
+        have: usize,
+        /// Needed.
+        need: usize,
+    },
+    /// The window has zero length or non-increasing stamps.
+    #[error("weak form: degenerate time stamps")]
+    DegenerateTime,
+}
+
+/// A linear system `G ξ_i = b_i` (rows: test functions or samples; columns: the library).
+#[derive(Clone, Debug)]
+pub struct LinearSystem {
+    /// K × n_cols.
+    pub g: Mat<f64>,
+    /// K × 3: one right-hand side per axis.
+    pub b: Mat<f64>,
+    /// Local time (s, relative to the last sample) each row is centred on; increasing.
+    pub centers: Vec<f64>,
+    /// Test-function half-width h, s (0 for pointwise systems).
+    pub half_width: f64,
+}
+
+/// Sums `GᵀG`, `Gᵀb`, `bᵀb` over a set of rows: everything the regressions need.
+#[derive(Clone, Debug)]
+pub struct Gram {
+    /// n_cols × n_cols.
+    pub a: DMatrix<f64>,
+    /// n_cols × 3.
+    pub gb: DMatrix<f64>,
+    /// Per-axis `bᵀb`.
+    pub bb: [f64; 3],
+    /// Number of rows summed (with multiplicity).
+    pub rows: usize,
+}
+
+impl LinearSystem {
+    /// Number of rows.
+    pub fn rows(&self) -> usize {
+        self.g.nrows()
+    }
+
+    /// Gram sums over the contiguous rows `start..start + n` (dense product with faer).
+    pub fn gram_range(&self, start: usize, n: usize) -> Gram {
+        let nc = self.g.ncols();
+        let aug = Mat::from_fn(n, nc + 3, |i, j| {
+            if j < nc {
+                self.g[(start + i, j)]
+            } else {
+                self.b[(start + i, j - nc)]
+            }
+        });
+        let p = aug.transpose() * &aug;
+        let a = DMatrix::from_fn(nc, nc, |i, j| p[(i, j)]);
+        let gb = DMatrix::from_fn(nc, 3, |i, j| p[(i, nc + j)]);
+        let bb = std::array::from_fn(|j| p[(nc + j, nc + j)]);
+        Gram { a, gb, bb, rows: n }
+    }
+
+    /// Gram sums with a multiplicity per row (bootstrap counts).
+    pub fn gram_weighted(&self, counts: &[u32]) -> Gram {
+        let nc = self.g.ncols();
+        let mut a = DMatrix::zeros(nc, nc);
+        let mut gb = DMatrix::zeros(nc, 3);
+        let mut bb = [0.0; 3];
+        let mut rows = 0usize;
+        let mut row = vec![0.0; nc];
+        for (k, &c) in counts.iter().enumerate() {
+            if c == 0 {
+                continue;
+            }
+            rows += c as usize;
+            let w = c as f64;
+            for (j, r) in row.iter_mut().enumerate() {
+                *r = self.g[(k, j)];
+            }
+            for j in 0..nc {
+                let wj = w * row[j];
+                for l in j..nc {
+                    a[(j, l)] += wj * row[l];
+                }
+                for e in 0..3 {
+                    gb[(j, e)] += wj * self.b[(k, e)];
+                }
+            }
+            for (e, s) in bb.iter_mut().enumerate() {
+                *s += w * self.b[(k, e)] * self.b[(k, e)];
+            }
+        }
+        for j in 0..nc {
+            for l in 0..j {
+                a[(j, l)] = a[(l, j)];
+            }
+        }
+        Gram { a, gb, bb, rows }
+    }
+}
+
+/// Gauss–Legendre nodes and weights on [−1, 1] (Newton on the Legendre recurrence).
+pub fn gauss_legendre(n: usize) -> (Vec<f64>, Vec<f64>) {
+    let mut x = vec![0.0; n];
+    let mut w = vec![0.0; n];
+    for i in 0..n {
+        let mut z = (std::f64::consts::PI * (i as f64 + 0.75) / (n as f64 + 0.5)).cos();
+        let mut dp = 1.0;
+        for _ in 0..100 {
+            let (mut p0, mut p1) = (1.0, z);
+            for k in 2..=n {
+                let p2 = ((2 * k - 1) as f64 * z * p1 - (k - 1) as f64 * p0) / k as f64;
+                p0 = p1;
+                p1 = p2;
+            }
+            if n == 1 {
+                p1 = z;
+                p0 = 1.0;
+            }
+            dp = n as f64 * (z * p1 - p0) / (z * z - 1.0);
+            let dz = p1 / dp;
+            z -= dz;
+            if dz.abs() < 1e-16 {
+                break;
+            }
+        }
+        x[i] = z;
+        w[i] = 2.0 / ((1.0 - z * z) * dp * dp);
+    }
+    (x, w)
+}
+
+/// The test-function support half-width h (s) for local stamps `t` (increasing) — see the module docs.
+pub fn half_width(t: &[f64], support_frac: f64, support_min_steps: f64) -> f64 {
+    let n = t.len();
+    let span = t[n - 1] - t[0];
+    let mut steps: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
+    let mid = steps.len() / 2;
+    let med = *steps.select_nth_unstable_by(mid, |a, b| a.total_cmp(b)).1;
+    let two_h = (support_frac * span)
+        .max(support_min_steps * med)
+        .min(0.8 * span);
+    0.5 * two_h
+}
+
+/// φ, φ', φ'' at `t` for centre `c`, half-width `h`, exponent `q` (zero outside the support).
+#[inline]
+fn phi(t: f64, c: f64, h: f64, q: i32) -> (f64, f64, f64) {
+    let s = (t - c) / h;
+    let u = 1.0 - s * s;
+    if u <= 0.0 {
+        return (0.0, 0.0, 0.0);
+    }
+    let uq2 = u.powi(q - 2);
+    let uq1 = uq2 * u;
+    let qf = q as f64;
+    (
+        uq1 * u,
+        -2.0 * qf * s * uq1 / h,
+        -2.0 * qf * uq2 * (u - 2.0 * (qf - 1.0) * s * s) / (h * h),
+    )
+}
+
+/// Lagrange interpolation of positions at `x` through the stencil `idx` of (local) stamps.
+#[inline]
+fn interp(t: &[f64], p: &[[f64; 3]], lo: usize, hi: usize, x: f64) -> [f64; 3] {
+    let mut out = [0.0; 3];
+    for m in lo..hi {
+        let mut l = 1.0;
+        for j in lo..hi {
+            if j != m {
+                l *= (x - t[j]) / (t[m] - t[j]);
+            }
+        }
+        for a in 0..3 {
+            out[a] += l * p[m][a];
+        }
+    }
+    out
+}
+
+/// Weak-form settings (from the engine config).
+#[derive(Clone, Copy, Debug)]
+pub struct WeakSettings {
+    /// Test-function exponent q.
+    pub exponent: u32,
+    /// Support 2h as a fraction of the window length.
+    pub support_frac: f64,
+    /// Smallest 2h in median steps.
+    pub support_min_steps: f64,
+    /// Most test functions.
+    pub max_test_functions: usize,
+    /// Fewest test functions accepted.
+    pub min_test_functions: usize,
+}
+
+/// Builds the weak system of a window. `samples` must have strictly increasing time (as a
+/// [`super::history::History`] guarantees); positions are taken relative to `p_ref` and times
+/// relative to the last sample.
+pub fn build(
+    samples: &[Sample],
+    p_ref: [f64; 3],
+    lib: &Library,
+    ws: &WeakSettings,
+) -> Result<LinearSystem, WeakError> {
+    let n = samples.len();
+    if n < 5 {
+        return Err(WeakError::TooFewSamples { have: n, need: 5 });
+    }
+    let t_ref = samples[n - 1].t;
+    let t: Vec<f64> = samples.iter().map(|s| s.t - t_ref).collect();
+    if !t.windows(2).all(|w| w[1] > w[0]) || !(t[n - 1] - t[0] > 0.0) {
+        return Err(WeakError::DegenerateTime);
+    }
+    let p: Vec<[f64; 3]> = samples
+        .iter()
+        .map(|s| std::array::from_fn(|a| s.p[a] - p_ref[a]))
+        .collect();
+    let h = half_width(&t, ws.support_frac, ws.support_min_steps);
+    if !(h > 0.0 && h.is_finite()) {
+        return Err(WeakError::DegenerateTime);
+    }
+
+    // admissible centres: a sample whose support [c-h, c+h] lies in the window and holds >= 3 samples
+    let tol = 1e-12 * (t[n - 1] - t[0]);
+    let mut centers: Vec<f64> = Vec::new();
+    for &c in &t {
+        if c - h < t[0] - tol || c + h > t[n - 1] + tol {
+            continue;
+        }
+        let lo = t.partition_point(|&x| x <= c - h);
+        let hi = t.partition_point(|&x| x < c + h);
+        if hi.saturating_sub(lo) >= 3 {
+            centers.push(c);
+        }
+    }
+    if centers.len() < ws.min_test_functions {
+        return Err(WeakError::TooFewTestFunctions {
+            have: centers.len(),
+            need: ws.min_test_functions,
+        });
+    }
+    if centers.len() > ws.max_test_functions {
+        let m = ws.max_test_functions;
+        let nc = centers.len();
+        centers = (0..m)
+            .map(|i| centers[(i * (nc - 1) + (m - 1) / 2) / (m - 1)])
+            .collect();
+        centers.dedup();
+    }
+
+    // per-interval Gauss nodes, interpolated positions and position features
+    let q = ws.exponent as i32;
+    let ng = ws.exponent as usize + 2;
+    let (gx, gw) = gauss_legendre(ng);
+    let npos = lib.n_pos();
+    let nc = lib.n_cols();
+    let stencil = |j: usize| -> (usize, usize) {
+        if n >= 4 {
+            let lo = j.saturating_sub(1).min(n - 4);
+            (lo, lo + 4)
+        } else {
+            (0, n)
+        }
+    };
+    let nint = n - 1;
+    let mut node_t = vec![0.0; nint * ng];
+    let mut node_w = vec![0.0; nint * ng];
+    let mut node_p = vec![[0.0; 3]; nint * ng];
+    let mut node_f = vec![0.0; nint * ng * npos];
+    for j in 0..nint {
+        let (a, b) = (t[j], t[j + 1]);
+        let (lo, hi) = stencil(j);
+        for g in 0..ng {
+            let x = 0.5 * (a + b) + 0.5 * (b - a) * gx[g];
+            let k = j * ng + g;
+            node_t[k] = x;
+            node_w[k] = 0.5 * (b - a) * gw[g];
+            node_p[k] = interp(&t, &p, lo, hi, x);
+            lib.eval_pos(node_p[k], &mut node_f[k * npos..(k + 1) * npos]);
+        }
+    }
+
+    let kk = centers.len();
+    let mut gm = Mat::<f64>::zeros(kk, nc);
+    let mut bm = Mat::<f64>::zeros(kk, 3);
+    let mut feat = vec![0.0; npos];
+    let mut row = vec![0.0; nc];
+    for (r, &c) in centers.iter().enumerate() {
+        row.iter_mut().for_each(|v| *v = 0.0);
+        let mut rb = [0.0; 3];
+        let (s0, s1) = (c - h, c + h);
+        let j0 = t.partition_point(|&x| x <= s0).saturating_sub(1);
+        let j1 = t.partition_point(|&x| x < s1).min(nint);
+        for j in j0..j1 {
+            let (a, b) = (t[j].max(s0), t[j + 1].min(s1));
+            if b <= a {
+                continue;
+            }
+            let full = a == t[j] && b == t[j + 1];
+            for g in 0..ng {
+                let (x, w, pp, ff): (f64, f64, [f64; 3], &[f64]) = if full {
+                    let k = j * ng + g;
+                    (
+                        node_t[k],
+                        node_w[k],
+                        node_p[k],
+                        &node_f[k * npos..(k + 1) * npos],
+                    )
+                } else {
+                    let x = 0.5 * (a + b) + 0.5 * (b - a) * gx[g];
+                    let (lo, hi) = stencil(j);
+                    let pp = interp(&t, &p, lo, hi, x);
+                    lib.eval_pos(pp, &mut feat);
+                    (x, 0.5 * (b - a) * gw[g], pp, &feat)
+                };
+                let (f0, f1, f2) = phi(x, c, h, q);
+                let (w0, w1, w2) = (w * f0, w * f1, w * f2);
+                for (o, &f) in row[..npos].iter_mut().zip(ff) {
+                    *o += w0 * f;
+                }
+                for a in 0..3 {
+                    row[npos + a] -= w1 * pp[a];
+                    rb[a] += w2 * pp[a];
+                }
+            }
+        }
+        for j in 0..nc {
+            gm[(r, j)] = row[j];
+        }
+        for a in 0..3 {
+            bm[(r, a)] = rb[a];
+        }
+    }
+    Ok(LinearSystem {
+        g: gm,
+        b: bm,
+        centers,
+        half_width: h,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::engine::config::Coupling;
+
+    #[test]
+    fn gauss_legendre_integrates_polynomials() {
+        let (x, w) = gauss_legendre(6);
+        let i: f64 = x.iter().zip(&w).map(|(x, w)| w * x.powi(10)).sum();
+        assert!((i - 2.0 / 11.0).abs() < 1e-14, "{i}");
+        assert!((w.iter().sum::<f64>() - 2.0).abs() < 1e-14);
+    }
+
+    #[test]
+    fn ballistic_weak_system_is_exact_on_random_stamps() {
+        // p(t) = p0 + v0 t + g t^2 / 2 on irregular stamps: every row satisfies b = g * ∫φ exactly.
+        let mut t = 0.0;
+        let mut s = Vec::new();
+        let mut k = 1u64;
+        for _ in 0..60 {
+            k = k
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            t += 0.01 + 0.05 * ((k >> 33) as f64 / (1u64 << 31) as f64);
+            s.push(Sample::new(
+                t,
+                [1.0 + 3.0 * t, 2.0 + 5.0 * t - 4.905 * t * t, 7.0 * t * t],
+            ));
+        }
+        let lib = Library::new(Coupling::Axis, 1);
+        let ws = WeakSettings {
+            exponent: 4,
+            support_frac: 0.3,
+            support_min_steps: 4.0,
+            max_test_functions: 64,
+            min_test_functions: 4,
+        };
+        let sys = build(&s, s[59].p, &lib, &ws).unwrap();
+        assert!(sys.rows() >= 20);
+        for r in 0..sys.rows() {
+            let int_phi = sys.g[(r, 0)];
+            assert!(
+                (sys.b[(r, 0)] - 0.0).abs()
+                    < 1e-12 * int_phi.abs().max(1.0) / (sys.half_width * sys.half_width)
+            );
+            let rel_y = (sys.b[(r, 1)] + 9.81 * int_phi).abs() / (9.81 * int_phi);
+            let rel_z = (sys.b[(r, 2)] - 14.0 * int_phi).abs() / (14.0 * int_phi);
+            assert!(
+                rel_y < 1e-10 && rel_z < 1e-10,
+                "row {r}: {rel_y:e} {rel_z:e}"
+            );
+        }
+    }
+
+    #[test]
+    fn short_and_sparse_windows_do_not_hang() {
+        let lib = Library::new(Coupling::Axis, 1);
+        let ws = WeakSettings {
+            exponent: 4,
+            support_frac: 0.3,
+            support_min_steps: 4.0,
+            max_test_functions: 64,
+            min_test_functions: 4,
+        };
+        let s: Vec<Sample> = (0..5)
+            .map(|i| Sample::new(i as f64 * 0.1, [i as f64, 0.0, 0.0]))
+            .collect();
+        // 5 samples: supports of >= 4 steps cannot fit 4 centres
+        assert!(build(&s, s[4].p, &lib, &ws).is_err());
+        let s: Vec<Sample> = (0..15)
+            .map(|i| Sample::new(i as f64 * 0.101, [i as f64, 0.0, 0.0]))
+            .collect();
+        let sys = build(&s, s[14].p, &lib, &ws).unwrap();
+        assert!(sys.rows() >= 4);
+    }
+}

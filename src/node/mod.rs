@@ -9,3 +9,5 @@ pub mod names;
 pub mod params;
 pub mod params_file;
 pub mod ros_args;
+pub mod engine_params;
+pub mod settings;

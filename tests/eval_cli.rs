@@ -1,0 +1,243 @@
+//! `obstacle_forecaster eval` end to end: output format, protocols on the fixture trajectories,
+//! and clear errors (file and line, non-zero exit, no panic) on bad input.
+
+mod common;
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn fixture(name: &str) -> String {
+    common::repo()
+        .join("tests/fixtures/data")
+        .join(name)
+        .to_string_lossy()
+        .into_owned()
+}
+
+fn eval(args: &[&str]) -> Output {
+    Command::new(common::bin())
+        .arg("eval")
+        .args(args)
+        .output()
+        .expect("run obstacle_forecaster")
+}
+
+fn json_lines(out: &Output) -> Vec<serde_json::Value> {
+    assert!(
+        out.status.success(),
+        "eval failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("JSON line"))
+        .collect()
+}
+
+const KEYS: [&str; 17] = [
+    "file",
+    "method",
+    "protocol",
+    "cycles",
+    "rmse",
+    "ade",
+    "fde",
+    "ade_0_5",
+    "ade_1",
+    "ade_2",
+    "fde_1",
+    "fde_2",
+    "coverage90",
+    "empty_models",
+    "fallbacks",
+    "refit_ms_p50",
+    "refit_ms_p99",
+];
+
+fn tmp_file(name: &str, text: &str) -> (tempfile::TempDir, String) {
+    let dir = tempfile::tempdir().unwrap();
+    let p: PathBuf = dir.path().join(name);
+    std::fs::write(&p, text).unwrap();
+    (dir, p.to_string_lossy().into_owned())
+}
+
+#[test]
+fn json_has_every_key_and_baselines_rank_sensibly_on_the_projectile() {
+    let out = eval(&["projectile", "--method", "cv-kf", "--json"]);
+    let cv = &json_lines(&out)[0];
+    let out = eval(&["projectile", "--method", "ca-kf", "--json"]);
+    let ca = &json_lines(&out)[0];
+    let out = eval(&["projectile", "--method", "hold", "--json"]);
+    let hold = &json_lines(&out)[0];
+    for k in KEYS {
+        assert!(cv.get(k).is_some(), "missing key {k} in {cv}");
+    }
+    assert_eq!(hold["empty_models"], serde_json::Value::Null);
+    // 310 samples at 0.05 s: forecasts at 1.0, 1.1, ... 15.4 s on new samples only (every 0.05 s
+    // sample arrives before some 0.1 s tick): 145 cycles.
+    assert_eq!(cv["cycles"], 145);
+    let ade1 = |v: &serde_json::Value| v["ade_1"].as_f64().unwrap();
+    // Ballistic motion: CA is exact, CV misses gravity, hold misses everything.
+    assert!(ade1(ca) < 1e-3, "{ca}");
+    assert!(ade1(cv) > 100.0 * ade1(ca));
+    assert!(ade1(hold) > ade1(cv));
+    assert!(ca["fde_2"].as_f64().unwrap() > ca["fde_1"].as_f64().unwrap());
+}
+
+#[test]
+fn table_gazebo_ms_multitrack_and_plot() {
+    let out = eval(&[
+        &fixture("UAV_takeoff.txt"),
+        "--time-unit",
+        "ms",
+        "--method",
+        "cv-kf",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("cv-kf") && text.contains("ade@1") && text.contains("UAV_takeoff.txt"),
+        "{text}"
+    );
+
+    let dir = tempfile::tempdir().unwrap();
+    let svg = dir.path().join("out.svg");
+    let out = eval(&[
+        &fixture("biwi_eth_tracks_cut.csv"),
+        "--method",
+        "hold",
+        "--json",
+        "--plot",
+        svg.to_str().unwrap(),
+    ]);
+    let v = &json_lines(&out)[0];
+    assert!(v["tracks"].as_u64().unwrap() >= 20, "{v}");
+    let svg = std::fs::read_to_string(svg).unwrap();
+    assert!(svg.starts_with("<svg") && svg.contains("polyline") && svg.contains("lead time"));
+}
+
+#[test]
+fn thesis_protocols_run_with_baselines() {
+    let out = eval(&[
+        &fixture("UAV_takeoff.txt"),
+        "--time-unit",
+        "ms",
+        "--protocol",
+        "thesis-gazebo",
+        "--method",
+        "ca-kf",
+        "--json",
+    ]);
+    let v = &json_lines(&out)[0];
+    // 4.84 s of data: forecasts at t0 + 0.5 + 0.5 k while <= t_end - 0.5: 8 cycles.
+    assert_eq!(v["cycles"], 8, "{v}");
+    assert!(v["rmse"].as_f64().unwrap() < 0.5);
+    let out = eval(&[
+        "projectile",
+        "--protocol",
+        "thesis-projectile",
+        "--method",
+        "ca-kf",
+        "--noise",
+        "0.02",
+        "--json",
+    ]);
+    let v = &json_lines(&out)[0];
+    assert_eq!(v["cycles"], 4, "{v}");
+    let out = eval(&[
+        &fixture("Frisbee.csv"),
+        "--protocol",
+        "thesis-frisbee",
+        "--method",
+        "hold",
+        "--json",
+    ]);
+    assert!(json_lines(&out)[0]["cycles"].as_u64().unwrap() > 5);
+}
+
+fn assert_clean_error(out: &Output, needles: &[&str]) {
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "should fail");
+    assert_eq!(out.status.code(), Some(1), "exit code; stderr: {err}");
+    assert!(!err.contains("panicked"), "panic: {err}");
+    for n in needles {
+        assert!(err.contains(n), "`{n}` not in: {err}");
+    }
+}
+
+#[test]
+fn bad_input_is_a_clear_error() {
+    let (_d, p) = tmp_file("bad.csv", "t,x,y,z\n0,0,0,0\n0.1,0,zz,0\n");
+    assert_clean_error(
+        &eval(&[&p, "--method", "hold"]),
+        &["bad.csv", "line 3", "zz"],
+    );
+    let (_d, p) = tmp_file("short.csv", "t,x,y,z\n0,0,0,0\n0.1,0\n");
+    assert_clean_error(
+        &eval(&[&p, "--method", "hold"]),
+        &["short.csv", "line 3", "2 fields"],
+    );
+    let (_d, p) = tmp_file("noheader.csv", "0,0,0,0\n0.1,0,0,0\n");
+    assert_clean_error(
+        &eval(&[&p, "--method", "hold"]),
+        &["noheader.csv", "line 1", "header"],
+    );
+    let (_d, p) = tmp_file("empty.csv", "");
+    assert_clean_error(
+        &eval(&[&p, "--method", "hold"]),
+        &["empty.csv", "no usable samples"],
+    );
+    let (_d, p) = tmp_file("allnan.csv", "t,x,y,z\nnan,0,0,0\n1,inf,0,0\n");
+    assert_clean_error(
+        &eval(&[&p, "--method", "hold"]),
+        &["allnan.csv", "no usable samples"],
+    );
+    assert_clean_error(
+        &eval(&["/nonexistent/x.csv"]),
+        &["/nonexistent/x.csv", "cannot read"],
+    );
+    assert_clean_error(
+        &eval(&["projectile", "--horizon", "-1", "--method", "hold"]),
+        &["--horizon"],
+    );
+    assert_clean_error(
+        &eval(&["projectile", "--every", "0", "--method", "hold"]),
+        &["--every"],
+    );
+    let (_d, cfg) = tmp_file(
+        "cfg.yaml",
+        "obstacle_forecaster:\n  ros__parameters:\n    engine:\n      window_min_s: -1.0\n",
+    );
+    assert_clean_error(
+        &eval(&["projectile", "--config", &cfg, "--method", "hold"]),
+        &["cfg.yaml", "window_min_s"],
+    );
+    let (_d, cfg) = tmp_file(
+        "cfg2.yaml",
+        "obstacle_forecaster:\n  ros__parameters:\n    engine:\n      no_such_key: 1\n",
+    );
+    assert_clean_error(
+        &eval(&["projectile", "--config", &cfg, "--method", "hold"]),
+        &["cfg2.yaml", "no_such_key"],
+    );
+}
+
+#[test]
+fn rows_with_nan_or_backwards_time_are_dropped_not_fatal() {
+    let mut text = String::from("t,x,y,z,extra\n");
+    for i in 0..100 {
+        let t = i as f64 * 0.05;
+        text.push_str(&format!("{t},{},{},0,foo\n", 2.0 * t, -t));
+        if i == 50 {
+            text.push_str("1.0,nan,0,0,foo\n2.0,5,5,5,foo\n");
+        }
+    }
+    let (_d, p) = tmp_file("gappy.csv", &text);
+    let v = &json_lines(&eval(&[&p, "--method", "cv-kf", "--json"]))[0];
+    // Constant velocity; the bad rows never reach the filter, so CV stays near exact.
+    assert!(v["ade_1"].as_f64().unwrap() < 1e-3, "{v}");
+}

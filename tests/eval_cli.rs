@@ -201,7 +201,7 @@ fn bad_input_is_a_clear_error() {
         &["/nonexistent/x.csv", "cannot read"],
     );
     assert_clean_error(
-        &eval(&["projectile", "--horizon", "-1", "--method", "hold"]),
+        &eval(&["projectile", "--horizon=-1", "--method", "hold"]),
         &["--horizon"],
     );
     assert_clean_error(

@@ -13,7 +13,8 @@
 //! - `coverage90`: fraction of all scored steps whose Euclidean error is ≤ the 90 % band radius;
 //! - `empty_models`: cycles whose forecast path does not move at all ("stays where it is");
 //! - `fallbacks`: cycles whose status is not `ok`;
-//! - `refit_ms_p50` / `refit_ms_p99`: nearest-rank percentiles of the wall time of `forecast`.
+//! - `refit_ms_p50` / `refit_ms_p99`: nearest-rank percentiles of the wall time of `forecast`
+//!   (`refit_ms_mean` its mean), measured with `std::time::Instant` around the call.
 //!
 //! Undefined figures (no cycle reaches the lead, no cycle at all) are `None` (JSON `null`).
 
@@ -133,6 +134,8 @@ pub struct Summary {
     pub empty_models: Option<usize>,
     /// Cycles whose status was not `ok`.
     pub fallbacks: Option<usize>,
+    /// Mean refit (forecast call) time, ms.
+    pub refit_ms_mean: Option<f64>,
     /// Median refit (forecast call) time, ms.
     pub refit_ms_p50: Option<f64>,
     /// 99th-percentile refit time, ms.
@@ -201,6 +204,7 @@ pub fn summarize(cycles: &[Cycle], horizon: Option<f64>, is_hold: bool) -> Summa
         empty_models: (!is_hold && !c.is_empty())
             .then(|| c.iter().filter(|c| c.static_path).count()),
         fallbacks: (!c.is_empty()).then(|| c.iter().filter(|c| c.fallback).count()),
+        refit_ms_mean: mean(times.iter().copied()),
         refit_ms_p50: percentile(&times, 50.0),
         refit_ms_p99: percentile(&times, 99.0),
     }

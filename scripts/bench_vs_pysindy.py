@@ -1,0 +1,94 @@
+#!/usr/bin/env python3
+"""Side by side: the thesis pipeline on PySINDy 2.1.0 (../shared/bench/pysindy_reference.py)
+against our engine (`obstacle_forecaster eval --protocol thesis-* --method wsindy`) on the same
+files and presets. Prints, per run, both mean RMSEs, cycles, empty models and the time per cycle,
+and the per-cycle speed ratio (reference ms per cycle / ours). Goal: >= 1000x.
+
+Usage (from the repository root):
+    python3 scripts/bench_vs_pysindy.py [--ref-impl fast|pysindy] [--bin target/release/obstacle_forecaster]
+
+The reference runs in its own venv (created on first use under target/pysindy-ref-venv with the
+versions its README pins). Its time per cycle is its own `ms_per_cycle` (wall time of one whole
+cycle: AICc grid, 20-member ensemble, odeint); ours is the mean wall time of `forecast()` (refit +
+forecast of every member), measured by `eval` with std::time::Instant. Only standard-library
+Python here.
+"""
+import argparse, json, os, re, subprocess, sys, time
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+SHARED = os.path.normpath(os.path.join(ROOT, "..", "shared"))
+REF = os.path.join(SHARED, "bench", "pysindy_reference.py")
+VENV = os.path.join(ROOT, "target", "pysindy-ref-venv")
+PINS = ["pysindy==2.1.0", "numpy==2.3.5", "scipy==1.17.1", "scikit-learn==1.9.1"]
+SEED = os.path.join(SHARED, "data", "seed")
+
+# (label, file for the reference, file for us, preset, our protocol, time unit, noise)
+RUNS = [
+    ("UAV takeoff", f"{SEED}/UAV_Gazebo_data/UAV_takeoff.txt", "gazebo", "thesis-gazebo", "ms", 0.0),
+    ("UAV takeoff+circle", f"{SEED}/UAV_Gazebo_data/UAV_takeoff_circle.txt", "gazebo", "thesis-gazebo", "ms", 0.0),
+    ("frisbee dense 0%", f"{SEED}/generated/Frisbee_frispy_dense.csv", "frisbee", "thesis-frisbee", "s", 0.0),
+    ("frisbee dense 2%", f"{SEED}/generated/Frisbee_frispy_dense.csv", "frisbee", "thesis-frisbee", "s", 0.02),
+    ("projectile 0%", "projectile", "projectile", "thesis-projectile", "s", 0.0),
+    ("projectile 2%", "projectile", "projectile", "thesis-projectile", "s", 0.02),
+]
+
+
+def venv_python():
+    py = os.path.join(VENV, "bin", "python")
+    stamp = os.path.join(VENV, ".installed")
+    if not (os.path.exists(stamp) and open(stamp).read() == "\n".join(PINS)):
+        subprocess.run([sys.executable, "-m", "venv", VENV], check=True)
+        subprocess.run([py, "-m", "pip", "install", "--quiet", "--disable-pip-version-check", *PINS], check=True)
+        open(stamp, "w").write("\n".join(PINS))
+    return py
+
+
+def run_ref(py, path, preset, noise, impl):
+    cmd = [py, "-W", "ignore", REF, path, "--preset", preset, "--noise", str(noise), "--impl", impl]
+    t0 = time.time()
+    out = subprocess.run(cmd, check=True, capture_output=True, text=True, cwd=os.path.dirname(REF)).stdout
+    kv = dict(re.findall(r"(\w+)=([^\s]+)", out))
+    return dict(rmse=float(kv["mean_rmse"]), cycles=int(kv["cycles"]), empty=int(kv["empty_models"]),
+                ms=float(kv["ms_per_cycle"]), wall=time.time() - t0)
+
+
+def run_ours(binary, path, protocol, unit, noise):
+    cmd = [binary, "eval", path, "--time-unit", unit, "--protocol", protocol, "--method", "wsindy",
+           "--noise", str(noise), "--json"]
+    out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
+    v = json.loads(out.splitlines()[0])
+    return dict(rmse=v["rmse"], cycles=v["cycles"], empty=v["empty_models"], ms=v["refit_ms_mean"],
+                p50=v["refit_ms_p50"], p99=v["refit_ms_p99"])
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--ref-impl", choices=["fast", "pysindy"], default="fast")
+    ap.add_argument("--bin", default=os.path.join(ROOT, "target", "release", "obstacle_forecaster"))
+    ap.add_argument("--only", help="run only labels containing this text")
+    a = ap.parse_args()
+    if not os.path.exists(a.bin):
+        sys.exit(f"{a.bin} not found: build it with `cargo build --release --bin obstacle_forecaster`")
+    py = venv_python()
+    print(f"reference: {REF} (--impl {a.ref_impl}, PySINDy 2.1.0); ours: {a.bin} eval --method wsindy")
+    hdr = f"{'run':<20} {'ref rmse':>9} {'our rmse':>9} {'ref cyc':>7} {'our cyc':>7} {'ref empty':>9} {'our empty':>9} " \
+          f"{'ref ms/cyc':>10} {'our ms/cyc':>10} {'ratio':>8}"
+    print(hdr)
+    ratios = []
+    for label, path, preset, protocol, unit, noise in RUNS:
+        if a.only and a.only not in label:
+            continue
+        r = run_ref(py, path, preset, noise, a.ref_impl)
+        o = run_ours(a.bin, path, protocol, unit, noise)
+        ratio = r["ms"] / o["ms"] if o["ms"] else float("nan")
+        ratios.append(ratio)
+        print(f"{label:<20} {r['rmse']:>9.4g} {o['rmse']:>9.4g} {r['cycles']:>7} {o['cycles']:>7} {r['empty']:>9} "
+              f"{o['empty']:>9} {r['ms']:>10.1f} {o['ms']:>10.3f} {ratio:>7.0f}x", flush=True)
+    if ratios:
+        ratios.sort()
+        print(f"per-cycle speed ratio: min {ratios[0]:.0f}x, median {ratios[len(ratios) // 2]:.0f}x "
+              f"(goal >= 1000x: {'met' if ratios[0] >= 1000 else 'NOT met'} on every run)")
+
+
+if __name__ == "__main__":
+    main()

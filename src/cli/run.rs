@@ -1,14 +1,114 @@
-//! `obstacle_forecaster run` (being written).
+//! `obstacle_forecaster run [--params-file FILE] [--ros-args -p NAME:=VALUE … -r FROM:=TO …]`:
+//! the live ROS 2 node (see `src/node/runner.rs` and launch_notes.md).
+
+use crate::engine::baselines::{Hold, HoldConfig};
+use crate::engine::Predictor;
+use crate::eval::methods::{make, Method, Setup};
+use crate::node::discovery::Discovery;
+use crate::node::names::NameContext;
+use crate::node::ros_args::RosArgs;
+use crate::node::runner::{run_blocking, FactoryFromSettings};
+use crate::node::settings::Settings;
+use crate::pipeline::PredictorFactory;
+use anyhow::Context as _;
+use std::path::PathBuf;
+use std::sync::Arc;
+
+/// Default node name.
+pub const NODE_NAME: &str = "obstacle_forecaster";
 
 /// Arguments of `run`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Everything else (placeholder until the command is written).
-    #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
-    pub rest: Vec<String>,
+    /// ROS 2 parameter YAML file(s) (`obstacle_forecaster: ros__parameters: …` or `/**:`);
+    /// may also be given after --ros-args.
+    #[arg(long = "params-file", value_name = "FILE")]
+    pub params_file: Vec<PathBuf>,
+    /// Forecasting method: the engine (`wsindy`, default) or a baseline (for comparisons).
+    #[arg(long, value_enum, default_value = "wsindy")]
+    pub method: Method,
+    /// Stop after this many seconds (default: run until SIGINT / SIGTERM).
+    #[arg(long, value_name = "S")]
+    pub run_for: Option<f64>,
+    /// Write the exit summary (counts, latency and fit-time percentiles) as JSON to this file.
+    #[arg(long, value_name = "FILE")]
+    pub summary: Option<PathBuf>,
+    /// Check the parameters and print them as JSON, then exit (starts no DDS).
+    #[arg(long)]
+    pub check: bool,
+    /// `--ros-args -p NAME:=VALUE -r FROM:=TO --params-file FILE …` (ROS 2 syntax).
+    #[arg(trailing_var_arg = true, allow_hyphen_values = true, value_name = "ROS_ARGS")]
+    pub ros_args: Vec<String>,
+}
+
+/// The predictor factory for `method` with the engine settings of `s`.
+pub fn factory_of(method: Method) -> FactoryFromSettings {
+    Arc::new(move |s: &Settings| -> PredictorFactory {
+        let setup = Setup {
+            engine: s.engine.clone(),
+            window_s: None,
+            gap_s: s.engine.gap_s,
+        };
+        Arc::new(move || -> Box<dyn Predictor> {
+            make(method, &setup).unwrap_or_else(|_| {
+                Box::new(Hold::new(HoldConfig {
+                    gap_s: setup.gap_s,
+                    ..HoldConfig::default()
+                }))
+            })
+        })
+    })
+}
+
+/// Sets up logging from `--log-level` or `RUST_LOG` (default: info for us, warnings for DDS).
+pub fn init_logging(level: Option<&str>) {
+    let filter = match level {
+        Some(l) => tracing_subscriber::EnvFilter::new(format!("{l},rustdds=warn,ros2_client=warn")),
+        None => tracing_subscriber::EnvFilter::try_from_default_env()
+            .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info,rustdds=warn,ros2_client=warn")),
+    };
+    let _ = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .try_init();
 }
 
 /// Runs `run`.
-pub fn main(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("`run` is not implemented yet")
+pub fn main(args: Args) -> anyhow::Result<()> {
+    let ros = RosArgs::parse(&args.ros_args).context("--ros-args")?;
+    init_logging(ros.log_level.as_deref());
+    let names = NameContext::new(NODE_NAME, "/", &ros.remaps).context("node name / namespace")?;
+    let settings = Settings::load(&args.params_file, &ros, &names.fq_node_name(), NODE_NAME)?;
+    // Fail now, not in the first refit, when the method cannot be built.
+    make(
+        args.method,
+        &Setup {
+            engine: settings.engine.clone(),
+            window_s: None,
+            gap_s: settings.engine.gap_s,
+        },
+    )
+    .map_err(|e| anyhow::anyhow!("{e}"))?;
+    if args.check {
+        let values: std::collections::BTreeMap<_, _> = settings
+            .values
+            .iter()
+            .map(|(k, v)| (k.clone(), format!("{v:?}")))
+            .collect();
+        println!("{}", serde_json::to_string_pretty(&values)?);
+        return Ok(());
+    }
+    let discovery = Discovery::from_env()?;
+    let run_for = match args.run_for {
+        Some(s) if s.is_finite() && s > 0.0 => Some(std::time::Duration::from_secs_f64(s)),
+        Some(s) => anyhow::bail!("--run-for {s}: must be a positive number of seconds"),
+        None => None,
+    };
+    let summary = run_blocking(settings, names, discovery, factory_of(args.method), run_for)?;
+    let json = serde_json::to_string_pretty(&summary)?;
+    if let Some(p) = &args.summary {
+        std::fs::write(p, &json).with_context(|| format!("writing {}", p.display()))?;
+    }
+    eprintln!("{json}");
+    Ok(())
 }

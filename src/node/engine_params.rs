@@ -12,7 +12,9 @@ use serde_json::Value as Json;
 pub fn engine_defaults() -> Vec<(String, ParameterValue)> {
     let json = serde_json::to_value(EngineConfig::default()).unwrap_or(Json::Null);
     let Json::Object(map) = json else { return Vec::new() };
-    map.into_iter().filter_map(|(k, v)| json_to_param(&v).map(|p| (k, p))).collect()
+    map.into_iter()
+        .filter_map(|(k, v)| json_to_param(&v).map(|p| (k, p)))
+        .collect()
 }
 
 fn json_to_param(v: &Json) -> Option<ParameterValue> {
@@ -38,9 +40,11 @@ fn param_to_json(v: &ParameterValue) -> Json {
         P::Integer(i) => Json::from(*i),
         P::Double(d) => serde_json::Number::from_f64(*d).map(Json::Number).unwrap_or(Json::Null),
         P::String(s) => Json::String(s.clone()),
-        P::DoubleArray(a) => {
-            Json::Array(a.iter().map(|d| serde_json::Number::from_f64(*d).map(Json::Number).unwrap_or(Json::Null)).collect())
-        }
+        P::DoubleArray(a) => Json::Array(
+            a.iter()
+                .map(|d| serde_json::Number::from_f64(*d).map(Json::Number).unwrap_or(Json::Null))
+                .collect(),
+        ),
         P::IntegerArray(a) => Json::Array(a.iter().map(|i| Json::from(*i)).collect()),
         P::StringArray(a) => Json::Array(a.iter().map(|s| Json::String(s.clone())).collect()),
         P::BooleanArray(a) => Json::Array(a.iter().map(|b| Json::Bool(*b)).collect()),
@@ -65,15 +69,24 @@ pub fn engine_config(values: &Values) -> Result<EngineConfig, ParamError> {
                 let mut one = base.clone();
                 one[k] = v.clone();
                 if let Err(e) = serde_json::from_value::<EngineConfig>(one) {
-                    return Err(ParamError::Invalid { key: k.clone(), why: e.to_string() });
+                    return Err(ParamError::Invalid {
+                        key: k.clone(),
+                        why: e.to_string(),
+                    });
                 }
             }
-            return Err(ParamError::Invalid { key: "engine".into(), why: "inconsistent engine keys".into() });
+            return Err(ParamError::Invalid {
+                key: "engine".into(),
+                why: "inconsistent engine keys".into(),
+            });
         }
     };
     cfg.validate().map_err(|e| {
         let crate::engine::config::ConfigError::Invalid { key, value, why } = e;
-        ParamError::Invalid { key: key.to_string(), why: format!("{why} (got {value})") }
+        ParamError::Invalid {
+            key: key.to_string(),
+            why: format!("{why} (got {value})"),
+        }
     })?;
     Ok(cfg)
 }
@@ -85,9 +98,15 @@ mod tests {
     #[test]
     fn defaults_round_trip_and_errors_name_the_key() {
         let d = engine_defaults();
-        assert!(d.iter().any(|(k, v)| k == "window_min_s" && matches!(v, ParameterValue::Double(_))));
-        assert!(d.iter().any(|(k, v)| k == "ensemble_members" && matches!(v, ParameterValue::Integer(_))));
-        assert!(d.iter().any(|(k, v)| k == "optimizer" && matches!(v, ParameterValue::String(_))));
+        assert!(d
+            .iter()
+            .any(|(k, v)| k == "window_min_s" && matches!(v, ParameterValue::Double(_))));
+        assert!(d
+            .iter()
+            .any(|(k, v)| k == "ensemble_members" && matches!(v, ParameterValue::Integer(_))));
+        assert!(d
+            .iter()
+            .any(|(k, v)| k == "optimizer" && matches!(v, ParameterValue::String(_))));
         let values: Values = d.into_iter().collect();
         assert_eq!(engine_config(&values).unwrap(), EngineConfig::default());
         let mut bad = values.clone();

@@ -5,9 +5,10 @@
 //! environment; the node itself feeds each obstacle's samples through [`crate::pipeline`].
 
 pub mod discovery;
+pub mod engine_params;
 pub mod names;
 pub mod params;
 pub mod params_file;
 pub mod ros_args;
-pub mod engine_params;
+pub mod runner;
 pub mod settings;

@@ -28,8 +28,10 @@ pub enum SettingsError {
 
 /// Name, default and whether it may change at run time, of every declared parameter.
 pub fn declared() -> Vec<(String, ParameterValue, bool)> {
-    let mut out: Vec<(String, ParameterValue, bool)> =
-        node_specs().into_iter().map(|s| (s.name.to_string(), s.default, s.runtime)).collect();
+    let mut out: Vec<(String, ParameterValue, bool)> = node_specs()
+        .into_iter()
+        .map(|s| (s.name.to_string(), s.default, s.runtime))
+        .collect();
     out.extend(engine_defaults().into_iter().map(|(k, v)| (k, v, true)));
     out
 }
@@ -53,7 +55,12 @@ impl Settings {
         let node = NodeParams::from_values(&values)?;
         let engine = engine_config(&values)?;
         let use_sim_time = matches!(values.get(USE_SIM_TIME), Some(ParameterValue::Boolean(true)));
-        Ok(Self { values, node, engine, use_sim_time })
+        Ok(Self {
+            values,
+            node,
+            engine,
+            use_sim_time,
+        })
     }
 
     /// Merges defaults, `files` (in order) and `-p` assignments for node `fq_name` (`/ns/name`,
@@ -87,8 +94,10 @@ impl Settings {
         if key == USE_SIM_TIME {
             return Err(ParamError::ReadOnly(key.into()));
         }
-        let (_, default, runtime) =
-            declared().into_iter().find(|(k, _, _)| k == key).ok_or_else(|| ParamError::Unknown(key.into()))?;
+        let (_, default, runtime) = declared()
+            .into_iter()
+            .find(|(k, _, _)| k == key)
+            .ok_or_else(|| ParamError::Unknown(key.into()))?;
         if !runtime {
             return Err(ParamError::ReadOnly(key.into()));
         }
@@ -138,26 +147,56 @@ mod tests {
         assert_eq!(s.node.obstacles[0].id, "uav");
         let s2 = s.with_change("horizon", &ParameterValue::Double(4.0)).unwrap();
         assert_eq!(s2.node.horizon_s, 4.0);
-        assert_eq!(s.with_change("ensemble_members", &ParameterValue::Integer(3)).unwrap().engine.ensemble_members, 3);
+        assert_eq!(
+            s.with_change("ensemble_members", &ParameterValue::Integer(3))
+                .unwrap()
+                .engine
+                .ensemble_members,
+            3
+        );
         assert!(matches!(
             s.with_change("obstacle_topics", &ParameterValue::StringArray(vec![])),
             Err(ParamError::ReadOnly(_))
         ));
-        assert!(s.with_change("horizon", &ParameterValue::Double(-1.0)).unwrap_err().to_string().contains("`horizon`"));
-        assert!(matches!(s.with_change("nope", &ParameterValue::Double(1.0)), Err(ParamError::Unknown(_))));
+        assert!(s
+            .with_change("horizon", &ParameterValue::Double(-1.0))
+            .unwrap_err()
+            .to_string()
+            .contains("`horizon`"));
+        assert!(matches!(
+            s.with_change("nope", &ParameterValue::Double(1.0)),
+            Err(ParamError::Unknown(_))
+        ));
     }
 
     #[test]
     fn unknown_or_mistyped_keys_stop_the_start() {
         let dir = tempfile::tempdir().unwrap();
-        let f = write(dir.path(), "obstacle_forecaster:\n  ros__parameters:\n    horizn: 2.0\n");
+        let f = write(
+            dir.path(),
+            "obstacle_forecaster:\n  ros__parameters:\n    horizn: 2.0\n",
+        );
         let e = Settings::load(&[f], &RosArgs::default(), "/obstacle_forecaster", "obstacle_forecaster").unwrap_err();
         assert!(e.to_string().contains("`horizn`"), "{e}");
-        let args = RosArgs::parse(&["--ros-args", "-p", "obstacle_topics:=['/a/pose']", "-p", "ensemble_members:=many"]).unwrap();
+        let args = RosArgs::parse(&[
+            "--ros-args",
+            "-p",
+            "obstacle_topics:=['/a/pose']",
+            "-p",
+            "ensemble_members:=many",
+        ])
+        .unwrap();
         let e = Settings::load(&[], &args, "/obstacle_forecaster", "obstacle_forecaster").unwrap_err();
         assert!(e.to_string().contains("`ensemble_members`"), "{e}");
         // A -p for another node is ignored.
-        let args = RosArgs::parse(&["--ros-args", "-p", "obstacle_topics:=['/a/pose']", "-p", "other:horizon:=x"]).unwrap();
+        let args = RosArgs::parse(&[
+            "--ros-args",
+            "-p",
+            "obstacle_topics:=['/a/pose']",
+            "-p",
+            "other:horizon:=x",
+        ])
+        .unwrap();
         assert!(Settings::load(&[], &args, "/obstacle_forecaster", "obstacle_forecaster").is_ok());
     }
 }

@@ -1,0 +1,678 @@
+//! The live node on ros2-client and tokio.
+//!
+//! Tasks:
+//! - the ros2-client spinner (graph events, parameter services, rosout);
+//! - per obstacle, a **subscription task** that takes messages off DDS, converts them to
+//!   [`InputSample`]s and hands them over a bounded channel (never blocking DDS);
+//! - per obstacle, an **obstacle task** owning its [`Pipeline`]: it offers the samples, refits on
+//!   the first sample at least `prediction_period` after the previous refit (and on a timer of the
+//!   same period when samples arrived during a fit), runs the fit on tokio's blocking pool (so one
+//!   slow or failing fit never delays another obstacle), publishes `<id>/predicted_path` and
+//!   `<id>/forecast`, and after `stale_timeout` without an accepted sample publishes one `stale`
+//!   forecast and resets;
+//! - a markers task publishing one MarkerArray per `prediction_period` with what changed;
+//! - a diagnostics task publishing a DiagnosticArray every `diagnostics_period`.
+//!
+//! Parameter changes arrive through ros2-client's parameter services, are validated as a whole
+//! ([`Settings::with_change`]) and reach the obstacle tasks through a watch channel: they apply
+//! at the next refit. SIGINT / SIGTERM (or `run_for`) stop every task, then the node.
+//!
+//! Latency, reported in diagnostics and in the exit summary: from the moment a sample is taken
+//! off DDS to the return of the `publish` of the forecast that starts from it ("in-node"), and,
+//! when the writer sent a source timestamp, from that timestamp ("pose-to-publish", same host
+//! clock).
+
+use super::discovery::Discovery;
+use super::names::NameContext;
+use super::params::{InputType, Reliability};
+use super::settings::Settings;
+use crate::msgs::diagnostic_msgs::{DiagnosticArray, KeyValue};
+use crate::msgs::geometry_msgs::{PointStamped, PoseStamped, PoseWithCovarianceStamped};
+use crate::msgs::nav_msgs::{Odometry, Path};
+use crate::msgs::obstacle_forecast::ObstacleForecast;
+use crate::msgs::std_msgs::Header;
+use crate::msgs::visualization_msgs::{Marker, MarkerArray};
+use crate::msgs::RosMsg;
+use crate::pipeline::{InputSample, Offer, Pipeline, PredictorFactory};
+use futures::StreamExt;
+use ros2_client::parameters::ParameterValue;
+use ros2_client::qos::{Durability, History, QosProfile, Reliability as QosReliability, WhenFull};
+use ros2_client::{Context, MessageTypeName, Name, Node, NodeName, NodeOptions, Publisher};
+use std::collections::{BTreeMap, HashMap};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+use thiserror::Error;
+use tokio::sync::{mpsc, watch};
+use tracing::{error, info, warn};
+
+/// Why the node could not start or run.
+#[derive(Debug, Error)]
+pub enum NodeError {
+    /// DDS / ros2-client refused to create something.
+    #[error("cannot create {what}: {why}")]
+    Create { what: String, why: String },
+    /// A topic name is invalid.
+    #[error(transparent)]
+    Name(#[from] super::names::NameError),
+}
+
+fn create_err(what: impl Into<String>, why: impl std::fmt::Debug) -> NodeError {
+    NodeError::Create {
+        what: what.into(),
+        why: format!("{why:?}"),
+    }
+}
+
+/// Builds the predictor for the current engine settings.
+pub type FactoryFromSettings = Arc<dyn Fn(&Settings) -> PredictorFactory + Send + Sync>;
+
+/// Counts and latency percentiles of a run (printed as JSON at exit).
+#[derive(Clone, Debug, Default, serde::Serialize)]
+pub struct RunSummary {
+    /// Wall time the node ran, s.
+    pub run_s: f64,
+    /// Samples taken off DDS.
+    pub received: u64,
+    /// Samples dropped because an obstacle's queue was full (the obstacle fell behind).
+    pub queue_drops: u64,
+    /// Messages that could not be deserialized.
+    pub receive_errors: u64,
+    /// Forecasts published.
+    pub published: u64,
+    /// Stale notices published.
+    pub stale: u64,
+    /// Publish calls that failed.
+    pub publish_errors: u64,
+    /// In-node latency percentiles, ms (p50, p90, p99, max).
+    pub in_node_ms: Option<[f64; 4]>,
+    /// Pose-to-publish latency percentiles from the writer's source timestamp, ms.
+    pub pose_to_publish_ms: Option<[f64; 4]>,
+    /// Fit time percentiles, ms.
+    pub fit_ms: Option<[f64; 4]>,
+    /// Per-obstacle counters.
+    pub obstacles: BTreeMap<String, crate::pipeline::Counters>,
+}
+
+/// Reservoir of latencies (bounded memory): the newest `CAP` values.
+#[derive(Default)]
+struct Lat {
+    v: Vec<f64>,
+    next: usize,
+}
+impl Lat {
+    const CAP: usize = 200_000;
+    fn push(&mut self, x: f64) {
+        if self.v.len() < Self::CAP {
+            self.v.push(x);
+        } else {
+            self.v[self.next] = x;
+            self.next = (self.next + 1) % Self::CAP;
+        }
+    }
+    fn pct(&self) -> Option<[f64; 4]> {
+        if self.v.is_empty() {
+            return None;
+        }
+        let mut s = self.v.clone();
+        s.sort_by(f64::total_cmp);
+        let q = |p: f64| s[((p / 100.0 * s.len() as f64).ceil().max(1.0) as usize).min(s.len()) - 1];
+        Some([q(50.0), q(90.0), q(99.0), *s.last().unwrap()])
+    }
+}
+
+#[derive(Default)]
+struct Stats {
+    received: u64,
+    queue_drops: u64,
+    receive_errors: u64,
+    published: u64,
+    stale: u64,
+    publish_errors: u64,
+    in_node: Lat,
+    e2e: Lat,
+    fit: Lat,
+    counters: BTreeMap<String, crate::pipeline::Counters>,
+}
+
+/// One received sample with its arrival time.
+struct Incoming {
+    sample: InputSample,
+    arrived: Instant,
+    /// Writer's source timestamp, ns since the epoch.
+    source_ns: Option<i64>,
+}
+
+fn wall_ns() -> i64 {
+    SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map(|d| d.as_nanos() as i64)
+        .unwrap_or(0)
+}
+
+/// Warns at most once per `every` per key; counts what it suppressed.
+struct RateLimited {
+    last: HashMap<&'static str, (Instant, u64)>,
+    every: Duration,
+}
+impl RateLimited {
+    fn new(every: Duration) -> Self {
+        Self {
+            last: HashMap::new(),
+            every,
+        }
+    }
+    fn warn(&mut self, key: &'static str, id: &str, msg: impl FnOnce() -> String) {
+        let now = Instant::now();
+        match self.last.get_mut(key) {
+            Some((t, n)) if now.duration_since(*t) < self.every => *n += 1,
+            other => {
+                let suppressed = other.map(|(_, n)| *n).unwrap_or(0);
+                if suppressed > 0 {
+                    warn!("{id}: {} ({suppressed} similar suppressed)", msg());
+                } else {
+                    warn!("{id}: {}", msg());
+                }
+                self.last.insert(key, (now, 0));
+            }
+        }
+    }
+}
+
+fn input_qos(s: &Settings) -> QosProfile {
+    let rel = match s.node.input_reliability {
+        Reliability::BestEffort => QosReliability::BestEffort,
+        Reliability::Reliable => QosReliability::Reliable {
+            when_full: WhenFull::DEFAULT,
+        },
+    };
+    QosProfile::subscription_default()
+        .reliability(rel)
+        .durability(Durability::Volatile)
+        .history(History::KeepLast {
+            depth: s.node.input_depth,
+        })
+}
+
+fn output_qos(s: &Settings) -> QosProfile {
+    QosProfile::publisher_default()
+        .reliability(QosReliability::Reliable {
+            when_full: WhenFull::Wait(Duration::from_millis(5)),
+        })
+        .durability(Durability::Volatile)
+        .history(History::KeepLast {
+            depth: s.node.output_depth,
+        })
+}
+
+fn type_name<M: RosMsg>() -> MessageTypeName {
+    let mut parts = M::type_name().split('/');
+    let pkg = parts.next().unwrap_or_default();
+    let ty = parts.last().unwrap_or_default();
+    MessageTypeName::new(pkg, ty)
+}
+
+fn publisher<M: RosMsg>(node: &mut Node, topic: &str, qos: &QosProfile) -> Result<Publisher<M>, NodeError> {
+    let name = Name::parse(topic).map_err(|e| create_err(format!("topic {topic}"), e))?;
+    let t = node
+        .create_topic(&name, type_name::<M>(), qos)
+        .map_err(|e| create_err(format!("topic {topic}"), e))?;
+    node.create_publisher::<M>(&t, Some(qos.clone()))
+        .map_err(|e| create_err(format!("publisher {topic}"), e))
+}
+
+/// Spawns the subscription task of one topic, generic over the input type.
+fn spawn_subscription<M>(
+    node: &mut Node,
+    topic: &str,
+    qos: &QosProfile,
+    tx: mpsc::Sender<Incoming>,
+    stats: Arc<Mutex<Stats>>,
+    mut shutdown: watch::Receiver<bool>,
+    id: String,
+) -> Result<tokio::task::JoinHandle<()>, NodeError>
+where
+    M: RosMsg + Send + 'static,
+    for<'a> &'a M: Into<InputSample>,
+{
+    let name = Name::parse(topic).map_err(|e| create_err(format!("topic {topic}"), e))?;
+    let t = node
+        .create_topic(&name, type_name::<M>(), qos)
+        .map_err(|e| create_err(format!("topic {topic}"), e))?;
+    let sub = node
+        .create_subscription::<M>(&t, Some(qos.clone()))
+        .map_err(|e| create_err(format!("subscription {topic}"), e))?;
+    Ok(tokio::task::spawn_local(async move {
+        let mut log = RateLimited::new(Duration::from_secs(5));
+        let stream = sub.async_stream();
+        futures::pin_mut!(stream);
+        loop {
+            tokio::select! {
+                _ = shutdown.changed() => break,
+                item = stream.next() => match item {
+                    Some(Ok((msg, info))) => {
+                        let arrived = Instant::now();
+                        let source_ns = info.source_timestamp().map(|t| t.to_nanos());
+                        let sample: InputSample = (&msg).into();
+                        let full = tx.try_send(Incoming { sample, arrived, source_ns }).is_err();
+                        let mut st = stats.lock().unwrap();
+                        st.received += 1;
+                        if full {
+                            st.queue_drops += 1;
+                            drop(st);
+                            log.warn("queue", &id, || "input queue full, sample dropped (the obstacle falls behind)".into());
+                        }
+                    }
+                    Some(Err(e)) => {
+                        stats.lock().unwrap().receive_errors += 1;
+                        log.warn("recv", &id, || format!("cannot read a message: {e:?}"));
+                    }
+                    None => break,
+                },
+            }
+        }
+    }))
+}
+
+/// Everything one obstacle task needs.
+struct ObstacleTask {
+    pipeline: Pipeline,
+    rx: mpsc::Receiver<Incoming>,
+    path_pub: Publisher<Path>,
+    forecast_pub: Publisher<ObstacleForecast>,
+    markers_tx: Option<mpsc::UnboundedSender<Vec<Marker>>>,
+    diag: Arc<Mutex<crate::msgs::diagnostic_msgs::DiagnosticStatus>>,
+    settings: watch::Receiver<Arc<Settings>>,
+    factory_of: FactoryFromSettings,
+    stats: Arc<Mutex<Stats>>,
+    shutdown: watch::Receiver<bool>,
+}
+
+impl ObstacleTask {
+    async fn run(mut self) {
+        let id = self.pipeline.id().to_string();
+        let mut log = RateLimited::new(Duration::from_secs(5));
+        let mut cur = self.settings.borrow().clone();
+        let mut period = Duration::from_secs_f64(cur.node.prediction_period_s);
+        let mut tick = tokio::time::interval(period.min(Duration::from_secs_f64(cur.node.stale_timeout_s / 4.0)));
+        tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
+        let mut last_fit: Option<Instant> = None;
+        let mut last_accept: Option<Instant> = None;
+        // Newest accepted sample's arrival and source time (for latency).
+        let mut newest: Option<(Instant, Option<i64>)> = None;
+        let mut stale = false;
+        let mut lat_recent = Lat::default();
+        loop {
+            let mut fit_now = false;
+            tokio::select! {
+                _ = self.shutdown.changed() => break,
+                changed = self.settings.changed() => {
+                    if changed.is_err() { break; }
+                    let new = self.settings.borrow_and_update().clone();
+                    if new.engine != cur.engine {
+                        self.pipeline.set_factory((self.factory_of)(&new));
+                    }
+                    self.pipeline.set_settings(new.pipeline());
+                    period = Duration::from_secs_f64(new.node.prediction_period_s);
+                    cur = new;
+                }
+                msg = self.rx.recv() => {
+                    let Some(inc) = msg else { break };
+                    match self.pipeline.offer(&inc.sample) {
+                        Offer::Accepted | Offer::AcceptedAfterGap => {}
+                        Offer::AcceptedAfterFrameChange(a, b) => warn!("{id}: frame_id changed from `{a}` to `{b}`: history reset"),
+                        Offer::Decimated => {}
+                        Offer::Rejected(r) => {
+                            log.warn("rejected", &id, || format!("sample dropped: {r:?} (stamp {} ns)", inc.sample.stamp_ns));
+                            continue;
+                        }
+                    }
+                    if matches!(self.pipeline.has_new_samples(), true) {
+                        last_accept = Some(inc.arrived);
+                        newest = Some((inc.arrived, inc.source_ns));
+                        if stale {
+                            info!("{id}: receiving again");
+                            stale = false;
+                        }
+                    }
+                    fit_now = last_fit.is_none_or(|t| t.elapsed() >= period);
+                }
+                _ = tick.tick() => {
+                    fit_now = self.pipeline.has_new_samples() && last_fit.is_none_or(|t| t.elapsed() >= period);
+                    let silent = last_accept.is_some_and(|t| t.elapsed().as_secs_f64() > cur.node.stale_timeout_s);
+                    if silent && !stale {
+                        stale = true;
+                        if let Some((msg, deletes)) = self.pipeline.stale() {
+                            warn!("{id}: no sample for {} s: stale", cur.node.stale_timeout_s);
+                            if self.forecast_pub.async_publish(msg).await.is_err() {
+                                self.stats.lock().unwrap().publish_errors += 1;
+                            }
+                            if let Some(tx) = &self.markers_tx { let _ = tx.send(deletes); }
+                            self.stats.lock().unwrap().stale += 1;
+                        }
+                        *self.diag.lock().unwrap() = self.pipeline.diagnostic(vec![]);
+                    }
+                }
+            }
+            if !fit_now || !self.pipeline.has_new_samples() {
+                continue;
+            }
+            last_fit = Some(Instant::now());
+            let mut pl = self.pipeline;
+            let joined = tokio::task::spawn_blocking(move || {
+                let out = pl.refit();
+                (pl, out)
+            })
+            .await;
+            let (pl, out) = match joined {
+                Ok(x) => x,
+                Err(e) => {
+                    // Cannot happen (the pipeline catches engine panics); end this obstacle only.
+                    error!("{id}: refit task failed: {e}; obstacle stopped");
+                    return;
+                }
+            };
+            self.pipeline = pl;
+            let Some(out) = out else { continue };
+            let fit_ms = out.fit_time_s * 1e3;
+            let mut ok = self.path_pub.async_publish(out.path).await.is_ok();
+            ok &= self.forecast_pub.async_publish(out.forecast).await.is_ok();
+            let done = Instant::now();
+            if let Some(tx) = &self.markers_tx {
+                let _ = tx.send(out.markers);
+            }
+            let mut st = self.stats.lock().unwrap();
+            if ok {
+                st.published += 1;
+            } else {
+                st.publish_errors += 1;
+            }
+            st.fit.push(fit_ms);
+            if let Some((arrived, src)) = newest {
+                let ms = done.duration_since(arrived).as_secs_f64() * 1e3;
+                st.in_node.push(ms);
+                lat_recent.push(ms);
+                if let Some(src) = src {
+                    st.e2e.push((wall_ns() - src) as f64 * 1e-6);
+                }
+            }
+            st.counters.insert(id.clone(), self.pipeline.counters());
+            drop(st);
+            if lat_recent.v.len() >= 1000 {
+                lat_recent = Lat::default();
+            }
+            let p = lat_recent.pct().unwrap_or([0.0; 4]);
+            let kv = |k: &str, v: String| KeyValue {
+                key: k.into(),
+                value: v,
+            };
+            *self.diag.lock().unwrap() = self.pipeline.diagnostic(vec![
+                kv("fit_ms", format!("{fit_ms:.3}")),
+                kv("latency_ms_p50", format!("{:.3}", p[0])),
+                kv("latency_ms_p99", format!("{:.3}", p[2])),
+                kv("latency_ms_max", format!("{:.3}", p[3])),
+            ]);
+        }
+        self.stats.lock().unwrap().counters.insert(id, self.pipeline.counters());
+    }
+}
+
+/// Runs the node until SIGINT / SIGTERM or `run_for`; returns the run's summary.
+///
+/// Must run inside a [`tokio::task::LocalSet`] (ros2-client's streams are not `Send`): all
+/// DDS I/O runs on that one thread, the fits on tokio's blocking pool. See [`run_blocking`].
+pub async fn run(
+    settings: Settings,
+    names: NameContext,
+    discovery: Discovery,
+    factory_of: FactoryFromSettings,
+    run_for: Option<Duration>,
+) -> Result<RunSummary, NodeError> {
+    for w in &discovery.warnings {
+        warn!("{w}");
+    }
+    let participant = discovery
+        .builder()
+        .build()
+        .map_err(|e| create_err("DDS participant", e))?;
+    let context = Context::from_domain_participant(participant).map_err(|e| create_err("ROS context", e))?;
+
+    let shared = Arc::new(Mutex::new(Arc::new(settings.clone())));
+    let (settings_tx, settings_rx) = watch::channel(Arc::new(settings.clone()));
+    let settings_tx = Arc::new(settings_tx);
+    let mut opts = NodeOptions::new().enable_rosout(true).start_parameter_services(true);
+    for (k, v) in &settings.values {
+        opts = opts.declare_parameter(k, v.clone());
+    }
+    let check = shared.clone();
+    opts = opts.parameter_validator(Box::new(move |name: &str, value: &ParameterValue| {
+        let cur = check.lock().unwrap().clone();
+        if cur.values.get(name) == Some(value) {
+            return Ok(());
+        }
+        cur.with_change(name, value).map(|_| ()).map_err(|e| e.to_string())
+    }));
+    let apply = shared.clone();
+    let tx = settings_tx.clone();
+    opts = opts.parameter_set_action(Box::new(move |name: &str, value: &ParameterValue| {
+        let mut guard = apply.lock().unwrap();
+        if guard.values.get(name) == Some(value) {
+            return Ok(());
+        }
+        let new = Arc::new(guard.with_change(name, value).map_err(|e| e.to_string())?);
+        info!("parameter `{name}` set to {value:?}: applies at the next refit");
+        *guard = new.clone();
+        let _ = tx.send(new);
+        Ok(())
+    }));
+    let node_name = NodeName::new(&names.namespace, &names.node).map_err(|e| create_err("node name", e))?;
+    let mut node = context.new_node(node_name, opts).map_err(|e| create_err("node", e))?;
+    let spinner = node.spinner().map_err(|e| create_err("spinner", e))?;
+    let spin_task = tokio::task::spawn_local(spinner.spin());
+
+    let (shutdown_tx, shutdown_rx) = watch::channel(false);
+    let stats = Arc::new(Mutex::new(Stats::default()));
+    let in_qos = input_qos(&settings);
+    let out_qos = output_qos(&settings);
+    let mut tasks = Vec::new();
+
+    let markers_tx = if settings.node.publish_markers {
+        let topic = names.topic(&settings.node.markers_topic)?;
+        let pubr: Publisher<MarkerArray> = publisher(&mut node, &topic, &out_qos)?;
+        let (tx, mut rx) = mpsc::unbounded_channel::<Vec<Marker>>();
+        let mut shutdown = shutdown_rx.clone();
+        let period = Duration::from_secs_f64(settings.node.prediction_period_s);
+        let st = stats.clone();
+        info!("markers on {topic}");
+        tasks.push(tokio::task::spawn_local(async move {
+            let mut tick = tokio::time::interval(period);
+            let mut pending: Vec<Marker> = Vec::new();
+            loop {
+                tokio::select! {
+                    _ = shutdown.changed() => break,
+                    m = rx.recv() => match m { Some(m) => pending.extend(m), None => break },
+                    _ = tick.tick() => {
+                        if pending.is_empty() { continue; }
+                        // Keep only the newest marker per (ns, id).
+                        let mut seen = std::collections::HashSet::new();
+                        let mut markers: Vec<Marker> = pending.drain(..).rev().filter(|m| seen.insert((m.ns.clone(), m.id))).collect();
+                        markers.reverse();
+                        if pubr.async_publish(MarkerArray { markers }).await.is_err() {
+                            st.lock().unwrap().publish_errors += 1;
+                        }
+                    }
+                }
+            }
+        }));
+        Some(tx)
+    } else {
+        None
+    };
+
+    let mut diag_slots = Vec::new();
+    for ob in &settings.node.obstacles {
+        let in_topic = names.topic(&ob.topic)?;
+        let path_topic = names.topic(&format!("{}/predicted_path", ob.id))?;
+        let fc_topic = names.topic(&format!("{}/forecast", ob.id))?;
+        let (tx, rx) = mpsc::channel::<Incoming>(4096);
+        let sub = match ob.input_type {
+            InputType::PoseStamped => spawn_subscription::<PoseStamped>(
+                &mut node,
+                &in_topic,
+                &in_qos,
+                tx,
+                stats.clone(),
+                shutdown_rx.clone(),
+                ob.id.clone(),
+            )?,
+            InputType::PoseWithCovarianceStamped => spawn_subscription::<PoseWithCovarianceStamped>(
+                &mut node,
+                &in_topic,
+                &in_qos,
+                tx,
+                stats.clone(),
+                shutdown_rx.clone(),
+                ob.id.clone(),
+            )?,
+            InputType::Odometry => spawn_subscription::<Odometry>(
+                &mut node,
+                &in_topic,
+                &in_qos,
+                tx,
+                stats.clone(),
+                shutdown_rx.clone(),
+                ob.id.clone(),
+            )?,
+            InputType::PointStamped => spawn_subscription::<PointStamped>(
+                &mut node,
+                &in_topic,
+                &in_qos,
+                tx,
+                stats.clone(),
+                shutdown_rx.clone(),
+                ob.id.clone(),
+            )?,
+        };
+        tasks.push(sub);
+        let path_pub: Publisher<Path> = publisher(&mut node, &path_topic, &out_qos)?;
+        let forecast_pub: Publisher<ObstacleForecast> = publisher(&mut node, &fc_topic, &out_qos)?;
+        let pipeline = Pipeline::new(ob.id.clone(), settings.pipeline(), factory_of(&settings));
+        let diag = Arc::new(Mutex::new(pipeline.diagnostic(vec![])));
+        diag_slots.push(diag.clone());
+        info!(
+            "obstacle `{}`: {} ({}) -> {path_topic}, {fc_topic}",
+            ob.id,
+            in_topic,
+            ob.input_type.ros_name()
+        );
+        let task = ObstacleTask {
+            pipeline,
+            rx,
+            path_pub,
+            forecast_pub,
+            markers_tx: markers_tx.clone(),
+            diag,
+            settings: settings_rx.clone(),
+            factory_of: factory_of.clone(),
+            stats: stats.clone(),
+            shutdown: shutdown_rx.clone(),
+        };
+        tasks.push(tokio::task::spawn_local(task.run()));
+    }
+    drop(markers_tx);
+
+    if settings.node.publish_diagnostics {
+        let topic = names.topic(&settings.node.diagnostics_topic)?;
+        let pubr: Publisher<DiagnosticArray> = publisher(&mut node, &topic, &out_qos)?;
+        let mut shutdown = shutdown_rx.clone();
+        let period = Duration::from_secs_f64(settings.node.diagnostics_period_s);
+        tasks.push(tokio::task::spawn_local(async move {
+            let mut tick = tokio::time::interval(period);
+            loop {
+                tokio::select! {
+                    _ = shutdown.changed() => break,
+                    _ = tick.tick() => {
+                        let status = diag_slots.iter().map(|d| d.lock().unwrap().clone()).collect();
+                        let stamp = crate::msgs::builtin_interfaces::Time::from_nanos(wall_ns());
+                        let _ = pubr.async_publish(DiagnosticArray { header: Header::new(stamp, ""), status }).await;
+                    }
+                }
+            }
+        }));
+    }
+
+    info!(
+        "{} running with {} obstacle(s) on domain {}",
+        names.fq_node_name(),
+        settings.node.obstacles.len(),
+        discovery.domain_id
+    );
+    let started = Instant::now();
+    wait_for_stop(run_for).await;
+    info!("shutting down");
+    let _ = shutdown_tx.send(true);
+    for t in tasks {
+        let _ = tokio::time::timeout(Duration::from_secs(3), t).await;
+    }
+    node.stop_spinner();
+    let _ = tokio::time::timeout(Duration::from_secs(2), spin_task).await;
+    let st = stats.lock().unwrap();
+    Ok(RunSummary {
+        run_s: started.elapsed().as_secs_f64(),
+        received: st.received,
+        queue_drops: st.queue_drops,
+        receive_errors: st.receive_errors,
+        published: st.published,
+        stale: st.stale,
+        publish_errors: st.publish_errors,
+        in_node_ms: st.in_node.pct(),
+        pose_to_publish_ms: st.e2e.pct(),
+        fit_ms: st.fit.pct(),
+        obstacles: st.counters.clone(),
+    })
+}
+
+async fn wait_for_stop(run_for: Option<Duration>) {
+    let timer = async {
+        match run_for {
+            Some(d) => tokio::time::sleep(d).await,
+            None => std::future::pending::<()>().await,
+        }
+    };
+    #[cfg(unix)]
+    {
+        use tokio::signal::unix::{signal, SignalKind};
+        let (Ok(mut int), Ok(mut term)) = (signal(SignalKind::interrupt()), signal(SignalKind::terminate())) else {
+            timer.await;
+            return;
+        };
+        tokio::select! {
+            _ = int.recv() => info!("SIGINT"),
+            _ = term.recv() => info!("SIGTERM"),
+            _ = timer => info!("run time elapsed"),
+        }
+    }
+    #[cfg(not(unix))]
+    {
+        tokio::select! {
+            _ = tokio::signal::ctrl_c() => {},
+            _ = timer => {},
+        }
+    }
+}
+
+/// Runs [`run`] on a current-thread tokio runtime with a `LocalSet` (the fits still run on
+/// tokio's blocking pool).
+pub fn run_blocking(
+    settings: Settings,
+    names: NameContext,
+    discovery: Discovery,
+    factory_of: FactoryFromSettings,
+    run_for: Option<Duration>,
+) -> Result<RunSummary, NodeError> {
+    let rt = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .map_err(|e| create_err("tokio runtime", e))?;
+    let local = tokio::task::LocalSet::new();
+    local.block_on(&rt, run(settings, names, discovery, factory_of, run_for))
+}

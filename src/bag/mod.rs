@@ -5,9 +5,11 @@
 pub mod error;
 pub mod metadata;
 pub mod qos;
+pub mod reader;
 pub mod writer;
 
 pub use error::BagError;
 pub use metadata::{BagMetadata, TopicMeta};
 pub use qos::{Durability, History, Qos, Reliability};
+pub use reader::{read_bag, read_mcap_bytes, Bag, Channel, McapContents, Message, MetadataRecord};
 pub use writer::{BagWriter, ChunkCompression, TopicId, WriterOptions, WrittenBag};

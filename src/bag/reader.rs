@@ -1,0 +1,421 @@
+//! Reads rosbag2 MCAP recordings the way real recorders leave them: a bag directory (with or
+//! without `metadata.yaml`) or a bare `.mcap` file; zstd, lz4 or uncompressed chunks, or no
+//! chunks at all; with or without index and summary; any number of Metadata records; Statistics
+//! that disagree with the records; non-contiguous ids; truncated files.
+//!
+//! The file is streamed linearly from start to end (the summary and index are not needed), so
+//! a file cut off by a crashed recorder yields every message before the cut, plus a warning.
+//! Nothing in a file's *content* is fatal: problems become [`Bag::warnings`]. Only a path that
+//! cannot be read, or a file that is not MCAP at all, is an error.
+//!
+//! Allocation is bounded: reads are capped by the bytes left in the file, a single record by
+//! [`MAX_RECORD_BYTES`] and all message payloads together by [`MAX_TOTAL_MESSAGE_BYTES`].
+
+use super::error::BagError;
+use super::metadata::relative_file_paths;
+use mcap::records::Record;
+use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
+use std::collections::{BTreeMap, HashMap};
+use std::path::{Path, PathBuf};
+
+/// Largest single record (also the largest decompressed chunk record) accepted, bytes.
+pub const MAX_RECORD_BYTES: usize = 256 << 20;
+/// Largest total of message payloads kept from one bag, bytes; reading stops there with a
+/// warning.
+pub const MAX_TOTAL_MESSAGE_BYTES: usize = 2 << 30;
+
+/// The MCAP magic that starts every file.
+const MAGIC: &[u8] = b"\x89MCAP0\r\n";
+
+/// A channel (topic) of the bag.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Channel {
+    /// Topic name.
+    pub topic: String,
+    /// Message encoding, `cdr` for ROS 2.
+    pub message_encoding: String,
+    /// Schema name, e.g. `geometry_msgs/msg/PoseStamped` (empty when the channel has none).
+    pub schema_name: String,
+    /// Schema encoding, `ros2msg` for rosbag2 (empty when none).
+    pub schema_encoding: String,
+    /// Schema text (lossy UTF-8; empty when none).
+    pub schema_text: String,
+    /// Channel metadata (`offered_qos_profiles`, `topic_type_hash`, ...).
+    pub metadata: BTreeMap<String, String>,
+}
+
+/// One message, raw.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Message {
+    /// Index into [`Bag::channels`].
+    pub channel: usize,
+    /// Sequence number as written.
+    pub sequence: u32,
+    /// Receive time, ns since the epoch.
+    pub log_time: u64,
+    /// Publish time, ns since the epoch.
+    pub publish_time: u64,
+    /// Payload (CDR with its 4-byte encapsulation header for ROS 2).
+    pub data: Vec<u8>,
+}
+
+/// A Metadata record.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct MetadataRecord {
+    /// Record name (`rosbag2` for rosbag2's).
+    pub name: String,
+    /// Key/value pairs.
+    pub metadata: BTreeMap<String, String>,
+}
+
+/// Everything read from a bag.
+#[derive(Clone, Debug, Default)]
+pub struct Bag {
+    /// The `.mcap` files read, in order.
+    pub files: Vec<PathBuf>,
+    /// Header profile of the first file (`ros2` for rosbag2).
+    pub profile: String,
+    /// Header library of the first file.
+    pub library: String,
+    /// Channels of all files (channels with the same topic, schema and encoding are merged).
+    pub channels: Vec<Channel>,
+    /// All messages, sorted by log time (stable: equal times keep file order).
+    pub messages: Vec<Message>,
+    /// All Metadata records, in file order.
+    pub metadata_records: Vec<MetadataRecord>,
+    /// What was odd or lost (truncation, unknown ids, wrong statistics, ...).
+    pub warnings: Vec<String>,
+    /// True when a file ended before its data section was complete (messages after the cut
+    /// are lost).
+    pub truncated: bool,
+}
+
+impl Bag {
+    /// Number of messages per topic.
+    pub fn topic_counts(&self) -> BTreeMap<String, u64> {
+        let mut counts: BTreeMap<String, u64> = BTreeMap::new();
+        for c in &self.channels {
+            counts.entry(c.topic.clone()).or_default();
+        }
+        for m in &self.messages {
+            *counts
+                .entry(self.channels[m.channel].topic.clone())
+                .or_default() += 1;
+        }
+        counts
+    }
+
+    /// The messages of one topic, in log-time order.
+    pub fn messages_on<'a>(&'a self, topic: &'a str) -> impl Iterator<Item = &'a Message> + 'a {
+        self.messages
+            .iter()
+            .filter(move |m| self.channels[m.channel].topic == topic)
+    }
+}
+
+/// Reads a bag directory (files from `metadata.yaml`'s `relative_file_paths`, or every `.mcap`
+/// file in it when there is no `metadata.yaml`) or a single `.mcap` file.
+pub fn read_bag(path: impl AsRef<Path>) -> Result<Bag, BagError> {
+    let path = path.as_ref();
+    let io = |p: &Path| {
+        let p = p.to_path_buf();
+        move |source| BagError::Io { path: p, source }
+    };
+    let meta = std::fs::metadata(path).map_err(io(path))?;
+    let mut bag = Bag::default();
+    let files: Vec<PathBuf> = if meta.is_dir() {
+        let yaml = path.join("metadata.yaml");
+        if yaml.is_file() {
+            let mut files = Vec::new();
+            for name in relative_file_paths(&yaml)? {
+                let f = path.join(&name);
+                if !name.ends_with(".mcap") {
+                    bag.warnings
+                        .push(format!("{name}: not an .mcap file, skipped"));
+                } else if !f.is_file() {
+                    bag.warnings
+                        .push(format!("{name}: listed in metadata.yaml but missing"));
+                } else {
+                    files.push(f);
+                }
+            }
+            files
+        } else {
+            let mut files: Vec<PathBuf> = std::fs::read_dir(path)
+                .map_err(io(path))?
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| p.extension().is_some_and(|e| e == "mcap") && p.is_file())
+                .collect();
+            files.sort();
+            files
+        }
+    } else {
+        vec![path.to_path_buf()]
+    };
+    if files.is_empty() {
+        return Err(BagError::NoMcapFile {
+            path: path.to_path_buf(),
+        });
+    }
+    let mut index: HashMap<(String, String, String), usize> = HashMap::new();
+    for file in &files {
+        let bytes = std::fs::read(file).map_err(io(file))?;
+        if !bytes.starts_with(MAGIC) {
+            return Err(BagError::NotABag { path: file.clone() });
+        }
+        let contents = read_mcap_bytes(&bytes);
+        if bag.files.is_empty() {
+            bag.profile = contents.profile.clone();
+            bag.library = contents.library.clone();
+        }
+        let name = file
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        bag.warnings
+            .extend(contents.warnings.iter().map(|w| format!("{name}: {w}")));
+        bag.truncated |= contents.truncated;
+        let mut remap = Vec::with_capacity(contents.channels.len());
+        for c in contents.channels {
+            let key = (
+                c.topic.clone(),
+                c.schema_name.clone(),
+                c.message_encoding.clone(),
+            );
+            let id = *index.entry(key).or_insert_with(|| {
+                bag.channels.push(c);
+                bag.channels.len() - 1
+            });
+            remap.push(id);
+        }
+        bag.messages
+            .extend(contents.messages.into_iter().map(|mut m| {
+                m.channel = remap[m.channel];
+                m
+            }));
+        bag.metadata_records.extend(contents.metadata_records);
+        bag.files.push(file.clone());
+    }
+    bag.messages.sort_by_key(|m| m.log_time);
+    Ok(bag)
+}
+
+/// What one `.mcap` file holds. Never fails: whatever cannot be read becomes a warning.
+#[derive(Clone, Debug, Default)]
+pub struct McapContents {
+    /// Header profile.
+    pub profile: String,
+    /// Header library.
+    pub library: String,
+    /// Channels, in order of first appearance.
+    pub channels: Vec<Channel>,
+    /// Messages in file order; `channel` indexes `channels`.
+    pub messages: Vec<Message>,
+    /// Metadata records in file order.
+    pub metadata_records: Vec<MetadataRecord>,
+    /// Problems met.
+    pub warnings: Vec<String>,
+    /// True when the data section ended early.
+    pub truncated: bool,
+}
+
+struct SchemaInfo {
+    name: String,
+    encoding: String,
+    text: String,
+}
+
+/// Streams one MCAP file held in memory, record by record, to the end or to the first error.
+pub fn read_mcap_bytes(bytes: &[u8]) -> McapContents {
+    let mut out = McapContents::default();
+    let options = LinearReaderOptions::default()
+        .with_skip_end_magic(true)
+        .with_record_length_limit(MAX_RECORD_BYTES);
+    let mut reader = LinearReader::new_with_options(options);
+    let mut remaining = bytes;
+    let mut schemas: HashMap<u16, SchemaInfo> = HashMap::new();
+    let mut channel_ids: HashMap<u16, usize> = HashMap::new();
+    let mut unknown_channel_msgs: BTreeMap<u16, u64> = BTreeMap::new();
+    let mut stats: Option<mcap::records::Statistics> = None;
+    let mut data_end = false;
+    let mut footer = false;
+    let mut total_bytes = 0usize;
+    let mut eof_sent = false;
+    loop {
+        let event = match reader.next_event() {
+            None => break,
+            Some(e) => e,
+        };
+        match event {
+            Ok(LinearReadEvent::ReadRequest(need)) => {
+                let len = need.min(remaining.len());
+                if len == 0 {
+                    if eof_sent {
+                        break;
+                    }
+                    eof_sent = true;
+                }
+                reader.insert(len).copy_from_slice(&remaining[..len]);
+                reader.notify_read(len);
+                remaining = &remaining[len..];
+            }
+            Ok(LinearReadEvent::Record { opcode, data }) => {
+                let record = match mcap::parse_record(opcode, data) {
+                    Ok(r) => r,
+                    Err(e) => {
+                        stop(
+                            &mut out,
+                            data_end,
+                            bytes.len() - remaining.len(),
+                            &e.to_string(),
+                        );
+                        break;
+                    }
+                };
+                match record {
+                    Record::Header(h) => {
+                        out.profile = h.profile;
+                        out.library = h.library;
+                    }
+                    Record::Schema { header, data } => {
+                        if header.id == 0 {
+                            out.warnings
+                                .push("schema with the invalid id 0 ignored".into());
+                            continue;
+                        }
+                        let info = SchemaInfo {
+                            name: header.name,
+                            encoding: header.encoding,
+                            text: String::from_utf8_lossy(&data).into_owned(),
+                        };
+                        match schemas.get(&header.id) {
+                            Some(old) if old.name != info.name || old.text != info.text => {
+                                out.warnings.push(format!(
+                                    "schema id {} redefined ({} then {}); first kept",
+                                    header.id, old.name, info.name
+                                ));
+                            }
+                            Some(_) => {}
+                            None => {
+                                schemas.insert(header.id, info);
+                            }
+                        }
+                    }
+                    Record::Channel(ch) => {
+                        if channel_ids.contains_key(&ch.id) {
+                            continue; // repeated in the summary, or redefined: first kept
+                        }
+                        let schema = if ch.schema_id == 0 {
+                            None
+                        } else {
+                            let s = schemas.get(&ch.schema_id);
+                            if s.is_none() {
+                                out.warnings.push(format!(
+                                    "channel {} ({}) refers to unknown schema id {}; its messages \
+                                     are kept but cannot be decoded",
+                                    ch.id, ch.topic, ch.schema_id
+                                ));
+                            }
+                            s
+                        };
+                        out.channels.push(Channel {
+                            topic: ch.topic,
+                            message_encoding: ch.message_encoding,
+                            schema_name: schema.map(|s| s.name.clone()).unwrap_or_default(),
+                            schema_encoding: schema.map(|s| s.encoding.clone()).unwrap_or_default(),
+                            schema_text: schema.map(|s| s.text.clone()).unwrap_or_default(),
+                            metadata: ch.metadata,
+                        });
+                        channel_ids.insert(ch.id, out.channels.len() - 1);
+                    }
+                    Record::Message { header, data } => {
+                        let Some(&channel) = channel_ids.get(&header.channel_id) else {
+                            *unknown_channel_msgs.entry(header.channel_id).or_default() += 1;
+                            continue;
+                        };
+                        total_bytes = total_bytes.saturating_add(data.len());
+                        if total_bytes > MAX_TOTAL_MESSAGE_BYTES {
+                            out.warnings.push(format!(
+                                "message payloads exceed {MAX_TOTAL_MESSAGE_BYTES} bytes; the \
+                                 rest of the file is not read"
+                            ));
+                            out.truncated = true;
+                            break;
+                        }
+                        out.messages.push(Message {
+                            channel,
+                            sequence: header.sequence,
+                            log_time: header.log_time,
+                            publish_time: header.publish_time,
+                            data: data.into_owned(),
+                        });
+                    }
+                    Record::Metadata(m) => out.metadata_records.push(MetadataRecord {
+                        name: m.name,
+                        metadata: m.metadata,
+                    }),
+                    Record::Statistics(s) => stats = Some(s),
+                    Record::DataEnd(_) => data_end = true,
+                    Record::Footer(_) => footer = true,
+                    _ => {}
+                }
+            }
+            Err(e) => {
+                stop(
+                    &mut out,
+                    data_end,
+                    bytes.len() - remaining.len(),
+                    &e.to_string(),
+                );
+                break;
+            }
+        }
+    }
+    if !out.truncated && !data_end {
+        out.truncated = true;
+        out.warnings.push(format!(
+            "file ends without a data end record (recording interrupted?): {} messages read",
+            out.messages.len()
+        ));
+    } else if data_end && !footer && !out.warnings.iter().any(|w| w.contains("summary")) {
+        out.warnings
+            .push("file has no footer: summary section incomplete".into());
+    }
+    for (id, n) in unknown_channel_msgs {
+        out.warnings
+            .push(format!("{n} messages on unknown channel id {id} skipped"));
+    }
+    if let Some(s) = stats {
+        let n = out.messages.len() as u64;
+        if s.message_count != n {
+            out.warnings.push(format!(
+                "Statistics record says {} messages, the file holds {n}",
+                s.message_count
+            ));
+        }
+        if s.channel_count as usize != out.channels.len() {
+            out.warnings.push(format!(
+                "Statistics record says {} channels, the file holds {}",
+                s.channel_count,
+                out.channels.len()
+            ));
+        }
+    }
+    out
+}
+
+/// Records why reading stopped.
+fn stop(out: &mut McapContents, data_end: bool, offset: usize, err: &str) {
+    if data_end {
+        out.warnings.push(format!(
+            "summary section unreadable near byte {offset}: {err}"
+        ));
+    } else {
+        out.truncated = true;
+        out.warnings.push(format!(
+            "file is truncated or corrupt near byte {offset} ({err}): kept the {} messages before \
+             it",
+            out.messages.len()
+        ));
+    }
+}

@@ -135,8 +135,11 @@ pub fn write_outputs(
     write_bag(run, out)?;
     if csv {
         for t in &run.tracks {
-            write_csv(&out.join(format!("{}_pose.csv", t.id)), &t.measured)?;
-            write_csv(&out.join(format!("{}_pose_truth.csv", t.id)), &t.truth)?;
+            write_csv(&out.join(format!("{}_pose.csv", t.id)), &t.measured_poses)?;
+            write_csv(
+                &out.join(format!("{}_pose_truth.csv", t.id)),
+                &t.truth_poses,
+            )?;
         }
     }
     if let Some(p) = plot {
@@ -146,14 +149,19 @@ pub fn write_outputs(
     Ok(())
 }
 
-fn write_csv(path: &Path, samples: &[crate::engine::Sample]) -> anyhow::Result<()> {
-    let mut f = std::io::BufWriter::new(
-        std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?,
-    );
+/// Writes `t,x,y,z`: t is the stamp in seconds with all nine decimals (exact), positions in
+/// shortest round-trip form (exactly the simulated values).
+fn write_csv(path: &Path, poses: &[sim::Pose]) -> anyhow::Result<()> {
+    let file =
+        std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?;
+    let mut f = std::io::BufWriter::new(file);
     writeln!(f, "t,x,y,z")?;
-    for s in samples {
-        // Shortest round-trip formatting: the CSV holds exactly the simulated values.
-        writeln!(f, "{},{},{},{}", s.t, s.p[0], s.p[1], s.p[2])?;
+    for p in poses {
+        let (s, ns) = (
+            p.stamp_ns.div_euclid(1_000_000_000),
+            p.stamp_ns.rem_euclid(1_000_000_000),
+        );
+        writeln!(f, "{s}.{ns:09},{},{},{}", p.p[0], p.p[1], p.p[2])?;
     }
     f.flush()?;
     Ok(())

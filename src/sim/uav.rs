@@ -84,8 +84,15 @@ impl Body for Uav {
         if !s.is_finite() {
             return Err(SimError::Diverged { t_s: t + h });
         }
-        if ground_contact(&mut s) && r.landing {
-            self.landed = true;
+        if ground_contact(&mut s) {
+            if self.state.p.z <= 0.0 {
+                // Already resting on the ground: static friction holds it in place.
+                s.p.x = self.state.p.x;
+                s.p.y = self.state.p.y;
+            }
+            if r.landing {
+                self.landed = true;
+            }
         }
         self.state = s;
         Ok(true)

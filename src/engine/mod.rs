@@ -8,15 +8,20 @@
 
 use serde::{Deserialize, Serialize};
 
+pub mod band;
 pub mod baselines;
 pub mod config;
 pub mod ensemble;
+pub mod fd;
+pub mod forecaster;
 pub mod history;
 pub mod integrate;
 pub mod library;
+pub mod motion;
 pub mod regress;
 pub mod select;
 pub mod weak;
+pub mod window;
 
 /// One position sample.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -236,4 +241,28 @@ pub trait Predictor: Send {
     fn reset(&mut self);
     /// What became of the offered samples.
     fn stats(&self) -> HistoryStats;
+}
+
+/// Why [`make_predictor`] could not build a predictor.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum MakePredictorError {
+    /// Not a method name this function knows.
+    #[error("unknown method `{0}` (engine methods: wsindy, sindy, esindy)")]
+    UnknownMethod(String),
+    /// The configuration failed validation.
+    #[error(transparent)]
+    Config(#[from] config::ConfigError),
+}
+
+/// A fresh predictor by `--method` name, configured by `cfg`.
+pub fn make_predictor(method: &str, cfg: &config::EngineConfig) -> Result<Box<dyn Predictor>, MakePredictorError> {
+    use forecaster::{Forecaster, Method};
+    let m = match method {
+        "wsindy" => Method::Weak,
+        "sindy" => Method::FiniteDiff,
+        "esindy" => Method::FiniteDiffEnsemble,
+        // baselines (hold, cv-kf, ca-kf) from baselines.rs: the eval engineer adds their arms here.
+        other => return Err(MakePredictorError::UnknownMethod(other.to_string())),
+    };
+    Ok(Box::new(Forecaster::new(cfg.clone(), m)?))
 }

@@ -204,7 +204,13 @@ pub fn equation_problem(gram: &super::weak::Gram, cols: &[usize], eq: usize) -> 
     let k = cols.len();
     let a = DMatrix::from_fn(k, k, |i, j| gram.a[(cols[i], cols[j])]);
     let g = DVector::from_fn(k, |i, _| gram.gb[(cols[i], eq)]);
-    NormProblem::new(&a, &g, gram.bb[eq])
+    // a right-hand side at rounding level (straight flight on this axis) gives the zero model
+    let bb = if gram.bb[eq] <= super::weak::ROUNDING.powi(2) * gram.bmag2[eq] {
+        0.0
+    } else {
+        gram.bb[eq]
+    };
+    NormProblem::new(&a, &g, bb)
 }
 
 /// Fits all three equations with one (τ, ν): a 3 × n_cols coefficient matrix (zeros where a

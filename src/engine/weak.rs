@@ -62,11 +62,17 @@ pub struct LinearSystem {
     pub g: Mat<f64>,
     /// K × 3: one right-hand side per axis.
     pub b: Mat<f64>,
+    /// K × 3: the sum of the magnitudes of the terms that make each `b` (its rounding scale: a
+    /// `|b|` below ~1e-10 of it is cancellation noise, e.g. the zero acceleration of straight flight).
+    pub bmag: Mat<f64>,
     /// Local time (s, relative to the last sample) each row is centred on; increasing.
     pub centers: Vec<f64>,
     /// Test-function half-width h, s (0 for pointwise systems).
     pub half_width: f64,
 }
+
+/// Relative size below which a right-hand side is cancellation noise.
+pub const ROUNDING: f64 = 1e-10;
 
 /// Sums `GᵀG`, `Gᵀb`, `bᵀb` over a set of rows: everything the regressions need.
 #[derive(Clone, Debug)]
@@ -77,6 +83,8 @@ pub struct Gram {
     pub gb: DMatrix<f64>,
     /// Per-axis `bᵀb`.
     pub bb: [f64; 3],
+    /// Per-axis sum of squared rounding scales `bmag` (see [`LinearSystem::bmag`]).
+    pub bmag2: [f64; 3],
     /// Number of rows summed (with multiplicity).
     pub rows: usize,
 }
@@ -85,6 +93,16 @@ impl LinearSystem {
     /// Number of rows.
     pub fn rows(&self) -> usize {
         self.g.nrows()
+    }
+
+    /// True when axis `e`'s right-hand side over rows `start..start + n` is at rounding level.
+    pub fn rhs_is_rounding(&self, e: usize, start: usize, n: usize) -> bool {
+        let (mut bb, mut mm) = (0.0, 0.0);
+        for r in start..start + n {
+            bb += self.b[(r, e)].powi(2);
+            mm += self.bmag[(r, e)].powi(2);
+        }
+        bb <= ROUNDING * ROUNDING * mm
     }
 
     /// Gram sums over the contiguous rows `start..start + n` (dense product with faer).
@@ -101,7 +119,15 @@ impl LinearSystem {
         let a = DMatrix::from_fn(nc, nc, |i, j| p[(i, j)]);
         let gb = DMatrix::from_fn(nc, 3, |i, j| p[(i, nc + j)]);
         let bb = std::array::from_fn(|j| p[(nc + j, nc + j)]);
-        Gram { a, gb, bb, rows: n }
+        let bmag2 =
+            std::array::from_fn(|j| (start..start + n).map(|r| self.bmag[(r, j)].powi(2)).sum());
+        Gram {
+            a,
+            gb,
+            bb,
+            bmag2,
+            rows: n,
+        }
     }
 
     /// Gram sums with a multiplicity per row (bootstrap counts).
@@ -110,6 +136,7 @@ impl LinearSystem {
         let mut a = DMatrix::zeros(nc, nc);
         let mut gb = DMatrix::zeros(nc, 3);
         let mut bb = [0.0; 3];
+        let mut bmag2 = [0.0; 3];
         let mut rows = 0usize;
         let mut row = vec![0.0; nc];
         for (k, &c) in counts.iter().enumerate() {
@@ -130,8 +157,9 @@ impl LinearSystem {
                     gb[(j, e)] += wj * self.b[(k, e)];
                 }
             }
-            for (e, s) in bb.iter_mut().enumerate() {
-                *s += w * self.b[(k, e)] * self.b[(k, e)];
+            for e in 0..3 {
+                bb[e] += w * self.b[(k, e)] * self.b[(k, e)];
+                bmag2[e] += w * self.bmag[(k, e)] * self.bmag[(k, e)];
             }
         }
         for j in 0..nc {
@@ -139,7 +167,13 @@ impl LinearSystem {
                 a[(j, l)] = a[(l, j)];
             }
         }
-        Gram { a, gb, bb, rows }
+        Gram {
+            a,
+            gb,
+            bb,
+            bmag2,
+            rows,
+        }
     }
 }
 
@@ -328,11 +362,13 @@ pub fn build(
     let kk = centers.len();
     let mut gm = Mat::<f64>::zeros(kk, nc);
     let mut bm = Mat::<f64>::zeros(kk, 3);
+    let mut bmm = Mat::<f64>::zeros(kk, 3);
     let mut feat = vec![0.0; npos];
     let mut row = vec![0.0; nc];
     for (r, &c) in centers.iter().enumerate() {
         row.iter_mut().for_each(|v| *v = 0.0);
         let mut rb = [0.0; 3];
+        let mut rm = [0.0; 3];
         let (s0, s1) = (c - h, c + h);
         let j0 = t.partition_point(|&x| x <= s0).saturating_sub(1);
         let j1 = t.partition_point(|&x| x < s1).min(nint);
@@ -366,6 +402,7 @@ pub fn build(
                 for a in 0..3 {
                     row[npos + a] -= w1 * pp[a];
                     rb[a] += w2 * pp[a];
+                    rm[a] += (w2 * pp[a]).abs();
                 }
             }
         }
@@ -374,11 +411,13 @@ pub fn build(
         }
         for a in 0..3 {
             bm[(r, a)] = rb[a];
+            bmm[(r, a)] = rm[a];
         }
     }
     Ok(LinearSystem {
         g: gm,
         b: bm,
+        bmag: bmm,
         centers,
         half_width: h,
     })

@@ -1,0 +1,710 @@
+//! One obstacle: samples in, [`Forecast`] out — the identified model when it can be trusted, a
+//! simple motion model when not, and bands calibrated on the errors actually observed.
+//!
+//! Per forecast ([`Forecaster::forecast`]):
+//! 1. The window: the newest samples spanning the elastic window (`window.rs`), positions relative
+//!    to the newest sample `p_ref`, times relative to its stamp.
+//! 2. The fit (when ≥ `min_samples`): the weak system (`weak.rs`; the `sindy`/`esindy` variants use
+//!    `fd.rs`), AICc over the (τ, ν) grid (`select.rs`), the bragging ensemble with the chosen pair
+//!    (`ensemble.rs`). The median model is the forecast model.
+//! 3. Guards: an all-zero model is "empty"; a model whose linear part grows faster than
+//!    `max_growth_rate_per_s` is rejected; the integration (`integrate.rs`) stops on non-finite
+//!    values, speed or acceleration beyond the limits ("diverged"). Members that blow up are left
+//!    out of the spread.
+//! 4. The initial state at the newest stamp (never shifted by one sample): for affine models, the
+//!    state whose model trajectory best fits the window's samples, weighted by
+//!    `exp((t − t_N)/ic_weight_tau_s)` (the model knows gravity or the turn rate, so this smooths noise
+//!    without lag); for nonlinear models a weighted quadratic fit over the same weights.
+//! 5. Fallbacks, always computed (they are cheap): least-squares constant velocity and constant
+//!    acceleration over the last `fallback_fit_s` of samples (at least 2 / 3 samples).
+//! 6. The choice (config `choice`): with `best_recent` (default) the path comes from whichever of
+//!    model / CV / CA has the lowest exponentially forgotten mean squared RMSE over its recent scored
+//!    forecasts (`window.rs` scores all three as the truth arrives). A candidate without a score yet
+//!    yields to the model. This is how the engine is never much worse than the simple motion models
+//!    on data the model cannot describe, while it uses the model where it predicts better. With
+//!    `model_only` the model is used whenever it passed the guards.
+//! 7. Bands (`band.rs`): the larger of the members' radius and the recent empirical error
+//!    quantiles at that lead.
+//!
+//! Status: `ok` (model path), `fallback_cv` / `fallback_ca` (model empty, rejected, absent for a
+//! short window, or out-scored), `diverged` (the model blew up; the path is CV or CA),
+//! `insufficient_data` (< 2 samples: the last position is held, or the origin with no sample).
+
+use super::band::{quantile_of, LeadErrors};
+use super::config::{Choice, EngineConfig};
+use super::ensemble::{self, EnsembleSettings};
+use super::history::{History, HistoryLimits};
+use super::integrate::{self, Limits};
+use super::library::Library;
+use super::motion::{self, PolyState};
+use super::select;
+use super::weak::{self, WeakSettings};
+use super::window::{ElasticWindow, Scored, Scorer, SLOTS};
+use super::{
+    FallbackKind, Forecast, ForecastRequest, HistoryStats, ModelSummary, Predictor, PushOutcome,
+    Sample, Status, Term,
+};
+use nalgebra::DMatrix;
+
+/// How the linear system of a window is built.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Method {
+    /// Weak form (`wsindy`).
+    Weak,
+    /// Finite differences, single fit (`sindy`).
+    FiniteDiff,
+    /// Finite differences with the bragging ensemble (`esindy`).
+    FiniteDiffEnsemble,
+}
+
+impl Method {
+    /// The `--method` name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Weak => "wsindy",
+            Method::FiniteDiff => "sindy",
+            Method::FiniteDiffEnsemble => "esindy",
+        }
+    }
+}
+
+/// What became of the identified model for one window.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ModelOutcome {
+    /// Passed every guard.
+    Ok,
+    /// Too few samples or test functions for a fit.
+    Absent,
+    /// All coefficients zero.
+    Empty,
+    /// Linear part grows faster than allowed (rate, 1/s).
+    Rejected(f64),
+    /// Blew up during integration.
+    Diverged,
+}
+
+/// The identified model's forecast for one window.
+#[derive(Clone, Debug)]
+pub struct ModelPaths {
+    /// Median model's path, absolute m.
+    pub median: Vec<[f64; 3]>,
+    /// Every member's path that stayed within the limits, absolute m.
+    pub members: Vec<Vec<[f64; 3]>>,
+    /// The median model.
+    pub summary: ModelSummary,
+    /// Median coefficients (3 × n_cols, relative coordinates).
+    pub coef: DMatrix<f64>,
+    /// Initial state at the newest stamp (relative p, v).
+    pub x0: [f64; 6],
+}
+
+/// Everything one window yields: the model's paths (if any) and the fallbacks.
+#[derive(Clone, Debug)]
+pub struct Candidates {
+    /// Absolute forecast times, s.
+    pub t: Vec<f64>,
+    /// The model's paths when it passed the guards.
+    pub model: Option<ModelPaths>,
+    /// What became of the model.
+    pub outcome: ModelOutcome,
+    /// Constant-velocity path (≥ 2 samples).
+    pub cv: Option<Vec<[f64; 3]>>,
+    /// Constant-acceleration path (≥ 3 samples).
+    pub ca: Option<Vec<[f64; 3]>>,
+    /// Hold path (the last position, or the origin without samples).
+    pub hold: Vec<[f64; 3]>,
+    /// Rough noise level of the recent samples, m (RMS residual of the CA fit).
+    pub noise: f64,
+    /// Samples in the window.
+    pub window_samples: usize,
+}
+
+/// Number of forecast steps for a request (0 for an invalid request; at most 100 000).
+pub fn steps(req: &ForecastRequest) -> usize {
+    if !(req.horizon_s.is_finite() && req.dt_s.is_finite() && req.horizon_s > 0.0 && req.dt_s > 0.0)
+    {
+        return 0;
+    }
+    ((req.horizon_s / req.dt_s - 1e-9).ceil().max(1.0) as usize).min(100_000)
+}
+
+/// The printable model: `x' = vx`, …, `vx' = Σ coef · term`, in absolute coordinates for the
+/// affine terms (the constant absorbs `−B p_ref`); nonlinear monomials are in coordinates relative
+/// to `p_ref` and named `rel(…)`.
+pub fn summary(
+    coef: &DMatrix<f64>,
+    lib: &Library,
+    p_ref: [f64; 3],
+    tau: f64,
+    nu: f64,
+) -> ModelSummary {
+    let state_names = ["x", "y", "z", "vx", "vy", "vz"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    let mut terms = Vec::new();
+    for i in 0..3 {
+        terms.push(Term {
+            equation: i,
+            name: lib.name(lib.vel_col(i)),
+            coef: 1.0,
+        });
+    }
+    for e in 0..3 {
+        let c0 = coef[(e, 0)]
+            - (0..3)
+                .map(|j| coef[(e, lib.pos_col(j))] * p_ref[j])
+                .sum::<f64>();
+        if coef[(e, 0)] != 0.0 || c0 != 0.0 {
+            terms.push(Term {
+                equation: 3 + e,
+                name: "1".into(),
+                coef: c0,
+            });
+        }
+        for c in 1..lib.n_cols() {
+            let k = coef[(e, c)];
+            if k != 0.0 {
+                let name = if lib.is_affine(c) {
+                    lib.name(c)
+                } else {
+                    format!("rel({})", lib.name(c))
+                };
+                terms.push(Term {
+                    equation: 3 + e,
+                    name,
+                    coef: k,
+                });
+            }
+        }
+    }
+    ModelSummary {
+        state_names,
+        terms,
+        tau,
+        nu,
+    }
+}
+
+fn abs_path(rel: &[[f64; 3]], p_ref: [f64; 3]) -> Vec<[f64; 3]> {
+    rel.iter()
+        .map(|p| std::array::from_fn(|i| p[i] + p_ref[i]))
+        .collect()
+}
+
+/// Fits one window and computes every candidate path. Pure: same inputs, same result.
+pub fn candidates(
+    samples: &[Sample],
+    cfg: &EngineConfig,
+    lib: &Library,
+    method: Method,
+    req: &ForecastRequest,
+) -> Candidates {
+    let n_out = steps(req);
+    let n = samples.len();
+    let (t_ref, p_ref) = samples
+        .last()
+        .map(|s| (s.t, s.p))
+        .unwrap_or((0.0, [0.0; 3]));
+    let t: Vec<f64> = (0..n_out)
+        .map(|k| t_ref + (k + 1) as f64 * req.dt_s)
+        .collect();
+    let lead: Vec<f64> = (0..n_out).map(|k| (k + 1) as f64 * req.dt_s).collect();
+    let hold = vec![p_ref; n_out];
+    let tl: Vec<f64> = samples.iter().map(|s| s.t - t_ref).collect();
+    let pl: Vec<[f64; 3]> = samples
+        .iter()
+        .map(|s| std::array::from_fn(|i| s.p[i] - p_ref[i]))
+        .collect();
+
+    let cv_st = if n >= 2 {
+        motion::recent_fit(&tl, &pl, cfg.fallback_fit_s, 2, 1)
+    } else {
+        None
+    };
+    let ca_st = if n >= 3 {
+        motion::recent_fit(&tl, &pl, cfg.fallback_fit_s, 3, 2).filter(|s| s.degree == 2)
+    } else {
+        None
+    };
+    let cv = cv_st
+        .as_ref()
+        .map(|s| abs_path(&motion::path(s, &lead, false), p_ref));
+    let ca = ca_st
+        .as_ref()
+        .map(|s| abs_path(&motion::path(s, &lead, true), p_ref));
+    let noise = ca_st.map(|s| s.rms).or(cv_st.map(|s| s.rms)).unwrap_or(0.0);
+    let mut out = Candidates {
+        t,
+        model: None,
+        outcome: ModelOutcome::Absent,
+        cv,
+        ca,
+        hold,
+        noise,
+        window_samples: n,
+    };
+    if n < cfg.min_samples || n_out == 0 {
+        return out;
+    }
+
+    let sys = match method {
+        Method::Weak => {
+            let ws = WeakSettings {
+                exponent: cfg.test_fn_exponent,
+                support_frac: cfg.support_frac,
+                support_min_steps: cfg.support_min_steps,
+                max_test_functions: cfg.test_functions_max,
+                min_test_functions: 6,
+            };
+            weak::build(samples, p_ref, lib, &ws)
+        }
+        Method::FiniteDiff | Method::FiniteDiffEnsemble => super::fd::build(samples, p_ref, lib, 6),
+    };
+    let Ok(sys) = sys else { return out };
+    let sel = select::select(&sys, lib, cfg);
+    let members = if method == Method::FiniteDiff {
+        1
+    } else {
+        cfg.ensemble_members
+    };
+    let es = EnsembleSettings {
+        members,
+        seed: cfg.seed,
+        optimizer: cfg.optimizer,
+        tau: sel.tau,
+        nu: sel.nu,
+        max_iter: cfg.max_iter,
+    };
+    let ens = ensemble::fit(&sys, lib, &es);
+    let coef = ens.median;
+    if coef.iter().all(|&c| c == 0.0) {
+        out.outcome = ModelOutcome::Empty;
+        return out;
+    }
+    if !coef.iter().all(|c| c.is_finite()) {
+        out.outcome = ModelOutcome::Diverged;
+        return out;
+    }
+    let rate = integrate::growth_rate(&coef, lib);
+    if !(rate <= cfg.max_growth_rate_per_s) {
+        out.outcome = ModelOutcome::Rejected(rate);
+        return out;
+    }
+    // initial state at the newest stamp
+    let w: Vec<f64> = tl
+        .iter()
+        .map(|&s| {
+            let x = (s / cfg.ic_weight_tau_s).exp();
+            if x < 1e-3 {
+                0.0
+            } else {
+                x
+            }
+        })
+        .collect();
+    let x0 = integrate::fit_initial_state(&coef, lib, &tl, &pl, &w).or_else(|| {
+        motion::poly_fit(&tl, &pl, &w, 2)
+            .map(|s: PolyState| [s.p[0], s.p[1], s.p[2], s.v[0], s.v[1], s.v[2]])
+    });
+    let Some(x0) = x0 else {
+        out.outcome = ModelOutcome::Absent;
+        return out;
+    };
+    let lim = Limits {
+        max_speed: cfg.max_speed_mps,
+        max_accel: cfg.max_accel_mps2,
+    };
+    let med = match integrate::simulate(&coef, lib, x0, req.dt_s, n_out, &lim) {
+        Ok(xs) => xs,
+        Err(_) => {
+            out.outcome = ModelOutcome::Diverged;
+            return out;
+        }
+    };
+    let to_abs = |xs: &[[f64; 6]]| -> Vec<[f64; 3]> {
+        xs.iter()
+            .map(|x| std::array::from_fn(|i| x[i] + p_ref[i]))
+            .collect()
+    };
+    let median = to_abs(&med);
+    let mut paths = Vec::with_capacity(ens.members.len());
+    for m in &ens.members {
+        if m.iter().all(|c| c.is_finite())
+            && integrate::growth_rate(m, lib) <= cfg.max_growth_rate_per_s
+        {
+            if let Ok(xs) = integrate::simulate(m, lib, x0, req.dt_s, n_out, &lim) {
+                paths.push(to_abs(&xs));
+            }
+        }
+    }
+    let summary = summary(&coef, lib, p_ref, sel.tau, sel.nu);
+    out.model = Some(ModelPaths {
+        median,
+        members: paths,
+        summary,
+        coef,
+        x0,
+    });
+    out.outcome = ModelOutcome::Ok;
+    out
+}
+
+/// Member statistics around a path: mean, covariance, 50 % and 90 % radii per step.
+fn spread(
+    path: &[[f64; 3]],
+    members: &[Vec<[f64; 3]>],
+) -> (Vec<[f64; 3]>, Vec<[[f64; 3]; 3]>, Vec<f64>, Vec<f64>) {
+    let n = path.len();
+    let mut mean = path.to_vec();
+    let mut cov = vec![[[0.0; 3]; 3]; n];
+    let mut r50 = vec![0.0; n];
+    let mut r90 = vec![0.0; n];
+    if members.len() < 2 {
+        return (mean, cov, r50, r90);
+    }
+    let m = members.len() as f64;
+    let mut d = vec![0.0; members.len()];
+    for k in 0..n {
+        let mu: [f64; 3] =
+            std::array::from_fn(|i| members.iter().map(|p| p[k][i]).sum::<f64>() / m);
+        mean[k] = mu;
+        for i in 0..3 {
+            for j in 0..3 {
+                cov[k][i][j] = members
+                    .iter()
+                    .map(|p| (p[k][i] - mu[i]) * (p[k][j] - mu[j]))
+                    .sum::<f64>()
+                    / (m - 1.0);
+            }
+        }
+        for (dj, p) in d.iter_mut().zip(members) {
+            *dj = (0..3)
+                .map(|i| (p[k][i] - path[k][i]).powi(2))
+                .sum::<f64>()
+                .sqrt();
+        }
+        r50[k] = quantile_of(&mut d, 0.5);
+        r90[k] = quantile_of(&mut d, 0.9);
+    }
+    (mean, cov, r50, r90)
+}
+
+/// A forecast from one window without any memory of past scores: the model when it passed the
+/// guards, else CV (or CA, or hold). Bands are the members' spread only. For protocols that
+/// choose their own windows (the thesis tables).
+pub fn forecast_window(
+    samples: &[Sample],
+    cfg: &EngineConfig,
+    method: Method,
+    req: &ForecastRequest,
+) -> Forecast {
+    let lib = Library::new(cfg.coupling, cfg.poly_degree);
+    let c = candidates(samples, cfg, &lib, method, req);
+    let span = match (samples.first(), samples.last()) {
+        (Some(a), Some(b)) => b.t - a.t,
+        _ => 0.0,
+    };
+    let pick = if c.model.is_some() {
+        Pick::Model
+    } else {
+        default_fallback(&c)
+    };
+    assemble(&c, pick, span, None, &[])
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Pick {
+    Model,
+    Cv,
+    Ca,
+    Hold,
+}
+
+fn default_fallback(c: &Candidates) -> Pick {
+    if c.cv.is_some() {
+        Pick::Cv
+    } else if c.ca.is_some() {
+        Pick::Ca
+    } else {
+        Pick::Hold
+    }
+}
+
+fn assemble(
+    c: &Candidates,
+    pick: Pick,
+    window_s: f64,
+    band: Option<&LeadErrors>,
+    _scores: &[Option<f64>],
+) -> Forecast {
+    let (path, members, model) = match pick {
+        Pick::Model => {
+            let m = c.model.as_ref().expect("model picked only when present");
+            (
+                m.median.clone(),
+                m.members.as_slice(),
+                Some(m.summary.clone()),
+            )
+        }
+        Pick::Cv => (
+            c.cv.clone().unwrap_or_else(|| c.hold.clone()),
+            &[][..],
+            None,
+        ),
+        Pick::Ca => (
+            c.ca.clone().unwrap_or_else(|| c.hold.clone()),
+            &[][..],
+            None,
+        ),
+        Pick::Hold => (c.hold.clone(), &[][..], None),
+    };
+    let (mean, cov, mut band50, mut band90) = spread(&path, members);
+    let n = path.len();
+    let dt = if n >= 2 { c.t[1] - c.t[0] } else { 0.0 };
+    for k in 0..n {
+        let lead = (k + 1) as f64 * dt;
+        let (e50, e90) = match band.and_then(|b| Some((b.quantile(k, 0.5)?, b.quantile(k, 0.9)?))) {
+            Some(q) => q,
+            // rough prior: isotropic noise of the recent fit, growing with lead time
+            None => (1.54 * c.noise * (1.0 + lead), 2.5 * c.noise * (1.0 + lead)),
+        };
+        band50[k] = band50[k].max(e50);
+        band90[k] = band90[k].max(e90).max(band50[k]);
+    }
+    let status = match (pick, &c.outcome) {
+        (Pick::Model, _) => Status::Ok,
+        (_, _) if c.window_samples < 2 => Status::InsufficientData,
+        (p, ModelOutcome::Diverged) if p != Pick::Hold => Status::Diverged,
+        (Pick::Cv, _) => Status::Fallback(FallbackKind::ConstantVelocity),
+        (Pick::Ca, _) => Status::Fallback(FallbackKind::ConstantAcceleration),
+        (Pick::Hold, _) => Status::Fallback(FallbackKind::Hold),
+    };
+    let members_n = if pick == Pick::Model {
+        members.len().max(1)
+    } else {
+        1
+    };
+    let mut f = Forecast {
+        t: c.t.clone(),
+        median: path,
+        mean,
+        cov,
+        band50,
+        band90,
+        members: members_n,
+        status,
+        model,
+        window_s,
+        window_samples: c.window_samples,
+    };
+    sanitize(&mut f);
+    f
+}
+
+/// Last line of defence of the finiteness contract: any non-finite number (which the guards
+/// should already exclude) is replaced by a finite one (0 for spreads, the previous point for paths).
+fn sanitize(f: &mut Forecast) {
+    let fix3 = |v: &mut Vec<[f64; 3]>| {
+        let mut last = [0.0; 3];
+        for p in v.iter_mut() {
+            for i in 0..3 {
+                if !p[i].is_finite() {
+                    p[i] = last[i];
+                }
+            }
+            last = *p;
+        }
+    };
+    fix3(&mut f.median);
+    fix3(&mut f.mean);
+    for c in f.cov.iter_mut() {
+        c.iter_mut().flatten().for_each(|x| {
+            if !x.is_finite() {
+                *x = 0.0
+            }
+        });
+    }
+    f.band50
+        .iter_mut()
+        .chain(f.band90.iter_mut())
+        .for_each(|x| {
+            if !x.is_finite() {
+                *x = 0.0
+            }
+        });
+    if !f.window_s.is_finite() {
+        f.window_s = 0.0;
+    }
+}
+
+/// The weak-SINDy forecaster of one obstacle (also the `sindy` / `esindy` variants).
+#[derive(Clone, Debug)]
+pub struct Forecaster {
+    cfg: EngineConfig,
+    lib: Library,
+    method: Method,
+    history: History,
+    window: ElasticWindow,
+    scorer: Scorer,
+    band: LeadErrors,
+    /// Exponentially forgotten mean squared RMSE of slots model, CV, CA (index 1..3).
+    scores: [Option<f64>; SLOTS],
+    scored_buf: Vec<Scored>,
+    lead_buf: Vec<(usize, f64)>,
+}
+
+impl Forecaster {
+    /// A forecaster; `cfg` must be valid (see [`EngineConfig::validate`]).
+    pub fn new(cfg: EngineConfig, method: Method) -> Result<Self, super::config::ConfigError> {
+        cfg.validate()?;
+        let limits = HistoryLimits {
+            max_age_s: cfg.window_max_s + cfg.fallback_fit_s + 1.0,
+            max_samples: cfg.max_samples,
+            gap_s: cfg.gap_s,
+        };
+        Ok(Self {
+            lib: Library::new(cfg.coupling, cfg.poly_degree),
+            window: ElasticWindow::new(
+                cfg.window_min_s,
+                cfg.window_max_s,
+                cfg.window_grow,
+                cfg.window_shrink,
+            ),
+            band: LeadErrors::new(cfg.band_history),
+            history: History::new(limits),
+            scorer: Scorer::new(),
+            scores: [None; SLOTS],
+            scored_buf: Vec::new(),
+            lead_buf: Vec::new(),
+            method,
+            cfg,
+        })
+    }
+
+    /// The configuration in force.
+    pub fn config(&self) -> &EngineConfig {
+        &self.cfg
+    }
+
+    /// Current elastic window length, s.
+    pub fn window_length(&self) -> f64 {
+        self.window.length()
+    }
+
+    /// The recent error scores of model, CV and CA (mean squared RMSE, m²), when known.
+    pub fn scores(&self) -> [Option<f64>; 3] {
+        [self.scores[1], self.scores[2], self.scores[3]]
+    }
+
+    fn choose(&self, c: &Candidates) -> Pick {
+        let fallback = || match (
+            c.cv.is_some(),
+            c.ca.is_some(),
+            self.scores[2],
+            self.scores[3],
+        ) {
+            (true, true, Some(v), Some(a)) if a < v => Pick::Ca,
+            (true, _, _, _) => Pick::Cv,
+            (false, true, _, _) => Pick::Ca,
+            _ => Pick::Hold,
+        };
+        if c.model.is_none() {
+            return fallback();
+        }
+        if self.cfg.choice == Choice::ModelOnly {
+            return Pick::Model;
+        }
+        let Some(ms) = self.scores[1] else {
+            return Pick::Model;
+        };
+        let mut best = (ms, Pick::Model);
+        if c.cv.is_some() {
+            if let Some(s) = self.scores[2] {
+                if s < best.0 {
+                    best = (s, Pick::Cv);
+                }
+            }
+        }
+        if c.ca.is_some() {
+            if let Some(s) = self.scores[3] {
+                if s < best.0 {
+                    best = (s, Pick::Ca);
+                }
+            }
+        }
+        best.1
+    }
+}
+
+impl Predictor for Forecaster {
+    fn name(&self) -> &'static str {
+        self.method.name()
+    }
+
+    fn push(&mut self, s: Sample) -> PushOutcome {
+        let out = self.history.push(s);
+        match out {
+            PushOutcome::Rejected(_) => return out,
+            PushOutcome::AcceptedAfterGap => {
+                self.scorer.clear();
+                self.window.reset();
+            }
+            PushOutcome::Accepted => {}
+        }
+        self.scored_buf.clear();
+        self.lead_buf.clear();
+        self.scorer
+            .observe(s, &mut self.scored_buf, &mut self.lead_buf);
+        let f = self.cfg.choice_forget;
+        for sc in &self.scored_buf {
+            if let Some(r) = sc.rmse[1].or(sc.rmse[0]) {
+                self.window.update(r);
+            }
+            for slot in 1..SLOTS {
+                if let Some(r) = sc.rmse[slot] {
+                    let v = r * r;
+                    self.scores[slot] = Some(match self.scores[slot] {
+                        Some(old) => f * old + (1.0 - f) * v,
+                        None => v,
+                    });
+                }
+            }
+        }
+        for &(k, e) in &self.lead_buf {
+            self.band.push(k, e);
+        }
+        out
+    }
+
+    fn forecast(&mut self, req: &ForecastRequest) -> Forecast {
+        let w = self.window.length();
+        let samples = self.history.window(w).to_vec();
+        let c = candidates(&samples, &self.cfg, &self.lib, self.method, req);
+        let pick = self.choose(&c);
+        let n = c.t.len();
+        self.band.prepare(req.dt_s, n);
+        let f = assemble(&c, pick, w, Some(&self.band), &self.scores);
+        if n > 0 && !samples.is_empty() {
+            let score_n =
+                ((self.cfg.score_horizon_s / req.dt_s - 1e-9).ceil() as usize).clamp(1, n);
+            let model = c.model.as_ref().map(|m| m.median.clone());
+            self.scorer.add(
+                c.t.clone(),
+                [Some(f.median.clone()), model, c.cv.clone(), c.ca.clone()],
+                score_n,
+            );
+        }
+        f
+    }
+
+    fn reset(&mut self) {
+        self.history.clear();
+        self.scorer.clear();
+        self.window.reset();
+    }
+
+    fn stats(&self) -> HistoryStats {
+        self.history.stats()
+    }
+}

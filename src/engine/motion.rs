@@ -1,0 +1,159 @@
+//! Simple motion models fitted by least squares to the recent samples: the fallbacks (constant
+//! position, velocity or acceleration) and the polynomial initial state of nonlinear models.
+//!
+//! Times are local (s, relative to the newest sample, ≤ 0); positions relative to a reference
+//! point (m). The fit is a weighted polynomial in time of degree 0–2, evaluated at local time 0:
+//! position, velocity and acceleration there. Time is scaled by the span for conditioning.
+
+use nalgebra::DMatrix;
+
+/// A polynomial motion state at local time 0.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PolyState {
+    /// Position, m.
+    pub p: [f64; 3],
+    /// Velocity, m/s.
+    pub v: [f64; 3],
+    /// Acceleration, m/s².
+    pub a: [f64; 3],
+    /// Degree actually fitted (lowered when too few samples).
+    pub degree: usize,
+    /// RMS residual of the fit, m (0 when exact or too few samples to tell).
+    pub rms: f64,
+}
+
+/// Weighted least-squares polynomial of degree ≤ `degree` (≤ 2) through (`t`, `p`), evaluated at 0.
+/// The degree is lowered to `samples − 1`; `None` without samples or with a singular fit.
+pub fn poly_fit(t: &[f64], p: &[[f64; 3]], w: &[f64], degree: usize) -> Option<PolyState> {
+    let n = t.len();
+    if n == 0 {
+        return None;
+    }
+    let deg = degree.min(2).min(n - 1);
+    let span = (t[n - 1] - t[0]).abs().max(f64::MIN_POSITIVE);
+    let nb = deg + 1;
+    let mut nrm = DMatrix::<f64>::zeros(nb, nb);
+    let mut rhs = DMatrix::<f64>::zeros(nb, 3);
+    for k in 0..n {
+        let s = t[k] / span;
+        let basis = [1.0, s, s * s];
+        for i in 0..nb {
+            for j in 0..nb {
+                nrm[(i, j)] += w[k] * basis[i] * basis[j];
+            }
+            for a in 0..3 {
+                rhs[(i, a)] += w[k] * basis[i] * p[k][a];
+            }
+        }
+    }
+    let scale = (0..nb).map(|i| nrm[(i, i)]).fold(0.0, f64::max);
+    if !(scale > 0.0) {
+        return None;
+    }
+    let reg = &nrm + DMatrix::identity(nb, nb) * (1e-14 * scale);
+    let c = reg.cholesky()?.solve(&rhs);
+    let mut st = PolyState {
+        p: [0.0; 3],
+        v: [0.0; 3],
+        a: [0.0; 3],
+        degree: deg,
+        rms: 0.0,
+    };
+    for a in 0..3 {
+        st.p[a] = c[(0, a)];
+        if deg >= 1 {
+            st.v[a] = c[(1, a)] / span;
+        }
+        if deg >= 2 {
+            st.a[a] = 2.0 * c[(2, a)] / (span * span);
+        }
+    }
+    let (mut ss, mut ws) = (0.0, 0.0);
+    for k in 0..n {
+        let s = t[k] / span;
+        for a in 0..3 {
+            let mut f = c[(0, a)];
+            if deg >= 1 {
+                f += c[(1, a)] * s;
+            }
+            if deg >= 2 {
+                f += c[(2, a)] * s * s;
+            }
+            ss += w[k] * (p[k][a] - f).powi(2);
+        }
+        ws += w[k];
+    }
+    if n > nb && ws > 0.0 {
+        st.rms = (ss / (3.0 * ws) * n as f64 / (n - nb) as f64).sqrt();
+    }
+    let ok = st.p.iter().chain(&st.v).chain(&st.a).all(|x| x.is_finite());
+    ok.then_some(st)
+}
+
+/// Positions at local times `times` of the polynomial motion `p + v t + a t²/2`.
+pub fn path(st: &PolyState, times: &[f64], with_accel: bool) -> Vec<[f64; 3]> {
+    times
+        .iter()
+        .map(|&t| {
+            std::array::from_fn(|i| {
+                st.p[i]
+                    + st.v[i] * t
+                    + if with_accel {
+                        0.5 * st.a[i] * t * t
+                    } else {
+                        0.0
+                    }
+            })
+        })
+        .collect()
+}
+
+/// Fits on the samples of the last `span_s` seconds (at least `min_n` of the newest samples).
+pub fn recent_fit(
+    t: &[f64],
+    p: &[[f64; 3]],
+    span_s: f64,
+    min_n: usize,
+    degree: usize,
+) -> Option<PolyState> {
+    let n = t.len();
+    let start = t
+        .partition_point(|&x| x < -span_s)
+        .min(n.saturating_sub(min_n));
+    let w = vec![1.0; n - start];
+    poly_fit(&t[start..], &p[start..], &w, degree)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn quadratic_is_recovered_and_degree_drops() {
+        let t: Vec<f64> = (0..10)
+            .map(|i| -0.9 + 0.1 * i as f64 + 0.01 * (i % 3) as f64)
+            .map(|x: f64| x.min(0.0))
+            .collect();
+        let t: Vec<f64> = {
+            let mut u = t;
+            u.dedup();
+            u
+        };
+        let p: Vec<[f64; 3]> = t
+            .iter()
+            .map(|&s| [1.0 + 2.0 * s - 4.9 * s * s, 3.0, -s])
+            .collect();
+        let w = vec![1.0; t.len()];
+        let st = poly_fit(&t, &p, &w, 2).unwrap();
+        assert!(
+            (st.p[0] - 1.0).abs() < 1e-10
+                && (st.v[0] - 2.0).abs() < 1e-9
+                && (st.a[0] + 9.8).abs() < 1e-7
+        );
+        assert!((st.v[2] + 1.0).abs() < 1e-9);
+        let two = poly_fit(&t[..2], &p[..2], &w[..2], 2).unwrap();
+        assert_eq!(two.degree, 1);
+        let one = poly_fit(&t[..1], &p[..1], &w[..1], 2).unwrap();
+        assert_eq!((one.degree, one.v), (0, [0.0; 3]));
+    }
+}

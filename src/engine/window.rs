@@ -1,0 +1,230 @@
+//! The elastic moving window (thesis Algorithm 2) and the scoring of forecasts as the truth arrives.
+//!
+//! [`ElasticWindow`]: starts at `window_min_s`; each time a forecast's RMSE is final, the window
+//! is multiplied by `window_grow` (1.5) if that RMSE fell below the previous one and by
+//! `window_shrink` (0.75) if it rose, **clamped** to `[window_min_s, window_max_s]` (the thesis code
+//! checks the bounds before scaling, so it can leave them).
+//!
+//! [`Scorer`]: every forecast is kept as *pending* with its candidate paths (slot 0 the emitted
+//! one, then model / CV / CA when they existed). Each accepted sample scores the forecast points it
+//! brackets: the truth at a forecast time is the linear interpolation between the two samples around
+//! it. A forecast's RMSE over the points up to `score_horizon_s` (sqrt of the mean over points and
+//! axes of the squared error, as the thesis) is final once the truth has passed that lead; the
+//! pending forecast is dropped once the truth has passed its last point (or after a gap / reset).
+//! Per-lead errors of the emitted path feed the calibrated bands (`band.rs`).
+
+use super::Sample;
+use std::collections::VecDeque;
+
+/// Algorithm 2.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ElasticWindow {
+    min: f64,
+    max: f64,
+    grow: f64,
+    shrink: f64,
+    w: f64,
+    prev: Option<f64>,
+}
+
+impl ElasticWindow {
+    /// A window starting at `min` s.
+    pub fn new(min: f64, max: f64, grow: f64, shrink: f64) -> Self {
+        Self {
+            min,
+            max: max.max(min),
+            grow,
+            shrink,
+            w: min,
+            prev: None,
+        }
+    }
+
+    /// Current length, s.
+    pub fn length(&self) -> f64 {
+        self.w
+    }
+
+    /// Feeds a final RMSE (m); returns the new length. Non-finite RMSEs are ignored.
+    pub fn update(&mut self, rmse: f64) -> f64 {
+        if !rmse.is_finite() {
+            return self.w;
+        }
+        if let Some(prev) = self.prev {
+            if rmse > prev {
+                self.w = (self.w * self.shrink).clamp(self.min, self.max);
+            } else if rmse < prev {
+                self.w = (self.w * self.grow).clamp(self.min, self.max);
+            }
+        }
+        self.prev = Some(rmse);
+        self.w
+    }
+
+    /// Back to the minimum, forgetting the last RMSE.
+    pub fn reset(&mut self) {
+        self.w = self.min;
+        self.prev = None;
+    }
+}
+
+/// Number of candidate slots per forecast: emitted, model, CV, CA.
+pub const SLOTS: usize = 4;
+
+#[derive(Clone, Debug)]
+struct Pending {
+    t: Vec<f64>,
+    paths: [Option<Vec<[f64; 3]>>; SLOTS],
+    next: usize,
+    score_n: usize,
+    sq: [f64; SLOTS],
+    done: bool,
+}
+
+/// The final score of one forecast: RMSE per slot (None where the slot had no path).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scored {
+    /// RMSE over the scored points, m, per slot.
+    pub rmse: [Option<f64>; SLOTS],
+}
+
+/// Pending forecasts and their scoring.
+#[derive(Clone, Debug, Default)]
+pub struct Scorer {
+    pending: VecDeque<Pending>,
+    last: Option<Sample>,
+}
+
+const MAX_PENDING: usize = 256;
+
+impl Scorer {
+    /// An empty scorer.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Forgets all pending forecasts and the last sample (after a gap or a reset).
+    pub fn clear(&mut self) {
+        self.pending.clear();
+        self.last = None;
+    }
+
+    /// Number of pending forecasts.
+    pub fn pending(&self) -> usize {
+        self.pending.len()
+    }
+
+    /// Registers a forecast: absolute times `t` and the slot paths; the first `score_n` points
+    /// make its RMSE.
+    pub fn add(&mut self, t: Vec<f64>, paths: [Option<Vec<[f64; 3]>>; SLOTS], score_n: usize) {
+        if t.is_empty() {
+            return;
+        }
+        if self.pending.len() >= MAX_PENDING {
+            self.pending.pop_front();
+        }
+        let score_n = score_n.clamp(1, t.len());
+        self.pending.push_back(Pending {
+            t,
+            paths,
+            next: 0,
+            score_n,
+            sq: [0.0; SLOTS],
+            done: false,
+        });
+    }
+
+    /// Scores pending forecasts against an accepted sample. Appends final scores to `scored` and
+    /// `(lead index, error distance m)` of the emitted path to `lead_err`.
+    pub fn observe(
+        &mut self,
+        s: Sample,
+        scored: &mut Vec<Scored>,
+        lead_err: &mut Vec<(usize, f64)>,
+    ) {
+        let Some(prev) = self.last.replace(s) else {
+            return;
+        };
+        let dt = s.t - prev.t;
+        if !(dt > 0.0) {
+            return;
+        }
+        for pf in self.pending.iter_mut() {
+            while pf.next < pf.t.len() && pf.t[pf.next] <= s.t {
+                let tk = pf.t[pf.next];
+                if tk >= prev.t {
+                    let a = (tk - prev.t) / dt;
+                    let truth: [f64; 3] =
+                        std::array::from_fn(|i| prev.p[i] + a * (s.p[i] - prev.p[i]));
+                    for (slot, path) in pf.paths.iter().enumerate() {
+                        if let Some(path) = path {
+                            let d2: f64 =
+                                (0..3).map(|i| (path[pf.next][i] - truth[i]).powi(2)).sum();
+                            if pf.next < pf.score_n {
+                                pf.sq[slot] += d2;
+                            }
+                            if slot == 0 {
+                                lead_err.push((pf.next, d2.sqrt()));
+                            }
+                        }
+                    }
+                }
+                pf.next += 1;
+                if pf.next == pf.score_n && !pf.done {
+                    pf.done = true;
+                    let n = (3 * pf.score_n) as f64;
+                    let rmse = std::array::from_fn(|k| {
+                        pf.paths[k].as_ref().map(|_| (pf.sq[k] / n).sqrt())
+                    });
+                    scored.push(Scored { rmse });
+                }
+            }
+        }
+        self.pending.retain(|pf| pf.next < pf.t.len());
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn algorithm_2_with_clamping() {
+        let mut w = ElasticWindow::new(1.0, 2.0, 1.5, 0.75);
+        assert_eq!(w.update(1.0), 1.0); // first score only sets the reference
+        assert_eq!(w.update(0.5), 1.5);
+        assert_eq!(w.update(0.4), 2.0); // 2.25 clamped
+        assert_eq!(w.update(0.4), 2.0); // equal: unchanged
+        assert_eq!(w.update(0.9), 1.5);
+        assert_eq!(w.update(1.0), 1.125);
+        assert_eq!(w.update(2.0), 1.0); // 0.84 clamped
+        assert_eq!(w.update(f64::NAN), 1.0);
+        w.reset();
+        assert_eq!(w.length(), 1.0);
+    }
+
+    #[test]
+    fn scores_against_interpolated_truth() {
+        let mut sc = Scorer::new();
+        let mut scored = Vec::new();
+        let mut lead = Vec::new();
+        sc.observe(Sample::new(0.0, [0.0; 3]), &mut scored, &mut lead);
+        // forecast at 0.1, 0.2, 0.3: emitted path exact for truth x = t, CV slot off by 1 m in y
+        let t = vec![0.1, 0.2, 0.3];
+        let exact: Vec<[f64; 3]> = t.iter().map(|&x| [x, 0.0, 0.0]).collect();
+        let off: Vec<[f64; 3]> = t.iter().map(|&x| [x, 1.0, 0.0]).collect();
+        sc.add(t, [Some(exact), None, Some(off), None], 2);
+        sc.observe(Sample::new(0.15, [0.15, 0.0, 0.0]), &mut scored, &mut lead);
+        assert!(scored.is_empty());
+        sc.observe(Sample::new(0.25, [0.25, 0.0, 0.0]), &mut scored, &mut lead);
+        assert_eq!(scored.len(), 1);
+        assert!(scored[0].rmse[0].unwrap() < 1e-15);
+        assert_eq!(scored[0].rmse[1], None);
+        assert!((scored[0].rmse[2].unwrap() - (2.0f64 / 6.0).sqrt()).abs() < 1e-12);
+        assert_eq!(lead.len(), 2);
+        assert_eq!(sc.pending(), 1);
+        sc.observe(Sample::new(0.4, [0.4, 0.0, 0.0]), &mut scored, &mut lead);
+        assert_eq!(sc.pending(), 0);
+        assert_eq!(lead.len(), 3);
+    }
+}

@@ -13,9 +13,10 @@
 //! engine's contract) or a panicking engine is replaced by holding the last position, counted,
 //! and flagged (`diverged` / `fallback_hold`).
 //!
-//! Time inside the engine is seconds since an origin (the first stamp rounded down to a multiple
-//! of 1000 s), so that nanosecond epoch stamps keep their precision in `f64`; simulation-time bags
-//! starting near 0 keep their own times (origin 0), exactly as `eval` sees their CSV.
+//! Time inside the engine is seconds since an origin ([`origin_for`]: the first stamp rounded
+//! down to a multiple of 1000 s), so that nanosecond epoch stamps keep their precision in `f64`;
+//! simulation-time stamps (below 10⁶ s) keep their own times (origin 0), exactly as `eval` sees
+//! their CSV.
 
 use crate::engine::history::{History, HistoryLimits};
 use crate::engine::{FallbackKind, Forecast, ForecastRequest, Predictor, PushOutcome, Rejection, Sample, Status};
@@ -30,6 +31,17 @@ use crate::msgs::std_msgs::{ColorRGBA, Header};
 use crate::msgs::visualization_msgs::Marker;
 use std::sync::Arc;
 use std::time::Instant;
+
+/// The time origin for a first stamp (ns): 0 for simulation-time stamps below 10⁶ s (so bags
+/// keep their own times, as `eval` sees their CSV), else the stamp rounded down to 1000 s.
+pub fn origin_for(first_stamp_ns: i64) -> i64 {
+    const K: i64 = 1_000_000_000_000;
+    if (0..1_000_000 * 1_000_000_000).contains(&first_stamp_ns) {
+        0
+    } else {
+        first_stamp_ns.div_euclid(K) * K
+    }
+}
 
 /// Makes a fresh predictor (with the current engine configuration).
 pub type PredictorFactory = Arc<dyn Fn() -> Box<dyn Predictor> + Send + Sync>;
@@ -240,9 +252,7 @@ impl Pipeline {
     }
     /// Converts a stamp (ns) to pipeline seconds (sets the origin on first use).
     pub fn to_secs(&mut self, stamp_ns: i64) -> f64 {
-        let origin = *self
-            .origin_ns
-            .get_or_insert_with(|| stamp_ns.div_euclid(1_000_000_000_000) * 1_000_000_000_000);
+        let origin = *self.origin_ns.get_or_insert_with(|| origin_for(stamp_ns));
         (stamp_ns - origin) as f64 * 1e-9
     }
     fn to_ns(&self, t: f64) -> i64 {
@@ -343,7 +353,7 @@ impl Pipeline {
         self.new_since_fit = false;
         let dt = self.settings.time_step_s;
         let req = ForecastRequest {
-            horizon_s: self.steps() as f64 * dt,
+            horizon_s: self.settings.horizon_s.min(ObstacleForecast::MAX_STEPS as f64 * dt),
             dt_s: dt,
         };
         let t0 = Instant::now();

@@ -1,1 +1,475 @@
-//! Bag in → the node's per-obstacle pipeline → bag out (being written).
+//! Bag in → the node's per-obstacle [`Pipeline`] → bag out, on bag time.
+//!
+//! Every pose message of an obstacle topic (PoseStamped, PoseWithCovarianceStamped, Odometry,
+//! PointStamped) is offered to that obstacle's pipeline in log-time order. Refits happen on the
+//! bag's header-stamp clock, as the node's timer would: at `t₀ + k·prediction_period` for
+//! `k·prediction_period < 1 s`, then at `t₀ + 1 s + j·prediction_period` (`t₀` = the obstacle's first
+//! stamp), each with the samples stamped at or before it, skipped when no new sample arrived —
+//! the same instants as `eval --protocol horizon --every <prediction_period>`.
+//!
+//! Scoring uses `eval`'s own functions ([`crate::eval::protocol::truth_at`],
+//! [`crate::eval::protocol::path_at`], [`crate::eval::metrics::summarize`]): each forecast made at
+//! or after `t₀ + 1 s` (the horizon protocol's warm-up) is scored at its own step times against
+//! the truth — the `<topic>_truth` topic when the bag has one (and [`Truth::Auto`]), else the
+//! obstacle's own later samples — interpolated linearly, skipping steps past the data or inside
+//! gaps. So with `time_step` = eval's grid (`min(0.05 s, horizon/10)`), the replayed error equals
+//! `eval`'s on the same samples.
+
+use crate::bag::{read_bag, BagError, BagWriter, Qos, TopicId, WriterOptions};
+use crate::engine::{Forecast, Sample, Status};
+use crate::eval::metrics::{summarize, Cycle, Step, Summary};
+use crate::eval::protocol::{path_at, truth_at, HORIZON_WARMUP_S};
+use crate::msgs::diagnostic_msgs::DiagnosticArray;
+use crate::msgs::geometry_msgs::{PointStamped, PoseStamped, PoseWithCovarianceStamped};
+use crate::msgs::nav_msgs::{Odometry, Path};
+use crate::msgs::obstacle_forecast::ObstacleForecast;
+use crate::msgs::std_msgs::Header;
+use crate::msgs::visualization_msgs::MarkerArray;
+use crate::msgs::decode_cdr;
+use crate::node::params::InputType;
+use crate::node::settings::Settings;
+use crate::pipeline::{InputSample, Outputs, Pipeline, PredictorFactory};
+use std::collections::BTreeMap;
+use std::path::{Path as FsPath, PathBuf};
+use thiserror::Error;
+
+/// What can go wrong in a replay.
+#[derive(Debug, Error)]
+pub enum ReplayError {
+    /// Reading or writing a bag failed.
+    #[error(transparent)]
+    Bag(#[from] BagError),
+    /// No obstacle topic in the bag.
+    #[error("{0}: no pose topic (PoseStamped, PoseWithCovarianceStamped, Odometry, PointStamped) to replay")]
+    NoObstacles(String),
+    /// A configured topic is missing or of another type.
+    #[error("topic {topic}: {why}")]
+    Topic { topic: String, why: String },
+}
+
+/// Which samples the forecasts are scored against.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Truth {
+    /// `<topic>_truth` when the bag has it, else the obstacle's own samples.
+    Auto,
+    /// The obstacle's own (later) samples.
+    Input,
+}
+
+/// How to pace the replay.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Pace {
+    /// As fast as possible.
+    Fast,
+    /// `rate` × real time on the bag's log-time axis.
+    Rate(f64),
+}
+
+/// Options of a replay.
+#[derive(Clone, Debug)]
+pub struct ReplayOptions {
+    /// Output bag directory (inputs + outputs), or none.
+    pub out: Option<PathBuf>,
+    /// Pace.
+    pub pace: Pace,
+    /// Truth used for scoring.
+    pub truth: Truth,
+    /// Show a progress bar (on a terminal, for bags with many messages).
+    pub progress: bool,
+}
+
+/// An obstacle found in a bag.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct BagObstacle {
+    /// Topic.
+    pub topic: String,
+    /// Input type.
+    pub input_type: InputType,
+}
+
+/// Pose topics of a bag that can be replayed, excluding `*_truth` topics.
+pub fn pose_topics(bag: &crate::bag::Bag) -> Vec<BagObstacle> {
+    let mut out: Vec<BagObstacle> = Vec::new();
+    for c in &bag.channels {
+        if c.topic.ends_with("_truth") || out.iter().any(|o| o.topic == c.topic) {
+            continue;
+        }
+        if let Some(t) = InputType::parse(&c.schema_name).filter(|_| c.schema_name.contains("/msg/")) {
+            out.push(BagObstacle { topic: c.topic.clone(), input_type: t });
+        }
+    }
+    out
+}
+
+fn decode(ty: InputType, data: &[u8]) -> Option<InputSample> {
+    Some(match ty {
+        InputType::PoseStamped => (&decode_cdr::<PoseStamped>(data).ok()?).into(),
+        InputType::PoseWithCovarianceStamped => (&decode_cdr::<PoseWithCovarianceStamped>(data).ok()?).into(),
+        InputType::Odometry => (&decode_cdr::<Odometry>(data).ok()?).into(),
+        InputType::PointStamped => (&decode_cdr::<PointStamped>(data).ok()?).into(),
+    })
+}
+
+/// The replay of one obstacle.
+#[derive(Clone, Debug)]
+pub struct ObstacleReplay {
+    /// Obstacle id.
+    pub id: String,
+    /// Input topic.
+    pub topic: String,
+    /// Truth topic used, if any (else the input itself).
+    pub truth_topic: Option<String>,
+    /// Forecasts made.
+    pub forecasts: usize,
+    /// Forecasts by status name.
+    pub statuses: BTreeMap<String, usize>,
+    /// Every published number was finite.
+    pub all_finite: bool,
+    /// Messages on the topic that could not be decoded.
+    pub undecodable: usize,
+    /// The scored cycles.
+    pub cycles: Vec<Cycle>,
+    /// Scores (eval's metrics).
+    pub summary: Summary,
+    /// Pipeline counters.
+    pub counters: crate::pipeline::Counters,
+}
+
+/// The result of a replay.
+#[derive(Clone, Debug)]
+pub struct ReplayReport {
+    /// The bag replayed.
+    pub bag: PathBuf,
+    /// One entry per obstacle.
+    pub obstacles: Vec<ObstacleReplay>,
+    /// The output bag directory, when written.
+    pub out: Option<PathBuf>,
+    /// Warnings of the bag reader.
+    pub warnings: Vec<String>,
+}
+
+/// Band radius at `t` (linear between steps, 0 at lead 0) — the same rule as eval's scoring.
+fn band_at(f: &Forecast, t_last: f64, t: f64) -> f64 {
+    let i = f.t.partition_point(|&ft| ft < t);
+    if i >= f.t.len() {
+        return f.band90.last().copied().unwrap_or(0.0);
+    }
+    let (t0, b0) = if i == 0 { (t_last, 0.0) } else { (f.t[i - 1], f.band90[i - 1]) };
+    let w = if f.t[i] > t0 { ((t - t0) / (f.t[i] - t0)).clamp(0.0, 1.0) } else { 1.0 };
+    b0 + (f.band90[i] - b0) * w
+}
+
+fn is_static(f: &Forecast) -> bool {
+    let Some(p0) = f.median.first() else { return true };
+    let scale = 1.0 + p0.iter().map(|v| v.abs()).fold(0.0, f64::max);
+    f.median.iter().all(|p| (0..3).all(|a| (p[a] - p0[a]).abs() <= 1e-9 * scale))
+}
+
+/// Scores one forecast against `truth` at its step times (eval's horizon rule).
+fn score(out: &Outputs, truth: &[Sample], gap_s: f64) -> Cycle {
+    let (f, last) = (&out.raw, out.last);
+    let mut steps = Vec::new();
+    for &t in &f.t {
+        let (Some(tr), Some(fp)) = (truth_at(truth, t, gap_s), path_at(f, last.t, last.p, t)) else { continue };
+        let err = [fp[0] - tr[0], fp[1] - tr[1], fp[2] - tr[2]];
+        if err.iter().all(|e| e.is_finite()) {
+            steps.push(Step { lead: t - last.t, err, band90: band_at(f, last.t, t) });
+        }
+    }
+    Cycle { steps, fallback: f.status != Status::Ok, static_path: is_static(f), refit_ms: out.fit_time_s * 1e3 }
+}
+
+fn all_finite(o: &Outputs) -> bool {
+    let fc = &o.forecast;
+    let p3 = |p: &crate::msgs::geometry_msgs::Point| p.x.is_finite() && p.y.is_finite() && p.z.is_finite();
+    o.raw.is_finite()
+        && o.path.poses.iter().all(|p| p3(&p.pose.position))
+        && fc.poses.iter().all(|p| p3(&p.position))
+        && fc.position_covariance.iter().chain(&fc.band50_radius).chain(&fc.band90_radius).all(|v| v.is_finite())
+        && [fc.window_length, fc.tau, fc.nu, fc.fit_time].iter().all(|v| v.is_finite())
+        && o.markers.iter().all(|m| m.points.iter().all(p3) && p3(&m.pose.position))
+}
+
+struct Track {
+    id: String,
+    topic: String,
+    ty: InputType,
+    pipeline: Pipeline,
+    t0: Option<f64>,
+    k: u64,
+    truth: Vec<Sample>,
+    truth_topic: Option<String>,
+    cycles: Vec<Cycle>,
+    forecasts: usize,
+    statuses: BTreeMap<String, usize>,
+    finite: bool,
+    undecodable: usize,
+    last_input_t: Option<f64>,
+    out_topics: Option<(TopicId, TopicId, TopicId)>,
+}
+
+impl Track {
+    /// The k-th refit instant (see the module doc).
+    fn instant(&self, period: f64, k: u64) -> f64 {
+        let t0 = self.t0.unwrap_or(0.0);
+        let warm = (HORIZON_WARMUP_S / period - 1e-9).ceil() as u64;
+        if k < warm {
+            t0 + k as f64 * period
+        } else {
+            t0 + HORIZON_WARMUP_S + (k - warm) as f64 * period
+        }
+    }
+}
+
+/// Replays `bag_path` with `settings` (its `obstacle_topics`, or every pose topic of the bag when
+/// `auto_topics`), forecasting with predictors from `factory`.
+pub fn replay(
+    bag_path: &FsPath,
+    settings: &Settings,
+    auto_topics: bool,
+    factory: PredictorFactory,
+    opts: &ReplayOptions,
+) -> Result<ReplayReport, ReplayError> {
+    let bag = read_bag(bag_path)?;
+    let found = pose_topics(&bag);
+    let wanted: Vec<(String, String, InputType)> = if auto_topics {
+        found.iter().map(|o| (crate::node::params::default_id(&o.topic), o.topic.clone(), o.input_type)).collect()
+    } else {
+        settings.node.obstacles.iter().map(|o| (o.id.clone(), o.topic.clone(), o.input_type)).collect()
+    };
+    if wanted.is_empty() {
+        return Err(ReplayError::NoObstacles(bag_path.display().to_string()));
+    }
+    let period = settings.node.prediction_period_s;
+    let gap_s = settings.engine.gap_s;
+    let mut writer = match &opts.out {
+        Some(dir) => Some(BagWriter::create(dir, &WriterOptions { overwrite: true, ..Default::default() })?),
+        None => None,
+    };
+    let q = Qos::reliable(10);
+    let mut input_topics: BTreeMap<String, (usize, Option<TopicId>)> = BTreeMap::new();
+    let mut tracks: Vec<Track> = Vec::new();
+    for (id, topic, ty) in wanted {
+        let ch = bag.channels.iter().position(|c| c.topic == topic);
+        let Some(ch) = ch else {
+            return Err(ReplayError::Topic { topic, why: "not in the bag".into() });
+        };
+        if InputType::parse(&bag.channels[ch].schema_name) != Some(ty) {
+            return Err(ReplayError::Topic {
+                topic,
+                why: format!("holds {}, configured as {}", bag.channels[ch].schema_name, ty.ros_name()),
+            });
+        }
+        let truth_name = format!("{topic}_truth");
+        let truth_topic = (opts.truth == Truth::Auto && bag.channels.iter().any(|c| c.topic == truth_name)).then_some(truth_name);
+        let out_topics = match writer.as_mut() {
+            Some(w) => {
+                let in_id = match ty {
+                    InputType::PoseStamped => w.add_topic::<PoseStamped>(&topic, &q)?,
+                    InputType::PoseWithCovarianceStamped => w.add_topic::<PoseWithCovarianceStamped>(&topic, &q)?,
+                    InputType::Odometry => w.add_topic::<Odometry>(&topic, &q)?,
+                    InputType::PointStamped => w.add_topic::<PointStamped>(&topic, &q)?,
+                };
+                input_topics.insert(topic.clone(), (tracks.len(), Some(in_id)));
+                Some((
+                    w.add_topic::<Path>(&format!("/{id}/predicted_path"), &q)?,
+                    w.add_topic::<ObstacleForecast>(&format!("/{id}/forecast"), &q)?,
+                    in_id,
+                ))
+            }
+            None => {
+                input_topics.insert(topic.clone(), (tracks.len(), None));
+                None
+            }
+        };
+        tracks.push(Track {
+            id: id.clone(),
+            topic,
+            ty,
+            pipeline: Pipeline::new(id, settings.pipeline(), factory.clone()),
+            t0: None,
+            k: 0,
+            truth: Vec::new(),
+            truth_topic,
+            cycles: Vec::new(),
+            forecasts: 0,
+            statuses: BTreeMap::new(),
+            finite: true,
+            undecodable: 0,
+            last_input_t: None,
+            out_topics,
+        });
+    }
+    let (markers_topic, diag_topic, truth_out) = match writer.as_mut() {
+        Some(w) => {
+            let mut truth_ids = BTreeMap::new();
+            for t in &tracks {
+                if let Some(tt) = &t.truth_topic {
+                    truth_ids.insert(tt.clone(), w.add_topic::<PoseStamped>(tt, &q)?);
+                }
+            }
+            (
+                Some(w.add_topic::<MarkerArray>("/obstacle_forecaster/markers", &q)?),
+                Some(w.add_topic::<DiagnosticArray>("/diagnostics", &q)?),
+                truth_ids,
+            )
+        }
+        None => (None, None, BTreeMap::new()),
+    };
+
+    // Truth samples (pipeline seconds need each obstacle's origin: set it from its first input).
+    for tr in tracks.iter_mut() {
+        let first = bag.messages_on(&tr.topic).find_map(|m| decode(tr.ty, &m.data));
+        if let Some(f) = first {
+            tr.pipeline.to_secs(f.stamp_ns);
+        }
+        let source = tr.truth_topic.clone().unwrap_or_else(|| tr.topic.clone());
+        let ty = if tr.truth_topic.is_some() {
+            bag.channels.iter().find(|c| c.topic == source).and_then(|c| InputType::parse(&c.schema_name)).unwrap_or(tr.ty)
+        } else {
+            tr.ty
+        };
+        let mut truth: Vec<Sample> = Vec::new();
+        for m in bag.messages_on(&source) {
+            if let Some(s) = decode(ty, &m.data) {
+                let t = tr.pipeline.to_secs(s.stamp_ns);
+                if s.p.iter().all(|v| v.is_finite()) && truth.last().is_none_or(|l| t > l.t) {
+                    truth.push(Sample::new(t, s.p));
+                }
+            }
+        }
+        tr.truth = truth;
+    }
+
+    let n = bag.messages.len() as u64;
+    let bar = if opts.progress && n > 5000 {
+        let b = indicatif::ProgressBar::new(n);
+        b.set_style(
+            indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} messages ({eta} left)")
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        Some(b)
+    } else {
+        None
+    };
+    let started = std::time::Instant::now();
+    let first_log = bag.messages.first().map(|m| m.log_time).unwrap_or(0);
+    let mut last_diag_log: Option<u64> = None;
+    for (i, m) in bag.messages.iter().enumerate() {
+        if let Some(b) = &bar {
+            if i % 1000 == 0 {
+                b.set_position(i as u64);
+            }
+        }
+        if let Pace::Rate(r) = opts.pace {
+            let due = std::time::Duration::from_secs_f64((m.log_time.saturating_sub(first_log)) as f64 * 1e-9 / r);
+            if let Some(wait) = due.checked_sub(started.elapsed()) {
+                std::thread::sleep(wait);
+            }
+        }
+        let topic = &bag.channels[m.channel].topic;
+        if let (Some(w), Some(id)) = (writer.as_mut(), truth_out.get(topic)) {
+            w.write_cdr(*id, m.log_time, m.publish_time, &m.data)?;
+            continue;
+        }
+        let Some(&(ti, in_id)) = input_topics.get(topic) else { continue };
+        if let (Some(w), Some(in_id)) = (writer.as_mut(), in_id) {
+            w.write_cdr(in_id, m.log_time, m.publish_time, &m.data)?;
+        }
+        let tr = &mut tracks[ti];
+        let Some(s) = decode(tr.ty, &m.data) else {
+            tr.undecodable += 1;
+            continue;
+        };
+        let t = tr.pipeline.to_secs(s.stamp_ns);
+        if tr.t0.is_none() && s.p.iter().all(|v| v.is_finite()) {
+            tr.t0 = Some(t);
+        }
+        // Refit instants passed before this sample.
+        while tr.t0.is_some() && tr.instant(period, tr.k) < t {
+            let at = tr.instant(period, tr.k);
+            tr.k += 1;
+            refit_track(tr, at, gap_s, m.log_time, writer.as_mut(), markers_topic)?;
+        }
+        tr.pipeline.offer(&s);
+        if s.p.iter().all(|v| v.is_finite()) {
+            tr.last_input_t = Some(tr.last_input_t.map_or(t, |l: f64| l.max(t)));
+        }
+        if let (Some(w), Some(dt)) = (writer.as_mut(), diag_topic) {
+            if last_diag_log.is_none_or(|l| m.log_time >= l + 1_000_000_000) {
+                last_diag_log = Some(m.log_time);
+                let status = tracks.iter().map(|t| t.pipeline.diagnostic(vec![])).collect();
+                let header = Header::new(crate::msgs::builtin_interfaces::Time::from_nanos(m.log_time as i64), "");
+                w.write(dt, m.log_time, &DiagnosticArray { header, status })?;
+            }
+        }
+    }
+    // Refit instants up to each obstacle's last sample.
+    let last_log = bag.messages.last().map(|m| m.log_time).unwrap_or(0);
+    for tr in tracks.iter_mut() {
+        let Some(t_end) = tr.pipeline_last_t() else { continue };
+        while tr.instant(period, tr.k) <= t_end + 1e-12 {
+            let at = tr.instant(period, tr.k);
+            tr.k += 1;
+            refit_track(tr, at, gap_s, last_log, writer.as_mut(), markers_topic)?;
+        }
+    }
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    let out = match writer {
+        Some(w) => Some(w.finish()?.dir),
+        None => None,
+    };
+    let obstacles = tracks
+        .into_iter()
+        .map(|t| ObstacleReplay {
+            summary: summarize(&t.cycles, Some(settings.node.horizon_s), false),
+            id: t.id,
+            topic: t.topic,
+            truth_topic: t.truth_topic,
+            forecasts: t.forecasts,
+            statuses: t.statuses,
+            all_finite: t.finite,
+            undecodable: t.undecodable,
+            cycles: t.cycles,
+            counters: t.pipeline.counters(),
+        })
+        .collect();
+    Ok(ReplayReport { bag: bag_path.to_path_buf(), obstacles, out, warnings: bag.warnings })
+}
+
+impl Track {
+    fn pipeline_last_t(&self) -> Option<f64> {
+        self.t0?;
+        self.last_input_t
+    }
+}
+
+fn refit_track(
+    tr: &mut Track,
+    at: f64,
+    gap_s: f64,
+    log_time: u64,
+    writer: Option<&mut BagWriter>,
+    markers_topic: Option<TopicId>,
+) -> Result<(), ReplayError> {
+    if !tr.pipeline.has_new_samples() {
+        return Ok(());
+    }
+    let Some(out) = tr.pipeline.refit() else { return Ok(()) };
+    tr.forecasts += 1;
+    *tr.statuses.entry(out.forecast.status_text.clone()).or_default() += 1;
+    tr.finite &= all_finite(&out);
+    if at >= tr.t0.unwrap_or(0.0) + HORIZON_WARMUP_S - 1e-9 {
+        tr.cycles.push(score(&out, &tr.truth, gap_s));
+    }
+    if let (Some(w), Some((path_id, fc_id, _))) = (writer, tr.out_topics) {
+        w.write(path_id, log_time, &out.path)?;
+        w.write(fc_id, log_time, &out.forecast)?;
+        if let Some(mt) = markers_topic {
+            w.write(mt, log_time, &MarkerArray { markers: out.markers })?;
+        }
+    }
+    Ok(())
+}

@@ -19,7 +19,9 @@
 //! their CSV.
 
 use crate::engine::history::{History, HistoryLimits};
-use crate::engine::{FallbackKind, Forecast, ForecastRequest, Predictor, PushOutcome, Rejection, Sample, Status};
+use crate::engine::{
+    FallbackKind, Forecast, ForecastRequest, Predictor, PushOutcome, Rejection, Sample, Status,
+};
 use crate::msgs::builtin_interfaces::{Duration, Time};
 use crate::msgs::diagnostic_msgs::{DiagnosticStatus, KeyValue};
 use crate::msgs::geometry_msgs::{
@@ -202,7 +204,11 @@ pub struct Pipeline {
 
 impl Pipeline {
     /// A pipeline for obstacle `id`.
-    pub fn new(id: impl Into<String>, settings: PipelineSettings, factory: PredictorFactory) -> Self {
+    pub fn new(
+        id: impl Into<String>,
+        settings: PipelineSettings,
+        factory: PredictorFactory,
+    ) -> Self {
         let predictor = factory();
         let recent = History::new(Self::limits(&settings));
         Self {
@@ -222,7 +228,8 @@ impl Pipeline {
     }
 
     fn limits(s: &PipelineSettings) -> HistoryLimits {
-        let max_samples = ((s.keep_s * s.max_sample_rate_hz).ceil() as usize).clamp(16, 100_000) + 2;
+        let max_samples =
+            ((s.keep_s * s.max_sample_rate_hz).ceil() as usize).clamp(16, 100_000) + 2;
         HistoryLimits {
             max_age_s: s.keep_s,
             max_samples,
@@ -353,11 +360,16 @@ impl Pipeline {
         self.new_since_fit = false;
         let dt = self.settings.time_step_s;
         let req = ForecastRequest {
-            horizon_s: self.settings.horizon_s.min(ObstacleForecast::MAX_STEPS as f64 * dt),
+            horizon_s: self
+                .settings
+                .horizon_s
+                .min(ObstacleForecast::MAX_STEPS as f64 * dt),
             dt_s: dt,
         };
         let t0 = Instant::now();
-        let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| self.predictor.forecast(&req)));
+        let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            self.predictor.forecast(&req)
+        }));
         let fit_time_s = t0.elapsed().as_secs_f64();
         self.counters.refits += 1;
         let f = match result {
@@ -387,7 +399,10 @@ impl Pipeline {
     fn outputs(&mut self, f: Forecast, last: Sample, last_ns: i64, fit_time_s: f64) -> Outputs {
         let frame = self.out_frame();
         let header = Header::new(Time::from_nanos(last_ns), frame.clone());
-        let stamps: Vec<Time> = f.t.iter().map(|&t| Time::from_nanos(self.to_ns(t))).collect();
+        let stamps: Vec<Time> =
+            f.t.iter()
+                .map(|&t| Time::from_nanos(self.to_ns(t)))
+                .collect();
         let pose = |p: &[f64; 3]| Pose {
             position: Point::from_array(*p),
             orientation: Quaternion::default(),
@@ -427,8 +442,18 @@ impl Pipeline {
             member_count: f.members.min(u32::MAX as usize) as u32,
             window_length: f.window_s,
             window_samples: f.window_samples.min(u32::MAX as usize) as u32,
-            tau: f.model.as_ref().map(|m| m.tau).filter(|v| v.is_finite()).unwrap_or(0.0),
-            nu: f.model.as_ref().map(|m| m.nu).filter(|v| v.is_finite()).unwrap_or(0.0),
+            tau: f
+                .model
+                .as_ref()
+                .map(|m| m.tau)
+                .filter(|v| v.is_finite())
+                .unwrap_or(0.0),
+            nu: f
+                .model
+                .as_ref()
+                .map(|m| m.nu)
+                .filter(|v| v.is_finite())
+                .unwrap_or(0.0),
             model,
             fit_time: fit_time_s,
         };
@@ -533,7 +558,9 @@ impl Pipeline {
             None => (DiagnosticStatus::WARN, "no data yet".to_string()),
             Some(ObstacleForecast::STATUS_OK) => (DiagnosticStatus::OK, "ok".to_string()),
             Some(ObstacleForecast::STATUS_STALE) => (DiagnosticStatus::STALE, "stale".to_string()),
-            Some(ObstacleForecast::STATUS_DIVERGED) => (DiagnosticStatus::ERROR, "diverged".to_string()),
+            Some(ObstacleForecast::STATUS_DIVERGED) => {
+                (DiagnosticStatus::ERROR, "diverged".to_string())
+            }
             Some(code) => (DiagnosticStatus::WARN, status_name(code).to_string()),
         };
         let kv = |k: &str, v: String| KeyValue {
@@ -570,8 +597,12 @@ pub fn status_code(s: Status) -> (u8, &'static str) {
     let code = match s {
         Status::Ok => ObstacleForecast::STATUS_OK,
         Status::Fallback(FallbackKind::Hold) => ObstacleForecast::STATUS_FALLBACK_HOLD,
-        Status::Fallback(FallbackKind::ConstantVelocity) => ObstacleForecast::STATUS_FALLBACK_CONSTANT_VELOCITY,
-        Status::Fallback(FallbackKind::ConstantAcceleration) => ObstacleForecast::STATUS_FALLBACK_CONSTANT_ACCELERATION,
+        Status::Fallback(FallbackKind::ConstantVelocity) => {
+            ObstacleForecast::STATUS_FALLBACK_CONSTANT_VELOCITY
+        }
+        Status::Fallback(FallbackKind::ConstantAcceleration) => {
+            ObstacleForecast::STATUS_FALLBACK_CONSTANT_ACCELERATION
+        }
         Status::InsufficientData => ObstacleForecast::STATUS_INSUFFICIENT_DATA,
         Status::Diverged => ObstacleForecast::STATUS_DIVERGED,
     };
@@ -609,7 +640,12 @@ pub fn status_colour(code: u8) -> ColorRGBA {
 
 fn consistent(f: &Forecast) -> bool {
     let n = f.t.len();
-    n > 0 && f.median.len() == n && f.mean.len() == n && f.cov.len() == n && f.band50.len() == n && f.band90.len() == n
+    n > 0
+        && f.median.len() == n
+        && f.mean.len() == n
+        && f.cov.len() == n
+        && f.band50.len() == n
+        && f.band90.len() == n
 }
 
 fn truncate(mut f: Forecast, n: usize) -> Forecast {
@@ -657,7 +693,8 @@ fn ellipsoid(c: &[[f64; 3]; 3], band90: f64) -> (Vector3, Quaternion) {
     use nalgebra::{Matrix3, Rotation3, UnitQuaternion};
     let m = Matrix3::from_fn(|i, j| 0.5 * (c[i][j] + c[j][i]));
     let eig = m.symmetric_eigen();
-    let ok = eig.eigenvalues.iter().all(|v| v.is_finite()) && eig.eigenvalues.iter().any(|&v| v > 1e-12);
+    let ok =
+        eig.eigenvalues.iter().all(|v| v.is_finite()) && eig.eigenvalues.iter().any(|&v| v > 1e-12);
     let min = 0.01;
     if !ok {
         let d = (2.0 * band90).max(min);
@@ -676,7 +713,9 @@ fn ellipsoid(c: &[[f64; 3]; 3], band90: f64) -> (Vector3, Quaternion) {
         z: q.k,
         w: q.w,
     };
-    let finite = [quat.x, quat.y, quat.z, quat.w].iter().all(|v| v.is_finite());
+    let finite = [quat.x, quat.y, quat.z, quat.w]
+        .iter()
+        .all(|v| v.is_finite());
     (
         Vector3 {
             x: axis(e[0]),
@@ -716,8 +755,14 @@ mod tests {
             hold_factory(),
         );
         assert!(pl.refit().is_none());
-        assert_eq!(pl.offer(&sample(1.0, "map", [1.0, 2.0, 3.0])), Offer::Accepted);
-        assert_eq!(pl.offer(&sample(1.001, "map", [1.0, 2.0, 3.0])), Offer::Decimated);
+        assert_eq!(
+            pl.offer(&sample(1.0, "map", [1.0, 2.0, 3.0])),
+            Offer::Accepted
+        );
+        assert_eq!(
+            pl.offer(&sample(1.001, "map", [1.0, 2.0, 3.0])),
+            Offer::Decimated
+        );
         assert_eq!(
             pl.offer(&sample(1.1, "map", [f64::NAN, 2.0, 3.0])),
             Offer::Rejected(Rejection::NonFinite)
@@ -726,7 +771,10 @@ mod tests {
             pl.offer(&sample(0.5, "map", [1.0, 2.0, 3.0])),
             Offer::Rejected(Rejection::BackwardsTime)
         );
-        assert_eq!(pl.offer(&sample(1.1, "map", [1.5, 2.0, 3.0])), Offer::Accepted);
+        assert_eq!(
+            pl.offer(&sample(1.1, "map", [1.5, 2.0, 3.0])),
+            Offer::Accepted
+        );
         let out = pl.refit().unwrap();
         assert_eq!(out.path.poses.len(), 20);
         assert_eq!(out.path.header.frame_id, "map");
@@ -742,7 +790,13 @@ mod tests {
         assert_eq!(pl.held_samples(), 1);
         let c = pl.counters();
         assert_eq!(
-            (c.accepted, c.non_finite, c.backwards_time, c.decimated, c.frame_resets),
+            (
+                c.accepted,
+                c.non_finite,
+                c.backwards_time,
+                c.decimated,
+                c.frame_resets
+            ),
             (3, 1, 1, 1, 1)
         );
         let (stale, deletes) = pl.stale().unwrap();
@@ -797,7 +851,10 @@ mod tests {
         assert!(b.raw.is_finite());
         assert_eq!(b.forecast.status, ObstacleForecast::STATUS_FALLBACK_HOLD);
         let c = pl.counters();
-        assert_eq!((c.non_finite_forecasts, c.engine_panics, c.refits), (1, 1, 2));
+        assert_eq!(
+            (c.non_finite_forecasts, c.engine_panics, c.refits),
+            (1, 1, 2)
+        );
     }
 
     #[test]

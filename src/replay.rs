@@ -12,20 +12,22 @@
 //! or after `t₀ + 1 s` (the horizon protocol's warm-up) is scored at its own step times against
 //! the truth — the `<topic>_truth` topic when the bag has one (and [`Truth::Auto`]), else the
 //! obstacle's own later samples — interpolated linearly, skipping steps past the data or inside
-//! gaps. So with `time_step` = eval's grid (`min(0.05 s, horizon/10)`), the replayed error equals
-//! `eval`'s on the same samples.
+//! gaps. With `time_step` = eval's grid (`min(0.05 s, horizon/10)`) and
+//! [`ReplayOptions::eval_schedule`] (no forecast during the warm-up, `replay --eval-schedule`), the
+//! replayed error equals `eval`'s on the same samples; without it, the forecasts of the first
+//! second (made, published, not scored) also feed the engine's self-scoring, as in the live node.
 
 use crate::bag::{read_bag, BagError, BagWriter, Qos, TopicId, WriterOptions};
 use crate::engine::{Forecast, Sample, Status};
 use crate::eval::metrics::{summarize, Cycle, Step, Summary};
 use crate::eval::protocol::{path_at, truth_at, HORIZON_WARMUP_S};
+use crate::msgs::decode_cdr;
 use crate::msgs::diagnostic_msgs::DiagnosticArray;
 use crate::msgs::geometry_msgs::{PointStamped, PoseStamped, PoseWithCovarianceStamped};
 use crate::msgs::nav_msgs::{Odometry, Path};
 use crate::msgs::obstacle_forecast::ObstacleForecast;
 use crate::msgs::std_msgs::Header;
 use crate::msgs::visualization_msgs::MarkerArray;
-use crate::msgs::decode_cdr;
 use crate::node::params::InputType;
 use crate::node::settings::Settings;
 use crate::pipeline::{InputSample, Outputs, Pipeline, PredictorFactory};
@@ -76,6 +78,10 @@ pub struct ReplayOptions {
     pub truth: Truth,
     /// Show a progress bar (on a terminal, for bags with many messages).
     pub progress: bool,
+    /// Make no forecast before the 1 s warm-up (exactly `eval --protocol horizon`'s schedule;
+    /// the engine scores its own forecasts, so earlier forecasts change its later state).
+    /// Off: forecasts from the first sample on, as the live node does (scored after 1 s).
+    pub eval_schedule: bool,
 }
 
 /// An obstacle found in a bag.
@@ -94,8 +100,13 @@ pub fn pose_topics(bag: &crate::bag::Bag) -> Vec<BagObstacle> {
         if c.topic.ends_with("_truth") || out.iter().any(|o| o.topic == c.topic) {
             continue;
         }
-        if let Some(t) = InputType::parse(&c.schema_name).filter(|_| c.schema_name.contains("/msg/")) {
-            out.push(BagObstacle { topic: c.topic.clone(), input_type: t });
+        if let Some(t) =
+            InputType::parse(&c.schema_name).filter(|_| c.schema_name.contains("/msg/"))
+        {
+            out.push(BagObstacle {
+                topic: c.topic.clone(),
+                input_type: t,
+            });
         }
     }
     out
@@ -104,7 +115,9 @@ pub fn pose_topics(bag: &crate::bag::Bag) -> Vec<BagObstacle> {
 fn decode(ty: InputType, data: &[u8]) -> Option<InputSample> {
     Some(match ty {
         InputType::PoseStamped => (&decode_cdr::<PoseStamped>(data).ok()?).into(),
-        InputType::PoseWithCovarianceStamped => (&decode_cdr::<PoseWithCovarianceStamped>(data).ok()?).into(),
+        InputType::PoseWithCovarianceStamped => {
+            (&decode_cdr::<PoseWithCovarianceStamped>(data).ok()?).into()
+        }
         InputType::Odometry => (&decode_cdr::<Odometry>(data).ok()?).into(),
         InputType::PointStamped => (&decode_cdr::<PointStamped>(data).ok()?).into(),
     })
@@ -154,15 +167,27 @@ fn band_at(f: &Forecast, t_last: f64, t: f64) -> f64 {
     if i >= f.t.len() {
         return f.band90.last().copied().unwrap_or(0.0);
     }
-    let (t0, b0) = if i == 0 { (t_last, 0.0) } else { (f.t[i - 1], f.band90[i - 1]) };
-    let w = if f.t[i] > t0 { ((t - t0) / (f.t[i] - t0)).clamp(0.0, 1.0) } else { 1.0 };
+    let (t0, b0) = if i == 0 {
+        (t_last, 0.0)
+    } else {
+        (f.t[i - 1], f.band90[i - 1])
+    };
+    let w = if f.t[i] > t0 {
+        ((t - t0) / (f.t[i] - t0)).clamp(0.0, 1.0)
+    } else {
+        1.0
+    };
     b0 + (f.band90[i] - b0) * w
 }
 
 fn is_static(f: &Forecast) -> bool {
-    let Some(p0) = f.median.first() else { return true };
+    let Some(p0) = f.median.first() else {
+        return true;
+    };
     let scale = 1.0 + p0.iter().map(|v| v.abs()).fold(0.0, f64::max);
-    f.median.iter().all(|p| (0..3).all(|a| (p[a] - p0[a]).abs() <= 1e-9 * scale))
+    f.median
+        .iter()
+        .all(|p| (0..3).all(|a| (p[a] - p0[a]).abs() <= 1e-9 * scale))
 }
 
 /// Scores one forecast against `truth` at its step times (eval's horizon rule).
@@ -170,24 +195,47 @@ fn score(out: &Outputs, truth: &[Sample], gap_s: f64) -> Cycle {
     let (f, last) = (&out.raw, out.last);
     let mut steps = Vec::new();
     for &t in &f.t {
-        let (Some(tr), Some(fp)) = (truth_at(truth, t, gap_s), path_at(f, last.t, last.p, t)) else { continue };
+        let (Some(tr), Some(fp)) = (truth_at(truth, t, gap_s), path_at(f, last.t, last.p, t))
+        else {
+            continue;
+        };
         let err = [fp[0] - tr[0], fp[1] - tr[1], fp[2] - tr[2]];
         if err.iter().all(|e| e.is_finite()) {
-            steps.push(Step { lead: t - last.t, err, band90: band_at(f, last.t, t) });
+            steps.push(Step {
+                lead: t - last.t,
+                err,
+                band90: band_at(f, last.t, t),
+            });
         }
     }
-    Cycle { steps, fallback: f.status != Status::Ok, static_path: is_static(f), refit_ms: out.fit_time_s * 1e3 }
+    Cycle {
+        steps,
+        fallback: f.status != Status::Ok,
+        static_path: is_static(f),
+        refit_ms: out.fit_time_s * 1e3,
+    }
 }
 
 fn all_finite(o: &Outputs) -> bool {
     let fc = &o.forecast;
-    let p3 = |p: &crate::msgs::geometry_msgs::Point| p.x.is_finite() && p.y.is_finite() && p.z.is_finite();
+    let p3 = |p: &crate::msgs::geometry_msgs::Point| {
+        p.x.is_finite() && p.y.is_finite() && p.z.is_finite()
+    };
     o.raw.is_finite()
         && o.path.poses.iter().all(|p| p3(&p.pose.position))
         && fc.poses.iter().all(|p| p3(&p.position))
-        && fc.position_covariance.iter().chain(&fc.band50_radius).chain(&fc.band90_radius).all(|v| v.is_finite())
-        && [fc.window_length, fc.tau, fc.nu, fc.fit_time].iter().all(|v| v.is_finite())
-        && o.markers.iter().all(|m| m.points.iter().all(p3) && p3(&m.pose.position))
+        && fc
+            .position_covariance
+            .iter()
+            .chain(&fc.band50_radius)
+            .chain(&fc.band90_radius)
+            .all(|v| v.is_finite())
+        && [fc.window_length, fc.tau, fc.nu, fc.fit_time]
+            .iter()
+            .all(|v| v.is_finite())
+        && o.markers
+            .iter()
+            .all(|m| m.points.iter().all(p3) && p3(&m.pose.position))
 }
 
 struct Track {
@@ -233,9 +281,23 @@ pub fn replay(
     let bag = read_bag(bag_path)?;
     let found = pose_topics(&bag);
     let wanted: Vec<(String, String, InputType)> = if auto_topics {
-        found.iter().map(|o| (crate::node::params::default_id(&o.topic), o.topic.clone(), o.input_type)).collect()
+        found
+            .iter()
+            .map(|o| {
+                (
+                    crate::node::params::default_id(&o.topic),
+                    o.topic.clone(),
+                    o.input_type,
+                )
+            })
+            .collect()
     } else {
-        settings.node.obstacles.iter().map(|o| (o.id.clone(), o.topic.clone(), o.input_type)).collect()
+        settings
+            .node
+            .obstacles
+            .iter()
+            .map(|o| (o.id.clone(), o.topic.clone(), o.input_type))
+            .collect()
     };
     if wanted.is_empty() {
         return Err(ReplayError::NoObstacles(bag_path.display().to_string()));
@@ -243,7 +305,13 @@ pub fn replay(
     let period = settings.node.prediction_period_s;
     let gap_s = settings.engine.gap_s;
     let mut writer = match &opts.out {
-        Some(dir) => Some(BagWriter::create(dir, &WriterOptions { overwrite: true, ..Default::default() })?),
+        Some(dir) => Some(BagWriter::create(
+            dir,
+            &WriterOptions {
+                overwrite: true,
+                ..Default::default()
+            },
+        )?),
         None => None,
     };
     let q = Qos::reliable(10);
@@ -252,21 +320,32 @@ pub fn replay(
     for (id, topic, ty) in wanted {
         let ch = bag.channels.iter().position(|c| c.topic == topic);
         let Some(ch) = ch else {
-            return Err(ReplayError::Topic { topic, why: "not in the bag".into() });
+            return Err(ReplayError::Topic {
+                topic,
+                why: "not in the bag".into(),
+            });
         };
         if InputType::parse(&bag.channels[ch].schema_name) != Some(ty) {
             return Err(ReplayError::Topic {
                 topic,
-                why: format!("holds {}, configured as {}", bag.channels[ch].schema_name, ty.ros_name()),
+                why: format!(
+                    "holds {}, configured as {}",
+                    bag.channels[ch].schema_name,
+                    ty.ros_name()
+                ),
             });
         }
         let truth_name = format!("{topic}_truth");
-        let truth_topic = (opts.truth == Truth::Auto && bag.channels.iter().any(|c| c.topic == truth_name)).then_some(truth_name);
+        let truth_topic = (opts.truth == Truth::Auto
+            && bag.channels.iter().any(|c| c.topic == truth_name))
+        .then_some(truth_name);
         let out_topics = match writer.as_mut() {
             Some(w) => {
                 let in_id = match ty {
                     InputType::PoseStamped => w.add_topic::<PoseStamped>(&topic, &q)?,
-                    InputType::PoseWithCovarianceStamped => w.add_topic::<PoseWithCovarianceStamped>(&topic, &q)?,
+                    InputType::PoseWithCovarianceStamped => {
+                        w.add_topic::<PoseWithCovarianceStamped>(&topic, &q)?
+                    }
                     InputType::Odometry => w.add_topic::<Odometry>(&topic, &q)?,
                     InputType::PointStamped => w.add_topic::<PointStamped>(&topic, &q)?,
                 };
@@ -319,13 +398,19 @@ pub fn replay(
 
     // Truth samples (pipeline seconds need each obstacle's origin: set it from its first input).
     for tr in tracks.iter_mut() {
-        let first = bag.messages_on(&tr.topic).find_map(|m| decode(tr.ty, &m.data));
+        let first = bag
+            .messages_on(&tr.topic)
+            .find_map(|m| decode(tr.ty, &m.data));
         if let Some(f) = first {
             tr.pipeline.to_secs(f.stamp_ns);
         }
         let source = tr.truth_topic.clone().unwrap_or_else(|| tr.topic.clone());
         let ty = if tr.truth_topic.is_some() {
-            bag.channels.iter().find(|c| c.topic == source).and_then(|c| InputType::parse(&c.schema_name)).unwrap_or(tr.ty)
+            bag.channels
+                .iter()
+                .find(|c| c.topic == source)
+                .and_then(|c| InputType::parse(&c.schema_name))
+                .unwrap_or(tr.ty)
         } else {
             tr.ty
         };
@@ -362,7 +447,9 @@ pub fn replay(
             }
         }
         if let Pace::Rate(r) = opts.pace {
-            let due = std::time::Duration::from_secs_f64((m.log_time.saturating_sub(first_log)) as f64 * 1e-9 / r);
+            let due = std::time::Duration::from_secs_f64(
+                (m.log_time.saturating_sub(first_log)) as f64 * 1e-9 / r,
+            );
             if let Some(wait) = due.checked_sub(started.elapsed()) {
                 std::thread::sleep(wait);
             }
@@ -372,7 +459,9 @@ pub fn replay(
             w.write_cdr(*id, m.log_time, m.publish_time, &m.data)?;
             continue;
         }
-        let Some(&(ti, in_id)) = input_topics.get(topic) else { continue };
+        let Some(&(ti, in_id)) = input_topics.get(topic) else {
+            continue;
+        };
         if let (Some(w), Some(in_id)) = (writer.as_mut(), in_id) {
             w.write_cdr(in_id, m.log_time, m.publish_time, &m.data)?;
         }
@@ -389,7 +478,15 @@ pub fn replay(
         while tr.t0.is_some() && tr.instant(period, tr.k) < t {
             let at = tr.instant(period, tr.k);
             tr.k += 1;
-            refit_track(tr, at, gap_s, m.log_time, writer.as_mut(), markers_topic)?;
+            refit_track(
+                tr,
+                at,
+                gap_s,
+                m.log_time,
+                writer.as_mut(),
+                markers_topic,
+                opts.eval_schedule,
+            )?;
         }
         tr.pipeline.offer(&s);
         if s.p.iter().all(|v| v.is_finite()) {
@@ -398,8 +495,14 @@ pub fn replay(
         if let (Some(w), Some(dt)) = (writer.as_mut(), diag_topic) {
             if last_diag_log.is_none_or(|l| m.log_time >= l + 1_000_000_000) {
                 last_diag_log = Some(m.log_time);
-                let status = tracks.iter().map(|t| t.pipeline.diagnostic(vec![])).collect();
-                let header = Header::new(crate::msgs::builtin_interfaces::Time::from_nanos(m.log_time as i64), "");
+                let status = tracks
+                    .iter()
+                    .map(|t| t.pipeline.diagnostic(vec![]))
+                    .collect();
+                let header = Header::new(
+                    crate::msgs::builtin_interfaces::Time::from_nanos(m.log_time as i64),
+                    "",
+                );
                 w.write(dt, m.log_time, &DiagnosticArray { header, status })?;
             }
         }
@@ -407,11 +510,21 @@ pub fn replay(
     // Refit instants up to each obstacle's last sample.
     let last_log = bag.messages.last().map(|m| m.log_time).unwrap_or(0);
     for tr in tracks.iter_mut() {
-        let Some(t_end) = tr.pipeline_last_t() else { continue };
+        let Some(t_end) = tr.pipeline_last_t() else {
+            continue;
+        };
         while tr.instant(period, tr.k) <= t_end + 1e-12 {
             let at = tr.instant(period, tr.k);
             tr.k += 1;
-            refit_track(tr, at, gap_s, last_log, writer.as_mut(), markers_topic)?;
+            refit_track(
+                tr,
+                at,
+                gap_s,
+                last_log,
+                writer.as_mut(),
+                markers_topic,
+                opts.eval_schedule,
+            )?;
         }
     }
     if let Some(b) = bar {
@@ -436,7 +549,12 @@ pub fn replay(
             counters: t.pipeline.counters(),
         })
         .collect();
-    Ok(ReplayReport { bag: bag_path.to_path_buf(), obstacles, out, warnings: bag.warnings })
+    Ok(ReplayReport {
+        bag: bag_path.to_path_buf(),
+        obstacles,
+        out,
+        warnings: bag.warnings,
+    })
 }
 
 impl Track {
@@ -453,22 +571,37 @@ fn refit_track(
     log_time: u64,
     writer: Option<&mut BagWriter>,
     markers_topic: Option<TopicId>,
+    eval_schedule: bool,
 ) -> Result<(), ReplayError> {
     if !tr.pipeline.has_new_samples() {
         return Ok(());
     }
-    let Some(out) = tr.pipeline.refit() else { return Ok(()) };
+    let warm = at < tr.t0.unwrap_or(0.0) + HORIZON_WARMUP_S - 1e-9;
+    if warm && eval_schedule {
+        return Ok(());
+    }
+    let Some(out) = tr.pipeline.refit() else {
+        return Ok(());
+    };
     tr.forecasts += 1;
-    *tr.statuses.entry(out.forecast.status_text.clone()).or_default() += 1;
+    *tr.statuses
+        .entry(out.forecast.status_text.clone())
+        .or_default() += 1;
     tr.finite &= all_finite(&out);
-    if at >= tr.t0.unwrap_or(0.0) + HORIZON_WARMUP_S - 1e-9 {
+    if !warm {
         tr.cycles.push(score(&out, &tr.truth, gap_s));
     }
     if let (Some(w), Some((path_id, fc_id, _))) = (writer, tr.out_topics) {
         w.write(path_id, log_time, &out.path)?;
         w.write(fc_id, log_time, &out.forecast)?;
         if let Some(mt) = markers_topic {
-            w.write(mt, log_time, &MarkerArray { markers: out.markers })?;
+            w.write(
+                mt,
+                log_time,
+                &MarkerArray {
+                    markers: out.markers,
+                },
+            )?;
         }
     }
     Ok(())

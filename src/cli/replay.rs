@@ -3,9 +3,9 @@
 //! to a rosbag2 MCAP bag, and scores each obstacle with eval's metrics (see `src/replay.rs`).
 
 use crate::eval::methods::{make, Method, Setup};
-use crate::eval::MethodResult;
 use crate::eval::protocol::Protocol;
 use crate::eval::table::{json_line, text_table};
+use crate::eval::MethodResult;
 use crate::node::ros_args::RosArgs;
 use crate::node::settings::Settings;
 use crate::replay::{pose_topics, replay, Pace, ReplayOptions, ReplayReport, Truth};
@@ -37,29 +37,49 @@ pub struct Args {
     /// Score against `<topic>_truth` when present (`auto`) or the obstacle's own samples (`input`).
     #[arg(long, value_enum, default_value = "auto")]
     pub truth: Truth,
+    /// No forecast during the first second (eval's horizon-protocol schedule, for comparing
+    /// with `eval`); default: forecast from the first sample, as the live node does.
+    #[arg(long)]
+    pub eval_schedule: bool,
     /// Forecasting method (the engine by default; a baseline for comparison).
     #[arg(long, value_enum, default_value = "wsindy")]
     pub method: Method,
     /// Parameter overrides, ROS 2 syntax: `--ros-args -p NAME:=VALUE …`.
-    #[arg(trailing_var_arg = true, allow_hyphen_values = true, value_name = "ROS_ARGS")]
+    #[arg(
+        trailing_var_arg = true,
+        allow_hyphen_values = true,
+        value_name = "ROS_ARGS"
+    )]
     pub ros_args: Vec<String>,
 }
 
 /// Loads the node's settings for a replay; `obstacle_topics` defaults to the bag's pose topics.
 /// Returns the settings and whether the topics were taken from the bag.
-pub fn settings_for(bag: &std::path::Path, files: &[PathBuf], ros: &RosArgs) -> anyhow::Result<(Settings, bool)> {
+pub fn settings_for(
+    bag: &std::path::Path,
+    files: &[PathBuf],
+    ros: &RosArgs,
+) -> anyhow::Result<(Settings, bool)> {
     let name = crate::cli::run::NODE_NAME;
     let fq = format!("/{name}");
     match Settings::load(files, ros, &fq, name) {
         Ok(s) => Ok((s, false)),
-        Err(crate::node::settings::SettingsError::Param(crate::node::params::ParamError::Invalid { key, .. }))
-            if key == "obstacle_topics" =>
-        {
-            let b = crate::bag::read_bag(bag).with_context(|| format!("reading {}", bag.display()))?;
+        Err(crate::node::settings::SettingsError::Param(
+            crate::node::params::ParamError::Invalid { key, .. },
+        )) if key == "obstacle_topics" => {
+            let b =
+                crate::bag::read_bag(bag).with_context(|| format!("reading {}", bag.display()))?;
             let topics = pose_topics(&b);
-            anyhow::ensure!(!topics.is_empty(), "{}: no pose topic to replay", bag.display());
+            anyhow::ensure!(
+                !topics.is_empty(),
+                "{}: no pose topic to replay",
+                bag.display()
+            );
             let list: Vec<String> = topics.iter().map(|t| format!("'{}'", t.topic)).collect();
-            let types: Vec<String> = topics.iter().map(|t| format!("'{}'", t.input_type.ros_name())).collect();
+            let types: Vec<String> = topics
+                .iter()
+                .map(|t| format!("'{}'", t.input_type.ros_name()))
+                .collect();
             let mut ros = ros.clone();
             for (k, v) in [("obstacle_topics", list), ("obstacle_types", types)] {
                 ros.params.insert(
@@ -124,19 +144,35 @@ pub fn main(args: Args) -> anyhow::Result<()> {
     crate::cli::run::init_logging(None);
     let ros = RosArgs::parse(&args.ros_args).context("--ros-args")?;
     let (settings, auto) = settings_for(&args.bag, &args.params_file, &ros)?;
-    let setup = Setup { engine: settings.engine.clone(), window_s: None, gap_s: settings.engine.gap_s };
+    let setup = Setup {
+        engine: settings.engine.clone(),
+        window_s: None,
+        gap_s: settings.engine.gap_s,
+    };
     make(args.method, &setup).map_err(|e| anyhow::anyhow!("{e}"))?;
-    anyhow::ensure!(args.rate.is_finite() && args.rate > 0.0, "--rate {}: must be > 0", args.rate);
+    anyhow::ensure!(
+        args.rate.is_finite() && args.rate > 0.0,
+        "--rate {}: must be > 0",
+        args.rate
+    );
     let method = args.method;
     let factory = crate::cli::run::factory_of(method)(&settings);
     let opts = ReplayOptions {
         out: args.out.clone(),
-        pace: if args.fast { Pace::Fast } else { Pace::Rate(args.rate) },
+        pace: if args.fast {
+            Pace::Fast
+        } else {
+            Pace::Rate(args.rate)
+        },
         truth: args.truth,
         progress: std::io::stderr().is_terminal(),
+        eval_schedule: args.eval_schedule,
     };
     let report = replay(&args.bag, &settings, auto, factory, &opts)?;
     print_report(&report, method, args.json);
-    anyhow::ensure!(report.obstacles.iter().all(|o| o.all_finite), "a forecast held a non-finite number");
+    anyhow::ensure!(
+        report.obstacles.iter().all(|o| o.all_finite),
+        "a forecast held a non-finite number"
+    );
     Ok(())
 }

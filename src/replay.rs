@@ -20,7 +20,7 @@
 use crate::bag::{read_bag, BagError, BagWriter, Qos, TopicId, WriterOptions};
 use crate::engine::{Forecast, Sample, Status};
 use crate::eval::metrics::{summarize, Cycle, Step, Summary};
-use crate::eval::protocol::{path_at, truth_at, HORIZON_WARMUP_S};
+use crate::eval::protocol::{path_at, truth_at, KeptForecast, HORIZON_WARMUP_S};
 use crate::msgs::decode_cdr;
 use crate::msgs::diagnostic_msgs::DiagnosticArray;
 use crate::msgs::geometry_msgs::{PointStamped, PoseStamped, PoseWithCovarianceStamped};
@@ -82,6 +82,8 @@ pub struct ReplayOptions {
     /// the engine scores its own forecasts, so earlier forecasts change its later state).
     /// Off: forecasts from the first sample on, as the live node does (scored after 1 s).
     pub eval_schedule: bool,
+    /// Keep every forecast path in the report (for plots).
+    pub keep: bool,
 }
 
 /// An obstacle found in a bag.
@@ -146,6 +148,10 @@ pub struct ObstacleReplay {
     pub summary: Summary,
     /// Pipeline counters.
     pub counters: crate::pipeline::Counters,
+    /// Every forecast path from its latest sample (when [`ReplayOptions::keep`]).
+    pub kept: Vec<KeptForecast>,
+    /// The truth the forecasts were scored against (pipeline seconds).
+    pub truth: Vec<Sample>,
 }
 
 /// The result of a replay.
@@ -253,6 +259,7 @@ struct Track {
     finite: bool,
     undecodable: usize,
     last_input_t: Option<f64>,
+    kept: Option<Vec<KeptForecast>>,
     out_topics: Option<(TopicId, TopicId, TopicId)>,
 }
 
@@ -376,6 +383,7 @@ pub fn replay(
             finite: true,
             undecodable: 0,
             last_input_t: None,
+            kept: opts.keep.then(Vec::new),
             out_topics,
         });
     }
@@ -547,6 +555,8 @@ pub fn replay(
             undecodable: t.undecodable,
             cycles: t.cycles,
             counters: t.pipeline.counters(),
+            kept: t.kept.unwrap_or_default(),
+            truth: t.truth,
         })
         .collect();
     Ok(ReplayReport {
@@ -590,6 +600,13 @@ fn refit_track(
     tr.finite &= all_finite(&out);
     if !warm {
         tr.cycles.push(score(&out, &tr.truth, gap_s));
+    }
+    if let Some(k) = tr.kept.as_mut() {
+        let mut t = vec![out.last.t];
+        t.extend(&out.raw.t);
+        let mut p = vec![out.last.p];
+        p.extend(&out.raw.median);
+        k.push(KeptForecast { t, p });
     }
     if let (Some(w), Some((path_id, fc_id, _))) = (writer, tr.out_topics) {
         w.write(path_id, log_time, &out.path)?;

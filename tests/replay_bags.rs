@@ -136,6 +136,7 @@ fn replayed_error_equals_eval_on_the_same_samples() {
                 truth: Truth::Input,
                 progress: false,
                 eval_schedule: true,
+                keep: false,
             };
             let rep = replay(&bag(name), &settings, auto, factory, &opts).unwrap();
             assert_eq!(rep.obstacles.len(), 1);

@@ -167,6 +167,7 @@ pub fn main(args: Args) -> anyhow::Result<()> {
         truth: args.truth,
         progress: std::io::stderr().is_terminal(),
         eval_schedule: args.eval_schedule,
+        keep: false,
     };
     let report = replay(&args.bag, &settings, auto, factory, &opts)?;
     print_report(&report, method, args.json);

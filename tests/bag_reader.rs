@@ -37,7 +37,7 @@ fn fixture_bags() -> Vec<PathBuf> {
     let mut dirs: Vec<PathBuf> = std::fs::read_dir(&root)
         .unwrap()
         .map(|e| e.unwrap().path())
-        .filter(|p| p.is_dir())
+        .filter(|p| p.is_dir() && p.file_name().unwrap() != "seed_csv")
         .collect();
     dirs.sort();
     assert_eq!(dirs.len(), 4, "fixture bags: {dirs:?}");
@@ -154,10 +154,7 @@ fn nav2_poses_equal_mcap_ros2_support_decoding() {
                 p[2].to_bits(),
                 r.frame_id
             ]));
-        assert_eq!(
-            r.sample.t,
-            (r.stamp_ns / 1_000_000_000) as f64 + (r.stamp_ns % 1_000_000_000) as f64 * 1e-9
-        );
+        assert!((r.sample.t - r.stamp_ns as f64 / 1e9).abs() <= 1e-12 * r.sample.t.abs().max(1.0));
     }
     let want: BTreeMap<String, Vec<Value>> = serde_json::from_value(py).unwrap();
     assert_eq!(

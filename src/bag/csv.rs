@@ -99,9 +99,10 @@ pub fn read_csv(path: impl AsRef<Path>, unit: TimeUnit) -> Result<Vec<Sample>, C
 
 /// Parses CSV text; `path` is only used in errors.
 pub fn parse_csv(text: &str, path: &Path, unit: TimeUnit) -> Result<Vec<Sample>, CsvError> {
-    let scale = match unit {
+    // A divisor, not a factor: `ms / 1e3` is the correctly rounded time in s.
+    let divisor = match unit {
         TimeUnit::Seconds => 1.0,
-        TimeUnit::Milliseconds => 1e-3,
+        TimeUnit::Milliseconds => 1e3,
     };
     let mut out = Vec::new();
     let mut first_content = true;
@@ -146,7 +147,7 @@ pub fn parse_csv(text: &str, path: &Path, unit: TimeUnit) -> Result<Vec<Sample>,
             }
             *slot = x;
         }
-        out.push(Sample::new(v[0] * scale, [v[1], v[2], v[3]]));
+        out.push(Sample::new(v[0] / divisor, [v[1], v[2], v[3]]));
     }
     if out.is_empty() {
         return Err(CsvError::Empty {

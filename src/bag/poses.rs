@@ -91,8 +91,15 @@ impl PoseExtraction {
     }
 }
 
-fn stamp_ns(t: &Time) -> i64 {
-    t.to_nanos()
+/// A stamp in ns as seconds: the correctly rounded `ns / 1e9` while `|ns| < 2^53` (about 104
+/// days, e.g. simulation time), else `sec + nanosec / 1e9` (within one ulp; epoch stamps keep
+/// about 0.2 µs resolution in `f64`; the exact value stays in [`PoseRecord::stamp_ns`]).
+pub fn stamp_seconds(ns: i64) -> f64 {
+    if ns.unsigned_abs() < (1u64 << 53) {
+        ns as f64 / 1e9
+    } else {
+        ns.div_euclid(1_000_000_000) as f64 + ns.rem_euclid(1_000_000_000) as f64 / 1e9
+    }
 }
 
 fn record(
@@ -103,14 +110,14 @@ fn record(
     log: u64,
     p: [f64; 3],
 ) -> PoseRecord {
-    let ns = stamp_ns(stamp);
+    let ns = stamp.to_nanos();
     PoseRecord {
         obstacle: obstacle.to_string(),
         topic: topic.to_string(),
         frame_id: frame.to_string(),
         stamp_ns: ns,
         log_time_ns: log,
-        sample: Sample::new(stamp.sec as f64 + stamp.nanosec as f64 * 1e-9, p),
+        sample: Sample::new(stamp_seconds(ns), p),
     }
 }
 

@@ -44,7 +44,7 @@ pub struct Args {
     /// Size of an outlier, m.
     #[arg(long, default_value_t = 0.5)]
     pub outlier_size: f64,
-    /// Blow seeded wind gusts (0.5 m/s breeze, gusts up to 2 m/s) in UAV scenarios.
+    /// Blow seeded wind (1.1 m/s breeze, gusts up to 4 m/s) in UAV scenarios.
     #[arg(long)]
     pub wind: bool,
     /// Seed of every random draw.

@@ -35,7 +35,8 @@ pub fn run(
     ticks_ns: &[i64],
     t0_ns: i64,
 ) -> Result<(Vec<Pose>, f64), SimError> {
-    let n_steps = (duration_s / h).ceil() as u64;
+    // The tolerance keeps 30 s / 1 ms from becoming 30 001 steps.
+    let n_steps = (duration_s / h - 1e-9).ceil().max(0.0) as u64;
     let mut out = Vec::with_capacity(ticks_ns.len());
     let mut next = 0usize;
     let mut prev = body.kin();
@@ -62,15 +63,17 @@ pub fn run(
             return Err(SimError::Diverged { t_s: t1 });
         }
         let last = k + 1 == n_steps;
+        // Compare instants in integer ns, so a tick at exactly the end is never lost to rounding.
+        let t1_ns = (t1 * 1e9).round() as i64;
         while next < ticks_ns.len() {
-            let ts = ticks_ns[next] as f64 * 1e-9;
-            if ts > t1 || (ts == t1 && !last) {
+            let tick = ticks_ns[next];
+            if tick > t1_ns || (tick == t1_ns && !last) {
                 break;
             }
-            let s = ((ts - t0) / h_k).clamp(0.0, 1.0);
+            let s = ((tick as f64 * 1e-9 - t0) / h_k).clamp(0.0, 1.0);
             out.push(Pose {
-                stamp_ns: t0_ns + ticks_ns[next],
-                p: hermite(&prev, &cur, s, h_k),
+                stamp_ns: t0_ns + tick,
+                p: above_ground(hermite(&prev, &cur, s, h_k), &prev, &cur),
                 q: nlerp(&prev.q, &cur.q, s),
             });
             next += 1;
@@ -79,6 +82,15 @@ pub fn run(
         t_end = t1;
     }
     Ok((out, t_end))
+}
+
+/// Every body lives above the ground z = 0: when both ends of a step are on or above it, the
+/// cubic's tiny undershoot (at lift-off from rest, ~1e-7 m) is clipped.
+fn above_ground(mut p: [f64; 3], a: &Kin, b: &Kin) -> [f64; 3] {
+    if a.p[2] >= 0.0 && b.p[2] >= 0.0 {
+        p[2] = p[2].max(0.0);
+    }
+    p
 }
 
 /// Cubic Hermite interpolation of position at fraction `s` of a step of `h` s.

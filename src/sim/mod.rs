@@ -67,7 +67,8 @@ pub struct SimOptions {
     pub duration_s: Option<f64>,
     /// The sensor (rate, jitter, noise, dropouts, outliers).
     pub sensor: SensorConfig,
-    /// Seed of every random draw.
+    /// Seed of every random draw (mixed with the scenario name; streams: 1 sampling instants,
+    /// 2 measurement errors, 3 wind).
     pub seed: u64,
     /// `frame_id` of the poses (the simulator itself always works in ENU).
     pub frame_id: String,
@@ -173,9 +174,17 @@ pub fn scenario_names() -> Vec<&'static str> {
     SCENARIOS.iter().map(|s| s.name).collect()
 }
 
-/// Independent random streams of one seed.
-fn stream(seed: u64, n: u64) -> ChaCha8Rng {
-    let mut r = ChaCha8Rng::seed_from_u64(seed);
+/// FNV-1a hash of a scenario name: mixed into the seed so that two scenarios run with the same
+/// seed do not share their noise, dropouts and outliers sample for sample.
+fn name_key(name: &str) -> u64 {
+    name.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+        (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3)
+    })
+}
+
+/// Independent random stream `n` of `seed` for scenario `name`.
+fn stream(seed: u64, name: &str, n: u64) -> ChaCha8Rng {
+    let mut r = ChaCha8Rng::seed_from_u64(seed ^ name_key(name));
     r.set_stream(n);
     r
 }
@@ -210,9 +219,9 @@ pub fn scenario(name: &str, opts: &SimOptions) -> Result<SimRun, SimError> {
         });
     }
     let (mut r_ticks, mut r_meas, mut r_wind) = (
-        stream(opts.seed, 1),
-        stream(opts.seed, 2),
-        stream(opts.seed, 3),
+        stream(opts.seed, name, 1),
+        stream(opts.seed, name, 2),
+        stream(opts.seed, name, 3),
     );
     let mut body = scenarios::build(info, opts.wind.as_ref(), duration, &mut r_wind)?;
     let ticks = opts.sensor.tick_times_ns(duration, &mut r_ticks);

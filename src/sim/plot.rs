@@ -4,6 +4,9 @@
 use super::SimRun;
 use plotters::prelude::*;
 
+/// Most measured samples drawn per panel.
+const MAX_DOTS: usize = 400;
+
 /// Why a plot could not be drawn.
 #[derive(Debug, thiserror::Error)]
 pub enum PlotError {
@@ -37,14 +40,22 @@ pub fn svg(run: &SimRun) -> Result<String, PlotError> {
     {
         let root = SVGBackend::with_string(&mut out, (900, 420)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| err(&e))?;
+        // At most ~400 dots per panel keeps the file small; the title says which ones are shown.
+        let stride = track.measured.len().div_ceil(MAX_DOTS).max(1);
+        let shown = if stride == 1 {
+            String::new()
+        } else {
+            format!(", 1 in {stride} drawn")
+        };
         let title = format!(
-            "{}: /{}/pose ({} samples, dots) and /{}/pose_truth (line), frame {}",
+            "{}: /{}/pose ({} samples{shown}, dots) and /{}/pose_truth (line), frame {}",
             run.scenario,
             track.id,
             track.measured.len(),
             track.id,
             run.frame_id
         );
+        let dots = || track.measured.iter().step_by(stride);
         let root = root
             .titled(&title, ("sans-serif", 16))
             .map_err(|e| err(&e))?;
@@ -73,13 +84,8 @@ pub fn svg(run: &SimRun) -> Result<String, PlotError> {
             .y_desc("y (m, north)")
             .draw()
             .map_err(|e| err(&e))?;
-        top.draw_series(
-            track
-                .measured
-                .iter()
-                .map(|s| Circle::new((s.p[0], s.p[1]), 2, RED.mix(0.5).filled())),
-        )
-        .map_err(|e| err(&e))?;
+        top.draw_series(dots().map(|s| Circle::new((s.p[0], s.p[1]), 2, RED.mix(0.5).filled())))
+            .map_err(|e| err(&e))?;
         top.draw_series(LineSeries::new(
             track.truth.iter().map(|s| (s.p[0], s.p[1])),
             BLUE.stroke_width(2),
@@ -100,13 +106,8 @@ pub fn svg(run: &SimRun) -> Result<String, PlotError> {
             .y_desc("z (m, up)")
             .draw()
             .map_err(|e| err(&e))?;
-        side.draw_series(
-            track
-                .measured
-                .iter()
-                .map(|s| Circle::new((s.t - t0, s.p[2]), 2, RED.mix(0.5).filled())),
-        )
-        .map_err(|e| err(&e))?;
+        side.draw_series(dots().map(|s| Circle::new((s.t - t0, s.p[2]), 2, RED.mix(0.5).filled())))
+            .map_err(|e| err(&e))?;
         side.draw_series(LineSeries::new(
             track.truth.iter().map(|s| (s.t - t0, s.p[2])),
             BLUE.stroke_width(2),

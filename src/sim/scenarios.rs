@@ -87,7 +87,7 @@ pub const SCENARIOS: &[ScenarioInfo] = &[
     },
     ScenarioInfo {
         name: "uav_hover_wind",
-        description: "take off to 1.5 m and hover in a 0.5 m/s breeze with seeded gusts up to 2 m/s",
+        description: "take off to 1.5 m and hover in a 1.1 m/s breeze with seeded gusts up to 4 m/s",
         kind: Kind::Uav,
         default_duration_s: 20.0,
         windy: true,

@@ -24,14 +24,14 @@ pub struct WindConfig {
 }
 
 impl Default for WindConfig {
-    /// Light breeze: 0.5 m/s from the west (blowing towards +x), a gust of up to 2 m/s every 4 s
-    /// on average, each 0.8–2 s long.
+    /// A breeze of 1.1 m/s (towards +x and +y), a gust of up to 4 m/s every 3 s on average, each
+    /// 1–3 s long.
     fn default() -> Self {
         Self {
-            mean: [0.5, 0.0, 0.0],
-            gust_rate_hz: 0.25,
-            gust_peak_mps: 2.0,
-            gust_duration_s: [0.8, 2.0],
+            mean: [1.0, 0.5, 0.0],
+            gust_rate_hz: 0.33,
+            gust_peak_mps: 4.0,
+            gust_duration_s: [1.0, 3.0],
         }
     }
 }

@@ -9,6 +9,10 @@
 //! Blank lines are skipped. A row whose needed fields are missing or not numbers is an error
 //! naming the file and line. Rows that parse but carry NaN/Inf, or whose time does not increase
 //! within their track, are dropped and counted (as the thesis reference does), never used.
+//!
+//! (`crate::bag::csv` reads single-track files for `convert`; eval has its own reader because it
+//! needs the `id` column and must drop NaN rows as the seed's scoring does, where `bag::csv`
+//! rejects the file.)
 
 use super::EvalError;
 use crate::engine::Sample;
@@ -24,11 +28,11 @@ pub enum TimeUnit {
 }
 
 impl TimeUnit {
-    /// Seconds per unit.
-    pub fn scale(self) -> f64 {
+    /// Units per second (a divisor: `ms / 1e3` is the correctly rounded time in s).
+    pub fn per_second(self) -> f64 {
         match self {
             TimeUnit::S => 1.0,
-            TimeUnit::Ms => 1e-3,
+            TimeUnit::Ms => 1e3,
         }
     }
 }
@@ -184,7 +188,7 @@ pub fn parse(text: &str, path: &str, name: &str, unit: TimeUnit) -> Result<Vec<T
                 )
             })
         };
-        let t = num(t_col)? * unit.scale();
+        let t = num(t_col)? / unit.per_second();
         let p = [num(xyz[0])?, num(xyz[1])?, num(xyz[2])?];
         let key = id_col.map(|c| fields[c].to_string()).unwrap_or_default();
         let idx = match tracks.iter().position(|(k, _, _)| *k == key) {

@@ -94,9 +94,15 @@ fn engine_predictor(
     method: Method,
     cfg: &crate::engine::config::EngineConfig,
 ) -> Result<Box<dyn Predictor>, EvalError> {
-    let _ = cfg;
-    Err(EvalError::Method {
+    use crate::engine::forecaster::{Forecaster, Method as EngineMethod};
+    let m = match method {
+        Method::Wsindy => EngineMethod::Weak,
+        Method::Sindy => EngineMethod::FiniteDiff,
+        _ => EngineMethod::FiniteDiffEnsemble,
+    };
+    let f = Forecaster::new(cfg.clone(), m).map_err(|e| EvalError::Method {
         method: method.name().to_string(),
-        msg: "the engine has not landed yet".into(),
-    })
+        msg: e.to_string(),
+    })?;
+    Ok(Box::new(f))
 }

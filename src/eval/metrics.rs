@@ -10,7 +10,8 @@
 //!   lead `h` (linearly interpolated between the two scored steps around it);
 //!   `ade`/`fde`/`rmse_h` likewise, `ade`, `fde` at the full horizon (the thesis protocols: at the
 //!   last scored step of each cycle);
-//! - `coverage90`: fraction of all scored steps whose Euclidean error is ≤ the 90 % band radius;
+//! - `coverage90`: fraction of all scored steps whose Euclidean error is ≤ the 90 % band radius
+//!   (plus [`COVER_TOL_M`]);
 //! - `empty_models`: cycles whose forecast path does not move at all ("stays where it is");
 //! - `fallbacks`: cycles whose status is not `ok`;
 //! - `refit_ms_p50` / `refit_ms_p99`: nearest-rank percentiles of the wall time of `forecast`
@@ -22,6 +23,10 @@ use serde::Serialize;
 
 /// Tolerance, s, when matching a lead time to a scored step.
 pub const LEAD_TOL: f64 = 1e-6;
+/// Errors up to this, m, count as inside any band (round-off of an exact forecast, e.g. a
+/// ballistic fit to noise-free data, is not a forecasting error; without it a zero-width band
+/// around an exact forecast would count as a miss).
+pub const COVER_TOL_M: f64 = 1e-6;
 
 /// One scored forecast step.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -199,7 +204,11 @@ pub fn summarize(cycles: &[Cycle], horizon: Option<f64>, is_hold: bool) -> Summa
         rmse_1: at(1.0, &|c| c.rmse_upto(1.0)),
         rmse_2: at(2.0, &|c| c.rmse_upto(2.0)),
         coverage90: (!steps.is_empty()).then(|| {
-            steps.iter().filter(|s| s.dist() <= s.band90).count() as f64 / steps.len() as f64
+            steps
+                .iter()
+                .filter(|s| s.dist() <= s.band90 + COVER_TOL_M)
+                .count() as f64
+                / steps.len() as f64
         }),
         empty_models: (!is_hold && !c.is_empty())
             .then(|| c.iter().filter(|c| c.static_path).count()),

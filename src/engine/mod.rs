@@ -261,7 +261,10 @@ pub fn make_predictor(method: &str, cfg: &config::EngineConfig) -> Result<Box<dy
         "wsindy" => Method::Weak,
         "sindy" => Method::FiniteDiff,
         "esindy" => Method::FiniteDiffEnsemble,
-        // baselines (hold, cv-kf, ca-kf) from baselines.rs: the eval engineer adds their arms here.
+        // Baselines (baselines.rs): their documented default noise settings, the config's gap limit.
+        "hold" => return Ok(Box::new(baselines::Hold::new(baselines::HoldConfig { gap_s: cfg.gap_s, ..Default::default() }))),
+        "cv-kf" => return Ok(Box::new(baselines::CvKalman::new(baselines::KalmanConfig { gap_s: cfg.gap_s, ..baselines::KalmanConfig::cv() }))),
+        "ca-kf" => return Ok(Box::new(baselines::CaKalman::new(baselines::KalmanConfig { gap_s: cfg.gap_s, ..baselines::KalmanConfig::ca() }))),
         other => return Err(MakePredictorError::UnknownMethod(other.to_string())),
     };
     Ok(Box::new(Forecaster::new(cfg.clone(), m)?))

@@ -1,7 +1,6 @@
 //! The forecasting methods `eval` compares, by their `--method` names, and how each is built.
 
 use super::EvalError;
-use crate::engine::baselines::{CaKalman, CvKalman, Hold, HoldConfig, KalmanConfig};
 use crate::engine::Predictor;
 
 /// A forecasting method.
@@ -63,46 +62,17 @@ pub struct Setup {
     pub gap_s: f64,
 }
 
-/// A fresh predictor for `method`.
+/// A fresh predictor for `method` (through [`crate::engine::make_predictor`], as the node builds
+/// them): the engine settings with the protocol's window bounds; the baselines take the settings'
+/// gap limit and their own documented noise defaults.
 pub fn make(method: Method, setup: &Setup) -> Result<Box<dyn Predictor>, EvalError> {
-    Ok(match method {
-        Method::CvKf => Box::new(CvKalman::new(KalmanConfig {
-            gap_s: setup.gap_s,
-            ..KalmanConfig::cv()
-        })),
-        Method::CaKf => Box::new(CaKalman::new(KalmanConfig {
-            gap_s: setup.gap_s,
-            ..KalmanConfig::ca()
-        })),
-        Method::Hold => Box::new(Hold::new(HoldConfig {
-            gap_s: setup.gap_s,
-            ..HoldConfig::default()
-        })),
-        Method::Wsindy | Method::Sindy | Method::Esindy => {
-            let mut cfg = setup.engine.clone();
-            if let Some((lo, hi)) = setup.window_s {
-                cfg.window_min_s = lo;
-                cfg.window_max_s = hi;
-            }
-            engine_predictor(method, &cfg)?
-        }
-    })
-}
-
-/// An engine predictor (weak SINDy and the finite-difference variants).
-fn engine_predictor(
-    method: Method,
-    cfg: &crate::engine::config::EngineConfig,
-) -> Result<Box<dyn Predictor>, EvalError> {
-    use crate::engine::forecaster::{Forecaster, Method as EngineMethod};
-    let m = match method {
-        Method::Wsindy => EngineMethod::Weak,
-        Method::Sindy => EngineMethod::FiniteDiff,
-        _ => EngineMethod::FiniteDiffEnsemble,
-    };
-    let f = Forecaster::new(cfg.clone(), m).map_err(|e| EvalError::Method {
+    let mut cfg = setup.engine.clone();
+    if let Some((lo, hi)) = setup.window_s {
+        cfg.window_min_s = lo;
+        cfg.window_max_s = hi;
+    }
+    crate::engine::make_predictor(method.name(), &cfg).map_err(|e| EvalError::Method {
         method: method.name().to_string(),
         msg: e.to_string(),
-    })?;
-    Ok(Box::new(f))
+    })
 }

@@ -4,6 +4,7 @@
 
 pub mod csv;
 pub mod error;
+pub mod framing;
 pub mod metadata;
 pub mod poses;
 pub mod qos;

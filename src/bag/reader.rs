@@ -9,23 +9,28 @@
 //! cannot be read, or a file that is not MCAP at all, is an error.
 //!
 //! Allocation is bounded: reads are capped by the bytes left in the file, a single record by
-//! [`MAX_RECORD_BYTES`] and all message payloads together by [`MAX_TOTAL_MESSAGE_BYTES`].
+//! [`MAX_RECORD_BYTES`] and by [`MAX_RECORD_PER_FILE_BYTE`] times the file size, and all message
+//! payloads together by [`MAX_TOTAL_MESSAGE_BYTES`].
 
 use super::error::BagError;
+use super::framing::{
+    chunk_parts, decompress, lengths_fit, next_record, wanted, ChunkTrouble, Framed, MAGIC,
+    OP_CHUNK, OP_FOOTER,
+};
 use super::metadata::relative_file_paths;
 use mcap::records::Record;
-use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
 use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
 
-/// Largest single record (also the largest decompressed chunk record) accepted, bytes.
+/// Largest single record (also the largest record decompressed from a chunk) accepted, bytes.
 pub const MAX_RECORD_BYTES: usize = 256 << 20;
+/// A chunk may decompress to at most this many times the file size (at least 1 MiB, at most
+/// [`MAX_RECORD_BYTES`]), so a corrupt size or a decompression bomb in a small file cannot take
+/// hundreds of MiB. Real chunks compress ROS messages far less than this.
+pub const MAX_RECORD_PER_FILE_BYTE: usize = 256;
 /// Largest total of message payloads kept from one bag, bytes; reading stops there with a
 /// warning.
 pub const MAX_TOTAL_MESSAGE_BYTES: usize = 2 << 30;
-
-/// The MCAP magic that starts every file.
-const MAGIC: &[u8] = b"\x89MCAP0\r\n";
 
 /// A channel (topic) of the bag.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -225,167 +230,246 @@ struct SchemaInfo {
     text: String,
 }
 
-/// Streams one MCAP file held in memory, record by record, to the end or to the first error.
-pub fn read_mcap_bytes(bytes: &[u8]) -> McapContents {
-    let mut out = McapContents::default();
-    let options = LinearReaderOptions::default()
-        .with_skip_end_magic(true)
-        .with_record_length_limit(MAX_RECORD_BYTES);
-    let mut reader = LinearReader::new_with_options(options);
-    let mut remaining = bytes;
-    let mut schemas: HashMap<u16, SchemaInfo> = HashMap::new();
-    let mut channel_ids: HashMap<u16, usize> = HashMap::new();
-    let mut unknown_channel_msgs: BTreeMap<u16, u64> = BTreeMap::new();
-    let mut stats: Option<mcap::records::Statistics> = None;
-    let mut data_end = false;
-    let mut footer = false;
-    let mut total_bytes = 0usize;
-    let mut eof_sent = false;
-    loop {
-        let event = match reader.next_event() {
-            None => break,
-            Some(e) => e,
-        };
-        match event {
-            Ok(LinearReadEvent::ReadRequest(need)) => {
-                let len = need.min(remaining.len());
-                if len == 0 {
-                    if eof_sent {
-                        break;
-                    }
-                    eof_sent = true;
-                }
-                reader.insert(len).copy_from_slice(&remaining[..len]);
-                reader.notify_read(len);
-                remaining = &remaining[len..];
-            }
-            Ok(LinearReadEvent::Record { opcode, data }) => {
-                let record = match mcap::parse_record(opcode, data) {
-                    Ok(r) => r,
-                    Err(e) => {
-                        stop(
-                            &mut out,
-                            data_end,
-                            bytes.len() - remaining.len(),
-                            &e.to_string(),
-                        );
-                        break;
-                    }
-                };
-                match record {
-                    Record::Header(h) => {
-                        out.profile = h.profile;
-                        out.library = h.library;
-                    }
-                    Record::Schema { header, data } => {
-                        if header.id == 0 {
-                            out.warnings
-                                .push("schema with the invalid id 0 ignored".into());
-                            continue;
-                        }
-                        let info = SchemaInfo {
-                            name: header.name,
-                            encoding: header.encoding,
-                            text: String::from_utf8_lossy(&data).into_owned(),
-                        };
-                        match schemas.get(&header.id) {
-                            Some(old) if old.name != info.name || old.text != info.text => {
-                                out.warnings.push(format!(
-                                    "schema id {} redefined ({} then {}); first kept",
-                                    header.id, old.name, info.name
-                                ));
-                            }
-                            Some(_) => {}
-                            None => {
-                                schemas.insert(header.id, info);
-                            }
-                        }
-                    }
-                    Record::Channel(ch) => {
-                        if channel_ids.contains_key(&ch.id) {
-                            continue; // repeated in the summary, or redefined: first kept
-                        }
-                        let schema = if ch.schema_id == 0 {
-                            None
-                        } else {
-                            let s = schemas.get(&ch.schema_id);
-                            if s.is_none() {
-                                out.warnings.push(format!(
-                                    "channel {} ({}) refers to unknown schema id {}; its messages \
-                                     are kept but cannot be decoded",
-                                    ch.id, ch.topic, ch.schema_id
-                                ));
-                            }
-                            s
-                        };
-                        out.channels.push(Channel {
-                            topic: ch.topic,
-                            message_encoding: ch.message_encoding,
-                            schema_name: schema.map(|s| s.name.clone()).unwrap_or_default(),
-                            schema_encoding: schema.map(|s| s.encoding.clone()).unwrap_or_default(),
-                            schema_text: schema.map(|s| s.text.clone()).unwrap_or_default(),
-                            metadata: ch.metadata,
-                        });
-                        channel_ids.insert(ch.id, out.channels.len() - 1);
-                    }
-                    Record::Message { header, data } => {
-                        let Some(&channel) = channel_ids.get(&header.channel_id) else {
-                            *unknown_channel_msgs.entry(header.channel_id).or_default() += 1;
-                            continue;
-                        };
-                        total_bytes = total_bytes.saturating_add(data.len());
-                        if total_bytes > MAX_TOTAL_MESSAGE_BYTES {
-                            out.warnings.push(format!(
-                                "message payloads exceed {MAX_TOTAL_MESSAGE_BYTES} bytes; the \
-                                 rest of the file is not read"
-                            ));
-                            out.truncated = true;
-                            break;
-                        }
-                        out.messages.push(Message {
-                            channel,
-                            sequence: header.sequence,
-                            log_time: header.log_time,
-                            publish_time: header.publish_time,
-                            data: data.into_owned(),
-                        });
-                    }
-                    Record::Metadata(m) => out.metadata_records.push(MetadataRecord {
-                        name: m.name,
-                        metadata: m.metadata,
-                    }),
-                    Record::Statistics(s) => stats = Some(s),
-                    Record::DataEnd(_) => data_end = true,
-                    Record::Footer(_) => footer = true,
-                    _ => {}
-                }
-            }
+/// Reading state of one file.
+#[derive(Default)]
+struct FileState {
+    out: McapContents,
+    schemas: HashMap<u16, SchemaInfo>,
+    channel_ids: HashMap<u16, usize>,
+    unknown_channel_msgs: BTreeMap<u16, u64>,
+    stats: Option<mcap::records::Statistics>,
+    data_end: bool,
+    footer: bool,
+    total_bytes: usize,
+}
+
+impl FileState {
+    /// Handles one complete non-chunk record; false means "stop reading".
+    fn record(&mut self, opcode: u8, body: &[u8], offset: usize) -> bool {
+        if !wanted(opcode) {
+            return true;
+        }
+        if !lengths_fit(opcode, body) {
+            let what = format!("record {opcode:#04x} has a field longer than the record");
+            stop(&mut self.out, self.data_end, offset, &what);
+            return false;
+        }
+        let record = match mcap::parse_record(opcode, body) {
+            Ok(r) => r,
             Err(e) => {
                 stop(
-                    &mut out,
-                    data_end,
-                    bytes.len() - remaining.len(),
-                    &e.to_string(),
+                    &mut self.out,
+                    self.data_end,
+                    offset,
+                    &format!("opcode {opcode:#04x}: {e}"),
+                );
+                return false;
+            }
+        };
+        let out = &mut self.out;
+        match record {
+            Record::Header(h) => {
+                out.profile = h.profile;
+                out.library = h.library;
+            }
+            Record::Schema { header, data } => {
+                if header.id == 0 {
+                    out.warnings
+                        .push("schema with the invalid id 0 ignored".into());
+                    return true;
+                }
+                let info = SchemaInfo {
+                    name: header.name,
+                    encoding: header.encoding,
+                    text: String::from_utf8_lossy(&data).into_owned(),
+                };
+                match self.schemas.get(&header.id) {
+                    Some(old) if old.name != info.name || old.text != info.text => {
+                        out.warnings.push(format!(
+                            "schema id {} redefined ({} then {}); first kept",
+                            header.id, old.name, info.name
+                        ));
+                    }
+                    Some(_) => {}
+                    None => {
+                        self.schemas.insert(header.id, info);
+                    }
+                }
+            }
+            Record::Channel(ch) => {
+                if self.channel_ids.contains_key(&ch.id) {
+                    return true; // repeated in the summary, or redefined: first kept
+                }
+                let schema = if ch.schema_id == 0 {
+                    None
+                } else {
+                    let s = self.schemas.get(&ch.schema_id);
+                    if s.is_none() {
+                        out.warnings.push(format!(
+                            "channel {} ({}) refers to unknown schema id {}; its messages are \
+                             kept but cannot be decoded",
+                            ch.id, ch.topic, ch.schema_id
+                        ));
+                    }
+                    s
+                };
+                out.channels.push(Channel {
+                    topic: ch.topic,
+                    message_encoding: ch.message_encoding,
+                    schema_name: schema.map(|s| s.name.clone()).unwrap_or_default(),
+                    schema_encoding: schema.map(|s| s.encoding.clone()).unwrap_or_default(),
+                    schema_text: schema.map(|s| s.text.clone()).unwrap_or_default(),
+                    metadata: ch.metadata,
+                });
+                self.channel_ids.insert(ch.id, out.channels.len() - 1);
+            }
+            Record::Message { header, data } => {
+                let Some(&channel) = self.channel_ids.get(&header.channel_id) else {
+                    *self
+                        .unknown_channel_msgs
+                        .entry(header.channel_id)
+                        .or_default() += 1;
+                    return true;
+                };
+                self.total_bytes = self.total_bytes.saturating_add(data.len());
+                if self.total_bytes > MAX_TOTAL_MESSAGE_BYTES {
+                    out.warnings.push(format!(
+                        "message payloads exceed {MAX_TOTAL_MESSAGE_BYTES} bytes; the rest of \
+                         the file is not read"
+                    ));
+                    out.truncated = true;
+                    return false;
+                }
+                out.messages.push(Message {
+                    channel,
+                    sequence: header.sequence,
+                    log_time: header.log_time,
+                    publish_time: header.publish_time,
+                    data: data.into_owned(),
+                });
+            }
+            Record::Metadata(m) => out.metadata_records.push(MetadataRecord {
+                name: m.name,
+                metadata: m.metadata,
+            }),
+            Record::Statistics(st) => self.stats = Some(st),
+            Record::DataEnd(_) => self.data_end = true,
+            Record::Footer(_) => self.footer = true,
+            _ => {}
+        }
+        true
+    }
+
+    /// Handles a Chunk record body (complete, or `cut` by the end of the file); false means
+    /// "stop reading".
+    fn chunk(&mut self, body: &[u8], cut: bool, offset: usize, cap: usize) -> bool {
+        let Some(parts) = chunk_parts(body) else {
+            if !cut {
+                self.out.warnings.push(format!(
+                    "chunk at byte {offset}: header unreadable, skipped"
+                ));
+            }
+            return true;
+        };
+        let cut = cut || parts.cut;
+        let (data, trouble) = decompress(&parts, cap);
+        match trouble {
+            None => {}
+            Some(ChunkTrouble::Decode(_)) if cut => {} // expected: the file ends inside it
+            Some(t) => {
+                let what = match t {
+                    ChunkTrouble::Unsupported(c) => format!("unsupported compression {c:?}"),
+                    ChunkTrouble::TooLarge(n) => {
+                        format!("claims {n} uncompressed bytes, more than the {cap} accepted")
+                    }
+                    ChunkTrouble::Decode(e) => format!("decompression failed ({e})"),
+                };
+                self.out.warnings.push(format!(
+                    "chunk at byte {offset}: {what}; {} bytes of records recovered",
+                    data.len()
+                ));
+            }
+        }
+        let mut pos = 0;
+        loop {
+            match next_record(&data, &mut pos) {
+                Framed::End => return true,
+                Framed::Record { opcode, body } => {
+                    if !self.record(opcode, body, offset) {
+                        return false;
+                    }
+                }
+                Framed::Cut { .. } => {
+                    if !cut {
+                        self.out.warnings.push(format!(
+                            "chunk at byte {offset}: its last record is incomplete, skipped"
+                        ));
+                    }
+                    return true;
+                }
+            }
+        }
+    }
+}
+
+/// Reads one MCAP file held in memory, record by record from the start, to the footer or to
+/// the first damaged top-level record. Never fails: whatever cannot be read becomes a warning.
+pub fn read_mcap_bytes(bytes: &[u8]) -> McapContents {
+    let mut st = FileState::default();
+    if !bytes.starts_with(MAGIC) {
+        st.out.truncated = true;
+        st.out.warnings.push("not an MCAP file (no magic)".into());
+        return st.out;
+    }
+    let cap = record_limit(bytes.len());
+    let mut pos = MAGIC.len();
+    loop {
+        let offset = pos;
+        match next_record(bytes, &mut pos) {
+            Framed::End => break,
+            Framed::Record {
+                opcode: OP_CHUNK,
+                body,
+            } => {
+                if !st.chunk(body, false, offset, cap) {
+                    break;
+                }
+            }
+            Framed::Record { opcode, body } => {
+                if !st.record(opcode, body, offset) || opcode == OP_FOOTER {
+                    break;
+                }
+            }
+            Framed::Cut { opcode, partial } => {
+                if opcode == Some(OP_CHUNK) && !st.data_end {
+                    st.chunk(partial, true, offset, cap);
+                }
+                stop(
+                    &mut st.out,
+                    st.data_end,
+                    offset,
+                    "the file ends inside a record",
                 );
                 break;
             }
         }
     }
-    if !out.truncated && !data_end {
+    let mut out = st.out;
+    if !out.truncated && !st.data_end {
         out.truncated = true;
         out.warnings.push(format!(
-            "file ends without a data end record (recording interrupted?): {} messages read",
+            "file is truncated (no data end record; recording interrupted?): {} messages read",
             out.messages.len()
         ));
-    } else if data_end && !footer && !out.warnings.iter().any(|w| w.contains("summary")) {
+    } else if st.data_end && !st.footer && !out.warnings.iter().any(|w| w.contains("summary")) {
         out.warnings
             .push("file has no footer: summary section incomplete".into());
     }
-    for (id, n) in unknown_channel_msgs {
+    for (id, n) in st.unknown_channel_msgs {
         out.warnings
             .push(format!("{n} messages on unknown channel id {id} skipped"));
     }
-    if let Some(s) = stats {
+    if let Some(s) = st.stats {
         let n = out.messages.len() as u64;
         if s.message_count != n {
             out.warnings.push(format!(
@@ -402,6 +486,12 @@ pub fn read_mcap_bytes(bytes: &[u8]) -> McapContents {
         }
     }
     out
+}
+
+/// The record length limit for a file of `len` bytes.
+fn record_limit(len: usize) -> usize {
+    len.saturating_mul(MAX_RECORD_PER_FILE_BYTE)
+        .clamp(1 << 20, MAX_RECORD_BYTES)
 }
 
 /// Records why reading stopped.

@@ -33,11 +33,16 @@ pub struct Args {
     /// Write the exit summary (counts, latency and fit-time percentiles) as JSON to this file.
     #[arg(long, value_name = "FILE")]
     pub summary: Option<PathBuf>,
-    /// Check the parameters and print them as JSON, then exit (starts no DDS).
+    /// Check the parameters and print the effective ones as a ROS 2 parameter file, then exit
+    /// (starts no DDS).
     #[arg(long)]
     pub check: bool,
     /// `--ros-args -p NAME:=VALUE -r FROM:=TO --params-file FILE …` (ROS 2 syntax).
-    #[arg(trailing_var_arg = true, allow_hyphen_values = true, value_name = "ROS_ARGS")]
+    #[arg(
+        trailing_var_arg = true,
+        allow_hyphen_values = true,
+        value_name = "ROS_ARGS"
+    )]
     pub ros_args: Vec<String>,
 }
 
@@ -64,8 +69,9 @@ pub fn factory_of(method: Method) -> FactoryFromSettings {
 pub fn init_logging(level: Option<&str>) {
     let filter = match level {
         Some(l) => tracing_subscriber::EnvFilter::new(format!("{l},rustdds=warn,ros2_client=warn")),
-        None => tracing_subscriber::EnvFilter::try_from_default_env()
-            .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info,rustdds=warn,ros2_client=warn")),
+        None => tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| {
+            tracing_subscriber::EnvFilter::new("info,rustdds=warn,ros2_client=warn")
+        }),
     };
     let _ = tracing_subscriber::fmt()
         .with_env_filter(filter)
@@ -90,12 +96,7 @@ pub fn main(args: Args) -> anyhow::Result<()> {
     )
     .map_err(|e| anyhow::anyhow!("{e}"))?;
     if args.check {
-        let values: std::collections::BTreeMap<_, _> = settings
-            .values
-            .iter()
-            .map(|(k, v)| (k.clone(), format!("{v:?}")))
-            .collect();
-        println!("{}", serde_json::to_string_pretty(&values)?);
+        print!("{}", params_yaml(&settings));
         return Ok(());
     }
     let discovery = Discovery::from_env()?;
@@ -111,4 +112,48 @@ pub fn main(args: Args) -> anyhow::Result<()> {
     }
     eprintln!("{json}");
     Ok(())
+}
+
+/// The settings as a ROS 2 parameter file (`obstacle_forecaster: ros__parameters: …`).
+pub fn params_yaml(settings: &Settings) -> String {
+    use ros2_client::parameters::ParameterValue as P;
+    let num = |d: f64| {
+        let s = format!("{d:?}");
+        s
+    };
+    let q = |s: &str| format!("'{}'", s.replace('\'', "''"));
+    let mut out = format!("{NODE_NAME}:\n  ros__parameters:\n");
+    for (k, v) in &settings.values {
+        let val = match v {
+            P::Boolean(b) => b.to_string(),
+            P::Integer(i) => i.to_string(),
+            P::Double(d) => num(*d),
+            P::String(s) => q(s),
+            P::StringArray(a) => format!(
+                "[{}]",
+                a.iter().map(|s| q(s)).collect::<Vec<_>>().join(", ")
+            ),
+            P::DoubleArray(a) => format!(
+                "[{}]",
+                a.iter().map(|d| num(*d)).collect::<Vec<_>>().join(", ")
+            ),
+            P::IntegerArray(a) => format!(
+                "[{}]",
+                a.iter()
+                    .map(|i| i.to_string())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+            P::BooleanArray(a) => format!(
+                "[{}]",
+                a.iter()
+                    .map(|b| b.to_string())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+            P::ByteArray(_) | P::NotSet => continue,
+        };
+        out.push_str(&format!("    {k}: {val}\n"));
+    }
+    out
 }

@@ -115,7 +115,8 @@ impl Lat {
         }
         let mut s = self.v.clone();
         s.sort_by(f64::total_cmp);
-        let q = |p: f64| s[((p / 100.0 * s.len() as f64).ceil().max(1.0) as usize).min(s.len()) - 1];
+        let q =
+            |p: f64| s[((p / 100.0 * s.len() as f64).ceil().max(1.0) as usize).min(s.len()) - 1];
         Some([q(50.0), q(90.0), q(99.0), *s.last().unwrap()])
     }
 }
@@ -211,7 +212,11 @@ fn type_name<M: RosMsg>() -> MessageTypeName {
     MessageTypeName::new(pkg, ty)
 }
 
-fn publisher<M: RosMsg>(node: &mut Node, topic: &str, qos: &QosProfile) -> Result<Publisher<M>, NodeError> {
+fn publisher<M: RosMsg>(
+    node: &mut Node,
+    topic: &str,
+    qos: &QosProfile,
+) -> Result<Publisher<M>, NodeError> {
     let name = Name::parse(topic).map_err(|e| create_err(format!("topic {topic}"), e))?;
     let t = node
         .create_topic(&name, type_name::<M>(), qos)
@@ -293,7 +298,9 @@ impl ObstacleTask {
         let mut log = RateLimited::new(Duration::from_secs(5));
         let mut cur = self.settings.borrow().clone();
         let mut period = Duration::from_secs_f64(cur.node.prediction_period_s);
-        let mut tick = tokio::time::interval(period.min(Duration::from_secs_f64(cur.node.stale_timeout_s / 4.0)));
+        let mut tick = tokio::time::interval(
+            period.min(Duration::from_secs_f64(cur.node.stale_timeout_s / 4.0)),
+        );
         tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
         let mut last_fit: Option<Instant> = None;
         let mut last_accept: Option<Instant> = None;
@@ -317,26 +324,20 @@ impl ObstacleTask {
                 }
                 msg = self.rx.recv() => {
                     let Some(inc) = msg else { break };
-                    match self.pipeline.offer(&inc.sample) {
-                        Offer::Accepted | Offer::AcceptedAfterGap => {}
-                        Offer::AcceptedAfterFrameChange(a, b) => warn!("{id}: frame_id changed from `{a}` to `{b}`: history reset"),
-                        Offer::Decimated => {}
-                        Offer::Rejected(r) => {
-                            log.warn("rejected", &id, || format!("sample dropped: {r:?} (stamp {} ns)", inc.sample.stamp_ns));
-                            continue;
-                        }
+                    // Take everything queued (samples that arrived during a fit) before deciding.
+                    let mut batch = vec![inc];
+                    while let Ok(more) = self.rx.try_recv() {
+                        batch.push(more);
                     }
-                    if matches!(self.pipeline.has_new_samples(), true) {
-                        last_accept = Some(inc.arrived);
-                        newest = Some((inc.arrived, inc.source_ns));
-                        if stale {
-                            info!("{id}: receiving again");
-                            stale = false;
-                        }
+                    for inc in batch {
+                        take(&mut self.pipeline, inc, &mut log, &mut last_accept, &mut newest, &mut stale, &id);
                     }
                     fit_now = last_fit.is_none_or(|t| t.elapsed() >= period);
                 }
                 _ = tick.tick() => {
+                    while let Ok(inc) = self.rx.try_recv() {
+                        take(&mut self.pipeline, inc, &mut log, &mut last_accept, &mut newest, &mut stale, &id);
+                    }
                     fit_now = self.pipeline.has_new_samples() && last_fit.is_none_or(|t| t.elapsed() >= period);
                     let silent = last_accept.is_some_and(|t| t.elapsed().as_secs_f64() > cur.node.stale_timeout_s);
                     if silent && !stale {
@@ -412,7 +413,42 @@ impl ObstacleTask {
                 kv("latency_ms_max", format!("{:.3}", p[3])),
             ]);
         }
-        self.stats.lock().unwrap().counters.insert(id, self.pipeline.counters());
+        self.stats
+            .lock()
+            .unwrap()
+            .counters
+            .insert(id, self.pipeline.counters());
+    }
+}
+
+/// Offers one received sample; updates the arrival of the newest accepted one.
+fn take(
+    pipeline: &mut Pipeline,
+    inc: Incoming,
+    log: &mut RateLimited,
+    last_accept: &mut Option<Instant>,
+    newest: &mut Option<(Instant, Option<i64>)>,
+    stale: &mut bool,
+    id: &str,
+) {
+    match pipeline.offer(&inc.sample) {
+        Offer::Accepted | Offer::AcceptedAfterGap => {}
+        Offer::AcceptedAfterFrameChange(a, b) => {
+            warn!("{id}: frame_id changed from `{a}` to `{b}`: history reset")
+        }
+        Offer::Decimated => return,
+        Offer::Rejected(r) => {
+            log.warn("rejected", id, || {
+                format!("sample dropped: {r:?} (stamp {} ns)", inc.sample.stamp_ns)
+            });
+            return;
+        }
+    }
+    *last_accept = Some(inc.arrived);
+    *newest = Some((inc.arrived, inc.source_ns));
+    if *stale {
+        info!("{id}: receiving again");
+        *stale = false;
     }
 }
 
@@ -434,12 +470,15 @@ pub async fn run(
         .builder()
         .build()
         .map_err(|e| create_err("DDS participant", e))?;
-    let context = Context::from_domain_participant(participant).map_err(|e| create_err("ROS context", e))?;
+    let context =
+        Context::from_domain_participant(participant).map_err(|e| create_err("ROS context", e))?;
 
     let shared = Arc::new(Mutex::new(Arc::new(settings.clone())));
     let (settings_tx, settings_rx) = watch::channel(Arc::new(settings.clone()));
     let settings_tx = Arc::new(settings_tx);
-    let mut opts = NodeOptions::new().enable_rosout(true).start_parameter_services(true);
+    let mut opts = NodeOptions::new()
+        .enable_rosout(true)
+        .start_parameter_services(true);
     for (k, v) in &settings.values {
         opts = opts.declare_parameter(k, v.clone());
     }
@@ -449,7 +488,9 @@ pub async fn run(
         if cur.values.get(name) == Some(value) {
             return Ok(());
         }
-        cur.with_change(name, value).map(|_| ()).map_err(|e| e.to_string())
+        cur.with_change(name, value)
+            .map(|_| ())
+            .map_err(|e| e.to_string())
     }));
     let apply = shared.clone();
     let tx = settings_tx.clone();
@@ -464,8 +505,11 @@ pub async fn run(
         let _ = tx.send(new);
         Ok(())
     }));
-    let node_name = NodeName::new(&names.namespace, &names.node).map_err(|e| create_err("node name", e))?;
-    let mut node = context.new_node(node_name, opts).map_err(|e| create_err("node", e))?;
+    let node_name =
+        NodeName::new(&names.namespace, &names.node).map_err(|e| create_err("node name", e))?;
+    let mut node = context
+        .new_node(node_name, opts)
+        .map_err(|e| create_err("node", e))?;
     let spinner = node.spinner().map_err(|e| create_err("spinner", e))?;
     let spin_task = tokio::task::spawn_local(spinner.spin());
 
@@ -524,15 +568,17 @@ pub async fn run(
                 shutdown_rx.clone(),
                 ob.id.clone(),
             )?,
-            InputType::PoseWithCovarianceStamped => spawn_subscription::<PoseWithCovarianceStamped>(
-                &mut node,
-                &in_topic,
-                &in_qos,
-                tx,
-                stats.clone(),
-                shutdown_rx.clone(),
-                ob.id.clone(),
-            )?,
+            InputType::PoseWithCovarianceStamped => {
+                spawn_subscription::<PoseWithCovarianceStamped>(
+                    &mut node,
+                    &in_topic,
+                    &in_qos,
+                    tx,
+                    stats.clone(),
+                    shutdown_rx.clone(),
+                    ob.id.clone(),
+                )?
+            }
             InputType::Odometry => spawn_subscription::<Odometry>(
                 &mut node,
                 &in_topic,
@@ -641,7 +687,10 @@ async fn wait_for_stop(run_for: Option<Duration>) {
     #[cfg(unix)]
     {
         use tokio::signal::unix::{signal, SignalKind};
-        let (Ok(mut int), Ok(mut term)) = (signal(SignalKind::interrupt()), signal(SignalKind::terminate())) else {
+        let (Ok(mut int), Ok(mut term)) = (
+            signal(SignalKind::interrupt()),
+            signal(SignalKind::terminate()),
+        ) else {
             timer.await;
             return;
         };

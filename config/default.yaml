@@ -1,0 +1,62 @@
+# obstacle_forecaster: every parameter with its default (docs/parameters.md has the full table).
+# Use:  obstacle_forecaster run --params-file config/default.yaml
+# The node key also matches `/**:` (any node) or `/ns/obstacle_forecaster` (a namespaced node).
+obstacle_forecaster:
+  ros__parameters:
+    # --- inputs -----------------------------------------------------------------------------
+    obstacle_topics: ['/uav/pose']   # pose topics, one per obstacle (required)
+    obstacle_ids: []                 # empty: topic without trailing /pose  (/uav/pose -> uav)
+    obstacle_types: []               # empty: all geometry_msgs/msg/PoseStamped; or one per topic / one for all:
+                                     # PoseStamped, PoseWithCovarianceStamped, Odometry, PointStamped
+    input_reliability: 'best_effort' # best_effort matches reliable and best-effort publishers
+    input_depth: 10                  # KeepLast depth of the input subscriptions, messages
+    max_sample_rate: 200.0           # Hz; faster samples are skipped (bounds buffer and fit cost)
+    # --- forecasts (run time) -------------------------------------------------------------------
+    prediction_period: 0.1           # s between refits of one obstacle
+    horizon: 2.0                     # s ahead
+    time_step: 0.1                   # s between forecast poses (horizon / time_step <= 200)
+    stale_timeout: 1.0               # s without an accepted sample -> one `stale` forecast, then silence
+    path_frame_override: ''          # non-empty: frame_id written on outputs (no transform applied)
+    # --- outputs ------------------------------------------------------------------------------
+    output_depth: 5                  # KeepLast depth of the reliable, volatile output publishers
+    publish_markers: true
+    markers_topic: '~/markers'       # ~ = the node's private namespace -> /obstacle_forecaster/markers
+    marker_lifetime: 0.5             # s (0: forever)
+    publish_diagnostics: true
+    diagnostics_topic: '/diagnostics'
+    diagnostics_period: 1.0          # s
+    # --- engine: history and elastic window -------------------------------------------------------
+    window_min_s: 1.5                # s, shortest fitting window (the window starts here)
+    window_max_s: 3.0                # s, longest fitting window
+    window_grow: 1.5                 # factor when the last scored forecast's RMSE fell
+    window_shrink: 0.75              # factor when it rose
+    gap_s: 1.0                       # s; a longer step between samples restarts the history
+    max_samples: 4096                # samples held per obstacle (memory bound)
+    score_horizon_s: 1.0             # s of lead over which the engine scores its own forecasts
+    # --- engine: library and weak form --------------------------------------------------------
+    coupling: 'axis'                 # axis (each axis its own equation) or full
+    poly_degree: 1                   # degree of the position monomials (1..3)
+    test_fn_exponent: 4              # q of the test functions (1 - ((t - c)/h)^2)^q, 3..12
+    support_frac: 0.3                # test-function support as a fraction of the window
+    support_min_steps: 4.0           # smallest support, in median sample steps
+    test_functions_max: 64           # most test functions per window
+    min_samples: 8                   # fewest samples before the weak fit is tried
+    # --- engine: sparse regression and selection -------------------------------------------------
+    optimizer: 'sr3_l0'              # sr3_l0, sr3_l1 or stlsq
+    nu_grid: [0.03333333333333333, 0.1, 0.3333333333333333, 1.0, 3.3333333333333335]
+    tau_min: 0.0
+    tau_max: 0.2
+    tau_grid_len: 11
+    holdout_frac: 0.25               # latest fraction of test functions held out for AICc
+    max_iter: 100
+    # --- engine: ensemble, guards, fallbacks ---------------------------------------------------
+    ensemble_members: 20             # bootstrap members (1 = no ensemble)
+    seed: 0
+    ic_weight_tau_s: 0.5             # s, time constant of the initial-state fit weights
+    max_growth_rate_per_s: 1.0       # 1/s, largest admitted growth rate of the identified model
+    max_speed_mps: 100.0             # m/s along a forecast before it counts as diverged
+    max_accel_mps2: 50.0             # m/s^2 along a forecast before it counts as diverged
+    fallback_fit_s: 0.5              # s of recent samples fitted by the CV / CA fallbacks
+    choice: 'best_recent'            # best_recent (model / CV / CA by recent error) or model_only
+    choice_forget: 0.8               # forgetting factor of the recent-error scores (0..1)
+    band_history: 60                 # scored errors kept per lead step for calibrated bands

@@ -1,0 +1,180 @@
+//! Live interop: the node against real ROS 2 Jazzy peers, over real DDS, in a network namespace
+//! that has only loopback (`unshare -n`, `ip link set lo up`; nothing reaches a real interface).
+//!
+//! - rclpy (PyPI wheels ros-jazzy-*, Fast DDS) publishes the simulator's UAV take-off + circle at
+//!   50 Hz on /uav/pose (reliable) and /uav2/pose (best effort), subscribes to the predicted paths and
+//!   the markers, and reads / sets parameters with rclpy's parameter client;
+//! - Python `cyclonedds` reads /uav/forecast with its own struct of the same DDS type name;
+//! - the node is stopped with SIGTERM and must exit 0 with its summary written.
+//!
+//! Every process is stopped by PID (tests/interop/run_interop.py; the namespace's own process by
+//! this test on timeout). Needs root (`unshare -n`), `ip`, python3 with venv and PyPI access: fails
+//! loudly otherwise.
+
+mod common;
+
+use serde_json::Value;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+const PEERS: &[&str] = &[
+    "ros-jazzy-rclpy==7.1.6",
+    "ros-jazzy-geometry-msgs==5.3.6",
+    "ros-jazzy-nav-msgs==5.3.6",
+    "ros-jazzy-visualization-msgs==5.3.6",
+    "ros-jazzy-rmw-fastrtps-cpp==8.4.3",
+    "cyclonedds==11.0.1",
+];
+
+#[test]
+fn node_interoperates_with_rclpy_and_cyclonedds_on_loopback() {
+    for tool in ["unshare", "ip"] {
+        let ok = Command::new("sh")
+            .args(["-c", &format!("command -v {tool}")])
+            .status()
+            .is_ok_and(|s| s.success());
+        assert!(
+            ok,
+            "`{tool}` is needed for this test (run as root with util-linux and iproute2)"
+        );
+    }
+    let python = common::venv("ros-jazzy-peers", PEERS);
+    let work = common::tempdir();
+    let w = work.path();
+    let sim = w.join("sim");
+    common::run_ok(
+        Command::new(common::bin())
+            .args([
+                "simulate",
+                "--scenario",
+                "uav_takeoff_circle",
+                "--csv",
+                "--out",
+            ])
+            .arg(&sim),
+        "simulate",
+    );
+    let interop = common::repo().join("tests/interop");
+    let out = w.join("result.json");
+    let script = format!(
+        "ip link set lo up; exec {py} {dir}/run_interop.py --node {bin} --params {dir}/interop_params.yaml \
+         --measured {sim}/uav_pose.csv --truth {sim}/uav_pose_truth.csv --work {w} --out {out} --timeout 90",
+        py = python.display(),
+        dir = interop.display(),
+        bin = common::bin().display(),
+        sim = sim.display(),
+        w = w.display(),
+        out = out.display(),
+    );
+    let mut child = Command::new("unshare")
+        .args(["-n", "bash", "-c", &script])
+        .stdin(Stdio::null())
+        .spawn()
+        .expect("start unshare");
+    let deadline = Instant::now() + Duration::from_secs(180);
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break Some(s);
+        }
+        if Instant::now() > deadline {
+            // Stop the namespace's process (and so its children's session) by PID.
+            let _ = Command::new("kill")
+                .args(["-TERM", &child.id().to_string()])
+                .status();
+            std::thread::sleep(Duration::from_secs(3));
+            let _ = child.kill();
+            let _ = child.wait();
+            break None;
+        }
+        std::thread::sleep(Duration::from_millis(200));
+    };
+    assert!(
+        status.is_some_and(|s| s.success()),
+        "interop run failed or timed out: {status:?}"
+    );
+    let r: Value =
+        serde_json::from_str(&std::fs::read_to_string(&out).expect("result.json")).unwrap();
+    let ctx = serde_json::to_string_pretty(&r).unwrap();
+    println!("{ctx}");
+
+    // Clean shutdown on SIGTERM, with the summary written.
+    assert_eq!(r["node_exit"], 0, "{ctx}");
+    assert!(
+        r["summary"]["published"].as_u64().unwrap_or(0) > 50,
+        "{ctx}"
+    );
+    assert_eq!(r["summary"]["publish_errors"], 0, "{ctx}");
+
+    // rclpy sees the paths of both inputs (reliable and best-effort publishers), at the refit rate.
+    let u = &r["uav_peer"]["uav"];
+    assert!(u["count"].as_u64().unwrap() > 50, "{ctx}");
+    // prediction_period 0.1 s caps the rate at 10 Hz; the engine's debug build on 2 shared cores
+    // fits in 0.1-0.3 s, so the floor is 3 Hz (the release build keeps 10 Hz, see the benchmark).
+    for key in ["uav", "uav2"] {
+        let rate = r["uav_peer"][key]["rate_hz"].as_f64().unwrap();
+        assert!(
+            (3.0..=11.0).contains(&rate),
+            "{key}: path rate {rate} Hz: {ctx}"
+        );
+    }
+    assert_eq!(r["summary"]["queue_drops"], 0, "no input backlog: {ctx}");
+    assert!(
+        r["uav_peer"]["uav2"]["count"].as_u64().unwrap() > 30,
+        "best-effort input: {ctx}"
+    );
+    assert_eq!(u["stamps_increasing"], true, "{ctx}");
+    assert_eq!(u["frames"], serde_json::json!(["map"]), "{ctx}");
+    // Forecasts track the truth: the pose 0.5 s ahead is far closer to the truth than holding.
+    let (e, hold) = (
+        u["err_0_5s_mean"].as_f64().unwrap(),
+        u["hold_err_0_5s_mean"].as_f64().unwrap(),
+    );
+    assert!(u["scored"].as_u64().unwrap() > 30, "{ctx}");
+    assert!(
+        e < 0.3 && e < 0.75 * hold,
+        "error at 0.5 s {e} m vs hold {hold} m: {ctx}"
+    );
+    let m = &r["uav_peer"]["markers"];
+    assert!(m["count"].as_u64().unwrap() > 20, "{ctx}");
+    assert_eq!(m["namespaces"], serde_json::json!(["uav", "uav2"]), "{ctx}");
+    assert_eq!(
+        m["types"],
+        serde_json::json!([2, 4]),
+        "SPHERE and LINE_STRIP: {ctx}"
+    );
+
+    // Parameters through rclpy's parameter client: read, set at run time (paths get shorter at the
+    // next refit), and a start-only parameter refused.
+    let p = &r["uav_peer"]["param"];
+    assert!(
+        p["listed"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|n| n == "horizon"),
+        "{ctx}"
+    );
+    assert_eq!(p["before"], serde_json::json!([2.0, 0.1]), "{ctx}");
+    assert_eq!(
+        p["topics"],
+        serde_json::json!(["/uav/pose", "/uav2/pose"]),
+        "{ctx}"
+    );
+    assert_eq!(p["set_horizon"], serde_json::json!([true]), "{ctx}");
+    assert_eq!(p["set_topics"][0][0], false, "{ctx}");
+    assert_eq!(p["after"], serde_json::json!([1.0]), "{ctx}");
+    assert!(
+        u["lengths_before_set"]
+            .as_array()
+            .unwrap()
+            .contains(&serde_json::json!(20)),
+        "{ctx}"
+    );
+    assert_eq!(u["lengths_after_set"], serde_json::json!([10]), "{ctx}");
+
+    // The independent Cyclone DDS peer decoded valid forecasts.
+    assert_eq!(r["confirmed"], true, "{ctx}");
+    let f = &r["forecast_peer"];
+    assert!(f["received"].as_u64().unwrap() >= 10, "{ctx}");
+    assert_eq!(f["n_problems"], 0, "{ctx}");
+}

@@ -1,4 +1,6 @@
 # obstacle_forecaster: every parameter with its default (docs/parameters.md has the full table).
+# `obstacle_forecaster run --check` prints the current defaults; scripts/refresh_default_yaml.py
+# rewrites the values below from it.
 # Use:  obstacle_forecaster run --params-file config/default.yaml
 # The node key also matches `/**:` (any node) or `/ns/obstacle_forecaster` (a namespaced node).
 obstacle_forecaster:
@@ -36,8 +38,8 @@ obstacle_forecaster:
     # --- engine: library and weak form --------------------------------------------------------
     coupling: 'axis'                 # axis (each axis its own equation) or full
     poly_degree: 1                   # degree of the position monomials (1..3)
-    test_fn_exponent: 4              # q of the test functions (1 - ((t - c)/h)^2)^q, 3..12
-    support_frac: 0.3                # test-function support as a fraction of the window
+    test_fn_exponent: 3              # q of the test functions (1 - ((t - c)/h)^2)^q, 3..12
+    support_frac: 0.45                # test-function support as a fraction of the window
     support_min_steps: 4.0           # smallest support, in median sample steps
     test_functions_max: 64           # most test functions per window
     min_samples: 8                   # fewest samples before the weak fit is tried
@@ -48,6 +50,8 @@ obstacle_forecaster:
     tau_max: 0.2
     tau_grid_len: 11
     holdout_frac: 0.25               # latest fraction of test functions held out for AICc
+    selection_score: 'simulation'    # how AICc's residual is measured on the held-out part
+    signal_gate: 2.0                 # noise gate of the acceleration equations (0 = off)
     max_iter: 100
     # --- engine: ensemble, guards, fallbacks ---------------------------------------------------
     ensemble_members: 20             # bootstrap members (1 = no ensemble)

@@ -32,7 +32,7 @@ fn example_configs_are_valid() {
 }
 
 #[test]
-fn default_yaml_and_docs_list_every_parameter_with_its_default() {
+fn default_yaml_and_docs_list_every_parameter() {
     let d = load("default.yaml");
     let text = std::fs::read_to_string(common::repo().join("config/default.yaml")).unwrap();
     let docs = std::fs::read_to_string(common::repo().join("docs/parameters.md")).unwrap();

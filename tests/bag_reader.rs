@@ -489,6 +489,28 @@ fn not_a_bag_is_a_clear_error() {
     );
     let e = read_bag(tmp.path().join("missing")).unwrap_err();
     assert!(e.to_string().contains("missing"), "{e}");
+    // A broken metadata.yaml is a warning, not a failure: the .mcap files are read anyway.
+    let broken = tmp.path().join("broken_yaml");
+    std::fs::create_dir(&broken).unwrap();
+    std::fs::copy(
+        common::fixture("bags/rosbag2_talker/talker.mcap"),
+        broken.join("talker.mcap"),
+    )
+    .unwrap();
+    std::fs::write(
+        broken.join("metadata.yaml"),
+        "rosbag2_bagfile_information: [unclosed",
+    )
+    .unwrap();
+    let bag = read_bag(&broken).unwrap();
+    assert_eq!(bag.messages.len(), 20);
+    assert!(
+        bag.warnings
+            .iter()
+            .any(|w| w.contains("invalid rosbag2 metadata")),
+        "{:?}",
+        bag.warnings
+    );
     let empty = tmp.path().join("empty_dir");
     std::fs::create_dir(&empty).unwrap();
     assert!(read_bag(&empty)

@@ -130,9 +130,21 @@ pub fn read_bag(path: impl AsRef<Path>) -> Result<Bag, BagError> {
     let mut bag = Bag::default();
     let files: Vec<PathBuf> = if meta.is_dir() {
         let yaml = path.join("metadata.yaml");
-        if yaml.is_file() {
+        let listed = if yaml.is_file() {
+            match relative_file_paths(&yaml) {
+                Ok(names) => Some(names),
+                Err(e) => {
+                    bag.warnings
+                        .push(format!("{e}; reading every .mcap file in the directory"));
+                    None
+                }
+            }
+        } else {
+            None
+        };
+        if let Some(names) = listed {
             let mut files = Vec::new();
-            for name in relative_file_paths(&yaml)? {
+            for name in names {
                 let f = path.join(&name);
                 if !name.ends_with(".mcap") {
                     bag.warnings

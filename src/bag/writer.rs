@@ -347,6 +347,44 @@ mod tests {
     use super::*;
 
     #[test]
+    fn misuse_is_an_error() {
+        use crate::msgs::geometry_msgs::{PointStamped, PoseStamped};
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path().join("b");
+        let mut w = BagWriter::create(&dir, &WriterOptions::default()).unwrap();
+        let t = w.add_topic::<PoseStamped>("/p", &Qos::default()).unwrap();
+        assert!(matches!(
+            w.add_topic::<PoseStamped>("/p", &Qos::default()),
+            Err(BagError::DuplicateTopic { .. })
+        ));
+        assert!(matches!(
+            w.add_topic::<PoseStamped>("p", &Qos::default()),
+            Err(BagError::InvalidTopic(_))
+        ));
+        let e = w.write(t, 0, &PointStamped::default()).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "topic /p carries geometry_msgs/msg/PoseStamped, not geometry_msgs/msg/PointStamped"
+        );
+        assert!(matches!(
+            w.write(TopicId(9), 0, &PoseStamped::default()),
+            Err(BagError::UnknownTopic(9))
+        ));
+        w.finish().unwrap();
+        assert!(matches!(
+            BagWriter::create(&dir, &WriterOptions::default()),
+            Err(BagError::AlreadyExists { .. })
+        ));
+        let opts = WriterOptions {
+            overwrite: true,
+            ..Default::default()
+        };
+        BagWriter::create(&dir, &opts).unwrap().finish().unwrap();
+        let yaml = std::fs::read_to_string(dir.join("metadata.yaml")).unwrap();
+        assert!(yaml.contains("message_count: 0"), "{yaml}");
+    }
+
+    #[test]
     fn topic_names() {
         assert!(valid_topic("/uav/pose"));
         assert!(valid_topic("/a_1"));

@@ -218,7 +218,7 @@ fn bad_input_is_a_clear_error() {
     );
     let (_d, cfg) = tmp_file(
         "cfg2.yaml",
-        "obstacle_forecaster:\n  ros__parameters:\n    engine:\n      no_such_key: 1\n",
+        "obstacle_forecaster:\n  ros__parameters:\n    no_such_key: 1\n",
     );
     assert_clean_error(
         &eval(&["projectile", "--config", &cfg, "--method", "hold"]),

@@ -82,7 +82,10 @@ pub struct Args {
     pub plot: Option<PathBuf>,
 }
 
-/// Reads the engine configuration from a parameter file (see `--config`).
+/// Reads the engine configuration from a parameter file (see `--config`): the first node's
+/// `ros__parameters` (or the whole file when it has none). Engine keys ([`EngineConfig`] fields)
+/// are taken flat, as the node declares them, or under an `engine:` mapping, or as `engine.KEY`;
+/// the node's own parameters (topics, QoS, ...) are skipped; any other key is an error naming it.
 pub fn load_config(path: &std::path::Path) -> anyhow::Result<EngineConfig> {
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("{}: cannot read", path.display()))?;
@@ -91,7 +94,6 @@ pub fn load_config(path: &std::path::Path) -> anyhow::Result<EngineConfig> {
     let Some(map) = doc.as_mapping() else {
         bail!("{}: expected a YAML mapping", path.display())
     };
-    // The first node's ros__parameters, if any.
     let params = map
         .values()
         .find_map(|v| v.as_mapping().and_then(|m| m.get("ros__parameters")))
@@ -100,24 +102,36 @@ pub fn load_config(path: &std::path::Path) -> anyhow::Result<EngineConfig> {
     let Some(pm) = params.as_mapping() else {
         bail!("{}: ros__parameters is not a mapping", path.display())
     };
+    let engine_keys: Vec<String> = match serde_json::to_value(EngineConfig::default()) {
+        Ok(serde_json::Value::Object(m)) => m.keys().cloned().collect(),
+        _ => Vec::new(),
+    };
+    let node_keys: Vec<String> = crate::node::settings::declared()
+        .into_iter()
+        .map(|d| d.0)
+        .collect();
     let mut engine = serde_yaml::Mapping::new();
-    if let Some(e) = pm.get("engine") {
-        let Some(e) = e.as_mapping() else {
-            bail!("{}: `engine` is not a mapping", path.display())
-        };
-        engine.extend(e.clone());
-    }
     for (k, v) in pm {
-        if let Some(rest) = k.as_str().and_then(|k| k.strip_prefix("engine.")) {
+        let Some(k) = k.as_str() else {
+            bail!("{}: a parameter name is not a string", path.display())
+        };
+        if k == "engine" {
+            let Some(e) = v.as_mapping() else {
+                bail!("{}: `engine` is not a mapping", path.display())
+            };
+            engine.extend(e.clone());
+        } else if let Some(rest) = k.strip_prefix("engine.") {
             engine.insert(rest.into(), v.clone());
+        } else if engine_keys.iter().any(|e| e == k) {
+            engine.insert(k.into(), v.clone());
+        } else if !node_keys.iter().any(|n| n == k) && k != "use_sim_time" {
+            bail!(
+                "{}: unknown parameter `{k}` (neither an engine key nor a node parameter)",
+                path.display()
+            );
         }
     }
-    let value = if engine.is_empty() {
-        params.clone()
-    } else {
-        serde_yaml::Value::Mapping(engine)
-    };
-    let cfg: EngineConfig = serde_yaml::from_value(value)
+    let cfg: EngineConfig = serde_yaml::from_value(serde_yaml::Value::Mapping(engine))
         .with_context(|| format!("{}: engine settings", path.display()))?;
     cfg.validate()
         .with_context(|| format!("{}", path.display()))?;

@@ -14,7 +14,7 @@ use obstacle_forecaster::msgs::nav_msgs::{Odometry, Path};
 use obstacle_forecaster::msgs::std_msgs::{ColorRGBA, Header};
 use obstacle_forecaster::msgs::tf2_msgs::TFMessage;
 use obstacle_forecaster::msgs::visualization_msgs::{Marker, MarkerArray, MeshFile, UVCoordinate};
-use obstacle_forecaster::msgs::RosMsg;
+use obstacle_forecaster::msgs::{encode_cdr_be, RosMsg};
 use serde_json::{json, Value};
 use std::collections::BTreeMap;
 use std::process::Command;
@@ -100,6 +100,10 @@ fn write_bag(dir: &std::path::Path, opts: &WriterOptions) -> Expected {
     let t_pt = w
         .add_topic::<PointStamped>("/clicked_point", &Qos::default())
         .unwrap();
+    // A big-endian publisher (CDR header 00 00): both Python readers must decode it too.
+    let t_be = w
+        .add_topic::<PoseStamped>("/be/pose", &Qos::default())
+        .unwrap();
     let base = 1_700_000_000_000_000_000u64;
     for i in 0..200 {
         let t = base + i as u64 * 10_000_000;
@@ -109,6 +113,10 @@ fn write_bag(dir: &std::path::Path, opts: &WriterOptions) -> Expected {
         };
         w.write(t_pose, t, &m).unwrap();
         exp.push("/uav/pose", t, &m);
+        if i % 20 == 3 {
+            w.write_cdr(t_be, t + 9, t + 9, &encode_cdr_be(&m)).unwrap();
+            exp.push("/be/pose", t + 9, &m);
+        }
         if i % 50 == 7 {
             let path = Path {
                 header: header(i),

@@ -3,14 +3,17 @@
 //! chunks at all; with or without index and summary; any number of Metadata records; Statistics
 //! that disagree with the records; non-contiguous ids; truncated files.
 //!
-//! The file is streamed linearly from start to end (the summary and index are not needed), so
-//! a file cut off by a crashed recorder yields every message before the cut, plus a warning.
-//! Nothing in a file's *content* is fatal: problems become [`Bag::warnings`]. Only a path that
-//! cannot be read, or a file that is not MCAP at all, is an error.
+//! The file is read linearly from start to end (the summary and index are not needed), records
+//! split and chunks decompressed by [`super::framing`] with every length checked, and each
+//! record body parsed by the `mcap` crate. A file cut off by a crashed recorder yields every
+//! message before the cut (including those in the complete zstd/lz4 blocks of a cut chunk),
+//! plus a warning. Nothing in a file's *content* is fatal: problems become [`Bag::warnings`].
+//! Only a path that cannot be read, or a file that is not MCAP at all, is an error. Each file is
+//! read into memory whole.
 //!
-//! Allocation is bounded: reads are capped by the bytes left in the file, a single record by
-//! [`MAX_RECORD_BYTES`] and by [`MAX_RECORD_PER_FILE_BYTE`] times the file size, and all message
-//! payloads together by [`MAX_TOTAL_MESSAGE_BYTES`].
+//! Allocation is bounded: a record is never larger than the bytes present, a decompressed chunk
+//! is capped by [`MAX_RECORD_BYTES`] and by [`MAX_RECORD_PER_FILE_BYTE`] times the file size, and
+//! all message payloads together by [`MAX_TOTAL_MESSAGE_BYTES`].
 
 use super::error::BagError;
 use super::framing::{

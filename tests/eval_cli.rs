@@ -241,3 +241,22 @@ fn rows_with_nan_or_backwards_time_are_dropped_not_fatal() {
     // Constant velocity; the bad rows never reach the filter, so CV stays near exact.
     assert!(v["ade_1"].as_f64().unwrap() < 1e-3, "{v}");
 }
+
+#[test]
+fn noise_is_seeded_and_every_sets_the_cycles() {
+    let run = |extra: &[&str]| {
+        let mut a = vec!["projectile", "--method", "cv-kf", "--json"];
+        a.extend_from_slice(extra);
+        json_lines(&eval(&a)).remove(0)
+    };
+    let clean = run(&[]);
+    let n1 = run(&["--noise", "0.02"]);
+    let n1b = run(&["--noise", "0.02", "--noise-seed", "100"]);
+    let n2 = run(&["--noise", "0.02", "--noise-seed", "7"]);
+    assert_eq!(n1["ade_1"], n1b["ade_1"]); // the default seed is 100
+    assert_eq!(n1["coverage90"], n1b["coverage90"]);
+    assert_ne!(n1["ade_1"], clean["ade_1"]);
+    assert_ne!(n1["ade_1"], n2["ade_1"]);
+    // 15.45 s of data, first forecast at 1 s: every 0.5 s gives 29 forecasts.
+    assert_eq!(run(&["--every", "0.5"])["cycles"], 29);
+}

@@ -73,7 +73,7 @@ fn draw(report: &Report, path: &str) -> Result<(), Box<dyn std::error::Error>> {
         .draw()?;
     chart
         .draw_series(LineSeries::new(
-            truth.iter().map(|s| (s.p[ax], s.p[ay])),
+            truth.iter().step_by(truth.len() / 2000 + 1).map(|s| (s.p[ax], s.p[ay])),
             BLACK.stroke_width(2),
         ))?
         .label("truth")

@@ -317,12 +317,15 @@ fn same_seed_same_run_other_seed_other_noise() {
         let c = sim::scenario(name, &opts(8)).unwrap();
         assert_ne!(a.tracks[0].measured, c.tracks[0].measured, "{name}");
         if name != "uav_hover_wind" {
-            // Seeds only move the sensor (and the wind): the calm truth path is the same function
-            // of time, sampled at other instants.
-            assert_eq!(
-                a.tracks[0].truth.len().abs_diff(c.tracks[0].truth.len()) <= 1,
-                true
-            );
+            // In calm air the seed only moves the sensor: without jitter the truth is the same.
+            let still = |seed| {
+                let mut o = opts(seed);
+                o.sensor.jitter_s = 0.0;
+                sim::scenario(name, &o).unwrap()
+            };
+            let (x, y) = (still(7), still(8));
+            assert_eq!(x.tracks[0].truth, y.tracks[0].truth, "{name}");
+            assert_ne!(x.tracks[0].measured, y.tracks[0].measured, "{name}");
         }
     }
 }
@@ -435,7 +438,8 @@ fn sensor_noise_dropouts_outliers_and_jitter_have_the_asked_statistics() {
         .map(|w| (w[1].stamp_ns - w[0].stamp_ns) as f64 * 1e-9)
         .collect();
     assert!(
-        dt.iter().all(|&d| d >= 0.002 - 1e-12 && d <= 0.018 + 1e-12),
+        dt.iter()
+            .all(|d| (0.002 - 1e-12..=0.018 + 1e-12).contains(d)),
         "jitter beyond its clip"
     );
     let mean = dt.iter().sum::<f64>() / dt.len() as f64;

@@ -24,7 +24,7 @@ fn seed() -> Vec<(f64, f64, f64)> {
             continue;
         }
         let t = f[0] / 1000.0;
-        if out.last().is_none_or(|l| t > l.0) {
+        if out.last().map_or(true, |l| t > l.0) {
             out.push((t, f[1], f[2]));
         }
     }

@@ -101,11 +101,7 @@ fn hermite(a: &Kin, b: &Kin, s: f64, h: f64) -> [f64; 3] {
     let h10 = s3 - 2.0 * s2 + s;
     let h01 = -2.0 * s3 + 3.0 * s2;
     let h11 = s3 - s2;
-    let mut p = [0.0; 3];
-    for i in 0..3 {
-        p[i] = h00 * a.p[i] + h10 * h * a.v[i] + h01 * b.p[i] + h11 * h * b.v[i];
-    }
-    p
+    std::array::from_fn(|i| h00 * a.p[i] + h10 * h * a.v[i] + h01 * b.p[i] + h11 * h * b.v[i])
 }
 
 fn nlerp(a: &[f64; 4], b: &[f64; 4], s: f64) -> [f64; 4] {

@@ -29,6 +29,17 @@ pub enum Coupling {
     Full,
 }
 
+/// How a (τ, ν) grid point is scored (see `select.rs`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SelectionScore {
+    /// Forecast the held-out end of the window with the model fitted before it (axis-decoupled
+    /// affine libraries; others fall back to `weak_residual`).
+    Simulation,
+    /// Residual of the held-out rows of the weak system.
+    WeakResidual,
+}
+
 /// How the forecaster chooses between the identified model and its CV / CA fallbacks when all
 /// three are usable.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -90,8 +101,17 @@ pub struct EngineConfig {
     pub tau_max: f64,
     /// Number of τ values, linearly spaced in [tau_min, tau_max].
     pub tau_grid_len: usize,
-    /// Fraction of the window's test functions (the latest) held out to score AICc.
+    /// Fraction of the window (the latest part) held out to score AICc.
     pub holdout_frac: f64,
+    /// How AICc's residual is measured on the held-out part.
+    pub selection_score: SelectionScore,
+    /// Noise gate: an acceleration equation whose weak right-hand side carries at most this many
+    /// times the energy the estimated position noise alone would give is fitted as zero (0 = off).
+    pub signal_gate: f64,
+    /// Remove the expected products of the position noise from the weak Gram sums
+    /// (bias-corrected least squares; see `weak.rs`). Experimental, off by default: it did not
+    /// measurably change the noisy recovery tests.
+    pub noise_correction: bool,
     /// Most SR3 / STLSQ iterations.
     pub max_iter: usize,
 
@@ -134,8 +154,8 @@ impl Default for EngineConfig {
             score_horizon_s: 1.0,
             coupling: Coupling::Axis,
             poly_degree: 1,
-            test_fn_exponent: 4,
-            support_frac: 0.3,
+            test_fn_exponent: 3,
+            support_frac: 0.45,
             support_min_steps: 4.0,
             test_functions_max: 64,
             min_samples: 8,
@@ -145,6 +165,9 @@ impl Default for EngineConfig {
             tau_max: 0.2,
             tau_grid_len: 11,
             holdout_frac: 0.25,
+            selection_score: SelectionScore::Simulation,
+            signal_gate: 2.0,
+            noise_correction: false,
             max_iter: 100,
             ensemble_members: 20,
             seed: 0,
@@ -280,6 +303,13 @@ impl EngineConfig {
                 "holdout_frac",
                 self.holdout_frac,
                 "must be in (0, 0.9)",
+            ));
+        }
+        if !(self.signal_gate.is_finite() && self.signal_gate >= 0.0) {
+            return Err(bad(
+                "signal_gate",
+                self.signal_gate,
+                "must be finite and >= 0",
             ));
         }
         if self.max_iter == 0 {

@@ -37,6 +37,8 @@ pub struct EnsembleSettings {
     pub nu: f64,
     /// Iteration cap.
     pub max_iter: usize,
+    /// Equations fitted as zero (the noise gate of `weak.rs`).
+    pub zero: [bool; 3],
 }
 
 /// Element-wise median of matrices of equal shape (mean of the middle two for even counts).
@@ -68,6 +70,7 @@ pub fn fit(sys: &LinearSystem, lib: &Library, s: &EnsembleSettings) -> Ensemble 
             s.tau,
             s.nu,
             s.max_iter,
+            s.zero,
         );
         return Ensemble {
             median: m.clone(),
@@ -89,6 +92,7 @@ pub fn fit(sys: &LinearSystem, lib: &Library, s: &EnsembleSettings) -> Ensemble 
                 s.tau,
                 s.nu,
                 s.max_iter,
+                s.zero,
             )
         })
         .collect();

@@ -36,6 +36,7 @@ pub fn build(
     let mut b = Mat::<f64>::zeros(rows, 3);
     let mut bmag = Mat::<f64>::zeros(rows, 3);
     let mut centers = Vec::with_capacity(rows);
+    let mut bnoise = Vec::with_capacity(rows);
     let mut feat = vec![0.0; npos];
     for i in 1..n - 1 {
         let (h1, h2) = (
@@ -69,13 +70,29 @@ pub fn build(
                     + (pp / (h2 * (h1 + h2))).abs());
         }
         centers.push(samples[i].t - t_ref);
+        let (c1, c2, c3) = (
+            2.0 / (h1 * (h1 + h2)),
+            2.0 / (h1 * h2),
+            2.0 / (h2 * (h1 + h2)),
+        );
+        bnoise.push((c1 * c1 + c2 * c2 + c3 * c3).sqrt());
     }
+    let tl: Vec<f64> = samples.iter().map(|s| s.t - t_ref).collect();
+    let pl: Vec<[f64; 3]> = samples
+        .iter()
+        .map(|s| std::array::from_fn(|a| s.p[a] - p_ref[a]))
+        .collect();
+    let noise = super::weak::noise_level(&tl, &pl);
     Ok(LinearSystem {
         g,
         b,
         bmag,
         centers,
         half_width: 0.0,
+        bnoise,
+        noise,
+        ncov: Vec::new(),
+        cols: (lib.pos_col(0), lib.vel_col(0)),
     })
 }
 

@@ -3,7 +3,7 @@
 //!
 //! Per forecast ([`Forecaster::forecast`]):
 //! 1. The window: the newest samples spanning the elastic window (`window.rs`), positions relative
-//!    to the newest sample `p_ref`, times relative to its stamp.
+//!    to the window's mean position `p_ref`, times relative to the newest stamp.
 //! 2. The fit (when ≥ `min_samples`): the weak system (`weak.rs`; the `sindy`/`esindy` variants use
 //!    `fd.rs`), AICc over the (τ, ν) grid (`select.rs`), the bragging ensemble with the chosen pair
 //!    (`ensemble.rs`). The median model is the forecast model.
@@ -31,7 +31,7 @@
 //! `insufficient_data` (< 2 samples: the last position is held, or the origin with no sample).
 
 use super::band::{quantile_of, LeadErrors};
-use super::config::{Choice, EngineConfig};
+use super::config::{Choice, EngineConfig, SelectionScore};
 use super::ensemble::{self, EnsembleSettings};
 use super::history::{History, HistoryLimits};
 use super::integrate::{self, Limits};
@@ -211,6 +211,16 @@ pub fn candidates(
         .collect();
     let lead: Vec<f64> = (0..n_out).map(|k| (k + 1) as f64 * req.dt_s).collect();
     let hold = vec![p_ref; n_out];
+    // positions relative to the window's mean: decorrelates the constant and position columns
+    // (and a circle's centre then needs almost no constant term)
+    let p_ref: [f64; 3] = if n > 0 {
+        std::array::from_fn(|i| {
+            let last = p_ref[i];
+            last + samples.iter().map(|s| s.p[i] - last).sum::<f64>() / n as f64
+        })
+    } else {
+        p_ref
+    };
     let tl: Vec<f64> = samples.iter().map(|s| s.t - t_ref).collect();
     let pl: Vec<[f64; 3]> = samples
         .iter()
@@ -256,13 +266,18 @@ pub fn candidates(
                 support_min_steps: cfg.support_min_steps,
                 max_test_functions: cfg.test_functions_max,
                 min_test_functions: 6,
+                noise_correction: cfg.noise_correction,
             };
             weak::build(samples, p_ref, lib, &ws)
         }
         Method::FiniteDiff | Method::FiniteDiffEnsemble => super::fd::build(samples, p_ref, lib, 6),
     };
     let Ok(sys) = sys else { return out };
-    let sel = select::select(&sys, lib, cfg);
+    let sel = match cfg.selection_score {
+        SelectionScore::Simulation => select::select_sim(&sys, &tl, &pl, lib, cfg),
+        SelectionScore::WeakResidual => None,
+    }
+    .unwrap_or_else(|| select::select(&sys, lib, cfg));
     let members = if method == Method::FiniteDiff {
         1
     } else {
@@ -275,9 +290,28 @@ pub fn candidates(
         tau: sel.tau,
         nu: sel.nu,
         max_iter: cfg.max_iter,
+        zero: select::gate(&sys, cfg),
     };
     let ens = ensemble::fit(&sys, lib, &es);
-    let coef = ens.median;
+    let mut coef = ens.median;
+    // an axis-decoupled model whose axis grows too fast loses that axis' terms (constant velocity
+    // on that axis) instead of the whole model
+    if integrate::is_axis_decoupled(&coef, lib) {
+        for e in 0..3 {
+            let ax = integrate::Axis::of(&coef, lib, e);
+            let disc = ax.c * ax.c + 4.0 * ax.b;
+            let g = if disc >= 0.0 {
+                0.5 * (ax.c + disc.sqrt())
+            } else {
+                0.5 * ax.c
+            };
+            if !(g <= cfg.max_growth_rate_per_s) {
+                for c in 0..lib.n_cols() {
+                    coef[(e, c)] = 0.0;
+                }
+            }
+        }
+    }
     if coef.iter().all(|&c| c == 0.0) {
         out.outcome = ModelOutcome::Empty;
         return out;

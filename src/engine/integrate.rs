@@ -437,3 +437,122 @@ mod tests {
         }
     }
 }
+
+/// One decoupled axis of an affine model: `p̈ = a + b p + c ṗ` (p relative, m).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Axis {
+    /// Constant term, m/s².
+    pub a: f64,
+    /// Position coefficient, 1/s².
+    pub b: f64,
+    /// Velocity coefficient, 1/s.
+    pub c: f64,
+}
+
+impl Axis {
+    /// Axis `e` of an axis-decoupled affine model.
+    pub fn of(coef: &DMatrix<f64>, lib: &Library, e: usize) -> Self {
+        Self {
+            a: coef[(e, 0)],
+            b: coef[(e, lib.pos_col(e))],
+            c: coef[(e, lib.vel_col(e))],
+        }
+    }
+
+    fn gen(&self) -> SMatrix<f64, 3, 3> {
+        SMatrix::<f64, 3, 3>::new(0.0, 1.0, 0.0, self.b, self.c, self.a, 0.0, 0.0, 0.0)
+    }
+}
+
+/// True when no equation uses another axis' position or velocity and only affine columns are active.
+pub fn is_axis_decoupled(coef: &DMatrix<f64>, lib: &Library) -> bool {
+    is_affine(coef, lib)
+        && (0..3).all(|e| {
+            (0..3).all(|j| {
+                j == e || (coef[(e, lib.pos_col(j))] == 0.0 && coef[(e, lib.vel_col(j))] == 0.0)
+            })
+        })
+}
+
+/// Rows `r(t_k) = e₀ᵀ exp(M (t_k − t0))` of one axis for increasing times `t` (any side of `t0`):
+/// the position at `t_k` is `r · (p(t0), v(t0), 1)`. Stepped sample to sample with a Taylor series
+/// truncated at rounding (steps with ‖MΔ‖₁ ≤ 0.25).
+pub fn axis_rows(ax: &Axis, t: &[f64], t0: f64) -> Option<Vec<[f64; 3]>> {
+    let m = ax.gen();
+    let norm = (0..3)
+        .map(|j| (0..3).map(|i| m[(i, j)].abs()).sum::<f64>())
+        .fold(0.0, f64::max);
+    if !norm.is_finite() {
+        return None;
+    }
+    let mut out = vec![[0.0; 3]; t.len()];
+    let split = t.partition_point(|&x| x < t0);
+    let step = |r: &mut SMatrix<f64, 1, 3>, span: f64| -> Option<()> {
+        let nsub = ((span.abs() * norm / 0.25).ceil() as usize).max(1);
+        if nsub > 100_000 {
+            return None;
+        }
+        let hm = m * (span / nsub as f64);
+        for _ in 0..nsub {
+            let mut term = *r;
+            let mut acc = *r;
+            for j in 1..=16 {
+                term = term * hm / j as f64;
+                acc += term;
+                if term.amax() <= 1e-17 * acc.amax() {
+                    break;
+                }
+            }
+            *r = acc;
+        }
+        Some(())
+    };
+    // forward from t0
+    let mut r = SMatrix::<f64, 1, 3>::new(1.0, 0.0, 0.0);
+    let mut at = t0;
+    for k in split..t.len() {
+        step(&mut r, t[k] - at)?;
+        at = t[k];
+        out[k] = [r[0], r[1], r[2]];
+    }
+    // backward from t0
+    let mut r = SMatrix::<f64, 1, 3>::new(1.0, 0.0, 0.0);
+    let mut at = t0;
+    for k in (0..split).rev() {
+        step(&mut r, t[k] - at)?;
+        at = t[k];
+        out[k] = [r[0], r[1], r[2]];
+    }
+    Some(out)
+}
+
+/// Weighted least-squares state `(p, v)` at the reference time of `rows` (see [`axis_rows`])
+/// from positions `p` (m). `None` when singular or non-finite.
+pub fn axis_state_fit(rows: &[[f64; 3]], p: &[f64], w: &[f64]) -> Option<(f64, f64)> {
+    let (mut a11, mut a12, mut a22, mut b1, mut b2) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    let mut used = 0;
+    for ((r, &y), &wk) in rows.iter().zip(p).zip(w) {
+        if wk <= 0.0 {
+            continue;
+        }
+        let z = y - r[2];
+        a11 += wk * r[0] * r[0];
+        a12 += wk * r[0] * r[1];
+        a22 += wk * r[1] * r[1];
+        b1 += wk * r[0] * z;
+        b2 += wk * r[1] * z;
+        used += 1;
+    }
+    if used < 2 {
+        return None;
+    }
+    let reg = 1e-13 * a11.max(a22);
+    let (a11, a22) = (a11 + reg, a22 + reg);
+    let det = a11 * a22 - a12 * a12;
+    if !(det > 0.0) || !det.is_finite() {
+        return None;
+    }
+    let p0 = (a22 * b1 - a12 * b2) / det;
+    let v0 = (a11 * b2 - a12 * b1) / det;
+    (p0.is_finite() && v0.is_finite()).then_some((p0, v0))
+}

@@ -201,11 +201,21 @@ impl NormProblem {
 
 /// The normalised problem of equation `eq` (axis 0, 1, 2) restricted to its library columns.
 pub fn equation_problem(gram: &super::weak::Gram, cols: &[usize], eq: usize) -> NormProblem {
+    equation_problem_gated(gram, cols, eq, false)
+}
+
+/// As [`equation_problem`]; `zero` forces the zero model (the noise gate said "no signal").
+pub fn equation_problem_gated(
+    gram: &super::weak::Gram,
+    cols: &[usize],
+    eq: usize,
+    zero: bool,
+) -> NormProblem {
     let k = cols.len();
     let a = DMatrix::from_fn(k, k, |i, j| gram.a[(cols[i], cols[j])]);
     let g = DVector::from_fn(k, |i, _| gram.gb[(cols[i], eq)]);
     // a right-hand side at rounding level (straight flight on this axis) gives the zero model
-    let bb = if gram.bb[eq] <= super::weak::ROUNDING.powi(2) * gram.bmag2[eq] {
+    let bb = if zero || gram.bb[eq] <= super::weak::ROUNDING.powi(2) * gram.bmag2[eq] {
         0.0
     } else {
         gram.bb[eq]
@@ -222,11 +232,12 @@ pub fn fit_model(
     tau: f64,
     nu: f64,
     max_iter: usize,
+    zero: [bool; 3],
 ) -> DMatrix<f64> {
     let mut coef = DMatrix::zeros(3, lib.n_cols());
     for eq in 0..3 {
         let cols = lib.eq_cols(eq);
-        let w = equation_problem(gram, cols, eq).solve(opt, tau, nu, max_iter);
+        let w = equation_problem_gated(gram, cols, eq, zero[eq]).solve(opt, tau, nu, max_iter);
         for (i, &c) in cols.iter().enumerate() {
             coef[(eq, c)] = w[i];
         }

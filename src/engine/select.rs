@@ -14,7 +14,7 @@
 
 use super::config::{EngineConfig, Optimizer};
 use super::library::Library;
-use super::regress::equation_problem;
+use super::regress::equation_problem_gated;
 use super::weak::LinearSystem;
 use nalgebra::DMatrix;
 
@@ -31,6 +31,11 @@ pub struct Selection {
     pub nnz: usize,
     /// Grid points evaluated.
     pub evaluated: usize,
+}
+
+/// The noise gate per equation over all rows (see [`LinearSystem::rhs_is_noise`]).
+pub fn gate(sys: &LinearSystem, cfg: &EngineConfig) -> [bool; 3] {
+    std::array::from_fn(|e| sys.rhs_is_noise(e, 0, sys.rows(), cfg.signal_gate))
 }
 
 /// Rows held out for scoring out of `k` (at least 2, leaving at least 3 to fit).
@@ -76,8 +81,9 @@ pub fn select(sys: &LinearSystem, lib: &Library, cfg: &EngineConfig) -> Selectio
         })
         .sum();
     let floor = 1e-20 * bval_ss.max(1e-300) + 1e-300;
+    let zero = gate(sys, cfg);
     let problems: Vec<_> = (0..3)
-        .map(|e| equation_problem(&gram, lib.eq_cols(e), e))
+        .map(|e| equation_problem_gated(&gram, lib.eq_cols(e), e, zero[e]))
         .collect();
     let m = nval * 3;
 
@@ -147,4 +153,160 @@ pub fn select(sys: &LinearSystem, lib: &Library, cfg: &EngineConfig) -> Selectio
     });
     s.evaluated = evaluated;
     s
+}
+
+/// Selection scored by a short simulation (default for axis-decoupled affine libraries).
+///
+/// The window is split at `t_s = t_N − holdout_frac · T`. Each grid point is fitted on the Gram
+/// sums of the test functions whose support ends before `t_s` (no test function sees a held-out
+/// sample: no leakage through overlapping supports); the fitted model's state at `t_s` is fitted to
+/// the samples before it (model-based, weights `exp((t − t_s)/ic_weight_tau_s)`), then the model
+/// forecasts the held-out samples. RSS is the squared forecast error in metres over held-out
+/// samples and axes, so AICc directly rewards what the engine is for: models that *predict*.
+/// Noise-fitting terms forecast badly and lose; models growing faster than `max_growth_rate_per_s`
+/// score +∞. Evaluations are cached per axis by coefficient (unbiasing makes the coefficients a
+/// function of the support, so 55 grid points need only a handful of simulations).
+///
+/// Returns `None` when the library is not axis-decoupled and affine, or the window has too few
+/// rows before `t_s` or samples after it; the caller then uses [`select`].
+pub fn select_sim(
+    sys: &LinearSystem,
+    t: &[f64],
+    p: &[[f64; 3]],
+    lib: &Library,
+    cfg: &EngineConfig,
+) -> Option<Selection> {
+    use super::integrate::{axis_rows, axis_state_fit, Axis};
+    if lib.degree() != 1 || (0..3).any(|e| lib.eq_cols(e).len() != 3) {
+        return None;
+    }
+    let n = t.len();
+    let span = t[n - 1] - t[0];
+    let t_s = t[n - 1] - cfg.holdout_frac * span;
+    let split = t.partition_point(|&x| x <= t_s);
+    let nval = n - split;
+    let nfit = sys
+        .centers
+        .iter()
+        .take_while(|&&c| c + sys.half_width <= t_s + 1e-12 * span)
+        .count();
+    if nval < 3 || split < 4 || nfit < 4 {
+        return None;
+    }
+    let gram = sys.gram_range(0, nfit);
+    let taus = cfg.tau_grid();
+    let nus: Vec<f64> = if cfg.optimizer == Optimizer::Stlsq {
+        vec![0.0]
+    } else {
+        cfg.nu_grid.clone()
+    };
+    let w: Vec<f64> = t[..split]
+        .iter()
+        .map(|&x| {
+            let v = ((x - t_s) / cfg.ic_weight_tau_s).exp();
+            if v < 1e-3 {
+                0.0
+            } else {
+                v
+            }
+        })
+        .collect();
+    let zero = gate(sys, cfg);
+    let problems: Vec<_> = (0..3)
+        .map(|e| equation_problem_gated(&gram, lib.eq_cols(e), e, zero[e]))
+        .collect();
+    let scale2: f64 = p
+        .iter()
+        .map(|q| q.iter().map(|x| x * x).sum::<f64>())
+        .sum::<f64>()
+        / n as f64;
+    let m = nval * 3;
+    let floor = 1e-18 * scale2.max(1e-300) * m as f64 + 1e-300;
+    let mut cache: [Vec<([u64; 3], f64)>; 3] = Default::default();
+    let eval_axis = |e: usize, ax: Axis| -> f64 {
+        let growth = {
+            let disc = ax.c * ax.c + 4.0 * ax.b;
+            if disc >= 0.0 {
+                0.5 * (ax.c + disc.sqrt())
+            } else {
+                0.5 * ax.c
+            }
+        };
+        if !(growth <= cfg.max_growth_rate_per_s) {
+            return f64::INFINITY;
+        }
+        let Some(rows) = axis_rows(&ax, t, t_s) else {
+            return f64::INFINITY;
+        };
+        let pa: Vec<f64> = p.iter().map(|q| q[e]).collect();
+        let Some((p0, v0)) = axis_state_fit(&rows[..split], &pa[..split], &w) else {
+            return f64::INFINITY;
+        };
+        (split..n)
+            .map(|k| (pa[k] - (rows[k][0] * p0 + rows[k][1] * v0 + rows[k][2])).powi(2))
+            .sum()
+    };
+
+    let mut best: Option<Selection> = None;
+    let mut evaluated = 0;
+    for &nu in &nus {
+        let chols: Vec<_> = problems
+            .iter()
+            .map(|pr| if nu > 0.0 { pr.factor(nu) } else { None })
+            .collect();
+        for &tau in &taus {
+            let mut rss = 0.0;
+            let mut k = 0;
+            for e in 0..3 {
+                let pr = &problems[e];
+                let wn = match (cfg.optimizer, &chols[e]) {
+                    (Optimizer::Stlsq, _) | (_, None) => pr.stlsq(tau, cfg.max_iter),
+                    (opt, Some(ch)) => pr.sr3(ch, nu, tau, opt == Optimizer::Sr3L0, cfg.max_iter),
+                };
+                let wv = pr.denormalize(&wn);
+                k += wv.iter().filter(|x| **x != 0.0).count();
+                // eq_cols of an axis library are [1, own position, own velocity]
+                let ax = Axis {
+                    a: wv[0],
+                    b: wv[1],
+                    c: wv[2],
+                };
+                let key = [ax.a.to_bits(), ax.b.to_bits(), ax.c.to_bits()];
+                let r = match cache[e].iter().find(|(kk, _)| *kk == key) {
+                    Some((_, r)) => *r,
+                    None => {
+                        let r = eval_axis(e, ax);
+                        cache[e].push((key, r));
+                        r
+                    }
+                };
+                rss += r;
+            }
+            evaluated += 1;
+            let score = if rss.is_finite() {
+                aicc(rss.max(floor), m, k)
+            } else {
+                f64::INFINITY
+            };
+            let better = match &best {
+                None => true,
+                Some(b) => {
+                    score < b.aicc - 1e-9 * b.aicc.abs()
+                        || (score <= b.aicc + 1e-9 * b.aicc.abs() && k < b.nnz)
+                }
+            };
+            if better {
+                best = Some(Selection {
+                    tau,
+                    nu,
+                    aicc: score,
+                    nnz: k,
+                    evaluated: 0,
+                });
+            }
+        }
+    }
+    let mut s = best?;
+    s.evaluated = evaluated;
+    Some(s)
 }

@@ -69,6 +69,35 @@ pub struct LinearSystem {
     pub centers: Vec<f64>,
     /// Test-function half-width h, s (0 for pointwise systems).
     pub half_width: f64,
+    /// Per row, `‖β_k‖₂` where `b[k, ·] ≈ Σ_i β_ki p_i`: a white position noise of std σ gives
+    /// `b[k, ·]` a noise of std `σ · bnoise[k]`.
+    pub bnoise: Vec<f64>,
+    /// Per-axis noise level of the window's positions, m ([`noise_level`]).
+    pub noise: [f64; 3],
+    /// Per row, the noise covariance factors `[Σφ², Σφφ', Σφφ'', Σφ'², Σφ'φ'']` (each term
+    /// weighted by the squared trapezoid weight of its sample): with white position noise σ, the
+    /// weak columns `∫φ p`, `−∫φ' p` and the right-hand side `∫φ'' p` of the same axis share noise
+    /// with these covariances / σ². Empty when not computed (pointwise systems).
+    pub ncov: Vec<[f64; 5]>,
+    /// Index of the `x` column and of the `vx` column (the noise correction's targets).
+    pub cols: (usize, usize),
+}
+
+impl LinearSystem {
+    /// True when the right-hand side of axis `e` over rows `start..start + n` carries no more
+    /// energy than `gate` times what the estimated noise alone would give: that equation is
+    /// then fitted as zero (no acceleration), since any term would only fit noise.
+    pub fn rhs_is_noise(&self, e: usize, start: usize, n: usize, gate: f64) -> bool {
+        if gate <= 0.0 {
+            return false;
+        }
+        let (mut bb, mut nn) = (0.0, 0.0);
+        for r in start..start + n {
+            bb += self.b[(r, e)].powi(2);
+            nn += (self.noise[e] * self.bnoise[r]).powi(2);
+        }
+        bb <= gate * nn
+    }
 }
 
 /// Relative size below which a right-hand side is cancellation noise.
@@ -105,6 +134,40 @@ impl LinearSystem {
         bb <= ROUNDING * ROUNDING * mm
     }
 
+    /// Removes the expected noise products from Gram sums (bias-corrected least squares):
+    /// `GᵀG` and `Gᵀb` of the same noisy positions carry `σ² Σ_k cov_k` on the own-axis position
+    /// and velocity entries, which biases an identified spring constant (errors in variables).
+    /// Each corrected diagonal entry keeps at least half its value.
+    fn correct(&self, g: &mut Gram, weight: impl Fn(usize) -> f64) {
+        if self.ncov.is_empty() {
+            return;
+        }
+        let (x0, v0) = self.cols;
+        let mut sum = [0.0; 5];
+        for (k, c) in self.ncov.iter().enumerate() {
+            let w = weight(k);
+            if w != 0.0 {
+                for j in 0..5 {
+                    sum[j] += w * c[j];
+                }
+            }
+        }
+        for e in 0..3 {
+            let s2 = self.noise[e] * self.noise[e];
+            if !(s2 > 0.0) {
+                continue;
+            }
+            let (x, v) = (x0 + e, v0 + e);
+            g.a[(x, x)] = (g.a[(x, x)] - s2 * sum[0]).max(0.5 * g.a[(x, x)]);
+            g.a[(v, v)] = (g.a[(v, v)] - s2 * sum[3]).max(0.5 * g.a[(v, v)]);
+            let xv = g.a[(x, v)] + s2 * sum[1];
+            g.a[(x, v)] = xv;
+            g.a[(v, x)] = xv;
+            g.gb[(x, e)] -= s2 * sum[2];
+            g.gb[(v, e)] += s2 * sum[4];
+        }
+    }
+
     /// Gram sums over the contiguous rows `start..start + n` (dense product with faer).
     pub fn gram_range(&self, start: usize, n: usize) -> Gram {
         let nc = self.g.ncols();
@@ -121,13 +184,21 @@ impl LinearSystem {
         let bb = std::array::from_fn(|j| p[(nc + j, nc + j)]);
         let bmag2 =
             std::array::from_fn(|j| (start..start + n).map(|r| self.bmag[(r, j)].powi(2)).sum());
-        Gram {
+        let mut g = Gram {
             a,
             gb,
             bb,
             bmag2,
             rows: n,
-        }
+        };
+        self.correct(&mut g, |k| {
+            if k >= start && k < start + n {
+                1.0
+            } else {
+                0.0
+            }
+        });
+        g
     }
 
     /// Gram sums with a multiplicity per row (bootstrap counts).
@@ -167,14 +238,40 @@ impl LinearSystem {
                 a[(j, l)] = a[(l, j)];
             }
         }
-        Gram {
+        let mut g = Gram {
             a,
             gb,
             bb,
             bmag2,
             rows,
-        }
+        };
+        self.correct(&mut g, |k| counts[k] as f64);
+        g
     }
+}
+
+/// Robust per-axis noise level of positions (m): the median absolute deviation of each sample
+/// from the straight line through its two neighbours, scaled to a standard deviation for white
+/// noise (smooth motion adds only its curvature × step², negligible at normal rates).
+pub fn noise_level(t: &[f64], p: &[[f64; 3]]) -> [f64; 3] {
+    let n = t.len();
+    if n < 3 {
+        return [0.0; 3];
+    }
+    let mut out = [0.0; 3];
+    let mut r = vec![0.0; n - 2];
+    for (a, o) in out.iter_mut().enumerate() {
+        for i in 1..n - 1 {
+            let al = (t[i] - t[i - 1]) / (t[i + 1] - t[i - 1]);
+            let lin = p[i - 1][a] * (1.0 - al) + p[i + 1][a] * al;
+            let gain = (1.0 + al * al + (1.0 - al) * (1.0 - al)).sqrt();
+            r[i - 1] = ((p[i][a] - lin) / gain).abs();
+        }
+        let mid = r.len() / 2;
+        let med = *r.select_nth_unstable_by(mid, |x, y| x.total_cmp(y)).1;
+        *o = med / 0.6745;
+    }
+    out
 }
 
 /// Gauss–Legendre nodes and weights on [−1, 1] (Newton on the Legendre recurrence).
@@ -270,6 +367,8 @@ pub struct WeakSettings {
     pub max_test_functions: usize,
     /// Fewest test functions accepted.
     pub min_test_functions: usize,
+    /// Remove the expected noise products from the Gram sums (degree-1 libraries).
+    pub noise_correction: bool,
 }
 
 /// Builds the weak system of a window. `samples` must have strictly increasing time (as a
@@ -414,7 +513,50 @@ pub fn build(
             bmm[(r, a)] = rm[a];
         }
     }
+    // noise gain of each row: ‖β_k‖ ≈ sqrt(Σ_i (Δ_i φ_k''(t_i))²), Δ_i the sample's trapezoid weight
+    let bnoise: Vec<f64> = centers
+        .iter()
+        .map(|&c| {
+            let lo = t.partition_point(|&x| x <= c - h);
+            let hi = t.partition_point(|&x| x < c + h);
+            (lo..hi)
+                .map(|i| {
+                    let d = 0.5 * (t[(i + 1).min(n - 1)] - t[i.saturating_sub(1)]);
+                    (d * phi(t[i], c, h, q).2).powi(2)
+                })
+                .sum::<f64>()
+                .sqrt()
+        })
+        .collect();
+    let noise = noise_level(&t, &p);
+    let ncov: Vec<[f64; 5]> = if ws.noise_correction && lib.degree() == 1 {
+        centers
+            .iter()
+            .map(|&c| {
+                let lo = t.partition_point(|&x| x <= c - h);
+                let hi = t.partition_point(|&x| x < c + h);
+                let mut acc = [0.0; 5];
+                for i in lo..hi {
+                    let d = 0.5 * (t[(i + 1).min(n - 1)] - t[i.saturating_sub(1)]);
+                    let (f0, f1, f2) = phi(t[i], c, h, q);
+                    let d2 = d * d;
+                    acc[0] += d2 * f0 * f0;
+                    acc[1] += d2 * f0 * f1;
+                    acc[2] += d2 * f0 * f2;
+                    acc[3] += d2 * f1 * f1;
+                    acc[4] += d2 * f1 * f2;
+                }
+                acc
+            })
+            .collect()
+    } else {
+        Vec::new()
+    };
     Ok(LinearSystem {
+        ncov,
+        cols: (lib.pos_col(0), lib.vel_col(0)),
+        bnoise,
+        noise,
         g: gm,
         b: bm,
         bmag: bmm,
@@ -459,6 +601,7 @@ mod tests {
             support_min_steps: 4.0,
             max_test_functions: 64,
             min_test_functions: 4,
+            noise_correction: true,
         };
         let sys = build(&s, s[59].p, &lib, &ws).unwrap();
         assert!(sys.rows() >= 20);
@@ -486,6 +629,7 @@ mod tests {
             support_min_steps: 4.0,
             max_test_functions: 64,
             min_test_functions: 4,
+            noise_correction: true,
         };
         let s: Vec<Sample> = (0..5)
             .map(|i| Sample::new(i as f64 * 0.1, [i as f64, 0.0, 0.0]))

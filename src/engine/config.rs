@@ -157,7 +157,7 @@ impl Default for EngineConfig {
             test_fn_exponent: 3,
             support_frac: 0.45,
             support_min_steps: 4.0,
-            test_functions_max: 64,
+            test_functions_max: 32,
             min_samples: 8,
             optimizer: Optimizer::Sr3L0,
             nu_grid: vec![1.0 / 30.0, 0.1, 1.0 / 3.0, 1.0, 10.0 / 3.0],

@@ -173,6 +173,25 @@ pub fn simulate(
     lim: &Limits,
 ) -> Result<Vec<[f64; 6]>, Blowup> {
     let mut out = Vec::with_capacity(n);
+    if is_axis_decoupled(coef, lib) {
+        // three independent 3 × 3 propagators: same exact result, a fraction of the cost
+        let axes: [Axis; 3] = std::array::from_fn(|e| Axis::of(coef, lib, e));
+        let props: [SMatrix<f64, 3, 3>; 3] = std::array::from_fn(|e| expm(&(axes[e].gen() * dt)));
+        let mut x = x0;
+        for _ in 0..n {
+            let mut acc = [0.0; 3];
+            for e in 0..3 {
+                let (p, v) = (x[e], x[3 + e]);
+                let m = &props[e];
+                x[e] = m[(0, 0)] * p + m[(0, 1)] * v + m[(0, 2)];
+                x[3 + e] = m[(1, 0)] * p + m[(1, 1)] * v + m[(1, 2)];
+                acc[e] = axes[e].a + axes[e].b * x[e] + axes[e].c * x[3 + e];
+            }
+            check(&x, acc, lim)?;
+            out.push(x);
+        }
+        return Ok(out);
+    }
     if is_affine(coef, lib) {
         let m = generator(coef, lib);
         let e = expm(&(m * dt));
@@ -308,6 +327,20 @@ pub fn fit_initial_state(
 ) -> Option<[f64; 6]> {
     if !is_affine(coef, lib) || t.len() < 3 {
         return None;
+    }
+    if is_axis_decoupled(coef, lib) {
+        // per axis: 2 unknowns, 3 × 3 propagation of one row
+        let first = w.iter().position(|&x| x > 0.0)?;
+        let mut out = [0.0; 6];
+        for e in 0..3 {
+            let ax = Axis::of(coef, lib, e);
+            let rows = axis_rows(&ax, &t[first..], 0.0)?;
+            let pa: Vec<f64> = p[first..].iter().map(|q| q[e]).collect();
+            let (p0, v0) = axis_state_fit(&rows, &pa, &w[first..])?;
+            out[e] = p0;
+            out[3 + e] = v0;
+        }
+        return Some(out);
     }
     let m = generator(coef, lib);
     let norm = (0..7)

@@ -17,7 +17,7 @@
 //! which tolerates exactly collinear columns.
 
 use super::config::Optimizer;
-use nalgebra::{Cholesky, DMatrix, DVector, Dyn};
+use nalgebra::{Cholesky, DMatrix, DVector};
 
 /// One normalised equation.
 #[derive(Clone, Debug)]
@@ -27,6 +27,14 @@ pub struct NormProblem {
     d: DVector<f64>,
     s: f64,
     active: Vec<bool>,
+    ls_all: DVector<f64>,
+}
+
+/// `(Ã + I/ν)⁻¹` of one problem (see [`NormProblem::factor`]).
+#[derive(Clone, Debug)]
+pub struct Factor {
+    inv: Vec<f64>,
+    p: usize,
 }
 
 const RIDGE: f64 = 1e-12;
@@ -63,13 +71,17 @@ impl NormProblem {
                 gn[i] = g[i] / (d[i] * s);
             }
         }
-        Self {
+        let mut pr = Self {
             a: an,
             g: gn,
             d,
             s,
             active,
-        }
+            ls_all: DVector::zeros(p),
+        };
+        let all = vec![true; p];
+        pr.ls_all = pr.lstsq_support(&all);
+        pr
     }
 
     /// Number of columns.
@@ -93,10 +105,15 @@ impl NormProblem {
         })
     }
 
-    /// Cholesky of `Ã + I/ν` for SR3 (computed once per ν and reused over the τ grid).
-    pub fn factor(&self, nu: f64) -> Option<Cholesky<f64, Dyn>> {
-        let m = &self.a + DMatrix::identity(self.len(), self.len()) / nu;
-        Cholesky::new(m)
+    /// `(Ã + I/ν)⁻¹` for SR3, dense row-major (computed once per ν and reused over the τ grid).
+    pub fn factor(&self, nu: f64) -> Option<Factor> {
+        let p = self.len();
+        let m = &self.a + DMatrix::identity(p, p) / nu;
+        let inv = Cholesky::new(m)?.inverse();
+        Some(Factor {
+            inv: (0..p * p).map(|k| inv[(k / p, k % p)]).collect(),
+            p,
+        })
     }
 
     /// Normalised least squares restricted to `support` (others 0).
@@ -123,45 +140,46 @@ impl NormProblem {
     }
 
     /// SR3 with a precomputed factor of `Ã + I/ν`; returns unbiased normalised coefficients.
-    pub fn sr3(
-        &self,
-        chol: &Cholesky<f64, Dyn>,
-        nu: f64,
-        tau: f64,
-        l0: bool,
-        max_iter: usize,
-    ) -> DVector<f64> {
-        if self.s == 0.0 {
-            return DVector::zeros(self.len());
+    ///
+    /// Stops when the iterate moves less than 1e-10 or its support has not changed for 8
+    /// iterations (the unbiased result depends on the support only), or after `max_iter`.
+    pub fn sr3(&self, f: &Factor, nu: f64, tau: f64, l0: bool, max_iter: usize) -> DVector<f64> {
+        let p = self.len();
+        if self.s == 0.0 || f.p != p {
+            return DVector::zeros(p);
         }
-        let prox = |w: &DVector<f64>| -> DVector<f64> {
-            DVector::from_fn(w.len(), |i, _| {
-                let x = w[i];
-                if !self.active[i] {
-                    0.0
-                } else if l0 {
-                    if x.abs() > tau {
-                        x
-                    } else {
-                        0.0
-                    }
+        let prox = |x: f64, i: usize| -> f64 {
+            if !self.active[i] {
+                0.0
+            } else if l0 {
+                if x.abs() > tau {
+                    x
                 } else {
-                    x.signum() * (x.abs() - tau).max(0.0)
+                    0.0
                 }
-            })
+            } else {
+                x.signum() * (x.abs() - tau).max(0.0)
+            }
         };
-        let all = vec![true; self.len()];
-        let mut u = prox(&self.lstsq_support(&all));
+        let mut u: Vec<f64> = (0..p).map(|i| prox(self.ls_all[i], i)).collect();
+        let mut rhs = vec![0.0; p];
+        let mut stable = 0;
         for _ in 0..max_iter {
-            let w = chol.solve(&(&self.g + &u / nu));
-            let un = prox(&w);
-            let delta = (&un - &u).amax();
-            let same_support = un
-                .iter()
-                .zip(u.iter())
-                .all(|(a, b)| (*a == 0.0) == (*b == 0.0));
-            u = un;
-            if delta < 1e-10 && same_support {
+            for i in 0..p {
+                rhs[i] = self.g[i] + u[i] / nu;
+            }
+            let mut delta = 0.0f64;
+            let mut same = true;
+            for i in 0..p {
+                let row = &f.inv[i * p..(i + 1) * p];
+                let w: f64 = row.iter().zip(&rhs).map(|(a, b)| a * b).sum();
+                let un = prox(w, i);
+                delta = delta.max((un - u[i]).abs());
+                same &= (un == 0.0) == (u[i] == 0.0);
+                u[i] = un;
+            }
+            stable = if same { stable + 1 } else { 0 };
+            if delta < 1e-10 || stable >= 8 {
                 break;
             }
         }

@@ -260,3 +260,71 @@ fn noise_is_seeded_and_every_sets_the_cycles() {
     // 15.45 s of data, first forecast at 1 s: every 0.5 s gives 29 forecasts.
     assert_eq!(run(&["--every", "0.5"])["cycles"], 29);
 }
+
+#[test]
+fn thesis_scoring_by_hand_on_uniform_motion() {
+    // x = t m, sampled every 0.125 s (exact in binary) for 16 s. Hold at the last sample before each
+    // forecast time T misses the samples in (T, T + 0.5] by 0.125, 0.25, 0.375, 0.5 m on x only:
+    // RMSE = sqrt((0.125² + 0.25² + 0.375² + 0.5²) / (4 · 3)) per cycle, the same every cycle.
+    let mut text = String::from("t,x,y,z\n");
+    for k in 0..=128 {
+        let t = k as f64 * 0.125;
+        text.push_str(&format!("{t},{t},0,0\n"));
+    }
+    let (_d, p) = tmp_file("line.csv", &text);
+    let want = ((0.125f64.powi(2) + 0.25f64.powi(2) + 0.375f64.powi(2) + 0.25) / 12.0).sqrt();
+    // Projectile preset: T = 1.5, 4.5, 7.5, 10.5 (T <= 16 - 3).
+    let v = &json_lines(&eval(&[
+        &p,
+        "--protocol",
+        "thesis-projectile",
+        "--method",
+        "hold",
+        "--json",
+    ]))[0];
+    assert_eq!(v["cycles"], 4);
+    assert!(
+        (v["rmse"].as_f64().unwrap() - want).abs() < 1e-12,
+        "{v} vs {want}"
+    );
+    // Frisbee preset (the moving average leaves a straight line unchanged): T = 1.5 + 0.5 k <= 15.5.
+    let v = &json_lines(&eval(&[
+        &p,
+        "--protocol",
+        "thesis-frisbee",
+        "--method",
+        "hold",
+        "--json",
+    ]))[0];
+    assert_eq!(v["cycles"], 29);
+    assert!(
+        (v["rmse"].as_f64().unwrap() - want).abs() < 1e-12,
+        "{v} vs {want}"
+    );
+    // FDE: the last scored sample, 0.5 m off.
+    assert!((v["fde"].as_f64().unwrap() - 0.5).abs() < 1e-12);
+}
+
+#[test]
+fn horizon_scoring_by_hand_on_uniform_motion() {
+    // x = t m every 0.125 s for 16 s; hold misses by exactly the lead time at every step.
+    let mut text = String::from("t,x,y,z\n");
+    for k in 0..=128 {
+        let t = k as f64 * 0.125;
+        text.push_str(&format!("{t},0,{t},0\n"));
+    }
+    let (_d, p) = tmp_file("line.csv", &text);
+    let v = &json_lines(&eval(&[&p, "--method", "hold", "--json"]))[0];
+    // Leads 0.05, 0.10, ..., 1.00: mean 0.525; at 2 s: mean 1.025.
+    let near =
+        |k: &str, want: f64| assert!((v[k].as_f64().unwrap() - want).abs() < 1e-9, "{k}: {v}");
+    near("ade_0_5", 0.275);
+    near("ade_1", 0.525);
+    near("ade_2", 1.025);
+    near("fde_1", 1.0);
+    near("fde_2", 2.0);
+    // Ticks at 1.0, 1.1, ..., 16.0, each seeing at most one new sample (they come every 0.125 s);
+    // a tick without a new sample is skipped: one forecast per sample from 1.0 s to 16.0 s (121),
+    // and the last one (at the data's end) has no truth to score.
+    assert_eq!(v["cycles"], 120);
+}

@@ -20,7 +20,10 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 fn env_or<T: std::str::FromStr>(k: &str, d: T) -> T {
-    std::env::var(k).ok().and_then(|v| v.parse().ok()).unwrap_or(d)
+    std::env::var(k)
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(d)
 }
 
 fn main() {
@@ -31,15 +34,24 @@ fn main() {
     }
     if std::env::var("OF_LOAD_INSIDE").is_err() {
         let me = std::env::current_exe().expect("own path");
-        let script = format!("ip link set lo up; exec env OF_LOAD_INSIDE=1 taskset -c 1 {}", me.display());
-        let st = Command::new("unshare").args(["-n", "bash", "-c", &script]).status().expect("unshare (needs root)");
+        let script = format!(
+            "ip link set lo up; exec env OF_LOAD_INSIDE=1 taskset -c 1 {}",
+            me.display()
+        );
+        let st = Command::new("unshare")
+            .args(["-n", "bash", "-c", &script])
+            .status()
+            .expect("unshare (needs root)");
         std::process::exit(st.code().unwrap_or(1));
     }
     inside();
 }
 
 fn wall_ns() -> i64 {
-    SystemTime::now().duration_since(UNIX_EPOCH).unwrap().as_nanos() as i64
+    SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .unwrap()
+        .as_nanos() as i64
 }
 
 /// (utime + stime in clock ticks, VmRSS kB, VmHWM kB) of a process.
@@ -50,7 +62,13 @@ fn proc_stats(pid: u32) -> Option<(u64, u64, u64)> {
     let cpu = f.get(11)?.parse::<u64>().ok()? + f.get(12)?.parse::<u64>().ok()?;
     let status = std::fs::read_to_string(format!("/proc/{pid}/status")).ok()?;
     let kb = |key: &str| -> Option<u64> {
-        status.lines().find(|l| l.starts_with(key))?.split_whitespace().nth(1)?.parse().ok()
+        status
+            .lines()
+            .find(|l| l.starts_with(key))?
+            .split_whitespace()
+            .nth(1)?
+            .parse()
+            .ok()
     };
     Some((cpu, kb("VmRSS:")?, kb("VmHWM:")?))
 }
@@ -91,10 +109,19 @@ fn inside() {
     let pid = node.id();
 
     let ctx = Context::from_domain_participant(
-        obstacle_forecaster::node::discovery::Discovery::from_env().unwrap().builder().build().unwrap(),
+        obstacle_forecaster::node::discovery::Discovery::from_env()
+            .unwrap()
+            .builder()
+            .build()
+            .unwrap(),
     )
     .unwrap();
-    let mut gen = ctx.new_node(NodeName::new("/", "load_gen").unwrap(), NodeOptions::new().enable_rosout(false)).unwrap();
+    let mut gen = ctx
+        .new_node(
+            NodeName::new("/", "load_gen").unwrap(),
+            NodeOptions::new().enable_rosout(false),
+        )
+        .unwrap();
     let qos = ros2_client::QosProfile::publisher_default()
         .history(ros2_client::qos::History::KeepLast { depth: 10 });
     let pubs: Vec<_> = (0..n)
@@ -106,7 +133,8 @@ fn inside() {
                     &qos,
                 )
                 .unwrap();
-            gen.create_publisher::<PoseStamped>(&t, Some(qos.clone())).unwrap()
+            gen.create_publisher::<PoseStamped>(&t, Some(qos.clone()))
+                .unwrap()
         })
         .collect();
     // Discovery: give both participants time to match before the measured run.
@@ -140,7 +168,11 @@ fn inside() {
             let ph = i as f64 * 0.37;
             let r = 1.0 + (i % 7) as f64 * 0.3;
             let w = 0.5 + (i % 5) as f64 * 0.15;
-            let mut pos = [r * (w * t + ph).cos(), r * (w * t + ph).sin(), 1.0 + 0.2 * (0.3 * t + ph).sin()];
+            let mut pos = [
+                r * (w * t + ph).cos(),
+                r * (w * t + ph).sin(),
+                1.0 + 0.2 * (0.3 * t + ph).sin(),
+            ];
             let mut stamp = now_ns;
             let mut frame = "map";
             if bad > 0.0 && next() < bad {
@@ -158,7 +190,14 @@ fn inside() {
             }
             let msg = PoseStamped {
                 header: Header::new(Time::from_nanos(stamp), frame),
-                pose: Pose { position: Point { x: pos[0], y: pos[1], z: pos[2] }, orientation: Quaternion::default() },
+                pose: Pose {
+                    position: Point {
+                        x: pos[0],
+                        y: pos[1],
+                        z: pos[2],
+                    },
+                    orientation: Quaternion::default(),
+                },
             };
             if p.publish(msg).is_ok() {
                 sent += 1;
@@ -179,7 +218,9 @@ fn inside() {
     let (cpu_end, rss_end, hwm) = proc_stats(pid).unwrap_or((0, 0, 0));
     let clk = 100.0; // USER_HZ on Linux
     let cpu_share = cpu0.map(|(t0, c0)| (cpu_end - c0) as f64 / clk / t0.elapsed().as_secs_f64());
-    let _ = Command::new("kill").args(["-TERM", &pid.to_string()]).status();
+    let _ = Command::new("kill")
+        .args(["-TERM", &pid.to_string()])
+        .status();
     let deadline = Instant::now() + Duration::from_secs(20);
     let exit = loop {
         if let Some(s) = node.try_wait().unwrap() {

@@ -123,6 +123,15 @@ fn node_interoperates_with_rclpy_and_cyclonedds_on_loopback() {
         "best-effort input: {ctx}"
     );
     assert_eq!(u["stamps_increasing"], true, "{ctx}");
+    // Bad inputs on /uav2/pose (NaN every 25th, repeated stamp every 40th): dropped and counted,
+    // never published.
+    let c2 = &r["summary"]["obstacles"]["uav2"];
+    assert!(c2["non_finite"].as_u64().unwrap() >= 20, "{ctx}");
+    assert!(c2["duplicate_time"].as_u64().unwrap() >= 10, "{ctx}");
+    assert_eq!(r["summary"]["obstacles"]["uav"]["non_finite"], 0, "{ctx}");
+    for key in ["uav", "uav2"] {
+        assert_eq!(r["uav_peer"][key]["non_finite"], 0, "{ctx}");
+    }
     assert_eq!(u["frames"], serde_json::json!(["map"]), "{ctx}");
     // Forecasts track the truth: the pose 0.5 s ahead is far closer to the truth than holding.
     let (e, hold) = (

@@ -284,7 +284,8 @@ struct ObstacleTask {
     rx: mpsc::Receiver<Incoming>,
     path_pub: Publisher<Path>,
     forecast_pub: Publisher<ObstacleForecast>,
-    markers_tx: Option<mpsc::UnboundedSender<Vec<Marker>>>,
+    markers_tx: Option<mpsc::Sender<Vec<Marker>>>,
+    fit_permits: Arc<tokio::sync::Semaphore>,
     diag: Arc<Mutex<crate::msgs::diagnostic_msgs::DiagnosticStatus>>,
     settings: watch::Receiver<Arc<Settings>>,
     factory_of: FactoryFromSettings,
@@ -347,7 +348,7 @@ impl ObstacleTask {
                             if self.forecast_pub.async_publish(msg).await.is_err() {
                                 self.stats.lock().unwrap().publish_errors += 1;
                             }
-                            if let Some(tx) = &self.markers_tx { let _ = tx.send(deletes); }
+                            if let Some(tx) = &self.markers_tx { let _ = tx.try_send(deletes); }
                             self.stats.lock().unwrap().stale += 1;
                         }
                         *self.diag.lock().unwrap() = self.pipeline.diagnostic(vec![]);
@@ -358,8 +359,14 @@ impl ObstacleTask {
                 continue;
             }
             last_fit = Some(Instant::now());
+            // At most one fit per core at a time: more would only time-slice (longer fits, more
+            // threads and memory) without finishing sooner.
+            let Ok(permit) = self.fit_permits.clone().acquire_owned().await else {
+                break;
+            };
             let mut pl = self.pipeline;
             let joined = tokio::task::spawn_blocking(move || {
+                let _permit = permit;
                 let out = pl.refit();
                 (pl, out)
             })
@@ -379,7 +386,8 @@ impl ObstacleTask {
             ok &= self.forecast_pub.async_publish(out.forecast).await.is_ok();
             let done = Instant::now();
             if let Some(tx) = &self.markers_tx {
-                let _ = tx.send(out.markers);
+                // Markers are best effort: dropped (never queued without bound) when behind.
+                let _ = tx.try_send(out.markers);
             }
             let mut st = self.stats.lock().unwrap();
             if ok {
@@ -522,24 +530,25 @@ pub async fn run(
     let markers_tx = if settings.node.publish_markers {
         let topic = names.topic(&settings.node.markers_topic)?;
         let pubr: Publisher<MarkerArray> = publisher(&mut node, &topic, &out_qos)?;
-        let (tx, mut rx) = mpsc::unbounded_channel::<Vec<Marker>>();
+        let (tx, mut rx) = mpsc::channel::<Vec<Marker>>(1024);
         let mut shutdown = shutdown_rx.clone();
         let period = Duration::from_secs_f64(settings.node.prediction_period_s);
         let st = stats.clone();
         info!("markers on {topic}");
         tasks.push(tokio::task::spawn_local(async move {
             let mut tick = tokio::time::interval(period);
-            let mut pending: Vec<Marker> = Vec::new();
+            // The newest marker per (namespace, id): bounded by obstacles × markers per obstacle.
+            let mut pending: BTreeMap<(String, i32), Marker> = BTreeMap::new();
             loop {
                 tokio::select! {
                     _ = shutdown.changed() => break,
-                    m = rx.recv() => match m { Some(m) => pending.extend(m), None => break },
+                    m = rx.recv() => match m {
+                        Some(m) => for mk in m { pending.insert((mk.ns.clone(), mk.id), mk); },
+                        None => break,
+                    },
                     _ = tick.tick() => {
                         if pending.is_empty() { continue; }
-                        // Keep only the newest marker per (ns, id).
-                        let mut seen = std::collections::HashSet::new();
-                        let mut markers: Vec<Marker> = pending.drain(..).rev().filter(|m| seen.insert((m.ns.clone(), m.id))).collect();
-                        markers.reverse();
+                        let markers: Vec<Marker> = std::mem::take(&mut pending).into_values().collect();
                         if pubr.async_publish(MarkerArray { markers }).await.is_err() {
                             st.lock().unwrap().publish_errors += 1;
                         }
@@ -552,6 +561,11 @@ pub async fn run(
         None
     };
 
+    let cores = std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1);
+    let fit_permits = Arc::new(tokio::sync::Semaphore::new(cores));
+    info!("fits run on up to {cores} thread(s) at a time");
     let mut diag_slots = Vec::new();
     for ob in &settings.node.obstacles {
         let in_topic = names.topic(&ob.topic)?;
@@ -616,6 +630,7 @@ pub async fn run(
             path_pub,
             forecast_pub,
             markers_tx: markers_tx.clone(),
+            fit_permits: fit_permits.clone(),
             diag,
             settings: settings_rx.clone(),
             factory_of: factory_of.clone(),

@@ -2,7 +2,8 @@
 
 Publishes the simulator's measured UAV poses (CSV `t,x,y,z` from `simulate --csv`) at their own rate
 (50 Hz) on /uav/pose (reliable, depth 10, rclpy's default) and, the same trajectory shifted by +5 m in x,
-on /uav2/pose with best-effort QoS (sensor data) -- the node's default input QoS must take both.
+on /uav2/pose with best-effort QoS (sensor data) -- the node's default input QoS must take both; every
+25th /uav2 pose has a NaN and every 40th repeats the previous stamp (dropped and counted by the node).
 Subscribes to /uav/predicted_path, /uav2/predicted_path and /obstacle_forecaster/markers; reads and sets
 node parameters through rclpy's parameter client (horizon 2.0 -> 1.0 while running: later paths must be
 shorter; obstacle_topics is fixed at start: the set must be refused).
@@ -112,6 +113,11 @@ def main():
             m.header.frame_id = "map"
             m.header.stamp.sec, m.header.stamp.nanosec = ns // 1_000_000_000, ns % 1_000_000_000
             m.pose.position.x, m.pose.position.y, m.pose.position.z = x + dx, y, z
+            if p is pub2 and k % 25 == 7:
+                m.pose.position.y = float("nan")      # bad input: must be dropped and counted
+            if p is pub2 and k % 40 == 13 and k > 0:
+                prev = measured[k - 1][0]              # bad input: a repeated stamp
+                m.header.stamp.sec, m.header.stamp.nanosec = prev // 1_000_000_000, prev % 1_000_000_000
             m.pose.orientation.w = 1.0
             p.publish(m)
         k += 1
@@ -150,9 +156,12 @@ def main():
         steady = [t for t in recv if t > recv[0] + 3.0]
         out["rate_hz"] = (len(steady) - 1) / (steady[-1] - steady[0]) if len(steady) > 2 else None
         errs, hold_errs, lens_before, lens_after, ordered, frames = [], [], set(), set(), True, set()
+        non_finite = 0
         dx = 5.0 if key == "uav2" else 0.0
         for t_recv, msg in lst:
             frames.add(msg.header.frame_id)
+            non_finite += sum(1 for q in msg.poses for v in (q.pose.position.x, q.pose.position.y, q.pose.position.z)
+                              if not math.isfinite(v))
             n = len(msg.poses)
             (lens_after if set_done_at and t_recv > set_done_at + 1.0 else lens_before).add(n)
             head = stamp_ns(msg.header.stamp)
@@ -171,7 +180,7 @@ def main():
                     "lengths_before_set": sorted(lens_before), "lengths_after_set": sorted(lens_after),
                     "err_0_5s_mean": sum(errs) / len(errs) if errs else None,
                     "hold_err_0_5s_mean": sum(hold_errs) / len(hold_errs) if hold_errs else None,
-                    "scored": len(errs)})
+                    "scored": len(errs), "non_finite": non_finite})
         return out
 
     result["uav"] = summarize("uav")

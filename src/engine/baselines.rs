@@ -138,7 +138,7 @@ pub fn ls_velocity(samples: &[Sample]) -> Option<[f64; 3]> {
     let t0 = samples[0].t;
     let tm = samples.iter().map(|s| s.t - t0).sum::<f64>() / n;
     let stt: f64 = samples.iter().map(|s| (s.t - t0 - tm).powi(2)).sum();
-    if !(stt > 0.0) {
+    if stt.is_nan() || stt <= 0.0 {
         return None;
     }
     let mut v = [0.0; 3];

@@ -222,7 +222,7 @@ pub fn summarize(cycles: &[Cycle], horizon: Option<f64>, is_hold: bool) -> Summa
 /// Mean Euclidean error per lead-time bin of width `bin` s (bin `k` holds leads in
 /// `((k)·bin, (k+1)·bin]`), as (bin's upper lead, mean error) for the non-empty bins.
 pub fn error_by_lead(cycles: &[Cycle], bin: f64) -> Vec<(f64, f64)> {
-    if !(bin > 0.0) {
+    if bin.is_nan() || bin <= 0.0 {
         return Vec::new();
     }
     let mut acc: Vec<(f64, usize)> = Vec::new();

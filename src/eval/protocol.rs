@@ -252,6 +252,7 @@ fn is_static(f: &Forecast) -> bool {
 
 /// Runs one predictor over one track: forecasts at `origins`; `plan(origin, t_last)` gives the
 /// request and the times to score; keeps every path when `keep`.
+#[allow(clippy::too_many_arguments)]
 fn drive(
     pred: &mut dyn Predictor,
     input: &[Sample],

@@ -49,6 +49,8 @@ pub enum Choice {
     ModelOnly,
     /// Use whichever of model / CV / CA had the lowest recently scored error (see `forecaster.rs`).
     BestRecent,
+    /// Average the model / CV / CA paths weighted by the inverse of their recent scores.
+    Blend,
 }
 
 /// Every tunable of the engine. `Default` gives the thesis' settings where the thesis has one.
@@ -140,6 +142,9 @@ pub struct EngineConfig {
     pub choice_forget: f64,
     /// Scored forecast errors kept per lead step for the calibrated bands.
     pub band_history: usize,
+    /// Step of the adaptive band scale (adaptive conformal): after each scored point the 90 %
+    /// band scale is multiplied by `exp(band_adapt · (miss − 0.1))` (0 = off).
+    pub band_adapt: f64,
 }
 
 impl Default for EngineConfig {
@@ -179,6 +184,7 @@ impl Default for EngineConfig {
             choice: Choice::BestRecent,
             choice_forget: 0.8,
             band_history: 60,
+            band_adapt: 0.02,
         }
     }
 }
@@ -339,6 +345,9 @@ impl EngineConfig {
                 self.choice_forget,
                 "must be in (0, 1)",
             ));
+        }
+        if !(self.band_adapt.is_finite() && (0.0..=1.0).contains(&self.band_adapt)) {
+            return Err(bad("band_adapt", self.band_adapt, "must be in [0, 1]"));
         }
         if self.band_history < 5 {
             return Err(bad("band_history", self.band_history, "must be >= 5"));

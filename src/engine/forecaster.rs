@@ -22,9 +22,12 @@
 //!    forecasts (`window.rs` scores all three as the truth arrives). A candidate without a score yet
 //!    yields to the model. This is how the engine is never much worse than the simple motion models
 //!    on data the model cannot describe, while it uses the model where it predicts better. With
-//!    `model_only` the model is used whenever it passed the guards.
+//!    `model_only` the model is used whenever it passed the guards; with `blend` the path is the
+//!    average of the three weighted by the inverse of their scores (status and model from the best).
 //! 7. Bands (`band.rs`): the larger of the members' radius and the recent empirical error
-//!    quantiles at that lead.
+//!    quantiles at that lead; the 90 % radius is then multiplied by an adaptive scale (adaptive
+//!    conformal inference: ×exp(γ(miss − 0.1)) after each scored point, γ = `band_adapt`), so that
+//!    its observed miss rate tracks 10 % even when errors drift.
 //!
 //! Status: `ok` (model path), `fallback_cv` / `fallback_ca` (model empty, rejected, absent for a
 //! short window, or out-scored), `diverged` (the model blew up; the path is CV or CA),
@@ -585,7 +588,9 @@ pub struct Forecaster {
     /// Exponentially forgotten mean squared RMSE of slots model, CV, CA (index 1..3).
     scores: [Option<f64>; SLOTS],
     scored_buf: Vec<Scored>,
-    lead_buf: Vec<(usize, f64)>,
+    lead_buf: Vec<(usize, f64, f64)>,
+    /// Adaptive scale of the 90 % band (adaptive conformal inference, see `band_adapt`).
+    band_scale: f64,
 }
 
 impl Forecaster {
@@ -611,6 +616,7 @@ impl Forecaster {
             scores: [None; SLOTS],
             scored_buf: Vec::new(),
             lead_buf: Vec::new(),
+            band_scale: 1.0,
             method,
             cfg,
         })
@@ -629,6 +635,33 @@ impl Forecaster {
     /// The recent error scores of model, CV and CA (mean squared RMSE, m²), when known.
     pub fn scores(&self) -> [Option<f64>; 3] {
         [self.scores[1], self.scores[2], self.scores[3]]
+    }
+
+    /// Inverse-score weighted average of the model, CV and CA paths (all with scores, the model
+    /// among them); the members' spread is carried along with the shift of the path.
+    fn blend(&self, c: &Candidates, f: &mut Forecast) {
+        let Some(m) = c.model.as_ref() else { return };
+        let Some(sm) = self.scores[1] else { return };
+        let mut parts: Vec<(&Vec<[f64; 3]>, f64)> = vec![(&m.median, 1.0 / sm.max(1e-12))];
+        if let (Some(p), Some(sc)) = (c.cv.as_ref(), self.scores[2]) {
+            parts.push((p, 1.0 / sc.max(1e-12)));
+        }
+        if let (Some(p), Some(sc)) = (c.ca.as_ref(), self.scores[3]) {
+            parts.push((p, 1.0 / sc.max(1e-12)));
+        }
+        let total: f64 = parts.iter().map(|p| p.1).sum();
+        if parts.len() < 2 || !(total > 0.0 && total.is_finite()) {
+            return;
+        }
+        for k in 0..f.len() {
+            let b: [f64; 3] = std::array::from_fn(|i| {
+                parts.iter().map(|(p, w)| p[k][i] * w).sum::<f64>() / total
+            });
+            for i in 0..3 {
+                f.mean[k][i] += b[i] - f.median[k][i];
+            }
+            f.median[k] = b;
+        }
     }
 
     fn choose(&self, c: &Candidates) -> Pick {
@@ -705,8 +738,13 @@ impl Predictor for Forecaster {
                 }
             }
         }
-        for &(k, e) in &self.lead_buf {
+        for &(k, e, b) in &self.lead_buf {
             self.band.push(k, e);
+            if b.is_finite() && self.cfg.band_adapt > 0.0 {
+                let miss = if e > b { 1.0 } else { 0.0 };
+                self.band_scale =
+                    (self.band_scale * (self.cfg.band_adapt * (miss - 0.1)).exp()).clamp(0.2, 20.0);
+            }
         }
         out
     }
@@ -718,7 +756,13 @@ impl Predictor for Forecaster {
         let pick = self.choose(&c);
         let n = c.t.len();
         self.band.prepare(req.dt_s, n);
-        let f = assemble(&c, pick, w, Some(&self.band), &self.scores);
+        let mut f = assemble(&c, pick, w, Some(&self.band), &self.scores);
+        if self.cfg.choice == Choice::Blend {
+            self.blend(&c, &mut f);
+        }
+        for k in 0..f.len() {
+            f.band90[k] = (f.band90[k] * self.band_scale).max(f.band50[k]);
+        }
         if n > 0 && !samples.is_empty() {
             let score_n =
                 ((self.cfg.score_horizon_s / req.dt_s - 1e-9).ceil() as usize).clamp(1, n);
@@ -727,6 +771,7 @@ impl Predictor for Forecaster {
                 c.t.clone(),
                 [Some(f.median.clone()), model, c.cv.clone(), c.ca.clone()],
                 score_n,
+                f.band90.clone(),
             );
         }
         f

@@ -79,6 +79,7 @@ struct Pending {
     score_n: usize,
     sq: [f64; SLOTS],
     done: bool,
+    band: Vec<f64>,
 }
 
 /// The final score of one forecast: RMSE per slot (None where the slot had no path).
@@ -116,7 +117,13 @@ impl Scorer {
 
     /// Registers a forecast: absolute times `t` and the slot paths; the first `score_n` points
     /// make its RMSE.
-    pub fn add(&mut self, t: Vec<f64>, paths: [Option<Vec<[f64; 3]>>; SLOTS], score_n: usize) {
+    pub fn add(
+        &mut self,
+        t: Vec<f64>,
+        paths: [Option<Vec<[f64; 3]>>; SLOTS],
+        score_n: usize,
+        band: Vec<f64>,
+    ) {
         if t.is_empty() {
             return;
         }
@@ -131,16 +138,18 @@ impl Scorer {
             score_n,
             sq: [0.0; SLOTS],
             done: false,
+            band,
         });
     }
 
     /// Scores pending forecasts against an accepted sample. Appends final scores to `scored` and
-    /// `(lead index, error distance m)` of the emitted path to `lead_err`.
+    /// `(lead index, error distance m, band radius m)` of the emitted path to `lead_err` (the band
+    /// radius registered with the forecast at that lead, or +∞ without one).
     pub fn observe(
         &mut self,
         s: Sample,
         scored: &mut Vec<Scored>,
-        lead_err: &mut Vec<(usize, f64)>,
+        lead_err: &mut Vec<(usize, f64, f64)>,
     ) {
         let Some(prev) = self.last.replace(s) else {
             return;
@@ -164,7 +173,11 @@ impl Scorer {
                                 pf.sq[slot] += d2;
                             }
                             if slot == 0 {
-                                lead_err.push((pf.next, d2.sqrt()));
+                                lead_err.push((
+                                    pf.next,
+                                    d2.sqrt(),
+                                    pf.band.get(pf.next).copied().unwrap_or(f64::INFINITY),
+                                ));
                             }
                         }
                     }
@@ -213,7 +226,7 @@ mod tests {
         let t = vec![0.1, 0.2, 0.3];
         let exact: Vec<[f64; 3]> = t.iter().map(|&x| [x, 0.0, 0.0]).collect();
         let off: Vec<[f64; 3]> = t.iter().map(|&x| [x, 1.0, 0.0]).collect();
-        sc.add(t, [Some(exact), None, Some(off), None], 2);
+        sc.add(t, [Some(exact), None, Some(off), None], 2, vec![]);
         sc.observe(Sample::new(0.15, [0.15, 0.0, 0.0]), &mut scored, &mut lead);
         assert!(scored.is_empty());
         sc.observe(Sample::new(0.25, [0.25, 0.0, 0.0]), &mut scored, &mut lead);

@@ -804,6 +804,9 @@ mod tests {
         assert!(stale.poses.is_empty());
         assert!(deletes.iter().all(|m| m.action == Marker::DELETE));
         assert!(pl.refit().is_none());
+        // A publisher restarted with earlier stamps is picked up after the stale reset.
+        assert_eq!(pl.offer(&sample(0.2, "odom", [0.0; 3])), Offer::Accepted);
+        assert!(pl.refit().is_some());
     }
 
     /// A predictor that breaks every promise: NaN forecasts, then a panic.

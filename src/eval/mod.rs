@@ -87,16 +87,16 @@ pub struct MethodResult {
     pub summary: Summary,
     /// Mean Euclidean error per lead bin, (lead s, m).
     pub by_lead: Vec<(f64, f64)>,
-    /// The forecasts on the first track (for plots).
+    /// The forecasts on the plotted track (the longest).
     pub kept: Vec<KeptForecast>,
 }
 
 /// A whole evaluation: every method on the same file and forecast times.
 #[derive(Clone, Debug)]
 pub struct Report {
-    /// The first track's clean samples (for plots).
+    /// The plotted track's clean samples: the longest track (the first among equals).
     pub first_truth: Vec<Sample>,
-    /// The first track's name.
+    /// The plotted track's name.
     pub first_name: String,
     /// Number of tracks in the file.
     pub tracks_in_file: usize,
@@ -141,18 +141,34 @@ pub fn evaluate(
         Protocol::Horizon => Some(opts.horizon_s),
         _ => None,
     };
+    // The track drawn by `--plot`: the longest (the first of a single-track file).
+    let shown = (0..tracks.len())
+        .max_by(|&a, &b| {
+            tracks[a]
+                .duration()
+                .total_cmp(&tracks[b].duration())
+                .then(b.cmp(&a))
+        })
+        .unwrap_or(0);
     let mut results = Vec::new();
     for &m in methods {
         let mut cycles = Vec::new();
         let mut kept = Vec::new();
         let mut used = 0;
         for (i, (input, truth)) in prepared.iter().enumerate() {
-            let run =
-                protocol::run_track(m, setup, protocol, opts, input, truth, keep_first && i == 0)?;
+            let run = protocol::run_track(
+                m,
+                setup,
+                protocol,
+                opts,
+                input,
+                truth,
+                keep_first && i == shown,
+            )?;
             if run.cycles.iter().any(|c| !c.steps.is_empty()) {
                 used += 1;
             }
-            if i == 0 {
+            if i == shown {
                 kept = run.kept;
             }
             cycles.extend(run.cycles);
@@ -174,10 +190,13 @@ pub fn evaluate(
     }
     Ok(Report {
         first_truth: tracks
-            .first()
+            .get(shown)
             .map(|t| t.samples.clone())
             .unwrap_or_default(),
-        first_name: tracks.first().map(|t| t.name.clone()).unwrap_or_default(),
+        first_name: tracks
+            .get(shown)
+            .map(|t| t.name.clone())
+            .unwrap_or_default(),
         tracks_in_file: tracks.len(),
         results,
     })

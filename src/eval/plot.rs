@@ -1,4 +1,4 @@
-//! `eval --plot OUT.svg`: left, the first track's truth with forecasts of every method (on the two
+//! `eval --plot OUT.svg`: left, the longest track's truth with forecasts of every method (on the two
 //! axes along which the truth extends most); right, mean Euclidean error against lead time, one
 //! line per method.
 
@@ -73,7 +73,10 @@ fn draw(report: &Report, path: &str) -> Result<(), Box<dyn std::error::Error>> {
         .draw()?;
     chart
         .draw_series(LineSeries::new(
-            truth.iter().step_by(truth.len() / 2000 + 1).map(|s| (s.p[ax], s.p[ay])),
+            truth
+                .iter()
+                .step_by(truth.len() / 2000 + 1)
+                .map(|s| (s.p[ax], s.p[ay])),
             BLACK.stroke_width(2),
         ))?
         .label("truth")

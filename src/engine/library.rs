@@ -125,6 +125,11 @@ impl Library {
 
     /// Evaluates the position-only columns at relative position `p` (m) into `out[..n_pos]`.
     pub fn eval_pos(&self, p: [f64; 3], out: &mut [f64]) {
+        if self.degree == 1 && out.len() >= 4 {
+            out[0] = 1.0;
+            out[1..4].copy_from_slice(&p);
+            return;
+        }
         for (o, c) in out.iter_mut().zip(&self.cols[..self.n_pos]) {
             *o = match *c {
                 Column::Const => 1.0,

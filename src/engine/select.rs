@@ -211,6 +211,8 @@ pub fn select_sim(
             }
         })
         .collect();
+    // only the weighted samples before t_s and the held-out ones are simulated
+    let first = w.iter().position(|&x| x > 0.0).unwrap_or(0);
     let zero = gate(sys, cfg);
     let problems: Vec<_> = (0..3)
         .map(|e| equation_problem_gated(&gram, lib.eq_cols(e), e, zero[e]))
@@ -235,14 +237,15 @@ pub fn select_sim(
         if !(growth <= cfg.max_growth_rate_per_s) {
             return f64::INFINITY;
         }
-        let Some(rows) = axis_rows(&ax, t, t_s) else {
+        let Some(rows) = axis_rows(&ax, &t[first..], t_s) else {
             return f64::INFINITY;
         };
-        let pa: Vec<f64> = p.iter().map(|q| q[e]).collect();
-        let Some((p0, v0)) = axis_state_fit(&rows[..split], &pa[..split], &w) else {
+        let pa: Vec<f64> = p[first..].iter().map(|q| q[e]).collect();
+        let sp = split - first;
+        let Some((p0, v0)) = axis_state_fit(&rows[..sp], &pa[..sp], &w[first..]) else {
             return f64::INFINITY;
         };
-        (split..n)
+        (sp..n - first)
             .map(|k| (pa[k] - (rows[k][0] * p0 + rows[k][1] * v0 + rows[k][2])).powi(2))
             .sum()
     };

@@ -326,7 +326,10 @@ fn phi(t: f64, c: f64, h: f64, q: i32) -> (f64, f64, f64) {
     if u <= 0.0 {
         return (0.0, 0.0, 0.0);
     }
-    let uq2 = u.powi(q - 2);
+    let mut uq2 = 1.0;
+    for _ in 0..(q - 2) {
+        uq2 *= u;
+    }
     let uq1 = uq2 * u;
     let qf = q as f64;
     (
@@ -468,6 +471,8 @@ pub fn build(
         row.iter_mut().for_each(|v| *v = 0.0);
         let mut rb = [0.0; 3];
         let mut rm = [0.0; 3];
+        let mut acc0 = [0.0; 4];
+        let mut accv = [0.0; 3];
         let (s0, s1) = (c - h, c + h);
         let j0 = t.partition_point(|&x| x <= s0).saturating_sub(1);
         let j1 = t.partition_point(|&x| x < s1).min(nint);
@@ -477,6 +482,22 @@ pub fn build(
                 continue;
             }
             let full = a == t[j] && b == t[j + 1];
+            if full && npos == 4 {
+                // fast path of the affine library: the position columns are 1, x, y, z
+                for k in j * ng..(j + 1) * ng {
+                    let (x, w, pp) = (node_t[k], node_w[k], node_p[k]);
+                    let (f0, f1, f2) = phi(x, c, h, q);
+                    let (w0, w1, w2) = (w * f0, w * f1, w * f2);
+                    acc0[0] += w0;
+                    for a in 0..3 {
+                        acc0[1 + a] += w0 * pp[a];
+                        accv[a] -= w1 * pp[a];
+                        rb[a] += w2 * pp[a];
+                        rm[a] += (w2 * pp[a]).abs();
+                    }
+                }
+                continue;
+            }
             for g in 0..ng {
                 let (x, w, pp, ff): (f64, f64, [f64; 3], &[f64]) = if full {
                     let k = j * ng + g;
@@ -503,6 +524,14 @@ pub fn build(
                     rb[a] += w2 * pp[a];
                     rm[a] += (w2 * pp[a]).abs();
                 }
+            }
+        }
+        if npos == 4 {
+            for a in 0..4 {
+                row[a] += acc0[a];
+            }
+            for a in 0..3 {
+                row[npos + a] += accv[a];
             }
         }
         for j in 0..nc {

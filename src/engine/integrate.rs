@@ -471,6 +471,26 @@ mod tests {
     }
 }
 
+const INV: [f64; 17] = [
+    0.0,
+    1.0,
+    0.5,
+    1.0 / 3.0,
+    0.25,
+    0.2,
+    1.0 / 6.0,
+    1.0 / 7.0,
+    0.125,
+    1.0 / 9.0,
+    0.1,
+    1.0 / 11.0,
+    1.0 / 12.0,
+    1.0 / 13.0,
+    1.0 / 14.0,
+    1.0 / 15.0,
+    0.0625,
+];
+
 /// One decoupled axis of an affine model: `p̈ = a + b p + c ṗ` (p relative, m).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Axis {
@@ -526,15 +546,19 @@ pub fn axis_rows(ax: &Axis, t: &[f64], t0: f64) -> Option<Vec<[f64; 3]>> {
             return None;
         }
         let hm = m * (span / nsub as f64);
+        // Taylor order from the step's norm: x^(K+1)/(K+1)! below 1e-17
+        let x = norm * (span / nsub as f64).abs();
+        let (mut order, mut bound) = (1usize, x);
+        while order < 16 && bound > 1e-17 {
+            order += 1;
+            bound *= x / order as f64;
+        }
         for _ in 0..nsub {
             let mut term = *r;
             let mut acc = *r;
-            for j in 1..=16 {
-                term = term * hm / j as f64;
+            for j in 1..=order {
+                term = term * hm * INV[j];
                 acc += term;
-                if term.amax() <= 1e-17 * acc.amax() {
-                    break;
-                }
             }
             *r = acc;
         }

@@ -321,7 +321,13 @@ pub fn half_width(t: &[f64], support_frac: f64, support_min_steps: f64) -> f64 {
 /// φ, φ', φ'' at `t` for centre `c`, half-width `h`, exponent `q` (zero outside the support).
 #[inline]
 fn phi(t: f64, c: f64, h: f64, q: i32) -> (f64, f64, f64) {
-    let s = (t - c) / h;
+    phi_r(t, c, 1.0 / h, q)
+}
+
+/// [`phi`] with the reciprocal half-width `r = 1/h` (no division in the inner loops).
+#[inline]
+fn phi_r(t: f64, c: f64, r: f64, q: i32) -> (f64, f64, f64) {
+    let s = (t - c) * r;
     let u = 1.0 - s * s;
     if u <= 0.0 {
         return (0.0, 0.0, 0.0);
@@ -334,8 +340,8 @@ fn phi(t: f64, c: f64, h: f64, q: i32) -> (f64, f64, f64) {
     let qf = q as f64;
     (
         uq1 * u,
-        -2.0 * qf * s * uq1 / h,
-        -2.0 * qf * uq2 * (u - 2.0 * (qf - 1.0) * s * s) / (h * h),
+        -2.0 * qf * s * uq1 * r,
+        -2.0 * qf * uq2 * (u - 2.0 * (qf - 1.0) * s * s) * (r * r),
     )
 }
 
@@ -344,12 +350,14 @@ fn phi(t: f64, c: f64, h: f64, q: i32) -> (f64, f64, f64) {
 fn interp(t: &[f64], p: &[[f64; 3]], lo: usize, hi: usize, x: f64) -> [f64; 3] {
     let mut out = [0.0; 3];
     for m in lo..hi {
-        let mut l = 1.0;
+        let (mut num, mut den) = (1.0, 1.0);
         for j in lo..hi {
             if j != m {
-                l *= (x - t[j]) / (t[m] - t[j]);
+                num *= x - t[j];
+                den *= t[m] - t[j];
             }
         }
+        let l = num / den;
         for a in 0..3 {
             out[a] += l * p[m][a];
         }
@@ -467,6 +475,7 @@ pub fn build(
     let mut bmm = Mat::<f64>::zeros(kk, 3);
     let mut feat = vec![0.0; npos];
     let mut row = vec![0.0; nc];
+    let rh = 1.0 / h;
     for (r, &c) in centers.iter().enumerate() {
         row.iter_mut().for_each(|v| *v = 0.0);
         let mut rb = [0.0; 3];
@@ -486,7 +495,7 @@ pub fn build(
                 // fast path of the affine library: the position columns are 1, x, y, z
                 for k in j * ng..(j + 1) * ng {
                     let (x, w, pp) = (node_t[k], node_w[k], node_p[k]);
-                    let (f0, f1, f2) = phi(x, c, h, q);
+                    let (f0, f1, f2) = phi_r(x, c, rh, q);
                     let (w0, w1, w2) = (w * f0, w * f1, w * f2);
                     acc0[0] += w0;
                     for a in 0..3 {

@@ -89,7 +89,7 @@ fn gap_restarts_the_history() {
     for i in 0..100 {
         p.push(Sample::new(i as f64 * 0.02, [i as f64 * 0.02, 0.0, 0.0]));
     }
-    assert_eq!(p.forecast(&REQ).window_samples > 50, true);
+    assert!(p.forecast(&REQ).window_samples > 20);
     assert_eq!(
         p.push(Sample::new(10.0, [5.0, 5.0, 5.0])),
         PushOutcome::AcceptedAfterGap

@@ -53,7 +53,11 @@ pub enum Choice {
     Blend,
 }
 
-/// Every tunable of the engine. `Default` gives the thesis' settings where the thesis has one.
+/// Every tunable of the engine. `Default` gives the thesis' settings where the thesis has one
+/// (ν grid, 11 τ values, 20 members, ×1.5 / ×0.75 window factors). The window bounds (0.5–1.5 s,
+/// close to the thesis' Gazebo preset 0.5–1 s), `choice = blend` and `choice_forget = 0.95` were
+/// chosen on the horizon protocol of the seed UAV / frisbee files and two real files (see the
+/// engine report); the thesis protocols impose their own window bounds.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct EngineConfig {
@@ -150,8 +154,8 @@ pub struct EngineConfig {
 impl Default for EngineConfig {
     fn default() -> Self {
         Self {
-            window_min_s: 1.5,
-            window_max_s: 3.0,
+            window_min_s: 0.5,
+            window_max_s: 1.5,
             window_grow: 1.5,
             window_shrink: 0.75,
             gap_s: 1.0,
@@ -181,8 +185,8 @@ impl Default for EngineConfig {
             max_speed_mps: 100.0,
             max_accel_mps2: 50.0,
             fallback_fit_s: 0.5,
-            choice: Choice::BestRecent,
-            choice_forget: 0.8,
+            choice: Choice::Blend,
+            choice_forget: 0.95,
             band_history: 60,
             band_adapt: 0.02,
         }
@@ -383,7 +387,7 @@ mod tests {
     #[test]
     fn errors_name_the_key() {
         let c = EngineConfig {
-            window_max_s: 0.5,
+            window_max_s: 0.3,
             ..Default::default()
         };
         let e = c.validate().unwrap_err().to_string();

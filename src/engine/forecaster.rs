@@ -17,12 +17,12 @@
 //!    without lag); for nonlinear models a weighted quadratic fit over the same weights.
 //! 5. Fallbacks, always computed (they are cheap): least-squares constant velocity and constant
 //!    acceleration over the last `fallback_fit_s` of samples (at least 2 / 3 samples).
-//! 6. The choice (config `choice`): with `best_recent` (default) the path comes from whichever of
+//! 6. The choice (config `choice`): with `best_recent` the path comes from whichever of
 //!    model / CV / CA has the lowest exponentially forgotten mean squared RMSE over its recent scored
 //!    forecasts (`window.rs` scores all three as the truth arrives). A candidate without a score yet
 //!    yields to the model. This is how the engine is never much worse than the simple motion models
 //!    on data the model cannot describe, while it uses the model where it predicts better. With
-//!    `model_only` the model is used whenever it passed the guards; with `blend` the path is the
+//!    `model_only` the model is used whenever it passed the guards; with `blend` (default) the path is the
 //!    average of the three weighted by the inverse of their scores (status and model from the best).
 //! 7. Bands (`band.rs`): the larger of the members' radius and the recent empirical error
 //!    quantiles at that lead; the 90 % radius is then multiplied by an adaptive scale (adaptive

@@ -28,8 +28,8 @@ obstacle_forecaster:
     diagnostics_topic: '/diagnostics'
     diagnostics_period: 1.0          # s
     # --- engine: history and elastic window -------------------------------------------------------
-    window_min_s: 1.5                # s, shortest fitting window (the window starts here)
-    window_max_s: 3.0                # s, longest fitting window
+    window_min_s: 0.5                # s, shortest fitting window (the window starts here)
+    window_max_s: 1.5                # s, longest fitting window
     window_grow: 1.5                 # factor when the last scored forecast's RMSE fell
     window_shrink: 0.75              # factor when it rose
     gap_s: 1.0                       # s; a longer step between samples restarts the history
@@ -41,7 +41,7 @@ obstacle_forecaster:
     test_fn_exponent: 3              # q of the test functions (1 - ((t - c)/h)^2)^q, 3..12
     support_frac: 0.45                # test-function support as a fraction of the window
     support_min_steps: 4.0           # smallest support, in median sample steps
-    test_functions_max: 64           # most test functions per window
+    test_functions_max: 32           # most test functions per window
     min_samples: 8                   # fewest samples before the weak fit is tried
     # --- engine: sparse regression and selection -------------------------------------------------
     optimizer: 'sr3_l0'              # sr3_l0, sr3_l1 or stlsq
@@ -61,6 +61,10 @@ obstacle_forecaster:
     max_speed_mps: 100.0             # m/s along a forecast before it counts as diverged
     max_accel_mps2: 50.0             # m/s^2 along a forecast before it counts as diverged
     fallback_fit_s: 0.5              # s of recent samples fitted by the CV / CA fallbacks
-    choice: 'best_recent'            # best_recent (model / CV / CA by recent error) or model_only
-    choice_forget: 0.8               # forgetting factor of the recent-error scores (0..1)
+    choice: 'blend'            # best_recent (model / CV / CA by recent error) or model_only
+    choice_forget: 0.95               # forgetting factor of the recent-error scores (0..1)
     band_history: 60                 # scored errors kept per lead step for calibrated bands
+    # --- engine: keys added since the list above was written ---------------------------------
+    band_adapt: 0.02
+    noise_correction: false
+    refine: true

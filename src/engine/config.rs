@@ -130,6 +130,9 @@ pub struct EngineConfig {
     // --- initial state and forecast guards ---
     /// Time constant of the exponential weights of the initial-state fit, s.
     pub ic_weight_tau_s: f64,
+    /// Refine the active coefficients of the median model by matching its trajectory to the
+    /// window's samples (output error, same weights as the initial state; `integrate.rs`).
+    pub refine: bool,
     /// Largest admitted growth rate (real part of an eigenvalue) of the identified linear model, 1/s.
     pub max_growth_rate_per_s: f64,
     /// Largest admitted speed along a forecast, m/s.
@@ -181,6 +184,7 @@ impl Default for EngineConfig {
             ensemble_members: 20,
             seed: 0,
             ic_weight_tau_s: 0.5,
+            refine: true,
             max_growth_rate_per_s: 1.0,
             max_speed_mps: 100.0,
             max_accel_mps2: 50.0,

@@ -344,6 +344,36 @@ pub fn candidates(
         motion::poly_fit(&tl, &pl, &w, 2)
             .map(|s: PolyState| [s.p[0], s.p[1], s.p[2], s.v[0], s.v[1], s.v[2]])
     });
+    let mut x0 = x0;
+    if cfg.refine && integrate::is_axis_decoupled(&coef, lib) {
+        if let Some(x) = x0.as_mut() {
+            let first = w.iter().position(|&v| v > 0.0).unwrap_or(0);
+            for e in 0..3 {
+                let ax = integrate::Axis::of(&coef, lib, e);
+                if ax.a == 0.0 && ax.b == 0.0 && ax.c == 0.0 {
+                    continue;
+                }
+                let pa: Vec<f64> = pl[first..].iter().map(|q| q[e]).collect();
+                if let Some((r, p0, v0)) =
+                    integrate::refine_axis(&ax, &tl[first..], &pa, &w[first..])
+                {
+                    let disc = r.c * r.c + 4.0 * r.b;
+                    let g = if disc >= 0.0 {
+                        0.5 * (r.c + disc.sqrt())
+                    } else {
+                        0.5 * r.c
+                    };
+                    if g <= cfg.max_growth_rate_per_s && p0.is_finite() && v0.is_finite() {
+                        coef[(e, 0)] = r.a;
+                        coef[(e, lib.pos_col(e))] = r.b;
+                        coef[(e, lib.vel_col(e))] = r.c;
+                        x[e] = p0;
+                        x[3 + e] = v0;
+                    }
+                }
+            }
+        }
+    }
     let Some(x0) = x0 else {
         out.outcome = ModelOutcome::Absent;
         return out;

@@ -613,3 +613,126 @@ pub fn axis_state_fit(rows: &[[f64; 3]], p: &[f64], w: &[f64]) -> Option<(f64, f
     let v0 = (a11 * b2 - a12 * b1) / det;
     (p0.is_finite() && v0.is_finite()).then_some((p0, v0))
 }
+
+/// Weighted least-squares fit of `(p0, v0, a)` of one axis given `(b, c)`: positions at local
+/// times `t` (≤ 0) are `r0 p0 + r1 v0 + a r2` with the rows of the generator at `a = 1`.
+/// Returns the state, `a` and the weighted residual sum of squares.
+fn axis_linear_fit(
+    b: f64,
+    c: f64,
+    t: &[f64],
+    p: &[f64],
+    w: &[f64],
+) -> Option<(f64, f64, f64, f64)> {
+    let rows = axis_rows(&Axis { a: 1.0, b, c }, t, 0.0)?;
+    let mut n = SMatrix::<f64, 3, 3>::zeros();
+    let mut r = SMatrix::<f64, 3, 1>::zeros();
+    for ((row, &y), &wk) in rows.iter().zip(p).zip(w) {
+        if wk <= 0.0 {
+            continue;
+        }
+        let v = SMatrix::<f64, 3, 1>::new(row[0], row[1], row[2]);
+        n += v * v.transpose() * wk;
+        r += v * (y * wk);
+    }
+    let scale = (0..3).map(|i| n[(i, i)]).fold(0.0, f64::max);
+    let x = (n + SMatrix::<f64, 3, 3>::identity() * (1e-12 * scale))
+        .cholesky()?
+        .solve(&r);
+    let mut rss = 0.0;
+    for ((row, &y), &wk) in rows.iter().zip(p).zip(w) {
+        if wk > 0.0 {
+            rss += wk * (y - row[0] * x[0] - row[1] * x[1] - row[2] * x[2]).powi(2);
+        }
+    }
+    (x.iter().all(|v| v.is_finite()) && rss.is_finite()).then_some((x[0], x[1], x[2], rss))
+}
+
+/// Output-error refinement of one axis of an identified affine model (variable projection).
+///
+/// The weak form picks the *support*; its coefficients are noisy, because every weak row sees the
+/// noise of the same samples. Here the active coefficients are re-estimated by matching the model's
+/// trajectory to the samples: for given `(b, c)` the best `(p0, v0, a)` is linear least squares
+/// (weights `w`), and `(b, c)` (those active) are improved by damped Newton steps on that residual
+/// (finite-difference derivatives, at most 6 iterations, a step is kept only if it lowers the
+/// residual). Returns the refined axis and state at local time 0, or `None` when the fit fails.
+pub fn refine_axis(ax: &Axis, t: &[f64], p: &[f64], w: &[f64]) -> Option<(Axis, f64, f64)> {
+    let (use_b, use_c) = (ax.b != 0.0, ax.c != 0.0);
+    let use_a = ax.a != 0.0;
+    let eval = |b: f64, c: f64| axis_linear_fit(b, c, t, p, w);
+    let (mut b, mut c) = (ax.b, ax.c);
+    let mut best = eval(b, c)?;
+    let nparam = use_b as usize + use_c as usize;
+    for _ in 0..6 {
+        if nparam == 0 {
+            break;
+        }
+        let hb = 1e-4 * (1.0 + b.abs());
+        let hc = 1e-4 * (1.0 + c.abs());
+        let j0 = best.3;
+        let f = |db: f64, dc: f64| eval(b + db, c + dc).map(|r| r.3);
+        let (mut g, mut h) = ([0.0; 2], [[0.0; 2]; 2]);
+        if use_b {
+            let (jp, jm) = (f(hb, 0.0)?, f(-hb, 0.0)?);
+            g[0] = (jp - jm) / (2.0 * hb);
+            h[0][0] = (jp - 2.0 * j0 + jm) / (hb * hb);
+        }
+        if use_c {
+            let (jp, jm) = (f(0.0, hc)?, f(0.0, -hc)?);
+            g[1] = (jp - jm) / (2.0 * hc);
+            h[1][1] = (jp - 2.0 * j0 + jm) / (hc * hc);
+        }
+        if use_b && use_c {
+            let jpp = f(hb, hc)?;
+            let jbb = f(hb, 0.0)?;
+            let jcc = f(0.0, hc)?;
+            h[0][1] = (jpp - jbb - jcc + j0) / (hb * hc);
+            h[1][0] = h[0][1];
+        }
+        // Newton step (diagonal fallback when the Hessian is not positive definite)
+        let det = h[0][0] * h[1][1] - h[0][1] * h[1][0];
+        let (mut db, mut dc) = if use_b && use_c && h[0][0] > 0.0 && det > 0.0 {
+            (
+                -(h[1][1] * g[0] - h[0][1] * g[1]) / det,
+                -(h[0][0] * g[1] - h[1][0] * g[0]) / det,
+            )
+        } else {
+            (
+                if use_b && h[0][0] > 0.0 {
+                    -g[0] / h[0][0]
+                } else {
+                    0.0
+                },
+                if use_c && h[1][1] > 0.0 {
+                    -g[1] / h[1][1]
+                } else {
+                    0.0
+                },
+            )
+        };
+        let mut improved = false;
+        for _ in 0..5 {
+            if let Some(r) = eval(b + db, c + dc) {
+                if r.3 < best.3 {
+                    b += db;
+                    c += dc;
+                    best = r;
+                    improved = true;
+                    break;
+                }
+            }
+            db *= 0.5;
+            dc *= 0.5;
+        }
+        if !improved || (db.abs() < 1e-9 * (1.0 + b.abs()) && dc.abs() < 1e-9 * (1.0 + c.abs())) {
+            break;
+        }
+    }
+    let (p0, v0, a, _) = best;
+    // the constant keeps its place in the support: an inactive `a` stays 0 (refit without it)
+    if !use_a {
+        let (p0, v0) = axis_state_fit(&axis_rows(&Axis { a: 0.0, b, c }, t, 0.0)?, p, w)?;
+        return Some((Axis { a: 0.0, b, c }, p0, v0));
+    }
+    Some((Axis { a, b, c }, p0, v0))
+}

@@ -345,6 +345,44 @@ fn phi_r(t: f64, c: f64, r: f64, q: i32) -> (f64, f64, f64) {
     )
 }
 
+/// Weak sums of the affine library over a run of quadrature nodes, with scalar accumulators:
+/// `[∫φ, ∫φx, ∫φy, ∫φz, −∫φ'x, −∫φ'y, −∫φ'z, ∫φ''x, ∫φ''y, ∫φ''z, |·| of the last three]`.
+fn fast_sums(nt: &[f64], nw: &[f64], np: &[[f64; 3]], c: f64, r: f64, q: i32) -> [f64; 13] {
+    let (mut s0, mut sx, mut sy, mut sz) = (0.0, 0.0, 0.0, 0.0);
+    let (mut vx, mut vy, mut vz) = (0.0, 0.0, 0.0);
+    let (mut bx, mut by, mut bz) = (0.0, 0.0, 0.0);
+    let (mut mx, mut my, mut mz) = (0.0, 0.0, 0.0);
+    let qf = q as f64;
+    let r2 = r * r;
+    for ((&x, &w), pp) in nt.iter().zip(nw).zip(np) {
+        let s = (x - c) * r;
+        let u = (1.0 - s * s).max(0.0);
+        let mut uq2 = 1.0;
+        for _ in 0..(q - 2) {
+            uq2 *= u;
+        }
+        let uq1 = uq2 * u;
+        let w0 = w * uq1 * u;
+        let w1 = w * (-2.0 * qf * s * uq1 * r);
+        let w2 = w * (-2.0 * qf * uq2 * (u - 2.0 * (qf - 1.0) * s * s) * r2);
+        s0 += w0;
+        sx += w0 * pp[0];
+        sy += w0 * pp[1];
+        sz += w0 * pp[2];
+        vx -= w1 * pp[0];
+        vy -= w1 * pp[1];
+        vz -= w1 * pp[2];
+        let (ex, ey, ez) = (w2 * pp[0], w2 * pp[1], w2 * pp[2]);
+        bx += ex;
+        by += ey;
+        bz += ez;
+        mx += ex.abs();
+        my += ey.abs();
+        mz += ez.abs();
+    }
+    [s0, sx, sy, sz, vx, vy, vz, bx, by, bz, mx, my, mz]
+}
+
 /// Lagrange interpolation of positions at `x` through the stencil `idx` of (local) stamps.
 #[inline]
 fn interp(t: &[f64], p: &[[f64; 3]], lo: usize, hi: usize, x: f64) -> [f64; 3] {
@@ -485,6 +523,23 @@ pub fn build(
         let (s0, s1) = (c - h, c + h);
         let j0 = t.partition_point(|&x| x <= s0).saturating_sub(1);
         let j1 = t.partition_point(|&x| x < s1).min(nint);
+        if npos == 4 {
+            // full intervals: t[j] >= s0 and t[j + 1] <= s1, one contiguous run of nodes
+            let jf0 = t.partition_point(|&x| x < s0);
+            let jf1 = t.partition_point(|&x| x <= s1).saturating_sub(1).max(jf0);
+            let f = fast_sums(
+                &node_t[jf0 * ng..jf1 * ng],
+                &node_w[jf0 * ng..jf1 * ng],
+                &node_p[jf0 * ng..jf1 * ng],
+                c,
+                rh,
+                q,
+            );
+            acc0 = [f[0], f[1], f[2], f[3]];
+            accv = [f[4], f[5], f[6]];
+            rb = [f[7], f[8], f[9]];
+            rm = [f[10], f[11], f[12]];
+        }
         for j in j0..j1 {
             let (a, b) = (t[j].max(s0), t[j + 1].min(s1));
             if b <= a {
@@ -492,19 +547,7 @@ pub fn build(
             }
             let full = a == t[j] && b == t[j + 1];
             if full && npos == 4 {
-                // fast path of the affine library: the position columns are 1, x, y, z
-                for k in j * ng..(j + 1) * ng {
-                    let (x, w, pp) = (node_t[k], node_w[k], node_p[k]);
-                    let (f0, f1, f2) = phi_r(x, c, rh, q);
-                    let (w0, w1, w2) = (w * f0, w * f1, w * f2);
-                    acc0[0] += w0;
-                    for a in 0..3 {
-                        acc0[1 + a] += w0 * pp[a];
-                        accv[a] -= w1 * pp[a];
-                        rb[a] += w2 * pp[a];
-                        rm[a] += (w2 * pp[a]).abs();
-                    }
-                }
+                // the affine library's full intervals were summed by `fast_sums` above
                 continue;
             }
             for g in 0..ng {

@@ -107,21 +107,25 @@ fn node_interoperates_with_rclpy_and_cyclonedds_on_loopback() {
 
     // rclpy sees the paths of both inputs (reliable and best-effort publishers), at the refit rate.
     let u = &r["uav_peer"]["uav"];
-    assert!(u["count"].as_u64().unwrap() > 50, "{ctx}");
-    // prediction_period 0.1 s caps the rate at 10 Hz; the engine's debug build on 2 shared cores
-    // fits in 0.1-0.3 s, so the floor is 3 Hz (the release build keeps 10 Hz, see the benchmark).
+    // Rates: the peer receives every forecast the node makes (all but possibly the last ones,
+    // made after it stopped listening). prediction_period 0.1 s caps the rate at 10 Hz; the
+    // engine's debug build (what `cargo test` runs) on 2 shared cores takes 0.05-4 s per fit, so
+    // the rate itself only has a floor of 1 Hz here (the release build refits at 8-9 Hz with 100
+    // obstacles on one core, docs/node_benchmark.md).
     for key in ["uav", "uav2"] {
+        let got = r["uav_peer"][key]["count"].as_u64().unwrap();
+        let made = r["summary"]["obstacles"][key]["refits"].as_u64().unwrap();
+        assert!(
+            got >= 20 && got + (made / 10).max(5) >= made,
+            "{key}: peer got {got} of {made} paths: {ctx}"
+        );
         let rate = r["uav_peer"][key]["rate_hz"].as_f64().unwrap();
         assert!(
-            (3.0..=11.0).contains(&rate),
+            (1.0..=11.0).contains(&rate),
             "{key}: path rate {rate} Hz: {ctx}"
         );
     }
     assert_eq!(r["summary"]["queue_drops"], 0, "no input backlog: {ctx}");
-    assert!(
-        r["uav_peer"]["uav2"]["count"].as_u64().unwrap() > 30,
-        "best-effort input: {ctx}"
-    );
     assert_eq!(u["stamps_increasing"], true, "{ctx}");
     // Bad inputs on /uav2/pose (NaN every 25th, repeated stamp every 40th): dropped and counted,
     // never published.
@@ -138,7 +142,7 @@ fn node_interoperates_with_rclpy_and_cyclonedds_on_loopback() {
         u["err_0_5s_mean"].as_f64().unwrap(),
         u["hold_err_0_5s_mean"].as_f64().unwrap(),
     );
-    assert!(u["scored"].as_u64().unwrap() > 30, "{ctx}");
+    assert!(u["scored"].as_u64().unwrap() >= 20, "{ctx}");
     assert!(
         e < 0.3 && e < 0.75 * hold,
         "error at 0.5 s {e} m vs hold {hold} m: {ctx}"
@@ -179,7 +183,15 @@ fn node_interoperates_with_rclpy_and_cyclonedds_on_loopback() {
             .contains(&serde_json::json!(20)),
         "{ctx}"
     );
-    assert_eq!(u["lengths_after_set"], serde_json::json!([10]), "{ctx}");
+    // Takes effect at each obstacle's next refit: after the set, the first 10-pose path is
+    // followed only by 10-pose paths (a fit already running may still end with 20).
+    for key in ["uav", "uav2"] {
+        assert_eq!(r["uav_peer"][key]["switched_to_10"], true, "{key}: {ctx}");
+        assert!(
+            r["uav_peer"][key]["paths_after_set"].as_u64().unwrap() >= 5,
+            "{key}: {ctx}"
+        );
+    }
 
     // The independent Cyclone DDS peer decoded valid forecasts.
     assert_eq!(r["confirmed"], true, "{ctx}");

@@ -671,11 +671,22 @@ pub async fn run(
     wait_for_stop(run_for).await;
     info!("shutting down");
     let _ = shutdown_tx.send(true);
+    // Bounded shutdown: tasks get 2 s together (an obstacle in the middle of a fit finishes it
+    // first); whatever is still running then is aborted (a fit in flight is abandoned).
+    let deadline = tokio::time::Instant::now() + Duration::from_secs(2);
     for t in tasks {
-        let _ = tokio::time::timeout(Duration::from_secs(3), t).await;
+        let abort = t.abort_handle();
+        if tokio::time::timeout_at(deadline, t).await.is_err() {
+            abort.abort();
+        }
     }
     node.stop_spinner();
-    let _ = tokio::time::timeout(Duration::from_secs(2), spin_task).await;
+    if tokio::time::timeout(Duration::from_secs(1), spin_task)
+        .await
+        .is_err()
+    {
+        warn!("spinner did not stop within 1 s");
+    }
     let st = stats.lock().unwrap();
     Ok(RunSummary {
         run_s: started.elapsed().as_secs_f64(),
@@ -738,5 +749,9 @@ pub fn run_blocking(
         .build()
         .map_err(|e| create_err("tokio runtime", e))?;
     let local = tokio::task::LocalSet::new();
-    local.block_on(&rt, run(settings, names, discovery, factory_of, run_for))
+    let result = local.block_on(&rt, run(settings, names, discovery, factory_of, run_for));
+    drop(local);
+    // Do not wait for an abandoned fit on the blocking pool.
+    rt.shutdown_timeout(Duration::from_millis(500));
+    result
 }

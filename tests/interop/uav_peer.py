@@ -157,13 +157,16 @@ def main():
         out["rate_hz"] = (len(steady) - 1) / (steady[-1] - steady[0]) if len(steady) > 2 else None
         errs, hold_errs, lens_before, lens_after, ordered, frames = [], [], set(), set(), True, set()
         non_finite = 0
+        seq_after = []
         dx = 5.0 if key == "uav2" else 0.0
         for t_recv, msg in lst:
             frames.add(msg.header.frame_id)
             non_finite += sum(1 for q in msg.poses for v in (q.pose.position.x, q.pose.position.y, q.pose.position.z)
                               if not math.isfinite(v))
             n = len(msg.poses)
-            (lens_after if set_done_at and t_recv > set_done_at + 1.0 else lens_before).add(n)
+            (lens_after if set_done_at and t_recv > set_done_at else lens_before).add(n)
+            if set_done_at and t_recv > set_done_at:
+                seq_after.append(n)
             head = stamp_ns(msg.header.stamp)
             st = [stamp_ns(p.header.stamp) for p in msg.poses]
             ordered &= all(b > a for a, b in zip([head] + st, st))
@@ -180,7 +183,11 @@ def main():
                     "lengths_before_set": sorted(lens_before), "lengths_after_set": sorted(lens_after),
                     "err_0_5s_mean": sum(errs) / len(errs) if errs else None,
                     "hold_err_0_5s_mean": sum(hold_errs) / len(hold_errs) if hold_errs else None,
-                    "scored": len(errs), "non_finite": non_finite})
+                    "scored": len(errs), "non_finite": non_finite,
+                    # After the set: a fit already running ends with the old horizon, then every
+                    # path has the new length.
+                    "switched_to_10": 10 in seq_after and all(x == 10 for x in seq_after[seq_after.index(10):]),
+                    "paths_after_set": len(seq_after)})
         return out
 
     result["uav"] = summarize("uav")

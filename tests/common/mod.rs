@@ -31,10 +31,19 @@ pub fn venv(name: &str, packages: &[&str]) -> PathBuf {
     let want = packages.join("\n");
     if std::fs::read_to_string(&stamp).ok().as_deref() != Some(want.as_str()) {
         let _ = std::fs::remove_dir_all(&dir);
-        run_ok(Command::new("python3").args(["-m", "venv"]).arg(&dir), "python3 -m venv");
+        run_ok(
+            Command::new("python3").args(["-m", "venv"]).arg(&dir),
+            "python3 -m venv",
+        );
         run_ok(
             Command::new(&python)
-                .args(["-m", "pip", "install", "--quiet", "--disable-pip-version-check"])
+                .args([
+                    "-m",
+                    "pip",
+                    "install",
+                    "--quiet",
+                    "--disable-pip-version-check",
+                ])
                 .args(packages),
             "pip install",
         );
@@ -45,7 +54,9 @@ pub fn venv(name: &str, packages: &[&str]) -> PathBuf {
 
 /// Runs a command, panicking with its output when it fails.
 pub fn run_ok(cmd: &mut Command, what: &str) -> std::process::Output {
-    let out = cmd.output().unwrap_or_else(|e| panic!("{what}: cannot start: {e}"));
+    let out = cmd
+        .output()
+        .unwrap_or_else(|e| panic!("{what}: cannot start: {e}"));
     if !out.status.success() {
         panic!(
             "{what} failed ({}):\nstdout:\n{}\nstderr:\n{}",

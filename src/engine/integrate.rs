@@ -531,56 +531,72 @@ pub fn is_axis_decoupled(coef: &DMatrix<f64>, lib: &Library) -> bool {
 /// the position at `t_k` is `r · (p(t0), v(t0), 1)`. Stepped sample to sample with a Taylor series
 /// truncated at rounding (steps with ‖MΔ‖₁ ≤ 0.25).
 pub fn axis_rows(ax: &Axis, t: &[f64], t0: f64) -> Option<Vec<[f64; 3]>> {
-    let m = ax.gen();
-    let norm = (0..3)
-        .map(|j| (0..3).map(|i| m[(i, j)].abs()).sum::<f64>())
-        .fold(0.0, f64::max);
-    if !norm.is_finite() {
+    let mut out = vec![[0.0; 3]; t.len()];
+    axis_rows_into(ax, t, t0, &mut out)?;
+    Some(out)
+}
+
+/// [`axis_rows`] into a caller's buffer (`out.len() == t.len()`), without allocating.
+///
+/// The generator `M = [[0, 1, 0], [b, c, a], [0, 0, 0]]` is applied in its structured form
+/// (`r·M = (r₁b, r₀ + r₁c, r₁a)`). The constant's column never feeds back into the position and
+/// velocity components, so step sizes and the Taylor order follow the 2 × 2 block's norm
+/// `max(|b|, 1 + |c|)` only: the third component's truncation error is relative to its own size.
+pub fn axis_rows_into(ax: &Axis, t: &[f64], t0: f64, out: &mut [[f64; 3]]) -> Option<()> {
+    let (b, c, a) = (ax.b, ax.c, ax.a);
+    let norm = b.abs().max(1.0 + c.abs());
+    if !norm.is_finite() || !a.is_finite() || out.len() != t.len() {
         return None;
     }
-    let mut out = vec![[0.0; 3]; t.len()];
     let split = t.partition_point(|&x| x < t0);
-    let step = |r: &mut SMatrix<f64, 1, 3>, span: f64| -> Option<()> {
+    let step = |r: &mut [f64; 3], span: f64| -> Option<()> {
         let nsub = ((span.abs() * norm / 0.25).ceil() as usize).max(1);
         if nsub > 100_000 {
             return None;
         }
-        let hm = m * (span / nsub as f64);
+        let hs = span / nsub as f64;
         // Taylor order from the step's norm: x^(K+1)/(K+1)! below 1e-17
-        let x = norm * (span / nsub as f64).abs();
+        let x = norm * hs.abs();
         let (mut order, mut bound) = (1usize, x);
         while order < 16 && bound > 1e-17 {
             order += 1;
             bound *= x / order as f64;
         }
         for _ in 0..nsub {
-            let mut term = *r;
+            let (mut t0, mut t1) = (r[0], r[1]);
             let mut acc = *r;
-            for j in 1..=order {
-                term = term * hm * INV[j];
-                acc += term;
+            for inv in &INV[1..=order] {
+                let s = hs * inv;
+                let n0 = t1 * b * s;
+                let n1 = (t0 + t1 * c) * s;
+                let n2 = t1 * a * s;
+                t0 = n0;
+                t1 = n1;
+                acc[0] += n0;
+                acc[1] += n1;
+                acc[2] += n2;
             }
             *r = acc;
         }
         Some(())
     };
     // forward from t0
-    let mut r = SMatrix::<f64, 1, 3>::new(1.0, 0.0, 0.0);
+    let mut r = [1.0, 0.0, 0.0];
     let mut at = t0;
     for k in split..t.len() {
         step(&mut r, t[k] - at)?;
         at = t[k];
-        out[k] = [r[0], r[1], r[2]];
+        out[k] = r;
     }
     // backward from t0
-    let mut r = SMatrix::<f64, 1, 3>::new(1.0, 0.0, 0.0);
+    let mut r = [1.0, 0.0, 0.0];
     let mut at = t0;
     for k in (0..split).rev() {
         step(&mut r, t[k] - at)?;
         at = t[k];
-        out[k] = [r[0], r[1], r[2]];
+        out[k] = r;
     }
-    Some(out)
+    Some(())
 }
 
 /// Weighted least-squares state `(p, v)` at the reference time of `rows` (see [`axis_rows`])
@@ -614,17 +630,126 @@ pub fn axis_state_fit(rows: &[[f64; 3]], p: &[f64], w: &[f64]) -> Option<(f64, f
     (p0.is_finite() && v0.is_finite()).then_some((p0, v0))
 }
 
-/// Weighted least-squares fit of `(p0, v0, a)` of one axis given `(b, c)`: positions at local
-/// times `t` (≤ 0) are `r0 p0 + r1 v0 + a r2` with the rows of the generator at `a = 1`.
-/// Returns the state, `a` and the weighted residual sum of squares.
-fn axis_linear_fit(
-    b: f64,
-    c: f64,
+/// Most axes [`axis_rows_many`] steps at once.
+const MANY: usize = 8;
+
+/// [`axis_rows_into`] for up to [`MANY`] axes at once on the same stamps: their Taylor chains are
+/// independent, so interleaving them hides the latency of one chain. Steps and orders follow the
+/// largest 2 × 2 norm of the batch (so each row is at least as accurate as alone).
+fn axis_rows_many(axes: &[Axis], t: &[f64], t0: f64, out: &mut [Vec<[f64; 3]>]) -> Option<()> {
+    let k = axes.len();
+    if k == 0 || k > MANY || out.len() < k {
+        return None;
+    }
+    let mut norm = 0.0f64;
+    for ax in axes {
+        let nm = ax.b.abs().max(1.0 + ax.c.abs());
+        if !nm.is_finite() || !ax.a.is_finite() {
+            return None;
+        }
+        norm = norm.max(nm);
+    }
+    for o in out.iter_mut().take(k) {
+        o.clear();
+        o.resize(t.len(), [0.0; 3]);
+    }
+    let (mut bs, mut cs, mut as_) = ([0.0; MANY], [0.0; MANY], [0.0; MANY]);
+    for (l, ax) in axes.iter().enumerate() {
+        bs[l] = ax.b;
+        cs[l] = ax.c;
+        as_[l] = ax.a;
+    }
+    let split = t.partition_point(|&x| x < t0);
+    let step = |r: &mut [[f64; 3]; MANY], span: f64| -> Option<()> {
+        let nsub = ((span.abs() * norm / 0.25).ceil() as usize).max(1);
+        if nsub > 100_000 {
+            return None;
+        }
+        let hs = span / nsub as f64;
+        let x = norm * hs.abs();
+        let (mut order, mut bound) = (1usize, x);
+        while order < 16 && bound > 1e-17 {
+            order += 1;
+            bound *= x / order as f64;
+        }
+        for _ in 0..nsub {
+            let mut t0 = [0.0; MANY];
+            let mut t1 = [0.0; MANY];
+            let mut acc = *r;
+            for l in 0..k {
+                t0[l] = r[l][0];
+                t1[l] = r[l][1];
+            }
+            for inv in &INV[1..=order] {
+                let s = hs * inv;
+                for l in 0..k {
+                    let n0 = t1[l] * bs[l] * s;
+                    let n1 = (t0[l] + t1[l] * cs[l]) * s;
+                    let n2 = t1[l] * as_[l] * s;
+                    t0[l] = n0;
+                    t1[l] = n1;
+                    acc[l][0] += n0;
+                    acc[l][1] += n1;
+                    acc[l][2] += n2;
+                }
+            }
+            *r = acc;
+        }
+        Some(())
+    };
+    let mut r = [[1.0, 0.0, 0.0]; MANY];
+    let mut at = t0;
+    for i in split..t.len() {
+        step(&mut r, t[i] - at)?;
+        at = t[i];
+        for l in 0..k {
+            out[l][i] = r[l];
+        }
+    }
+    let mut r = [[1.0, 0.0, 0.0]; MANY];
+    let mut at = t0;
+    for i in (0..split).rev() {
+        step(&mut r, t[i] - at)?;
+        at = t[i];
+        for l in 0..k {
+            out[l][i] = r[l];
+        }
+    }
+    Some(())
+}
+
+/// Weighted least-squares fits of `(p0, v0, a)` of one axis, one per given `(b, c)`: positions
+/// at local times `t` (≤ 0) are `r0 p0 + r1 v0 + a r2` with the rows of the generator at `a = 1`;
+/// each result is the state, `a` and the weighted residual sum of squares. Several `(b, c)` at once (see [`axis_rows_many`]); `bufs` holds at
+/// least `bc.len()` row buffers.
+fn axis_linear_fit_many(
+    bc: &[(f64, f64)],
     t: &[f64],
     p: &[f64],
     w: &[f64],
-) -> Option<(f64, f64, f64, f64)> {
-    let rows = axis_rows(&Axis { a: 1.0, b, c }, t, 0.0)?;
+    bufs: &mut [Vec<[f64; 3]>],
+) -> [Option<(f64, f64, f64, f64)>; MANY] {
+    let mut res = [None; MANY];
+    let mut axes = [Axis {
+        a: 1.0,
+        b: 0.0,
+        c: 0.0,
+    }; MANY];
+    for (l, &(b, c)) in bc.iter().enumerate().take(MANY) {
+        axes[l].b = b;
+        axes[l].c = c;
+    }
+    let k = bc.len().min(MANY);
+    if axis_rows_many(&axes[..k], t, 0.0, bufs).is_some() {
+        for l in 0..k {
+            res[l] = linear_fit_rows(&bufs[l], p, w);
+        }
+    }
+    res
+}
+
+/// The weighted least squares of [`axis_linear_fit_many`] on given rows.
+fn linear_fit_rows(rows: &[[f64; 3]], p: &[f64], w: &[f64]) -> Option<(f64, f64, f64, f64)> {
     let mut n = SMatrix::<f64, 3, 3>::zeros();
     let mut r = SMatrix::<f64, 3, 1>::zeros();
     for ((row, &y), &wk) in rows.iter().zip(p).zip(w) {
@@ -659,9 +784,10 @@ fn axis_linear_fit(
 pub fn refine_axis(ax: &Axis, t: &[f64], p: &[f64], w: &[f64]) -> Option<(Axis, f64, f64)> {
     let (use_b, use_c) = (ax.b != 0.0, ax.c != 0.0);
     let use_a = ax.a != 0.0;
-    let eval = |b: f64, c: f64| axis_linear_fit(b, c, t, p, w);
+    let mut bufs: Vec<Vec<[f64; 3]>> = vec![Vec::new(); 5];
+    let mut eval_many = |bc: &[(f64, f64)]| axis_linear_fit_many(bc, t, p, w, &mut bufs);
     let (mut b, mut c) = (ax.b, ax.c);
-    let mut best = eval(b, c)?;
+    let mut best = eval_many(&[(b, c)])[0]?;
     let nparam = use_b as usize + use_c as usize;
     for _ in 0..6 {
         if nparam == 0 {
@@ -670,22 +796,35 @@ pub fn refine_axis(ax: &Axis, t: &[f64], p: &[f64], w: &[f64]) -> Option<(Axis, 
         let hb = 1e-4 * (1.0 + b.abs());
         let hc = 1e-4 * (1.0 + c.abs());
         let j0 = best.3;
-        let f = |db: f64, dc: f64| eval(b + db, c + dc).map(|r| r.3);
+        // the finite-difference probes of this iteration, propagated together
+        let mut pts = [(0.0, 0.0); 5];
+        let mut np = 0;
+        let mut push = |db: f64, dc: f64| {
+            pts[np] = (b + db, c + dc);
+            np += 1;
+            np - 1
+        };
+        let ib = use_b.then(|| (push(hb, 0.0), push(-hb, 0.0)));
+        let ic = use_c.then(|| (push(0.0, hc), push(0.0, -hc)));
+        let ibc = (use_b && use_c).then(|| push(hb, hc));
+        let res = eval_many(&pts[..np]);
+        let get = |i: usize| res[i].map(|r| r.3);
         let (mut g, mut h) = ([0.0; 2], [[0.0; 2]; 2]);
-        if use_b {
-            let (jp, jm) = (f(hb, 0.0)?, f(-hb, 0.0)?);
+        let (mut jbb, mut jcc) = (0.0, 0.0);
+        if let Some((ip, im)) = ib {
+            let (jp, jm) = (get(ip)?, get(im)?);
             g[0] = (jp - jm) / (2.0 * hb);
             h[0][0] = (jp - 2.0 * j0 + jm) / (hb * hb);
+            jbb = jp;
         }
-        if use_c {
-            let (jp, jm) = (f(0.0, hc)?, f(0.0, -hc)?);
+        if let Some((ip, im)) = ic {
+            let (jp, jm) = (get(ip)?, get(im)?);
             g[1] = (jp - jm) / (2.0 * hc);
             h[1][1] = (jp - 2.0 * j0 + jm) / (hc * hc);
+            jcc = jp;
         }
-        if use_b && use_c {
-            let jpp = f(hb, hc)?;
-            let jbb = f(hb, 0.0)?;
-            let jcc = f(0.0, hc)?;
+        if let Some(i) = ibc {
+            let jpp = get(i)?;
             h[0][1] = (jpp - jbb - jcc + j0) / (hb * hc);
             h[1][0] = h[0][1];
         }
@@ -712,7 +851,7 @@ pub fn refine_axis(ax: &Axis, t: &[f64], p: &[f64], w: &[f64]) -> Option<(Axis, 
         };
         let mut improved = false;
         for _ in 0..5 {
-            if let Some(r) = eval(b + db, c + dc) {
+            if let Some(r) = eval_many(&[(b + db, c + dc)])[0] {
                 if r.3 < best.3 {
                     b += db;
                     c += dc;

@@ -347,40 +347,92 @@ fn phi_r(t: f64, c: f64, r: f64, q: i32) -> (f64, f64, f64) {
 
 /// Weak sums of the affine library over a run of quadrature nodes, with scalar accumulators:
 /// `[∫φ, ∫φx, ∫φy, ∫φz, −∫φ'x, −∫φ'y, −∫φ'z, ∫φ''x, ∫φ''y, ∫φ''z, |·| of the last three]`.
-fn fast_sums(nt: &[f64], nw: &[f64], np: &[[f64; 3]], c: f64, r: f64, q: i32) -> [f64; 13] {
-    let (mut s0, mut sx, mut sy, mut sz) = (0.0, 0.0, 0.0, 0.0);
-    let (mut vx, mut vy, mut vz) = (0.0, 0.0, 0.0);
-    let (mut bx, mut by, mut bz) = (0.0, 0.0, 0.0);
-    let (mut mx, mut my, mut mz) = (0.0, 0.0, 0.0);
+/// Nodes are given as separate arrays (time, weight, x, y, z) and summed in [`LANES`]
+/// independent lanes so that the compiler can vectorise the loop.
+fn fast_sums(nt: &[f64], nw: &[f64], np: [&[f64]; 3], c: f64, r: f64, q: i32) -> [f64; 13] {
     let qf = q as f64;
-    let r2 = r * r;
-    for ((&x, &w), pp) in nt.iter().zip(nw).zip(np) {
-        let s = (x - c) * r;
-        let u = (1.0 - s * s).max(0.0);
-        let mut uq2 = 1.0;
-        for _ in 0..(q - 2) {
-            uq2 *= u;
-        }
-        let uq1 = uq2 * u;
-        let w0 = w * uq1 * u;
-        let w1 = w * (-2.0 * qf * s * uq1 * r);
-        let w2 = w * (-2.0 * qf * uq2 * (u - 2.0 * (qf - 1.0) * s * s) * r2);
-        s0 += w0;
-        sx += w0 * pp[0];
-        sy += w0 * pp[1];
-        sz += w0 * pp[2];
-        vx -= w1 * pp[0];
-        vy -= w1 * pp[1];
-        vz -= w1 * pp[2];
-        let (ex, ey, ez) = (w2 * pp[0], w2 * pp[1], w2 * pp[2]);
-        bx += ex;
-        by += ey;
-        bz += ez;
-        mx += ex.abs();
-        my += ey.abs();
-        mz += ez.abs();
+    let k = [r, -2.0 * qf * r, -2.0 * qf * r * r, 2.0 * (qf - 1.0), c];
+    let mut acc = [[0.0f64; LANES]; 13];
+    let n = nt.len().min(nw.len()).min(np[0].len());
+    let chunks = n / LANES;
+    for ch in 0..chunks {
+        let b = ch * LANES;
+        sums_lanes::<LANES>(
+            &mut acc,
+            &nt[b..b + LANES],
+            &nw[b..b + LANES],
+            [
+                &np[0][b..b + LANES],
+                &np[1][b..b + LANES],
+                &np[2][b..b + LANES],
+            ],
+            &k,
+            q,
+        );
     }
-    [s0, sx, sy, sz, vx, vy, vz, bx, by, bz, mx, my, mz]
+    for i in chunks * LANES..n {
+        sums_lanes::<1>(
+            &mut acc,
+            &nt[i..i + 1],
+            &nw[i..i + 1],
+            [&np[0][i..i + 1], &np[1][i..i + 1], &np[2][i..i + 1]],
+            &k,
+            q,
+        );
+    }
+    std::array::from_fn(|k| (acc[k][0] + acc[k][1]) + (acc[k][2] + acc[k][3]))
+}
+
+/// Lanes of [`fast_sums`].
+const LANES: usize = 4;
+
+/// `L` (≤ [`LANES`]) nodes of [`fast_sums`], each into its own lane of `acc`;
+/// `k = [1/h, −2q/h, −2q/h², 2(q − 1), c]`.
+#[inline(always)]
+fn sums_lanes<const L: usize>(
+    acc: &mut [[f64; LANES]; 13],
+    nt: &[f64],
+    nw: &[f64],
+    np: [&[f64]; 3],
+    k: &[f64; 5],
+    q: i32,
+) {
+    let (nt, nw) = (&nt[..L], &nw[..L]);
+    let (px, py, pz) = (&np[0][..L], &np[1][..L], &np[2][..L]);
+    let mut s = [0.0; L];
+    let mut u = [0.0; L];
+    let mut uq2 = [1.0; L];
+    for l in 0..L {
+        s[l] = (nt[l] - k[4]) * k[0];
+        u[l] = (1.0 - s[l] * s[l]).max(0.0);
+    }
+    for _ in 0..(q - 2) {
+        for l in 0..L {
+            uq2[l] *= u[l];
+        }
+    }
+    for l in 0..L {
+        let uq1 = uq2[l] * u[l];
+        let w = nw[l];
+        let w0 = w * uq1 * u[l];
+        let w1 = w * (k[1] * s[l] * uq1);
+        let w2 = w * (k[2] * uq2[l] * (u[l] - k[3] * s[l] * s[l]));
+        let (x, y, z) = (px[l], py[l], pz[l]);
+        acc[0][l] += w0;
+        acc[1][l] += w0 * x;
+        acc[2][l] += w0 * y;
+        acc[3][l] += w0 * z;
+        acc[4][l] -= w1 * x;
+        acc[5][l] -= w1 * y;
+        acc[6][l] -= w1 * z;
+        let (ex, ey, ez) = (w2 * x, w2 * y, w2 * z);
+        acc[7][l] += ex;
+        acc[8][l] += ey;
+        acc[9][l] += ez;
+        acc[10][l] += ex.abs();
+        acc[11][l] += ey.abs();
+        acc[12][l] += ez.abs();
+    }
 }
 
 /// Lagrange interpolation of positions at `x` through the stencil `idx` of (local) stamps.
@@ -396,6 +448,41 @@ fn interp(t: &[f64], p: &[[f64; 3]], lo: usize, hi: usize, x: f64) -> [f64; 3] {
             }
         }
         let l = num / den;
+        for a in 0..3 {
+            out[a] += l * p[m][a];
+        }
+    }
+    out
+}
+
+/// Reciprocal Lagrange denominators `1 / Π_{j≠m} (t_m − t_j)` of the stencil `lo..hi` (≤ 4 points).
+#[inline]
+fn lagrange_inv_den(t: &[f64], lo: usize, hi: usize) -> [f64; 4] {
+    let mut out = [0.0; 4];
+    for m in lo..hi {
+        let mut den = 1.0;
+        for j in lo..hi {
+            if j != m {
+                den *= t[m] - t[j];
+            }
+        }
+        out[m - lo] = 1.0 / den;
+    }
+    out
+}
+
+/// [`interp`] with precomputed reciprocal denominators ([`lagrange_inv_den`]).
+#[inline]
+fn interp_pre(t: &[f64], p: &[[f64; 3]], lo: usize, hi: usize, inv: &[f64; 4], x: f64) -> [f64; 3] {
+    let mut out = [0.0; 3];
+    for m in lo..hi {
+        let mut num = 1.0;
+        for j in lo..hi {
+            if j != m {
+                num *= x - t[j];
+            }
+        }
+        let l = num * inv[m - lo];
         for a in 0..3 {
             out[a] += l * p[m][a];
         }
@@ -493,16 +580,25 @@ pub fn build(
     let mut node_t = vec![0.0; nint * ng];
     let mut node_w = vec![0.0; nint * ng];
     let mut node_p = vec![[0.0; 3]; nint * ng];
+    let mut node_xyz = [
+        vec![0.0; nint * ng],
+        vec![0.0; nint * ng],
+        vec![0.0; nint * ng],
+    ];
     let mut node_f = vec![0.0; nint * ng * npos];
     for j in 0..nint {
         let (a, b) = (t[j], t[j + 1]);
         let (lo, hi) = stencil(j);
+        let inv = lagrange_inv_den(&t, lo, hi);
         for g in 0..ng {
             let x = 0.5 * (a + b) + 0.5 * (b - a) * gx[g];
             let k = j * ng + g;
             node_t[k] = x;
             node_w[k] = 0.5 * (b - a) * gw[g];
-            node_p[k] = interp(&t, &p, lo, hi, x);
+            node_p[k] = interp_pre(&t, &p, lo, hi, &inv, x);
+            for a in 0..3 {
+                node_xyz[a][k] = node_p[k][a];
+            }
             lib.eval_pos(node_p[k], &mut node_f[k * npos..(k + 1) * npos]);
         }
     }
@@ -527,10 +623,15 @@ pub fn build(
             // full intervals: t[j] >= s0 and t[j + 1] <= s1, one contiguous run of nodes
             let jf0 = t.partition_point(|&x| x < s0);
             let jf1 = t.partition_point(|&x| x <= s1).saturating_sub(1).max(jf0);
+            let (n0, n1) = (jf0 * ng, jf1 * ng);
             let f = fast_sums(
-                &node_t[jf0 * ng..jf1 * ng],
-                &node_w[jf0 * ng..jf1 * ng],
-                &node_p[jf0 * ng..jf1 * ng],
+                &node_t[n0..n1],
+                &node_w[n0..n1],
+                [
+                    &node_xyz[0][n0..n1],
+                    &node_xyz[1][n0..n1],
+                    &node_xyz[2][n0..n1],
+                ],
                 c,
                 rh,
                 q,

@@ -42,7 +42,7 @@ obstacle_forecaster:
     support_frac: 0.45                # test-function support as a fraction of the window
     support_min_steps: 4.0           # smallest support, in median sample steps
     test_functions_max: 32           # most test functions per window
-    min_samples: 8                   # fewest samples before the weak fit is tried
+    min_samples: 12                  # fewest samples before the weak fit is tried (window floor)
     # --- engine: sparse regression and selection -------------------------------------------------
     optimizer: 'sr3_l0'              # sr3_l0, sr3_l1 or stlsq
     nu_grid: [0.03333333333333333, 0.1, 0.3333333333333333, 1.0, 3.3333333333333335]

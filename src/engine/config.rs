@@ -93,7 +93,10 @@ pub struct EngineConfig {
     pub support_min_steps: f64,
     /// Most test functions per window (evenly thinned from one per sample).
     pub test_functions_max: usize,
-    /// Fewest samples in a window before the weak fit is tried.
+    /// Fewest samples in a window before the weak fit is tried; the forecaster also widens a
+    /// shorter elastic window to this many samples. 12 is the fewest uniform samples for which the
+    /// default support rule (`support_frac` 0.45, `support_min_steps` 4) admits the 6 test functions
+    /// a weak fit needs: with 8–11 samples the weak system cannot be built.
     pub min_samples: usize,
 
     // --- regression and selection ---
@@ -170,7 +173,7 @@ impl Default for EngineConfig {
             support_frac: 0.45,
             support_min_steps: 4.0,
             test_functions_max: 32,
-            min_samples: 8,
+            min_samples: 12,
             optimizer: Optimizer::Sr3L0,
             nu_grid: vec![1.0 / 30.0, 0.1, 1.0 / 3.0, 1.0, 10.0 / 3.0],
             tau_min: 0.0,

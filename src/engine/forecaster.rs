@@ -2,7 +2,9 @@
 //! simple motion model when not, and bands calibrated on the errors actually observed.
 //!
 //! Per forecast ([`Forecaster::forecast`]):
-//! 1. The window: the newest samples spanning the elastic window (`window.rs`), positions relative
+//! 1. The window: the newest samples spanning the elastic window (`window.rs`), but at least the
+//!    newest `min_samples` when the history holds them (seconds can hold too few samples on sparse
+//!    data: 0.5 s is 6 samples at 10 Hz), positions relative
 //!    to the window's mean position `p_ref`, times relative to the newest stamp.
 //! 2. The fit (when ≥ `min_samples`): the weak system (`weak.rs`; the `sindy`/`esindy` variants use
 //!    `fd.rs`), AICc over the (τ, ν) grid (`select.rs`), the bragging ensemble with the chosen pair
@@ -780,8 +782,11 @@ impl Predictor for Forecaster {
     }
 
     fn forecast(&mut self, req: &ForecastRequest) -> Forecast {
-        let w = self.window.length();
-        let samples = self.history.window(w).to_vec();
+        let mut w = self.window.length();
+        let samples = self.history.window_at_least(w, self.cfg.min_samples).to_vec();
+        if let (Some(a), Some(b)) = (samples.first(), samples.last()) {
+            w = w.max(b.t - a.t);
+        }
         let c = candidates(&samples, &self.cfg, &self.lib, self.method, req);
         let pick = self.choose(&c);
         let n = c.t.len();

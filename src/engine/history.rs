@@ -124,6 +124,15 @@ impl History {
         &all[start..]
     }
 
+    /// Like [`History::window`], but never fewer than the newest `min_samples` samples when the
+    /// history holds that many (a window in seconds can hold too few samples on sparse data).
+    pub fn window_at_least(&mut self, duration_s: f64, min_samples: usize) -> &[Sample] {
+        let all = self.buf.make_contiguous();
+        let Some(newest) = all.last().map(|s| s.t) else { return all };
+        let by_time = all.partition_point(|s| newest - s.t > duration_s);
+        &all[by_time.min(all.len().saturating_sub(min_samples))..]
+    }
+
     /// Iterates the samples, oldest first.
     pub fn iter(&self) -> impl Iterator<Item = &Sample> {
         self.buf.iter()
@@ -172,5 +181,8 @@ mod tests {
         }
         assert_eq!(h.len(), 3);
         assert_eq!(h.window(0.1).len(), 2);
+        assert_eq!(h.window_at_least(0.1, 3).len(), 3);
+        assert_eq!(h.window_at_least(0.1, 1).len(), 2);
+        assert_eq!(h.window_at_least(0.1, 50).len(), 3);
     }
 }

@@ -631,12 +631,17 @@ pub fn axis_state_fit(rows: &[[f64; 3]], p: &[f64], w: &[f64]) -> Option<(f64, f
 }
 
 /// Most axes [`axis_rows_many`] steps at once.
-const MANY: usize = 8;
+pub(crate) const MANY: usize = 8;
 
 /// [`axis_rows_into`] for up to [`MANY`] axes at once on the same stamps: their Taylor chains are
 /// independent, so interleaving them hides the latency of one chain. Steps and orders follow the
 /// largest 2 × 2 norm of the batch (so each row is at least as accurate as alone).
-fn axis_rows_many(axes: &[Axis], t: &[f64], t0: f64, out: &mut [Vec<[f64; 3]>]) -> Option<()> {
+pub(crate) fn axis_rows_many(
+    axes: &[Axis],
+    t: &[f64],
+    t0: f64,
+    out: &mut [Vec<[f64; 3]>],
+) -> Option<()> {
     let k = axes.len();
     if k == 0 || k > MANY || out.len() < k {
         return None;
@@ -850,6 +855,7 @@ pub fn refine_axis(ax: &Axis, t: &[f64], p: &[f64], w: &[f64]) -> Option<(Axis, 
             )
         };
         let mut improved = false;
+        let before = best.3;
         for _ in 0..5 {
             if let Some(r) = eval_many(&[(b + db, c + dc)])[0] {
                 if r.3 < best.3 {
@@ -863,7 +869,12 @@ pub fn refine_axis(ax: &Axis, t: &[f64], p: &[f64], w: &[f64]) -> Option<(Axis, 
             db *= 0.5;
             dc *= 0.5;
         }
-        if !improved || (db.abs() < 1e-9 * (1.0 + b.abs()) && dc.abs() < 1e-9 * (1.0 + c.abs())) {
+        // converged: no better point, a negligible step, or a negligible gain (Newton's next
+        // step would move the coefficients by less than the noise of the residual)
+        if !improved
+            || (db.abs() < 1e-9 * (1.0 + b.abs()) && dc.abs() < 1e-9 * (1.0 + c.abs()))
+            || before - best.3 <= 1e-9 * before
+        {
             break;
         }
     }

@@ -176,7 +176,7 @@ pub fn select_sim(
     lib: &Library,
     cfg: &EngineConfig,
 ) -> Option<Selection> {
-    use super::integrate::{axis_rows, axis_state_fit, Axis};
+    use super::integrate::{axis_rows_many, axis_state_fit, Axis, MANY};
     if lib.degree() != 1 || (0..3).any(|e| lib.eq_cols(e).len() != 3) {
         return None;
     }
@@ -224,42 +224,26 @@ pub fn select_sim(
         / n as f64;
     let m = nval * 3;
     let floor = 1e-18 * scale2.max(1e-300) * m as f64 + 1e-300;
-    let mut cache: [Vec<([u64; 3], f64)>; 3] = Default::default();
-    let eval_axis = |e: usize, ax: Axis| -> f64 {
-        let growth = {
-            let disc = ax.c * ax.c + 4.0 * ax.b;
-            if disc >= 0.0 {
-                0.5 * (ax.c + disc.sqrt())
-            } else {
-                0.5 * ax.c
-            }
+    let growth_ok = |ax: &Axis| {
+        let disc = ax.c * ax.c + 4.0 * ax.b;
+        let g = if disc >= 0.0 {
+            0.5 * (ax.c + disc.sqrt())
+        } else {
+            0.5 * ax.c
         };
-        if !(growth <= cfg.max_growth_rate_per_s) {
-            return f64::INFINITY;
-        }
-        let Some(rows) = axis_rows(&ax, &t[first..], t_s) else {
-            return f64::INFINITY;
-        };
-        let pa: Vec<f64> = p[first..].iter().map(|q| q[e]).collect();
-        let sp = split - first;
-        let Some((p0, v0)) = axis_state_fit(&rows[..sp], &pa[..sp], &w[first..]) else {
-            return f64::INFINITY;
-        };
-        (sp..n - first)
-            .map(|k| (pa[k] - (rows[k][0] * p0 + rows[k][1] * v0 + rows[k][2])).powi(2))
-            .sum()
+        g <= cfg.max_growth_rate_per_s
     };
-
-    let mut best: Option<Selection> = None;
-    let mut evaluated = 0;
+    // pass 1: every grid point's per-axis model and term count
+    let mut grid: Vec<(f64, f64, usize, [usize; 3])> = Vec::with_capacity(nus.len() * taus.len());
+    let mut distinct: [Vec<Axis>; 3] = Default::default();
     for &nu in &nus {
         let chols: Vec<_> = problems
             .iter()
             .map(|pr| if nu > 0.0 { pr.factor(nu) } else { None })
             .collect();
         for &tau in &taus {
-            let mut rss = 0.0;
             let mut k = 0;
+            let mut idx = [0usize; 3];
             for e in 0..3 {
                 let pr = &problems[e];
                 let wn = match (cfg.optimizer, &chols[e]) {
@@ -275,38 +259,78 @@ pub fn select_sim(
                     c: wv[2],
                 };
                 let key = [ax.a.to_bits(), ax.b.to_bits(), ax.c.to_bits()];
-                let r = match cache[e].iter().find(|(kk, _)| *kk == key) {
-                    Some((_, r)) => *r,
+                idx[e] = match distinct[e]
+                    .iter()
+                    .position(|d| [d.a.to_bits(), d.b.to_bits(), d.c.to_bits()] == key)
+                {
+                    Some(i) => i,
                     None => {
-                        let r = eval_axis(e, ax);
-                        cache[e].push((key, r));
-                        r
+                        distinct[e].push(ax);
+                        distinct[e].len() - 1
                     }
                 };
-                rss += r;
             }
-            evaluated += 1;
-            let score = if rss.is_finite() {
-                aicc(rss.max(floor), m, k)
-            } else {
-                f64::INFINITY
-            };
-            let better = match &best {
-                None => true,
-                Some(b) => {
-                    score < b.aicc - 1e-9 * b.aicc.abs()
-                        || (score <= b.aicc + 1e-9 * b.aicc.abs() && k < b.nnz)
+            grid.push((tau, nu, k, idx));
+        }
+    }
+    // pass 2: simulate each distinct axis model once, up to MANY at a time
+    let sp = split - first;
+    let mut bufs: Vec<Vec<[f64; 3]>> = vec![Vec::new(); MANY];
+    let mut rss_of: [Vec<f64>; 3] = Default::default();
+    for e in 0..3 {
+        let pa: Vec<f64> = p[first..].iter().map(|q| q[e]).collect();
+        let mut out = vec![f64::INFINITY; distinct[e].len()];
+        let live: Vec<usize> = (0..distinct[e].len())
+            .filter(|&i| growth_ok(&distinct[e][i]))
+            .collect();
+        // a batch steps with its largest norm: if that fails, each model is tried alone
+        let batches: Vec<Vec<usize>> = live.chunks(MANY).map(|c| c.to_vec()).collect();
+        let mut queue: Vec<(Vec<usize>, bool)> = batches.into_iter().map(|b| (b, true)).collect();
+        while let Some((chunk, batched)) = queue.pop() {
+            let axes: Vec<Axis> = chunk.iter().map(|&i| distinct[e][i]).collect();
+            if axis_rows_many(&axes, &t[first..], t_s, &mut bufs).is_none() {
+                if batched && chunk.len() > 1 {
+                    queue.extend(chunk.iter().map(|&i| (vec![i], false)));
                 }
-            };
-            if better {
-                best = Some(Selection {
-                    tau,
-                    nu,
-                    aicc: score,
-                    nnz: k,
-                    evaluated: 0,
-                });
+                continue;
             }
+            for (l, &i) in chunk.iter().enumerate() {
+                let rows = &bufs[l];
+                if let Some((p0, v0)) = axis_state_fit(&rows[..sp], &pa[..sp], &w[first..]) {
+                    out[i] = (sp..n - first)
+                        .map(|k| (pa[k] - (rows[k][0] * p0 + rows[k][1] * v0 + rows[k][2])).powi(2))
+                        .sum();
+                }
+            }
+        }
+        rss_of[e] = out;
+    }
+    // pass 3: scores
+    let mut best: Option<Selection> = None;
+    let mut evaluated = 0;
+    for &(tau, nu, k, idx) in &grid {
+        let rss: f64 = (0..3).map(|e| rss_of[e][idx[e]]).sum();
+        evaluated += 1;
+        let score = if rss.is_finite() {
+            aicc(rss.max(floor), m, k)
+        } else {
+            f64::INFINITY
+        };
+        let better = match &best {
+            None => true,
+            Some(b) => {
+                score < b.aicc - 1e-9 * b.aicc.abs()
+                    || (score <= b.aicc + 1e-9 * b.aicc.abs() && k < b.nnz)
+            }
+        };
+        if better {
+            best = Some(Selection {
+                tau,
+                nu,
+                aicc: score,
+                nnz: k,
+                evaluated: 0,
+            });
         }
     }
     let mut s = best?;

@@ -599,7 +599,10 @@ pub fn build(
             for a in 0..3 {
                 node_xyz[a][k] = node_p[k][a];
             }
-            lib.eval_pos(node_p[k], &mut node_f[k * npos..(k + 1) * npos]);
+            if npos != 4 {
+                // the affine library's full intervals use `fast_sums` (positions only)
+                lib.eval_pos(node_p[k], &mut node_f[k * npos..(k + 1) * npos]);
+            }
         }
     }
 

@@ -18,9 +18,11 @@
 //! second (made, published, not scored) also feed the engine's self-scoring, as in the live node.
 
 use crate::bag::{read_bag, BagError, BagWriter, Qos, TopicId, WriterOptions};
-use crate::engine::{Forecast, Sample, Status};
+use crate::engine::{Sample, Status};
 use crate::eval::metrics::{summarize, Cycle, Step, Summary};
-use crate::eval::protocol::{path_at, truth_at, KeptForecast, HORIZON_WARMUP_S};
+use crate::eval::protocol::{
+    band_at, is_static, path_at, truth_at, KeptForecast, HORIZON_WARMUP_S,
+};
 use crate::msgs::decode_cdr;
 use crate::msgs::diagnostic_msgs::DiagnosticArray;
 use crate::msgs::geometry_msgs::{PointStamped, PoseStamped, PoseWithCovarianceStamped};
@@ -165,35 +167,6 @@ pub struct ReplayReport {
     pub out: Option<PathBuf>,
     /// Warnings of the bag reader.
     pub warnings: Vec<String>,
-}
-
-/// Band radius at `t` (linear between steps, 0 at lead 0) — the same rule as eval's scoring.
-fn band_at(f: &Forecast, t_last: f64, t: f64) -> f64 {
-    let i = f.t.partition_point(|&ft| ft < t);
-    if i >= f.t.len() {
-        return f.band90.last().copied().unwrap_or(0.0);
-    }
-    let (t0, b0) = if i == 0 {
-        (t_last, 0.0)
-    } else {
-        (f.t[i - 1], f.band90[i - 1])
-    };
-    let w = if f.t[i] > t0 {
-        ((t - t0) / (f.t[i] - t0)).clamp(0.0, 1.0)
-    } else {
-        1.0
-    };
-    b0 + (f.band90[i] - b0) * w
-}
-
-fn is_static(f: &Forecast) -> bool {
-    let Some(p0) = f.median.first() else {
-        return true;
-    };
-    let scale = 1.0 + p0.iter().map(|v| v.abs()).fold(0.0, f64::max);
-    f.median
-        .iter()
-        .all(|p| (0..3).all(|a| (p[a] - p0[a]).abs() <= 1e-9 * scale))
 }
 
 /// Scores one forecast against `truth` at its step times (eval's horizon rule).

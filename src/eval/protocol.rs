@@ -222,7 +222,7 @@ pub fn truth_at(truth: &[Sample], t: f64, gap_s: f64) -> Option<[f64; 3]> {
 }
 
 /// Band radius at `t` (linear between steps, 0 at lead 0).
-fn band_at(f: &Forecast, t_last: f64, t: f64) -> f64 {
+pub fn band_at(f: &Forecast, t_last: f64, t: f64) -> f64 {
     let i = f.t.partition_point(|&ft| ft < t);
     if i >= f.t.len() {
         return f.band90.last().copied().unwrap_or(0.0);
@@ -240,7 +240,8 @@ fn band_at(f: &Forecast, t_last: f64, t: f64) -> f64 {
     b0 + (f.band90[i] - b0) * w
 }
 
-fn is_static(f: &Forecast) -> bool {
+/// True when the forecast does not move (the thesis' "empty model": the obstacle stays put).
+pub fn is_static(f: &Forecast) -> bool {
     let Some(p0) = f.median.first() else {
         return true;
     };

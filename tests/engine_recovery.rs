@@ -152,7 +152,13 @@ fn damped_oscillator_noise_free() {
 }
 
 #[test]
-#[ignore = "known weakness: with 1-2 % noise the fit keeps spurious position/velocity terms and the 1 s forecast error exceeds the bound (engine report); run with --include-ignored"]
+// Diagnosis (seed 11, 1 % noise, σ ≈ 0.05 m): ω² is within 2-3 % on both axes, but the fitted
+// constant puts the circle's centre at x = 2.61 instead of 3.0 (same with and without `refine`),
+// the x equation keeps a spurious ẋ term (+0.040), and the model-based state fit (weights
+// exp(t / 0.5 s)) then gives vx = 2.15 m/s instead of 2.71: the error is -0.20 m at 0.1 s and
+// -0.71 m at 1 s, almost all along x. Coefficients of the restoring term are fine; the constant
+// (equilibrium) and the initial velocity are not.
+#[ignore = "known weakness: at 1 % noise the circle's fitted constant (centre) is 0.4 m off and a spurious x-velocity term survives, so the 1 s error is 0.72 m (bound 0.3); run with --include-ignored"]
 fn noisy_recovery() {
     // 1 % and 2 % noise (of the coordinates' RMS): coefficients within a few per cent and
     // 1 s forecasts far better than the noise-free motion's scale.
@@ -207,7 +213,11 @@ fn noisy_recovery() {
 }
 
 #[test]
-#[ignore = "known weakness: spurious y / vy terms survive on noisy ballistic data (engine report); run with --include-ignored"]
+// Diagnosis (seed 8, 1 % of the motion's RMS excursion, i.e. σ ≈ 0.35 m on a 100 m arc): the
+// simulation-scored AICc picks τ = 0, ν = 1/30, keeping `vy' = -29.9 + 0.33 y + 0.18 vy` and
+// `vz' = 50.1 - 0.43 z - 0.85 vz`: on the 25 % held-out samples the noise-fitting terms forecast
+// better than gravity alone by more than AICc's 2-per-term penalty.
+#[ignore = "known weakness: on noisy ballistic data the simulation-scored AICc picks tau = 0 and keeps spurious y / vy (and z / vz) terms; run with --include-ignored"]
 fn aicc_picks_the_true_sparsity() {
     // with 1 % noise the selected model keeps exactly the true terms:
     // ballistic: gravity on y and z (2 terms); circle in a plane: 1 and the own coordinate on x, y (4);

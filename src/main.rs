@@ -4,7 +4,11 @@ use clap::{Parser, Subcommand};
 use obstacle_forecaster::cli;
 
 #[derive(Parser)]
-#[command(name = "obstacle_forecaster", version, about = "Forecasts moving obstacles with weak-form SINDy")]
+#[command(
+    name = "obstacle_forecaster",
+    version,
+    about = "Forecasts moving obstacles with weak-form SINDy"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,

@@ -783,7 +783,10 @@ impl Predictor for Forecaster {
 
     fn forecast(&mut self, req: &ForecastRequest) -> Forecast {
         let mut w = self.window.length();
-        let samples = self.history.window_at_least(w, self.cfg.min_samples).to_vec();
+        let samples = self
+            .history
+            .window_at_least(w, self.cfg.min_samples)
+            .to_vec();
         if let (Some(a), Some(b)) = (samples.first(), samples.last()) {
             w = w.max(b.t - a.t);
         }

@@ -20,7 +20,11 @@ pub struct HistoryLimits {
 
 impl Default for HistoryLimits {
     fn default() -> Self {
-        Self { max_age_s: 10.0, max_samples: 4096, gap_s: 1.0 }
+        Self {
+            max_age_s: 10.0,
+            max_samples: 4096,
+            gap_s: 1.0,
+        }
     }
 }
 
@@ -35,8 +39,15 @@ pub struct History {
 impl History {
     /// An empty history with the given limits (`max_samples` is raised to at least 2).
     pub fn new(limits: HistoryLimits) -> Self {
-        let limits = HistoryLimits { max_samples: limits.max_samples.max(2), ..limits };
-        Self { limits, buf: VecDeque::with_capacity(limits.max_samples.min(4096)), stats: HistoryStats::default() }
+        let limits = HistoryLimits {
+            max_samples: limits.max_samples.max(2),
+            ..limits
+        };
+        Self {
+            limits,
+            buf: VecDeque::with_capacity(limits.max_samples.min(4096)),
+            stats: HistoryStats::default(),
+        }
     }
 
     /// The limits in force.
@@ -46,7 +57,10 @@ impl History {
 
     /// Changes the limits; trims at once if they shrank.
     pub fn set_limits(&mut self, limits: HistoryLimits) {
-        self.limits = HistoryLimits { max_samples: limits.max_samples.max(2), ..limits };
+        self.limits = HistoryLimits {
+            max_samples: limits.max_samples.max(2),
+            ..limits
+        };
         self.trim();
     }
 
@@ -84,7 +98,11 @@ impl History {
             self.buf.pop_front();
         }
         if let Some(newest) = self.buf.back().map(|s| s.t) {
-            while self.buf.front().is_some_and(|s| newest - s.t > self.limits.max_age_s) {
+            while self
+                .buf
+                .front()
+                .is_some_and(|s| newest - s.t > self.limits.max_age_s)
+            {
                 self.buf.pop_front();
             }
         }
@@ -119,7 +137,9 @@ impl History {
     /// oldest returned one's is ≤ `duration_s`), oldest first.
     pub fn window(&mut self, duration_s: f64) -> &[Sample] {
         let all = self.buf.make_contiguous();
-        let Some(newest) = all.last().map(|s| s.t) else { return all };
+        let Some(newest) = all.last().map(|s| s.t) else {
+            return all;
+        };
         let start = all.partition_point(|s| newest - s.t > duration_s);
         &all[start..]
     }
@@ -128,7 +148,9 @@ impl History {
     /// history holds that many (a window in seconds can hold too few samples on sparse data).
     pub fn window_at_least(&mut self, duration_s: f64, min_samples: usize) -> &[Sample] {
         let all = self.buf.make_contiguous();
-        let Some(newest) = all.last().map(|s| s.t) else { return all };
+        let Some(newest) = all.last().map(|s| s.t) else {
+            return all;
+        };
         let by_time = all.partition_point(|s| newest - s.t > duration_s);
         &all[by_time.min(all.len().saturating_sub(min_samples))..]
     }
@@ -149,19 +171,38 @@ mod tests {
     use super::*;
 
     fn h() -> History {
-        History::new(HistoryLimits { max_age_s: 2.0, max_samples: 5, gap_s: 0.5 })
+        History::new(HistoryLimits {
+            max_age_s: 2.0,
+            max_samples: 5,
+            gap_s: 0.5,
+        })
     }
 
     #[test]
     fn rejects_bad_samples_and_counts_them() {
         let mut h = h();
         assert_eq!(h.push(Sample::new(0.0, [0.0; 3])), PushOutcome::Accepted);
-        assert_eq!(h.push(Sample::new(f64::NAN, [0.0; 3])), PushOutcome::Rejected(Rejection::NonFinite));
-        assert_eq!(h.push(Sample::new(0.1, [f64::INFINITY, 0.0, 0.0])), PushOutcome::Rejected(Rejection::NonFinite));
-        assert_eq!(h.push(Sample::new(0.0, [1.0; 3])), PushOutcome::Rejected(Rejection::DuplicateTime));
-        assert_eq!(h.push(Sample::new(-0.1, [1.0; 3])), PushOutcome::Rejected(Rejection::BackwardsTime));
+        assert_eq!(
+            h.push(Sample::new(f64::NAN, [0.0; 3])),
+            PushOutcome::Rejected(Rejection::NonFinite)
+        );
+        assert_eq!(
+            h.push(Sample::new(0.1, [f64::INFINITY, 0.0, 0.0])),
+            PushOutcome::Rejected(Rejection::NonFinite)
+        );
+        assert_eq!(
+            h.push(Sample::new(0.0, [1.0; 3])),
+            PushOutcome::Rejected(Rejection::DuplicateTime)
+        );
+        assert_eq!(
+            h.push(Sample::new(-0.1, [1.0; 3])),
+            PushOutcome::Rejected(Rejection::BackwardsTime)
+        );
         let s = h.stats();
-        assert_eq!((s.accepted, s.non_finite, s.duplicate_time, s.backwards_time), (1, 2, 1, 1));
+        assert_eq!(
+            (s.accepted, s.non_finite, s.duplicate_time, s.backwards_time),
+            (1, 2, 1, 1)
+        );
         assert_eq!(h.len(), 1);
     }
 
@@ -172,10 +213,17 @@ mod tests {
             h.push(Sample::new(i as f64 * 0.1, [i as f64; 3]));
         }
         assert_eq!(h.len(), 5);
-        assert_eq!(h.push(Sample::new(10.0, [0.0; 3])), PushOutcome::AcceptedAfterGap);
+        assert_eq!(
+            h.push(Sample::new(10.0, [0.0; 3])),
+            PushOutcome::AcceptedAfterGap
+        );
         assert_eq!(h.len(), 1);
         assert_eq!(h.stats().gaps, 1);
-        let mut h = History::new(HistoryLimits { max_age_s: 0.25, max_samples: 100, gap_s: 1.0 });
+        let mut h = History::new(HistoryLimits {
+            max_age_s: 0.25,
+            max_samples: 100,
+            gap_s: 1.0,
+        });
         for i in 0..10 {
             h.push(Sample::new(i as f64 * 0.1, [0.0; 3]));
         }

@@ -115,7 +115,11 @@ impl ModelSummary {
                 .filter(|t| t.equation == i)
                 .map(|t| format!("{:+.4} {}", t.coef, t.name))
                 .collect();
-            let rhs = if rhs.is_empty() { "0".to_string() } else { rhs.join(" ") };
+            let rhs = if rhs.is_empty() {
+                "0".to_string()
+            } else {
+                rhs.join(" ")
+            };
             out.push_str(&format!("{name}' = {rhs}\n"));
         }
         out
@@ -255,16 +259,38 @@ pub enum MakePredictorError {
 }
 
 /// A fresh predictor by `--method` name, configured by `cfg`.
-pub fn make_predictor(method: &str, cfg: &config::EngineConfig) -> Result<Box<dyn Predictor>, MakePredictorError> {
+pub fn make_predictor(
+    method: &str,
+    cfg: &config::EngineConfig,
+) -> Result<Box<dyn Predictor>, MakePredictorError> {
     use forecaster::{Forecaster, Method};
     let m = match method {
         "wsindy" => Method::Weak,
         "sindy" => Method::FiniteDiff,
         "esindy" => Method::FiniteDiffEnsemble,
         // Baselines (baselines.rs): their documented default noise settings, the config's gap limit.
-        "hold" => return Ok(Box::new(baselines::Hold::new(baselines::HoldConfig { gap_s: cfg.gap_s, ..Default::default() }))),
-        "cv-kf" => return Ok(Box::new(baselines::CvKalman::new(baselines::KalmanConfig { gap_s: cfg.gap_s, ..baselines::KalmanConfig::cv() }))),
-        "ca-kf" => return Ok(Box::new(baselines::CaKalman::new(baselines::KalmanConfig { gap_s: cfg.gap_s, ..baselines::KalmanConfig::ca() }))),
+        "hold" => {
+            return Ok(Box::new(baselines::Hold::new(baselines::HoldConfig {
+                gap_s: cfg.gap_s,
+                ..Default::default()
+            })))
+        }
+        "cv-kf" => {
+            return Ok(Box::new(baselines::CvKalman::new(
+                baselines::KalmanConfig {
+                    gap_s: cfg.gap_s,
+                    ..baselines::KalmanConfig::cv()
+                },
+            )))
+        }
+        "ca-kf" => {
+            return Ok(Box::new(baselines::CaKalman::new(
+                baselines::KalmanConfig {
+                    gap_s: cfg.gap_s,
+                    ..baselines::KalmanConfig::ca()
+                },
+            )))
+        }
         other => return Err(MakePredictorError::UnknownMethod(other.to_string())),
     };
     Ok(Box::new(Forecaster::new(cfg.clone(), m)?))

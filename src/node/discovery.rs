@@ -75,7 +75,11 @@ impl Discovery {
             None => Range::Subnet,
         };
         let localhost_only = get("ROS_LOCALHOST_ONLY").is_some_and(|v| v.trim() == "1");
-        let range = if localhost_only { Range::Localhost } else { range };
+        let range = if localhost_only {
+            Range::Localhost
+        } else {
+            range
+        };
         if get("ROS_STATIC_PEERS").is_some_and(|v| !v.trim().is_empty()) {
             warnings.push("ROS_STATIC_PEERS is set but not supported; ignored".to_string());
         }
@@ -102,7 +106,10 @@ mod tests {
     use std::collections::HashMap;
 
     fn d(vars: &[(&str, &str)]) -> Result<Discovery, DiscoveryError> {
-        let m: HashMap<String, String> = vars.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect();
+        let m: HashMap<String, String> = vars
+            .iter()
+            .map(|(k, v)| (k.to_string(), v.to_string()))
+            .collect();
         Discovery::from_lookup(|k| m.get(k).cloned())
     }
 
@@ -118,21 +125,41 @@ mod tests {
         );
         assert_eq!(d(&[("ROS_DOMAIN_ID", "42")]).unwrap().domain_id, 42);
         assert_eq!(
-            d(&[("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")]).unwrap().range,
+            d(&[("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")])
+                .unwrap()
+                .range,
             Range::Localhost
         );
-        assert_eq!(d(&[("ROS_LOCALHOST_ONLY", "1")]).unwrap().range, Range::Localhost);
-        assert_eq!(d(&[("ROS_LOCALHOST_ONLY", "0")]).unwrap().range, Range::Subnet);
+        assert_eq!(
+            d(&[("ROS_LOCALHOST_ONLY", "1")]).unwrap().range,
+            Range::Localhost
+        );
+        assert_eq!(
+            d(&[("ROS_LOCALHOST_ONLY", "0")]).unwrap().range,
+            Range::Subnet
+        );
         assert_eq!(
             d(&[("ROS_DOMAIN_ID", "300")]),
             Err(DiscoveryError::DomainId("300".into()))
         );
-        assert_eq!(d(&[("ROS_DOMAIN_ID", "x")]), Err(DiscoveryError::DomainId("x".into())));
-        assert_eq!(d(&[("ROS_AUTOMATIC_DISCOVERY_RANGE", "OFF")]), Err(DiscoveryError::Off));
+        assert_eq!(
+            d(&[("ROS_DOMAIN_ID", "x")]),
+            Err(DiscoveryError::DomainId("x".into()))
+        );
+        assert_eq!(
+            d(&[("ROS_AUTOMATIC_DISCOVERY_RANGE", "OFF")]),
+            Err(DiscoveryError::Off)
+        );
         assert!(matches!(
             d(&[("ROS_AUTOMATIC_DISCOVERY_RANGE", "MARS")]),
             Err(DiscoveryError::Range(_))
         ));
-        assert_eq!(d(&[("ROS_STATIC_PEERS", "10.0.0.1")]).unwrap().warnings.len(), 1);
+        assert_eq!(
+            d(&[("ROS_STATIC_PEERS", "10.0.0.1")])
+                .unwrap()
+                .warnings
+                .len(),
+            1
+        );
     }
 }

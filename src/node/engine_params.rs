@@ -11,7 +11,9 @@ use serde_json::Value as Json;
 /// The engine keys and their default values, in struct order.
 pub fn engine_defaults() -> Vec<(String, ParameterValue)> {
     let json = serde_json::to_value(EngineConfig::default()).unwrap_or(Json::Null);
-    let Json::Object(map) = json else { return Vec::new() };
+    let Json::Object(map) = json else {
+        return Vec::new();
+    };
     map.into_iter()
         .filter_map(|(k, v)| json_to_param(&v).map(|p| (k, p)))
         .collect()
@@ -26,9 +28,11 @@ fn json_to_param(v: &Json) -> Option<ParameterValue> {
         Json::Array(a) if a.iter().all(|x| x.is_number()) => {
             ParameterValue::DoubleArray(a.iter().filter_map(|x| x.as_f64()).collect())
         }
-        Json::Array(a) if a.iter().all(|x| x.is_string()) => {
-            ParameterValue::StringArray(a.iter().filter_map(|x| x.as_str().map(str::to_string)).collect())
-        }
+        Json::Array(a) if a.iter().all(|x| x.is_string()) => ParameterValue::StringArray(
+            a.iter()
+                .filter_map(|x| x.as_str().map(str::to_string))
+                .collect(),
+        ),
         _ => return None,
     })
 }
@@ -38,11 +42,17 @@ fn param_to_json(v: &ParameterValue) -> Json {
     match v {
         P::Boolean(b) => Json::Bool(*b),
         P::Integer(i) => Json::from(*i),
-        P::Double(d) => serde_json::Number::from_f64(*d).map(Json::Number).unwrap_or(Json::Null),
+        P::Double(d) => serde_json::Number::from_f64(*d)
+            .map(Json::Number)
+            .unwrap_or(Json::Null),
         P::String(s) => Json::String(s.clone()),
         P::DoubleArray(a) => Json::Array(
             a.iter()
-                .map(|d| serde_json::Number::from_f64(*d).map(Json::Number).unwrap_or(Json::Null))
+                .map(|d| {
+                    serde_json::Number::from_f64(*d)
+                        .map(Json::Number)
+                        .unwrap_or(Json::Null)
+                })
                 .collect(),
         ),
         P::IntegerArray(a) => Json::Array(a.iter().map(|i| Json::from(*i)).collect()),
@@ -111,10 +121,16 @@ mod tests {
         assert_eq!(engine_config(&values).unwrap(), EngineConfig::default());
         let mut bad = values.clone();
         bad.insert("optimizer".into(), ParameterValue::String("magic".into()));
-        assert!(engine_config(&bad).unwrap_err().to_string().contains("`optimizer`"));
+        assert!(engine_config(&bad)
+            .unwrap_err()
+            .to_string()
+            .contains("`optimizer`"));
         let mut bad = values.clone();
         bad.insert("window_max_s".into(), ParameterValue::Double(0.1));
-        assert!(engine_config(&bad).unwrap_err().to_string().contains("`window_max_s`"));
+        assert!(engine_config(&bad)
+            .unwrap_err()
+            .to_string()
+            .contains("`window_max_s`"));
         let mut ok = values;
         ok.insert("ensemble_members".into(), ParameterValue::Integer(5));
         assert_eq!(engine_config(&ok).unwrap().ensemble_members, 5);

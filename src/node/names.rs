@@ -105,7 +105,11 @@ pub struct NameContext {
 impl NameContext {
     /// Applies `__node` and `__ns` rules (first match wins, node-prefixed rules only for this
     /// node) to the default name and namespace; keeps the other rules for [`Self::topic`].
-    pub fn new(default_node: &str, default_ns: &str, rules: &[RemapRule]) -> Result<Self, NameError> {
+    pub fn new(
+        default_node: &str,
+        default_ns: &str,
+        rules: &[RemapRule],
+    ) -> Result<Self, NameError> {
         let applies = |r: &RemapRule| r.node.as_deref().is_none_or(|n| n == default_node);
         let node = rules
             .iter()
@@ -129,7 +133,11 @@ impl NameContext {
             })
             .cloned()
             .collect();
-        Ok(Self { node, namespace, rules })
+        Ok(Self {
+            node,
+            namespace,
+            rules,
+        })
     }
 
     /// Fully qualified node name, `/ns/node`.
@@ -141,7 +149,11 @@ impl NameContext {
     pub fn topic(&self, name: &str) -> Result<String, NameError> {
         let resolved = resolve(name, &self.namespace, &self.node)?;
         for r in &self.rules {
-            if resolve(&r.from, &self.namespace, &self.node).ok().as_deref() == Some(resolved.as_str()) {
+            if resolve(&r.from, &self.namespace, &self.node)
+                .ok()
+                .as_deref()
+                == Some(resolved.as_str())
+            {
                 return resolve(&r.to, &self.namespace, &self.node);
             }
         }
@@ -164,7 +176,10 @@ mod tests {
     #[test]
     fn resolves_relative_private_and_absolute() {
         assert_eq!(resolve("uav/pose", "/", "n").unwrap(), "/uav/pose");
-        assert_eq!(resolve("uav/pose", "/robot", "n").unwrap(), "/robot/uav/pose");
+        assert_eq!(
+            resolve("uav/pose", "/robot", "n").unwrap(),
+            "/robot/uav/pose"
+        );
         assert_eq!(resolve("/uav/pose", "/robot", "n").unwrap(), "/uav/pose");
         assert_eq!(
             resolve("~/markers", "/", "obstacle_forecaster").unwrap(),
@@ -203,6 +218,8 @@ mod tests {
                 .namespace,
             "/"
         );
-        assert!(NameContext::new("obstacle_forecaster", "/", &[rule("__node", "bad name")]).is_err());
+        assert!(
+            NameContext::new("obstacle_forecaster", "/", &[rule("__node", "bad name")]).is_err()
+        );
     }
 }

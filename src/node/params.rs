@@ -55,7 +55,9 @@ impl InputType {
         let pkg_ok = |pkg: &str| !s.contains('/') || s.starts_with(pkg);
         match short {
             "PoseStamped" if pkg_ok("geometry_msgs") => Some(Self::PoseStamped),
-            "PoseWithCovarianceStamped" if pkg_ok("geometry_msgs") => Some(Self::PoseWithCovarianceStamped),
+            "PoseWithCovarianceStamped" if pkg_ok("geometry_msgs") => {
+                Some(Self::PoseWithCovarianceStamped)
+            }
             "Odometry" if pkg_ok("nav_msgs") => Some(Self::Odometry),
             "PointStamped" if pkg_ok("geometry_msgs") => Some(Self::PointStamped),
             _ => None,
@@ -182,7 +184,11 @@ pub struct NodeParams {
 
 /// Converts a YAML value to a parameter value of the type of `like` (ints are accepted for
 /// doubles, as users write `horizon: 2`).
-pub fn yaml_to_param(key: &str, v: &Value, like: &ParameterValue) -> Result<ParameterValue, ParamError> {
+pub fn yaml_to_param(
+    key: &str,
+    v: &Value,
+    like: &ParameterValue,
+) -> Result<ParameterValue, ParamError> {
     use ParameterValue as P;
     let got = || match v {
         Value::Null => "null".to_string(),
@@ -207,7 +213,11 @@ pub fn yaml_to_param(key: &str, v: &Value, like: &ParameterValue) -> Result<Para
         P::StringArray(_) => P::StringArray(
             seq("a list of strings")?
                 .iter()
-                .map(|x| x.as_str().map(str::to_string).ok_or_else(|| ty("a list of strings")))
+                .map(|x| {
+                    x.as_str()
+                        .map(str::to_string)
+                        .ok_or_else(|| ty("a list of strings"))
+                })
                 .collect::<Result<_, _>>()?,
         ),
         P::DoubleArray(_) => P::DoubleArray(
@@ -234,11 +244,17 @@ pub fn yaml_to_param(key: &str, v: &Value, like: &ParameterValue) -> Result<Para
 
 /// Coerces a value set at run time (e.g. from rclpy) to the declared type: an integer for a
 /// double is accepted; anything else must match.
-pub fn coerce(key: &str, v: &ParameterValue, like: &ParameterValue) -> Result<ParameterValue, ParamError> {
+pub fn coerce(
+    key: &str,
+    v: &ParameterValue,
+    like: &ParameterValue,
+) -> Result<ParameterValue, ParamError> {
     use ParameterValue as P;
     match (like, v) {
         (P::Double(_), P::Integer(i)) => Ok(P::Double(*i as f64)),
-        (P::DoubleArray(_), P::IntegerArray(a)) => Ok(P::DoubleArray(a.iter().map(|&i| i as f64).collect())),
+        (P::DoubleArray(_), P::IntegerArray(a)) => {
+            Ok(P::DoubleArray(a.iter().map(|&i| i as f64).collect()))
+        }
         // An empty array arrives typed however the client guessed.
         (P::StringArray(_), _) if is_empty_array(v) => Ok(P::StringArray(vec![])),
         (P::DoubleArray(_), _) if is_empty_array(v) => Ok(P::DoubleArray(vec![])),
@@ -377,7 +393,9 @@ impl NodeParams {
         if topics.is_empty() {
             return Err(ParamError::Invalid {
                 key: "obstacle_topics".into(),
-                why: "must list at least one pose topic, e.g. -p obstacle_topics:=\"['/uav/pose']\"".into(),
+                why:
+                    "must list at least one pose topic, e.g. -p obstacle_topics:=\"['/uav/pose']\""
+                        .into(),
             });
         }
         for t in &topics {
@@ -547,12 +565,18 @@ mod tests {
             "obstacle_ids",
             ParameterValue::StringArray(vec!["a".into(), "b".into()]),
         );
-        check("obstacle_types", ParameterValue::StringArray(vec!["Twist".into()]));
+        check(
+            "obstacle_types",
+            ParameterValue::StringArray(vec!["Twist".into()]),
+        );
         check("horizon", ParameterValue::Double(-1.0));
         check("horizon", ParameterValue::Double(f64::NAN));
         check("time_step", ParameterValue::Double(5.0));
         check("time_step", ParameterValue::Double(0.0001));
-        check("input_reliability", ParameterValue::String("sometimes".into()));
+        check(
+            "input_reliability",
+            ParameterValue::String("sometimes".into()),
+        );
         check("input_depth", ParameterValue::Integer(0));
         check("prediction_period", ParameterValue::String("fast".into()));
         let mut v = base.clone();
@@ -560,7 +584,10 @@ mod tests {
             "obstacle_topics".into(),
             ParameterValue::StringArray(vec!["/a/pose".into(), "/a/pose".into()]),
         );
-        assert!(NodeParams::from_values(&v).unwrap_err().to_string().contains("twice"));
+        assert!(NodeParams::from_values(&v)
+            .unwrap_err()
+            .to_string()
+            .contains("twice"));
     }
 
     #[test]
@@ -574,7 +601,12 @@ mod tests {
         assert!(e.to_string().contains("`horizon`"));
         let seq: Value = serde_yaml::from_str("['/a/pose', '/b/pose']").unwrap();
         assert_eq!(
-            yaml_to_param("obstacle_topics", &seq, &ParameterValue::StringArray(vec![])).unwrap(),
+            yaml_to_param(
+                "obstacle_topics",
+                &seq,
+                &ParameterValue::StringArray(vec![])
+            )
+            .unwrap(),
             ParameterValue::StringArray(vec!["/a/pose".into(), "/b/pose".into()])
         );
         assert_eq!(

@@ -22,10 +22,16 @@ use thiserror::Error;
 pub enum ParamsFileError {
     /// The file could not be read.
     #[error("cannot read parameter file {path}: {source}")]
-    Io { path: String, source: std::io::Error },
+    Io {
+        path: String,
+        source: std::io::Error,
+    },
     /// The file is not YAML.
     #[error("parameter file {path} is not valid YAML: {source}")]
-    Yaml { path: String, source: serde_yaml::Error },
+    Yaml {
+        path: String,
+        source: serde_yaml::Error,
+    },
     /// The YAML does not have the ROS 2 layout.
     #[error("parameter file {path}: {what}")]
     Layout { path: String, what: String },
@@ -44,7 +50,10 @@ pub fn load(path: &Path, fq_name: &str) -> Result<Vec<(String, Value)>, ParamsFi
             path: p.clone(),
             source,
         },
-        ParamsFileError::Layout { what, .. } => ParamsFileError::Layout { path: p.clone(), what },
+        ParamsFileError::Layout { what, .. } => ParamsFileError::Layout {
+            path: p.clone(),
+            what,
+        },
         other => other,
     })
 }
@@ -84,7 +93,11 @@ fn key_str(k: &Value) -> Result<String, String> {
 }
 
 /// Finds every `ros__parameters` map and the node path leading to it.
-fn collect_sections(m: &serde_yaml::Mapping, prefix: String, out: &mut Vec<(String, Value)>) -> Result<(), String> {
+fn collect_sections(
+    m: &serde_yaml::Mapping,
+    prefix: String,
+    out: &mut Vec<(String, Value)>,
+) -> Result<(), String> {
     for (k, v) in m {
         let k = key_str(k)?;
         if k == "ros__parameters" {
@@ -113,7 +126,11 @@ fn collect_sections(m: &serde_yaml::Mapping, prefix: String, out: &mut Vec<(Stri
         };
         match v {
             Value::Mapping(inner) => collect_sections(inner, path, out)?,
-            _ => return Err(format!("`{path}` must hold `ros__parameters:` (a map), found a value")),
+            _ => {
+                return Err(format!(
+                    "`{path}` must hold `ros__parameters:` (a map), found a value"
+                ))
+            }
         }
     }
     Ok(())
@@ -124,7 +141,11 @@ fn flatten(v: &Value, prefix: String, out: &mut Vec<(String, Value)>) -> Result<
         Value::Mapping(m) => {
             for (k, v) in m {
                 let k = key_str(k)?;
-                let name = if prefix.is_empty() { k } else { format!("{prefix}.{k}") };
+                let name = if prefix.is_empty() {
+                    k
+                } else {
+                    format!("{prefix}.{k}")
+                };
                 flatten(v, name, out)?;
             }
             Ok(())
@@ -175,7 +196,15 @@ other_node:
 "#;
         let got = parse(text, "/obstacle_forecaster").unwrap();
         let names: Vec<_> = got.iter().map(|(n, _)| n.as_str()).collect();
-        assert_eq!(names, ["use_sim_time", "horizon", "horizon", "engine.ensemble_members"]);
+        assert_eq!(
+            names,
+            [
+                "use_sim_time",
+                "horizon",
+                "horizon",
+                "engine.ensemble_members"
+            ]
+        );
         assert_eq!(got[2].1, Value::from(2.5));
         // In a namespace, the bare key (root namespace) no longer matches; the wildcard does.
         let got = parse(text, "/robot/obstacle_forecaster").unwrap();
@@ -185,15 +214,30 @@ other_node:
             parse(nested, "/robot/obstacle_forecaster").unwrap()[0].1,
             Value::from(3.0)
         );
-        assert!(matches_node("/**/obstacle_forecaster", "/a/b/obstacle_forecaster"));
-        assert!(matches_node("/*/obstacle_forecaster", "/a/obstacle_forecaster"));
-        assert!(!matches_node("/*/obstacle_forecaster", "/obstacle_forecaster"));
+        assert!(matches_node(
+            "/**/obstacle_forecaster",
+            "/a/b/obstacle_forecaster"
+        ));
+        assert!(matches_node(
+            "/*/obstacle_forecaster",
+            "/a/obstacle_forecaster"
+        ));
+        assert!(!matches_node(
+            "/*/obstacle_forecaster",
+            "/obstacle_forecaster"
+        ));
     }
 
     #[test]
     fn layout_errors_are_clear() {
-        assert!(matches!(parse("[1, 2]", "/n"), Err(ParamsFileError::Layout { .. })));
-        assert!(matches!(parse("n: 3", "/n"), Err(ParamsFileError::Layout { .. })));
+        assert!(matches!(
+            parse("[1, 2]", "/n"),
+            Err(ParamsFileError::Layout { .. })
+        ));
+        assert!(matches!(
+            parse("n: 3", "/n"),
+            Err(ParamsFileError::Layout { .. })
+        ));
         assert!(matches!(
             parse("n: {ros__parameters: [1]}", "/n"),
             Err(ParamsFileError::Layout { .. })

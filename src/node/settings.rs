@@ -54,7 +54,10 @@ impl Settings {
     pub fn from_values(values: Values) -> Result<Self, ParamError> {
         let node = NodeParams::from_values(&values)?;
         let engine = engine_config(&values)?;
-        let use_sim_time = matches!(values.get(USE_SIM_TIME), Some(ParameterValue::Boolean(true)));
+        let use_sim_time = matches!(
+            values.get(USE_SIM_TIME),
+            Some(ParameterValue::Boolean(true))
+        );
         Ok(Self {
             values,
             node,
@@ -65,12 +68,22 @@ impl Settings {
 
     /// Merges defaults, `files` (in order) and `-p` assignments for node `fq_name` (`/ns/name`,
     /// base name `name`), then validates. Unknown keys are errors (a typo must not pass silently).
-    pub fn load(files: &[PathBuf], args: &RosArgs, fq_name: &str, name: &str) -> Result<Self, SettingsError> {
+    pub fn load(
+        files: &[PathBuf],
+        args: &RosArgs,
+        fq_name: &str,
+        name: &str,
+    ) -> Result<Self, SettingsError> {
         let decl = declared();
-        let mut values: Values = decl.iter().map(|(k, v, _)| (k.clone(), v.clone())).collect();
+        let mut values: Values = decl
+            .iter()
+            .map(|(k, v, _)| (k.clone(), v.clone()))
+            .collect();
         values.insert(USE_SIM_TIME.into(), ParameterValue::Boolean(false));
         let mut set = |key: &str, v: &serde_yaml::Value| -> Result<(), ParamError> {
-            let like = values.get(key).ok_or_else(|| ParamError::Unknown(key.to_string()))?;
+            let like = values
+                .get(key)
+                .ok_or_else(|| ParamError::Unknown(key.to_string()))?;
             let pv = yaml_to_param(key, v, like)?;
             values.insert(key.to_string(), pv);
             Ok(())
@@ -139,13 +152,22 @@ mod tests {
             dir.path(),
             "/**:\n  ros__parameters:\n    obstacle_topics: ['/uav/pose']\n    horizon: 3\nobstacle_forecaster:\n  ros__parameters:\n    ensemble_members: 7\n",
         );
-        let args = RosArgs::parse(&["--ros-args", "-p", "horizon:=1.5", "-p", "window_min_s:=0.8"]).unwrap();
+        let args = RosArgs::parse(&[
+            "--ros-args",
+            "-p",
+            "horizon:=1.5",
+            "-p",
+            "window_min_s:=0.8",
+        ])
+        .unwrap();
         let s = Settings::load(&[f], &args, "/obstacle_forecaster", "obstacle_forecaster").unwrap();
         assert_eq!(s.node.horizon_s, 1.5);
         assert_eq!(s.engine.ensemble_members, 7);
         assert_eq!(s.engine.window_min_s, 0.8);
         assert_eq!(s.node.obstacles[0].id, "uav");
-        let s2 = s.with_change("horizon", &ParameterValue::Double(4.0)).unwrap();
+        let s2 = s
+            .with_change("horizon", &ParameterValue::Double(4.0))
+            .unwrap();
         assert_eq!(s2.node.horizon_s, 4.0);
         assert_eq!(
             s.with_change("ensemble_members", &ParameterValue::Integer(3))
@@ -176,7 +198,13 @@ mod tests {
             dir.path(),
             "obstacle_forecaster:\n  ros__parameters:\n    horizn: 2.0\n",
         );
-        let e = Settings::load(&[f], &RosArgs::default(), "/obstacle_forecaster", "obstacle_forecaster").unwrap_err();
+        let e = Settings::load(
+            &[f],
+            &RosArgs::default(),
+            "/obstacle_forecaster",
+            "obstacle_forecaster",
+        )
+        .unwrap_err();
         assert!(e.to_string().contains("`horizn`"), "{e}");
         let args = RosArgs::parse(&[
             "--ros-args",
@@ -186,7 +214,8 @@ mod tests {
             "ensemble_members:=many",
         ])
         .unwrap();
-        let e = Settings::load(&[], &args, "/obstacle_forecaster", "obstacle_forecaster").unwrap_err();
+        let e =
+            Settings::load(&[], &args, "/obstacle_forecaster", "obstacle_forecaster").unwrap_err();
         assert!(e.to_string().contains("`ensemble_members`"), "{e}");
         // A -p for another node is ignored.
         let args = RosArgs::parse(&[

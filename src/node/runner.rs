@@ -572,18 +572,10 @@ pub async fn run(
         let path_topic = names.topic(&format!("{}/predicted_path", ob.id))?;
         let fc_topic = names.topic(&format!("{}/forecast", ob.id))?;
         let (tx, rx) = mpsc::channel::<Incoming>(4096);
-        let sub = match ob.input_type {
-            InputType::PoseStamped => spawn_subscription::<PoseStamped>(
-                &mut node,
-                &in_topic,
-                &in_qos,
-                tx,
-                stats.clone(),
-                shutdown_rx.clone(),
-                ob.id.clone(),
-            )?,
-            InputType::PoseWithCovarianceStamped => {
-                spawn_subscription::<PoseWithCovarianceStamped>(
+        // One subscription task per obstacle, generic over the input message type.
+        macro_rules! subscribe {
+            ($msg:ty) => {
+                spawn_subscription::<$msg>(
                     &mut node,
                     &in_topic,
                     &in_qos,
@@ -592,25 +584,13 @@ pub async fn run(
                     shutdown_rx.clone(),
                     ob.id.clone(),
                 )?
-            }
-            InputType::Odometry => spawn_subscription::<Odometry>(
-                &mut node,
-                &in_topic,
-                &in_qos,
-                tx,
-                stats.clone(),
-                shutdown_rx.clone(),
-                ob.id.clone(),
-            )?,
-            InputType::PointStamped => spawn_subscription::<PointStamped>(
-                &mut node,
-                &in_topic,
-                &in_qos,
-                tx,
-                stats.clone(),
-                shutdown_rx.clone(),
-                ob.id.clone(),
-            )?,
+            };
+        }
+        let sub = match ob.input_type {
+            InputType::PoseStamped => subscribe!(PoseStamped),
+            InputType::PoseWithCovarianceStamped => subscribe!(PoseWithCovarianceStamped),
+            InputType::Odometry => subscribe!(Odometry),
+            InputType::PointStamped => subscribe!(PointStamped),
         };
         tasks.push(sub);
         let path_pub: Publisher<Path> = publisher(&mut node, &path_topic, &out_qos)?;

@@ -671,20 +671,7 @@ fn truncate_str(mut s: String, max: usize) -> String {
 
 /// Holding the last position over the request: the stand-in when the engine failed.
 fn hold(last: Sample, req: &ForecastRequest, status: Status) -> Forecast {
-    let n = crate::engine::baselines::steps_of(req).max(1);
-    Forecast {
-        t: (0..n).map(|k| last.t + (k + 1) as f64 * req.dt_s).collect(),
-        median: vec![last.p; n],
-        mean: vec![last.p; n],
-        cov: vec![[[0.0; 3]; 3]; n],
-        band50: vec![0.0; n],
-        band90: vec![0.0; n],
-        members: 1,
-        status,
-        model: None,
-        window_s: 0.0,
-        window_samples: 0,
-    }
+    crate::engine::baselines::hold_forecast(last.t, last.p, req, status)
 }
 
 /// Scale (full axes, m) and orientation of the 90 % ellipsoid of covariance `c`; a sphere of

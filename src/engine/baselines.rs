@@ -70,7 +70,7 @@ fn moving_axes(samples: &[Sample]) -> usize {
 }
 
 /// A forecast holding `p` at the lead times of `req` from `t_last`, with zero spread.
-fn hold_forecast(t_last: f64, p: [f64; 3], req: &ForecastRequest, status: Status) -> Forecast {
+pub fn hold_forecast(t_last: f64, p: [f64; 3], req: &ForecastRequest, status: Status) -> Forecast {
     let n = steps_of(req);
     let t: Vec<f64> = (0..n).map(|k| t_last + (k + 1) as f64 * req.dt_s).collect();
     Forecast {

@@ -130,53 +130,26 @@ fn decode_one(
     data: &[u8],
     child_frame: Option<&str>,
 ) -> Result<Vec<PoseRecord>, CdrError> {
+    // One record on the topic's own obstacle, from a message's header and position.
+    let own = |h: &crate::msgs::std_msgs::Header, p: [f64; 3]| {
+        vec![record(topic, topic, &h.frame_id, &h.stamp, log, p)]
+    };
     Ok(match kind {
         PoseKind::PoseStamped => {
             let m: PoseStamped = decode_cdr(data)?;
-            let p = m.pose.position.to_array();
-            vec![record(
-                topic,
-                topic,
-                &m.header.frame_id,
-                &m.header.stamp,
-                log,
-                p,
-            )]
+            own(&m.header, m.pose.position.to_array())
         }
         PoseKind::PoseWithCovarianceStamped => {
             let m: PoseWithCovarianceStamped = decode_cdr(data)?;
-            let p = m.pose.pose.position.to_array();
-            vec![record(
-                topic,
-                topic,
-                &m.header.frame_id,
-                &m.header.stamp,
-                log,
-                p,
-            )]
+            own(&m.header, m.pose.pose.position.to_array())
         }
         PoseKind::PointStamped => {
             let m: PointStamped = decode_cdr(data)?;
-            vec![record(
-                topic,
-                topic,
-                &m.header.frame_id,
-                &m.header.stamp,
-                log,
-                m.point.to_array(),
-            )]
+            own(&m.header, m.point.to_array())
         }
         PoseKind::Odometry => {
             let m: Odometry = decode_cdr(data)?;
-            let p = m.pose.pose.position.to_array();
-            vec![record(
-                topic,
-                topic,
-                &m.header.frame_id,
-                &m.header.stamp,
-                log,
-                p,
-            )]
+            own(&m.header, m.pose.pose.position.to_array())
         }
         PoseKind::TfMessage => {
             let m: TFMessage = decode_cdr(data)?;

@@ -550,18 +550,7 @@ pub fn axis_rows_into(ax: &Axis, t: &[f64], t0: f64, out: &mut [[f64; 3]]) -> Op
     }
     let split = t.partition_point(|&x| x < t0);
     let step = |r: &mut [f64; 3], span: f64| -> Option<()> {
-        let nsub = ((span.abs() * norm / 0.25).ceil() as usize).max(1);
-        if nsub > 100_000 {
-            return None;
-        }
-        let hs = span / nsub as f64;
-        // Taylor order from the step's norm: x^(K+1)/(K+1)! below 1e-17
-        let x = norm * hs.abs();
-        let (mut order, mut bound) = (1usize, x);
-        while order < 16 && bound > 1e-17 {
-            order += 1;
-            bound *= x / order as f64;
-        }
+        let (nsub, hs, order) = taylor_plan(span, norm)?;
         for _ in 0..nsub {
             let (mut t0, mut t1) = (r[0], r[1]);
             let mut acc = *r;
@@ -666,17 +655,7 @@ pub(crate) fn axis_rows_many(
     }
     let split = t.partition_point(|&x| x < t0);
     let step = |r: &mut [[f64; 3]; MANY], span: f64| -> Option<()> {
-        let nsub = ((span.abs() * norm / 0.25).ceil() as usize).max(1);
-        if nsub > 100_000 {
-            return None;
-        }
-        let hs = span / nsub as f64;
-        let x = norm * hs.abs();
-        let (mut order, mut bound) = (1usize, x);
-        while order < 16 && bound > 1e-17 {
-            order += 1;
-            bound *= x / order as f64;
-        }
+        let (nsub, hs, order) = taylor_plan(span, norm)?;
         for _ in 0..nsub {
             let mut t0 = [0.0; MANY];
             let mut t1 = [0.0; MANY];
@@ -885,4 +864,23 @@ pub fn refine_axis(ax: &Axis, t: &[f64], p: &[f64], w: &[f64]) -> Option<(Axis, 
         return Some((Axis { a: 0.0, b, c }, p0, v0));
     }
     Some((Axis { a, b, c }, p0, v0))
+}
+
+/// Sub-steps of a Taylor propagation over `span` (s) for a system of norm `norm` (1/s): the number
+/// of sub-steps (each with ‖A‖·h ≤ 0.25), their length h (s, signed like `span`) and the Taylor
+/// order K with x^(K+1)/(K+1)! below 1e-17 for x = ‖A‖·|h|. `None` when more than 10⁵ sub-steps
+/// would be needed (a blown-up model).
+fn taylor_plan(span: f64, norm: f64) -> Option<(usize, f64, usize)> {
+    let nsub = ((span.abs() * norm / 0.25).ceil() as usize).max(1);
+    if nsub > 100_000 {
+        return None;
+    }
+    let hs = span / nsub as f64;
+    let x = norm * hs.abs();
+    let (mut order, mut bound) = (1usize, x);
+    while order < 16 && bound > 1e-17 {
+        order += 1;
+        bound *= x / order as f64;
+    }
+    Some((nsub, hs, order))
 }

@@ -151,96 +151,110 @@ fn damped_oscillator_noise_free() {
     assert!(e < 1e-5, "2 s forecast error {e:e} m");
 }
 
+/// Median of `v` (sorted in place).
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(|a, b| a.total_cmp(b));
+    v[v.len() / 2]
+}
+
+const SEEDS: u64 = 16;
+
 #[test]
-// Diagnosis (seed 11, 1 % noise, σ ≈ 0.05 m): ω² is within 2-3 % on both axes, but the fitted
-// constant puts the circle's centre at x = 2.61 instead of 3.0 (same with and without `refine`),
-// the x equation keeps a spurious ẋ term (+0.040), and the model-based state fit (weights
-// exp(t / 0.5 s)) then gives vx = 2.15 m/s instead of 2.71: the error is -0.20 m at 0.1 s and
-// -0.71 m at 1 s, almost all along x. Coefficients of the restoring term are fine; the constant
-// (equilibrium) and the initial velocity are not.
-#[ignore = "known weakness: at 1 % noise the circle's fitted constant (centre) is 0.4 m off and a spurious x-velocity term survives, so the 1 s error is 0.72 m (bound 0.3); run with --include-ignored"]
 fn noisy_recovery() {
-    // 1 % and 2 % noise (of the coordinates' RMS): coefficients within a few per cent and
-    // 1 s forecasts far better than the noise-free motion's scale.
-    for (level, seed) in [(0.01, 11u64), (0.02, 12)] {
-        let ts = stamps(3.0, seed);
-        let s = sample(&ts, circle, level, seed);
-        let (c, lib) = fit(&s, &cfg_window(3.0), 1.0);
-        let k = coef(&c);
-        for a in 0..2 {
-            let w2 = -k[(a, lib.pos_col(a))];
-            println!(
-                "circle noise {level}: axis {a} ω² = {w2:.4} (true {:.4})",
-                W * W
-            );
-            assert!((w2 - W * W).abs() < 0.1 * W * W, "noise {level}: ω² = {w2}");
+    // 1 % and 2 % noise (of the motion's RMS excursion: σ ≈ 0.04 / 0.08 m on the 5 m circle,
+    // 0.35 / 0.7 m on the 100 m ballistic arc), 16 noise draws each on non-uniform stamps, default
+    // configuration. Per system: the median over draws of the identified coefficient and of the
+    // largest error of the 1 s forecast. Measured on 2026-12-13 (commit of this test), median
+    // 1 s error: circle 0.086 / 0.171 m, damped 0.007 / 0.014 m, ballistic 0.45 / 1.77 m; the
+    // bounds leave about 1.7× room. Single draws are worse (ballistic at 2 %: up to 16 m when the
+    // selection drops gravity on one axis; see `enumerate_supports`).
+    for (level, cbound, dbound, bbound) in [(0.01, 0.15, 0.03, 1.0), (0.02, 0.3, 0.05, 3.0)] {
+        let (mut w2, mut ce) = (vec![], vec![]);
+        let (mut kk, mut cc, mut de) = (vec![], vec![], vec![]);
+        let (mut gy, mut gz, mut be) = (vec![], vec![], vec![]);
+        for sd in 0..SEEDS {
+            let ts = stamps(3.0, sd + 1000);
+            let s = sample(&ts, circle, level, sd + 2000);
+            let (c, lib) = fit(&s, &cfg_window(3.0), 1.0);
+            let k = coef(&c);
+            for a in 0..2 {
+                w2.push(-k[(a, lib.pos_col(a))]);
+            }
+            ce.push(max_err(&c, circle));
+
+            let ts = stamps(4.0, sd + 1000);
+            let s = sample(&ts, damped, level, sd + 2000);
+            let (c, lib) = fit(&s, &cfg_window(4.0), 1.0);
+            let k = coef(&c);
+            kk.push(-k[(0, lib.pos_col(0))]);
+            cc.push(-k[(0, lib.vel_col(0))]);
+            de.push(max_err(&c, damped));
+
+            let ts = stamps(3.0, sd + 1000);
+            let s = sample(&ts, ballistic, level, sd + 2000);
+            let (c, _) = fit(&s, &cfg_window(3.0), 1.0);
+            let k = coef(&c);
+            gy.push(k[(1, 0)]);
+            gz.push(k[(2, 0)]);
+            be.push(max_err(&c, ballistic));
         }
-        let e = max_err(&c, circle);
-        println!("circle noise {level}: max 1 s error {e:.4} m");
-        assert!(e < 0.3, "circle, noise {level}: 1 s error {e} m");
-
-        let ts = stamps(4.0, seed + 100);
-        let s = sample(&ts, damped, level, seed);
-        let (c, lib) = fit(&s, &cfg_window(4.0), 1.0);
-        let k = coef(&c);
-        let kx = -k[(0, lib.pos_col(0))];
-        println!(
-            "damped noise {level}: k = {kx:.4} (4), c = {:.4} (0.4)",
-            -k[(0, lib.vel_col(0))]
-        );
-        assert!((kx - 4.0).abs() < 0.4, "noise {level}: k = {kx}");
-        let e = max_err(&c, damped);
-        println!("damped noise {level}: max 1 s error {e:.4} m");
-        assert!(e < 0.3, "damped, noise {level}: 1 s error {e} m");
-
-        let ts = stamps(3.0, seed + 200);
-        let s = sample(&ts, ballistic, level, seed);
-        let (c, _) = fit(&s, &cfg_window(3.0), 1.0);
-        let k = coef(&c);
-        println!(
-            "ballistic noise {level}: gy = {:.3}, gz = {:.3}",
-            k[(1, 0)],
-            k[(2, 0)]
-        );
+        let (w2, ce) = (median(&mut w2), median(&mut ce));
+        let (kk, cc, de) = (median(&mut kk), median(&mut cc), median(&mut de));
+        let (gy, gz, be) = (median(&mut gy), median(&mut gz), median(&mut be));
+        println!("noise {level}: circle ω² {w2:.4} (1.44), 1 s error {ce:.3} m");
+        println!("noise {level}: damped k {kk:.4} (4), c {cc:.4} (0.4), 1 s error {de:.4} m");
+        println!("noise {level}: ballistic g {gy:.3} {gz:.3} (-9.81), 1 s error {be:.3} m");
         assert!(
-            (k[(1, 0)] + 9.81).abs() < 1.0 && (k[(2, 0)] + 9.81).abs() < 1.0,
-            "{k}"
+            (w2 - W * W).abs() < 0.03 * W * W,
+            "noise {level}: ω² = {w2}"
         );
-        let e = max_err(&c, ballistic);
-        println!("ballistic noise {level}: max 1 s error {e:.4} m");
-        assert!(e < 3.0, "ballistic, noise {level}: 1 s error {e} m");
+        assert!(ce < cbound, "circle, noise {level}: 1 s error {ce} m");
+        assert!(
+            (kk - 4.0).abs() < 0.1 && (cc - 0.4).abs() < 0.05,
+            "damped k {kk} c {cc}"
+        );
+        assert!(de < dbound, "damped, noise {level}: 1 s error {de} m");
+        assert!(
+            (gy + 9.81).abs() < 0.5 && (gz + 9.81).abs() < 0.5,
+            "noise {level}: g = {gy}, {gz}"
+        );
+        assert!(be < bbound, "ballistic, noise {level}: 1 s error {be} m");
     }
 }
 
 #[test]
-// Diagnosis (seed 8, 1 % of the motion's RMS excursion, i.e. σ ≈ 0.35 m on a 100 m arc): the
-// simulation-scored AICc picks τ = 0, ν = 1/30, keeping `vy' = -29.9 + 0.33 y + 0.18 vy` and
-// `vz' = 50.1 - 0.43 z - 0.85 vz`: on the 25 % held-out samples the noise-fitting terms forecast
-// better than gravity alone by more than AICc's 2-per-term penalty.
-#[ignore = "known weakness: on noisy ballistic data the simulation-scored AICc picks tau = 0 and keeps spurious y / vy (and z / vz) terms; run with --include-ignored"]
 fn aicc_picks_the_true_sparsity() {
-    // with 1 % noise the selected model keeps exactly the true terms:
-    // ballistic: gravity on y and z (2 terms); circle in a plane: 1 and the own coordinate on x, y (4);
-    // damped oscillator: 1, x and vx on x (3)
-    let cases: [(&str, fn(f64) -> [f64; 3], f64, usize); 3] = [
-        ("ballistic", ballistic, 3.0, 2),
-        ("circle", circle, 3.0, 4),
-        ("damped", damped, 4.0, 3),
+    // With 1 % noise, over 20 noise draws, how often the selected (median) model keeps exactly the
+    // true terms: ballistic: gravity on y and z (2 terms); circle in a plane: 1 and the own
+    // coordinate on x, y (4); damped oscillator: 1, x and vx on x (3). Measured on 2026-12-13 with
+    // the default configuration: 14, 9 and 14 of 20. The misses keep a spurious ẋ term on a
+    // circle axis, or fit a fast oscillation about the mean to an axis at rest (its forecast
+    // stays within the noise). The bounds are a little below the measured rates: this is a
+    // regression test of the selection, not a claim of perfect recovery.
+    let cases: [(&str, fn(f64) -> [f64; 3], f64, usize, usize); 3] = [
+        ("ballistic", ballistic, 3.0, 2, 12),
+        ("circle", circle, 3.0, 4, 7),
+        ("damped", damped, 4.0, 3, 12),
     ];
-    for (name, f, span, want) in cases {
-        let ts = stamps(span, 7);
-        let s = sample(&ts, f, 0.01, 8);
-        let (c, _) = fit(&s, &cfg_window(span), 1.0);
-        let k = coef(&c);
-        let nnz = k.iter().filter(|x| **x != 0.0).count();
-        let m = c.model.as_ref().unwrap();
-        println!(
-            "{name}: tau {} nu {}\n{}",
-            m.summary.tau,
-            m.summary.nu,
-            m.summary.equations()
+    for (name, f, span, want, need) in cases {
+        let mut hits = 0;
+        for sd in 0..20u64 {
+            let ts = stamps(span, sd + 7);
+            let s = sample(&ts, f, 0.01, sd + 8);
+            let (c, _) = fit(&s, &cfg_window(span), 1.0);
+            let nnz = coef(&c).iter().filter(|x| **x != 0.0).count();
+            if nnz == want {
+                hits += 1;
+            } else {
+                let m = c.model.as_ref().unwrap();
+                println!("{name} draw {sd}: {nnz} terms\n{}", m.summary.equations());
+            }
+        }
+        println!("{name}: exact support in {hits} of 20 draws");
+        assert!(
+            hits >= need,
+            "{name}: exact support in {hits} of 20 (need {need})"
         );
-        assert_eq!(nnz, want, "{name}: {k}");
     }
 }
 

@@ -114,6 +114,14 @@ pub struct EngineConfig {
     pub holdout_frac: f64,
     /// How AICc's residual is measured on the held-out part.
     pub selection_score: SelectionScore,
+    /// Choose (τ, ν) per equation (x, y, z), each by the AICc of its own held-out forecast,
+    /// instead of one pair for all three (only with `selection_score: simulation`). An obstacle's
+    /// axes carry different physics (gravity on z, a turn in x–y): one threshold cannot suit all.
+    pub selection_per_axis: bool,
+    /// With per-axis selection, also offer AICc every support of `[1, x, ẋ]` (least squares;
+    /// `x` brings its constant), besides the grid's thresholded fits: the threshold path can miss
+    /// the true support when columns are nearly collinear (`select.rs`).
+    pub enumerate_supports: bool,
     /// Noise gate: an acceleration equation whose weak right-hand side carries at most this many
     /// times the energy the estimated position noise alone would give is fitted as zero (0 = off).
     pub signal_gate: f64,
@@ -134,8 +142,11 @@ pub struct EngineConfig {
     /// Time constant of the exponential weights of the initial-state fit, s.
     pub ic_weight_tau_s: f64,
     /// Refine the active coefficients of the median model by matching its trajectory to the
-    /// window's samples (output error, same weights as the initial state; `integrate.rs`).
+    /// window's samples (output error; `integrate.rs`).
     pub refine: bool,
+    /// Time constant of the exponential weights `exp((t − t_N)/τ)` of the refinement, s; 0 weighs
+    /// every sample of the window alike.
+    pub refine_weight_tau_s: f64,
     /// Largest admitted growth rate (real part of an eigenvalue) of the identified linear model, 1/s.
     pub max_growth_rate_per_s: f64,
     /// Largest admitted speed along a forecast, m/s.
@@ -181,6 +192,8 @@ impl Default for EngineConfig {
             tau_grid_len: 11,
             holdout_frac: 0.25,
             selection_score: SelectionScore::Simulation,
+            selection_per_axis: true,
+            enumerate_supports: false,
             signal_gate: 2.0,
             noise_correction: false,
             max_iter: 100,
@@ -188,6 +201,7 @@ impl Default for EngineConfig {
             seed: 0,
             ic_weight_tau_s: 0.5,
             refine: true,
+            refine_weight_tau_s: 0.0,
             max_growth_rate_per_s: 1.0,
             max_speed_mps: 100.0,
             max_accel_mps2: 50.0,
@@ -340,6 +354,13 @@ impl EngineConfig {
             ));
         }
         pos("ic_weight_tau_s", self.ic_weight_tau_s)?;
+        if !(self.refine_weight_tau_s.is_finite() && self.refine_weight_tau_s >= 0.0) {
+            return Err(bad(
+                "refine_weight_tau_s",
+                self.refine_weight_tau_s,
+                "must be finite and >= 0 (0: uniform weights)",
+            ));
+        }
         if !(self.max_growth_rate_per_s.is_finite() && self.max_growth_rate_per_s >= 0.0) {
             return Err(bad(
                 "max_growth_rate_per_s",

@@ -1,5 +1,5 @@
 //! Bragging (bootstrap aggregating with the median): resample the rows of the weak system with
-//! replacement, fit each resample with the selected (τ, ν), and take the element-wise median of
+//! replacement, fit each resample with the selected (τ, ν) of each equation, and take the element-wise median of
 //! the coefficients. Every member is kept: each is simulated for the forecast spread.
 //!
 //! The draws come from a ChaCha8 generator seeded with `seed`, so a given seed and window always
@@ -31,10 +31,13 @@ pub struct EnsembleSettings {
     pub seed: u64,
     /// Regression.
     pub optimizer: Optimizer,
-    /// Threshold.
-    pub tau: f64,
-    /// Relaxation.
-    pub nu: f64,
+    /// Threshold per equation (x, y, z).
+    pub tau: [f64; 3],
+    /// Relaxation per equation.
+    pub nu: [f64; 3],
+    /// Per equation, a fixed support `[1, x, ẋ]` (axis library) fitted by least squares instead
+    /// of the thresholded regression.
+    pub support: [Option<[bool; 3]>; 3],
     /// Iteration cap.
     pub max_iter: usize,
     /// Equations fitted as zero (the noise gate of `weak.rs`).
@@ -71,6 +74,7 @@ pub fn fit(sys: &LinearSystem, lib: &Library, s: &EnsembleSettings) -> Ensemble 
             s.nu,
             s.max_iter,
             s.zero,
+            s.support,
         );
         return Ensemble {
             median: m.clone(),
@@ -93,6 +97,7 @@ pub fn fit(sys: &LinearSystem, lib: &Library, s: &EnsembleSettings) -> Ensemble 
                 s.nu,
                 s.max_iter,
                 s.zero,
+                s.support,
             )
         })
         .collect();

@@ -292,8 +292,9 @@ pub fn candidates(
         members,
         seed: cfg.seed,
         optimizer: cfg.optimizer,
-        tau: sel.tau,
-        nu: sel.nu,
+        tau: sel.tau_axes,
+        nu: sel.nu_axes,
+        support: sel.support_axes,
         max_iter: cfg.max_iter,
         zero: select::gate(&sys, cfg),
     };
@@ -349,16 +350,41 @@ pub fn candidates(
     let mut x0 = x0;
     if cfg.refine && integrate::is_axis_decoupled(&coef, lib) {
         if let Some(x) = x0.as_mut() {
-            let first = w.iter().position(|&v| v > 0.0).unwrap_or(0);
+            let wr: Vec<f64> = if cfg.refine_weight_tau_s > 0.0 {
+                tl.iter()
+                    .map(|&s| {
+                        let x = (s / cfg.refine_weight_tau_s).exp();
+                        if x < 1e-3 {
+                            0.0
+                        } else {
+                            x
+                        }
+                    })
+                    .collect()
+            } else {
+                vec![1.0; tl.len()]
+            };
+            let first = wr.iter().position(|&v| v > 0.0).unwrap_or(0);
+            let same = cfg.refine_weight_tau_s == cfg.ic_weight_tau_s;
             for e in 0..3 {
                 let ax = integrate::Axis::of(&coef, lib, e);
                 if ax.a == 0.0 && ax.b == 0.0 && ax.c == 0.0 {
                     continue;
                 }
                 let pa: Vec<f64> = pl[first..].iter().map(|q| q[e]).collect();
-                if let Some((r, p0, v0)) =
-                    integrate::refine_axis(&ax, &tl[first..], &pa, &w[first..])
-                {
+                let refined = integrate::refine_axis(&ax, &tl[first..], &pa, &wr[first..])
+                    .and_then(|(r, p0, v0)| {
+                        if same {
+                            return Some((r, p0, v0));
+                        }
+                        // the state at the newest stamp with the initial-state weights
+                        let f = w.iter().position(|&v| v > 0.0)?;
+                        let pa: Vec<f64> = pl[f..].iter().map(|q| q[e]).collect();
+                        let rows = integrate::axis_rows(&r, &tl[f..], 0.0)?;
+                        let (p0, v0) = integrate::axis_state_fit(&rows, &pa, &w[f..])?;
+                        Some((r, p0, v0))
+                    });
+                if let Some((r, p0, v0)) = refined {
                     let disc = r.c * r.c + 4.0 * r.b;
                     let g = if disc >= 0.0 {
                         0.5 * (r.c + disc.sqrt())

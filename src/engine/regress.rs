@@ -28,6 +28,9 @@ pub struct NormProblem {
     s: f64,
     active: Vec<bool>,
     ls_all: DVector<f64>,
+    /// `(constant, anchors)`: the constant column is kept, whatever its size, while any anchor
+    /// column (a degree-1 position term) is kept (see [`NormProblem::with_anchor`]).
+    anchor: Option<(usize, Vec<usize>)>,
 }
 
 /// `(Ã + I/ν)⁻¹` of one problem (see [`NormProblem::factor`]).
@@ -78,10 +81,35 @@ impl NormProblem {
             s,
             active,
             ls_all: DVector::zeros(p),
+            anchor: None,
         };
         let all = vec![true; p];
         pr.ls_all = pr.lstsq_support(&all);
         pr
+    }
+
+    /// Links the constant column `constant` to the degree-1 position columns `anchors`: while any
+    /// anchor survives the threshold, the constant is kept whatever its size.
+    ///
+    /// Why: positions are relative to the window's mean, an arbitrary origin. A restoring term
+    /// `b (x − x_eq)` is one physical term whose constant `−b x_eq` depends on where the origin
+    /// is, so its size says nothing about sparsity; thresholding it on its own would pull the
+    /// equilibrium (a circle's centre) to the window mean. Without an anchor the constant is a
+    /// physical constant acceleration (gravity) and is thresholded like any other term.
+    pub fn with_anchor(mut self, constant: usize, anchors: Vec<usize>) -> Self {
+        if constant < self.len() && anchors.iter().all(|&a| a < self.len() && a != constant) {
+            self.anchor = Some((constant, anchors));
+        }
+        self
+    }
+
+    /// Applies the anchor rule to thresholded coefficients `u` given the raw ones `w`.
+    fn keep_anchored(&self, w: &[f64], u: &mut [f64]) {
+        if let Some((c, anchors)) = &self.anchor {
+            if self.active[*c] && anchors.iter().any(|&a| u[a] != 0.0) {
+                u[*c] = w[*c];
+            }
+        }
     }
 
     /// Number of columns.
@@ -162,21 +190,27 @@ impl NormProblem {
             }
         };
         let mut u: Vec<f64> = (0..p).map(|i| prox(self.ls_all[i], i)).collect();
+        self.keep_anchored(self.ls_all.as_slice(), &mut u);
         let mut rhs = vec![0.0; p];
+        let mut w = vec![0.0; p];
+        let mut un = vec![0.0; p];
         let mut stable = 0;
         for _ in 0..max_iter {
             for i in 0..p {
                 rhs[i] = self.g[i] + u[i] / nu;
             }
+            for i in 0..p {
+                let row = &f.inv[i * p..(i + 1) * p];
+                w[i] = row.iter().zip(&rhs).map(|(a, b)| a * b).sum();
+                un[i] = prox(w[i], i);
+            }
+            self.keep_anchored(&w, &mut un);
             let mut delta = 0.0f64;
             let mut same = true;
             for i in 0..p {
-                let row = &f.inv[i * p..(i + 1) * p];
-                let w: f64 = row.iter().zip(&rhs).map(|(a, b)| a * b).sum();
-                let un = prox(w, i);
-                delta = delta.max((un - u[i]).abs());
-                same &= (un == 0.0) == (u[i] == 0.0);
-                u[i] = un;
+                delta = delta.max((un[i] - u[i]).abs());
+                same &= (un[i] == 0.0) == (u[i] == 0.0);
+                u[i] = un[i];
             }
             stable = if same { stable + 1 } else { 0 };
             if delta < 1e-10 || stable >= 8 {
@@ -184,7 +218,54 @@ impl NormProblem {
             }
         }
         let support: Vec<bool> = u.iter().map(|&x| x != 0.0).collect();
-        self.lstsq_support(&support)
+        self.prune(support, tau)
+    }
+
+    /// Least squares on `support` after backward elimination: while some term of the support
+    /// explains less than `tau²` of `‖b‖²` *beyond the other terms* (its removal cost
+    /// `w̃_j² / [(Ã_SS)⁻¹]_jj` in normalised units), the cheapest such term is dropped and the
+    /// rest refitted.
+    ///
+    /// Why: the thresholds of SR3 and STLSQ look at coefficients, which collinear columns inflate
+    /// (over a short window `1`, `x` and `ẋ` of a ballistic arc are nearly collinear, and noise
+    /// gives them large opposite coefficients that no τ of the grid removes). The removal cost is
+    /// what a term actually contributes; for orthonormal columns it equals `w̃_j²`, so τ keeps
+    /// its meaning. An anchored constant is not a candidate while its anchor is kept.
+    fn prune(&self, mut support: Vec<bool>, tau: f64) -> DVector<f64> {
+        let tau2 = tau * tau;
+        loop {
+            let w = self.lstsq_support(&support);
+            let idx: Vec<usize> = (0..self.len())
+                .filter(|&i| support[i] && self.active[i])
+                .collect();
+            if idx.is_empty() || tau2 <= 0.0 || self.s == 0.0 {
+                return w;
+            }
+            let k = idx.len();
+            let m = DMatrix::from_fn(k, k, |i, j| {
+                self.a[(idx[i], idx[j])] + if i == j { RIDGE } else { 0.0 }
+            });
+            let Some(ch) = Cholesky::new(m) else { return w };
+            let inv = ch.inverse();
+            let anchored = |i: usize| match &self.anchor {
+                Some((c, anchors)) => i == *c && anchors.iter().any(|&a| support[a]),
+                None => false,
+            };
+            let mut cheapest: Option<(f64, usize)> = None;
+            for (r, &i) in idx.iter().enumerate() {
+                if anchored(i) {
+                    continue;
+                }
+                let cost = w[i] * w[i] / inv[(r, r)].max(1e-300);
+                if cost < tau2 && cheapest.map_or(true, |(c, _)| cost < c) {
+                    cheapest = Some((cost, i));
+                }
+            }
+            match cheapest {
+                Some((_, i)) => support[i] = false,
+                None => return w,
+            }
+        }
     }
 
     /// STLSQ with threshold τ on normalised coefficients.
@@ -192,16 +273,22 @@ impl NormProblem {
         let mut support: Vec<bool> = self.active.clone();
         let mut w = self.lstsq_support(&support);
         for _ in 0..max_iter {
-            let next: Vec<bool> = (0..self.len())
+            let mut next: Vec<bool> = (0..self.len())
                 .map(|i| support[i] && w[i].abs() >= tau)
                 .collect();
+            if let Some((c, anchors)) = &self.anchor {
+                if support[*c] && anchors.iter().any(|&a| next[a]) {
+                    next[*c] = true;
+                }
+            }
             if next == support {
                 break;
             }
             support = next;
             w = self.lstsq_support(&support);
         }
-        w
+        let support: Vec<bool> = (0..self.len()).map(|i| support[i] && w[i] != 0.0).collect();
+        self.prune(support, tau)
     }
 
     /// Solves with the configured optimizer (factoring on the fly); original units.
@@ -238,24 +325,38 @@ pub fn equation_problem_gated(
     } else {
         gram.bb[eq]
     };
-    NormProblem::new(&a, &g, bb)
+    let pr = NormProblem::new(&a, &g, bb);
+    // the constant (column 0) is anchored to the degree-1 position columns (1, 2, 3)
+    match cols.iter().position(|&c| c == 0) {
+        Some(ci) => {
+            let anchors = (0..k).filter(|&i| (1..=3).contains(&cols[i])).collect();
+            pr.with_anchor(ci, anchors)
+        }
+        None => pr,
+    }
 }
 
-/// Fits all three equations with one (τ, ν): a 3 × n_cols coefficient matrix (zeros where a
-/// column is not offered to an equation or was thresholded away).
+/// Fits all three equations, equation `e` with its own `(tau[e], nu[e])` (or least squares on
+/// its fixed `support[e]`, when given and of the equation's width): a 3 × n_cols
+/// coefficient matrix (zeros where a column is not offered to an equation or was thresholded away).
 pub fn fit_model(
     gram: &super::weak::Gram,
     lib: &super::library::Library,
     opt: Optimizer,
-    tau: f64,
-    nu: f64,
+    tau: [f64; 3],
+    nu: [f64; 3],
     max_iter: usize,
     zero: [bool; 3],
+    support: [Option<[bool; 3]>; 3],
 ) -> DMatrix<f64> {
     let mut coef = DMatrix::zeros(3, lib.n_cols());
     for eq in 0..3 {
         let cols = lib.eq_cols(eq);
-        let w = equation_problem_gated(gram, cols, eq, zero[eq]).solve(opt, tau, nu, max_iter);
+        let pr = equation_problem_gated(gram, cols, eq, zero[eq]);
+        let w = match support[eq] {
+            Some(sup) if sup.len() == cols.len() => pr.denormalize(&pr.lstsq_support(&sup)),
+            _ => pr.solve(opt, tau[eq], nu[eq], max_iter),
+        };
         for (i, &c) in cols.iter().enumerate() {
             coef[(eq, c)] = w[i];
         }
@@ -316,5 +417,48 @@ mod tests {
         let w = NormProblem::new(&a, &g, 1.0).solve(Optimizer::Sr3L0, 0.0, 1.0, 50);
         assert!(w.iter().all(|x| x.is_finite()));
         assert!((w.sum() - 0.5).abs() < 1e-6, "{w}");
+    }
+
+    /// `b = 1·a` over t ∈ [1, 2] with columns [1, t (nearly collinear with 1 there), small
+    /// noise]: the coefficient threshold keeps both (large opposite coefficients), the removal
+    /// cost drops the collinear one.
+    #[test]
+    fn prune_drops_a_collinear_noise_term() {
+        let n = 30;
+        let t: Vec<f64> = (0..n).map(|i| 1.0 + i as f64 / (n - 1) as f64).collect();
+        let gm = DMatrix::from_fn(n, 2, |i, j| if j == 0 { 1.0 } else { t[i] });
+        let b = DVector::from_fn(n, |i, _| -9.81 + 0.3 * ((i as f64) * 2.3).sin());
+        let pr = NormProblem::new(&(gm.transpose() * &gm), &(gm.transpose() * &b), b.dot(&b));
+        let ls = pr.solve(Optimizer::Stlsq, 0.0, 1.0, 50);
+        assert!(ls.iter().all(|x| *x != 0.0), "{ls}");
+        for opt in [Optimizer::Sr3L0, Optimizer::Stlsq] {
+            let w = pr.solve(opt, 0.1, 1.0, 100);
+            assert!(w[1] == 0.0 && (w[0] + 9.81).abs() < 0.2, "{opt:?}: {w}");
+        }
+    }
+
+    /// A restoring term about an equilibrium far from the origin of the columns has a small
+    /// constant in normalised units; anchored to the position column it survives any threshold.
+    #[test]
+    fn anchored_constant_stays_with_its_position_term() {
+        let n = 40;
+        // columns [1, x], b = -2 (x - 0.05): the constant 0.1 is tiny next to x's share
+        let x: Vec<f64> = (0..n).map(|i| 3.0 * (i as f64 * 0.4).sin()).collect();
+        let gm = DMatrix::from_fn(n, 2, |i, j| if j == 0 { 1.0 } else { x[i] });
+        let b = DVector::from_fn(n, |i, _| -2.0 * (x[i] - 0.05));
+        let (a, g, bb) = (gm.transpose() * &gm, gm.transpose() * &b, b.dot(&b));
+        let free = NormProblem::new(&a, &g, bb).solve(Optimizer::Sr3L0, 0.1, 1.0, 100);
+        assert_eq!(
+            free[0], 0.0,
+            "unanchored, the constant is thresholded: {free}"
+        );
+        let pr = NormProblem::new(&a, &g, bb).with_anchor(0, vec![1]);
+        for opt in [Optimizer::Sr3L0, Optimizer::Stlsq] {
+            let w = pr.solve(opt, 0.1, 1.0, 100);
+            assert!(
+                (w[0] - 0.1).abs() < 1e-9 && (w[1] + 2.0).abs() < 1e-9,
+                "{opt:?}: {w}"
+            );
+        }
     }
 }

@@ -11,6 +11,13 @@
 //! the three axes count alike whatever their units. RSS is floored at 1e-20 of the held-out ‖b‖²
 //! so that rounding-level differences between noise-free fits never decide (ties go to fewer
 //! terms, then to the earlier grid point). For STLSQ, ν is not used: the grid is τ only.
+//!
+//! [`select_sim`] (the default score) chooses per equation by default (`selection_per_axis`):
+//! each axis takes the (τ, ν) whose fit forecasts *its* held-out samples best by AICc (m = held-out
+//! samples of that axis), since gravity on z and a turn in x–y want different thresholds. With
+//! `enumerate_supports` the candidates of an axis also include every support of `[1, x, ẋ]`
+//! (measured trade-off in docs/horizon_table.md's notes: it fixes noisy ballistic arcs whose
+//! threshold path misses gravity-only, and costs 5–10 % ADE on the Gazebo UAV files, so it is off).
 
 use super::config::{EngineConfig, Optimizer};
 use super::library::Library;
@@ -21,10 +28,17 @@ use nalgebra::DMatrix;
 /// The chosen hyperparameters.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Selection {
-    /// Threshold τ.
+    /// Threshold τ (with per-axis selection: the largest of `tau_axes`).
     pub tau: f64,
-    /// SR3 relaxation ν (0 for STLSQ).
+    /// SR3 relaxation ν (0 for STLSQ; with per-axis selection: the one paired with `tau`).
     pub nu: f64,
+    /// Threshold of each equation (x, y, z); all equal to `tau` with joint selection.
+    pub tau_axes: [f64; 3],
+    /// Relaxation of each equation.
+    pub nu_axes: [f64; 3],
+    /// Per equation, the support `[1, x, ẋ]` when the winner was one of the enumerated supports
+    /// rather than a grid point (see [`select_sim`]); the ensemble then fits that support.
+    pub support_axes: [Option<[bool; 3]>; 3],
     /// Its AICc.
     pub aicc: f64,
     /// Non-zero terms of the selected training fit.
@@ -137,6 +151,9 @@ pub fn select(sys: &LinearSystem, lib: &Library, cfg: &EngineConfig) -> Selectio
                 best = Some(Selection {
                     tau,
                     nu,
+                    tau_axes: [tau; 3],
+                    nu_axes: [nu; 3],
+                    support_axes: [None; 3],
                     aicc: score,
                     nnz: k,
                     evaluated: 0,
@@ -147,6 +164,9 @@ pub fn select(sys: &LinearSystem, lib: &Library, cfg: &EngineConfig) -> Selectio
     let mut s = best.unwrap_or(Selection {
         tau: taus[0],
         nu: nus[0],
+        tau_axes: [taus[0]; 3],
+        nu_axes: [nus[0]; 3],
+        support_axes: [None; 3],
         aicc: f64::INFINITY,
         nnz: 0,
         evaluated: 0,
@@ -234,7 +254,8 @@ pub fn select_sim(
         g <= cfg.max_growth_rate_per_s
     };
     // pass 1: every grid point's per-axis model and term count
-    let mut grid: Vec<(f64, f64, usize, [usize; 3])> = Vec::with_capacity(nus.len() * taus.len());
+    let mut grid: Vec<(f64, f64, [usize; 3], [usize; 3])> =
+        Vec::with_capacity(nus.len() * taus.len());
     let mut distinct: [Vec<Axis>; 3] = Default::default();
     for &nu in &nus {
         let chols: Vec<_> = problems
@@ -242,7 +263,7 @@ pub fn select_sim(
             .map(|pr| if nu > 0.0 { pr.factor(nu) } else { None })
             .collect();
         for &tau in &taus {
-            let mut k = 0;
+            let mut k = [0usize; 3];
             let mut idx = [0usize; 3];
             for e in 0..3 {
                 let pr = &problems[e];
@@ -251,7 +272,7 @@ pub fn select_sim(
                     (opt, Some(ch)) => pr.sr3(ch, nu, tau, opt == Optimizer::Sr3L0, cfg.max_iter),
                 };
                 let wv = pr.denormalize(&wn);
-                k += wv.iter().filter(|x| **x != 0.0).count();
+                k[e] = wv.iter().filter(|x| **x != 0.0).count();
                 // eq_cols of an axis library are [1, own position, own velocity]
                 let ax = Axis {
                     a: wv[0],
@@ -271,6 +292,45 @@ pub fn select_sim(
                 };
             }
             grid.push((tau, nu, k, idx));
+        }
+    }
+    // the enumerated supports (per-axis selection only): every support of `[1, x, ẋ]` in which
+    // `x` brings its anchored constant, fitted by least squares. The threshold path of a grid can
+    // miss the true support when columns are nearly collinear (over a short ballistic window
+    // `ż` is nearly affine in time, so `−c ż` mimics gravity and thresholding keeps it instead of
+    // the constant); with three columns per axis AICc can simply compare all of them.
+    const SUPPORTS: [[bool; 3]; 6] = [
+        [false, false, false],
+        [true, false, false],
+        [false, false, true],
+        [true, false, true],
+        [true, true, false],
+        [true, true, true],
+    ];
+    let mut extra: [Vec<([bool; 3], usize, usize)>; 3] = Default::default();
+    if cfg.selection_per_axis && cfg.enumerate_supports {
+        for e in 0..3 {
+            for sup in SUPPORTS {
+                let wv = problems[e].denormalize(&problems[e].lstsq_support(&sup));
+                let ax = Axis {
+                    a: wv[0],
+                    b: wv[1],
+                    c: wv[2],
+                };
+                let k = wv.iter().filter(|x| **x != 0.0).count();
+                let key = [ax.a.to_bits(), ax.b.to_bits(), ax.c.to_bits()];
+                let i = match distinct[e]
+                    .iter()
+                    .position(|d| [d.a.to_bits(), d.b.to_bits(), d.c.to_bits()] == key)
+                {
+                    Some(i) => i,
+                    None => {
+                        distinct[e].push(ax);
+                        distinct[e].len() - 1
+                    }
+                };
+                extra[e].push((sup, i, k));
+            }
         }
     }
     // pass 2: simulate each distinct axis model once, up to MANY at a time
@@ -305,35 +365,99 @@ pub fn select_sim(
         }
         rss_of[e] = out;
     }
-    // pass 3: scores
-    let mut best: Option<Selection> = None;
-    let mut evaluated = 0;
-    for &(tau, nu, k, idx) in &grid {
-        let rss: f64 = (0..3).map(|e| rss_of[e][idx[e]]).sum();
-        evaluated += 1;
-        let score = if rss.is_finite() {
+    // pass 3: scores (jointly, or per axis)
+    let better = |score: f64, k: usize, b: &Option<(f64, usize)>| match b {
+        None => true,
+        Some((ba, bk)) => {
+            score < ba - 1e-9 * ba.abs() || (score <= ba + 1e-9 * ba.abs() && k < *bk)
+        }
+    };
+    let score_of = |rss: f64, m: usize, k: usize, floor: f64| {
+        if rss.is_finite() {
             aicc(rss.max(floor), m, k)
         } else {
             f64::INFINITY
-        };
-        let better = match &best {
-            None => true,
-            Some(b) => {
-                score < b.aicc - 1e-9 * b.aicc.abs()
-                    || (score <= b.aicc + 1e-9 * b.aicc.abs() && k < b.nnz)
+        }
+    };
+    let evaluated = grid.len();
+    if cfg.selection_per_axis {
+        // each equation its own (τ, ν): AICc of its own held-out forecast (m = held-out samples).
+        // An axis whose every candidate grows too fast takes the sparsest candidate (the growth
+        // guard of the forecaster then drops it if it still grows).
+        let mut pick = [0usize; 3];
+        let mut support_axes = [None; 3];
+        let mut total = 0.0;
+        let mut nnz = 0;
+        for e in 0..3 {
+            let mut best: Option<(f64, usize)> = None;
+            let mut at = None;
+            for (g, &(_, _, k, idx)) in grid.iter().enumerate() {
+                let score = score_of(rss_of[e][idx[e]], nval, k[e], floor / 3.0);
+                if score.is_finite() && better(score, k[e], &best) {
+                    best = Some((score, k[e]));
+                    at = Some(g);
+                }
             }
-        };
-        if better {
-            best = Some(Selection {
-                tau,
-                nu,
-                aicc: score,
-                nnz: k,
-                evaluated: 0,
-            });
+            let mut sup = None;
+            for &(s, i, k) in &extra[e] {
+                let score = score_of(rss_of[e][i], nval, k, floor / 3.0);
+                if score.is_finite() && better(score, k, &best) {
+                    best = Some((score, k));
+                    sup = Some((s, k));
+                }
+            }
+            pick[e] = match at {
+                Some(g) => g,
+                None => (0..grid.len())
+                    .min_by_key(|&g| (grid[g].2[e], std::cmp::Reverse(g)))
+                    .unwrap_or(0),
+            };
+            total += best.map(|b| b.0).unwrap_or(f64::INFINITY);
+            match sup {
+                Some((s, k)) => {
+                    support_axes[e] = Some(s);
+                    nnz += k;
+                }
+                None => nnz += grid[pick[e]].2[e],
+            }
+        }
+        let tau_axes: [f64; 3] = std::array::from_fn(|e| grid[pick[e]].0);
+        let nu_axes: [f64; 3] = std::array::from_fn(|e| grid[pick[e]].1);
+        let top = (0..3)
+            .max_by(|&a, &b| tau_axes[a].total_cmp(&tau_axes[b]))
+            .unwrap_or(0);
+        return Some(Selection {
+            tau: tau_axes[top],
+            nu: nu_axes[top],
+            tau_axes,
+            nu_axes,
+            support_axes,
+            aicc: total,
+            nnz,
+            evaluated,
+        });
+    }
+    let mut best: Option<(f64, usize)> = None;
+    let mut at = None;
+    for (g, &(_, _, k, idx)) in grid.iter().enumerate() {
+        let rss: f64 = (0..3).map(|e| rss_of[e][idx[e]]).sum();
+        let kt = k.iter().sum();
+        let score = score_of(rss, m, kt, floor);
+        if at.is_none() || better(score, kt, &best) {
+            best = Some((score, kt));
+            at = Some(g);
         }
     }
-    let mut s = best?;
-    s.evaluated = evaluated;
-    Some(s)
+    let g = at?;
+    let (tau, nu, k, _) = grid[g];
+    Some(Selection {
+        tau,
+        nu,
+        tau_axes: [tau; 3],
+        nu_axes: [nu; 3],
+        support_axes: [None; 3],
+        aicc: best.map(|b| b.0).unwrap_or(f64::INFINITY),
+        nnz: k.iter().sum(),
+        evaluated,
+    })
 }

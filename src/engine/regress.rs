@@ -233,20 +233,31 @@ impl NormProblem {
     /// its meaning. An anchored constant is not a candidate while its anchor is kept.
     fn prune(&self, mut support: Vec<bool>, tau: f64) -> DVector<f64> {
         let tau2 = tau * tau;
+        if tau2 <= 0.0 || self.s == 0.0 {
+            return self.lstsq_support(&support);
+        }
         loop {
-            let w = self.lstsq_support(&support);
             let idx: Vec<usize> = (0..self.len())
                 .filter(|&i| support[i] && self.active[i])
                 .collect();
-            if idx.is_empty() || tau2 <= 0.0 || self.s == 0.0 {
+            let mut w = DVector::zeros(self.len());
+            if idx.is_empty() {
                 return w;
             }
+            // one factorisation gives the fit and the removal costs
             let k = idx.len();
             let m = DMatrix::from_fn(k, k, |i, j| {
                 self.a[(idx[i], idx[j])] + if i == j { RIDGE } else { 0.0 }
             });
-            let Some(ch) = Cholesky::new(m) else { return w };
+            let Some(ch) = Cholesky::new(m) else {
+                return self.lstsq_support(&support);
+            };
             let inv = ch.inverse();
+            let r = DVector::from_fn(k, |i, _| self.g[idx[i]]);
+            let x = &inv * r;
+            for (i, &j) in idx.iter().enumerate() {
+                w[j] = x[i];
+            }
             let anchored = |i: usize| match &self.anchor {
                 Some((c, anchors)) => i == *c && anchors.iter().any(|&a| support[a]),
                 None => false,

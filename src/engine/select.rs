@@ -16,8 +16,8 @@
 //! each axis takes the (τ, ν) whose fit forecasts *its* held-out samples best by AICc (m = held-out
 //! samples of that axis), since gravity on z and a turn in x–y want different thresholds. With
 //! `enumerate_supports` the candidates of an axis also include every support of `[1, x, ẋ]`
-//! (measured trade-off in docs/horizon_table.md's notes: it fixes noisy ballistic arcs whose
-//! threshold path misses gravity-only, and costs 5–10 % ADE on the Gazebo UAV files, so it is off).
+//! (measured trade-off, README "Limitations": it fixes noisy ballistic arcs whose threshold path
+//! misses gravity-only, and costs up to 13 % ADE at 1 s on the Gazebo UAV files, so it is off).
 
 use super::config::{EngineConfig, Optimizer};
 use super::library::Library;

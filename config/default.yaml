@@ -70,3 +70,4 @@ obstacle_forecaster:
     refine_weight_tau_s: 0.0         # s, time constant of the refinement weights (0 = uniform)
     selection_per_axis: true         # one (tau, nu) per axis, each by its own AICc
     enumerate_supports: false        # also offer AICc every support of [1, x, vx] (per axis)
+    band_normalized: true            # calibrate bands on errors / the candidates' disagreement

@@ -166,6 +166,9 @@ pub struct EngineConfig {
     /// Step of the adaptive band scale (adaptive conformal): after each scored point the 90 %
     /// band scale is multiplied by `exp(band_adapt · (miss − 0.1))` (0 = off).
     pub band_adapt: f64,
+    /// Calibrate the bands on errors normalised by each forecast's difficulty (the spread of
+    /// the model, CV and CA paths plus the noise; `forecaster.rs`) instead of on raw errors.
+    pub band_normalized: bool,
 }
 
 impl Default for EngineConfig {
@@ -210,6 +213,7 @@ impl Default for EngineConfig {
             choice_forget: 0.95,
             band_history: 60,
             band_adapt: 0.02,
+            band_normalized: true,
         }
     }
 }

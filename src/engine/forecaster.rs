@@ -505,7 +505,7 @@ pub fn forecast_window(
     } else {
         default_fallback(&c)
     };
-    assemble(&c, pick, span, None, &[])
+    assemble(&c, pick, span, None, None)
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -526,12 +526,54 @@ fn default_fallback(c: &Candidates) -> Pick {
     }
 }
 
+/// Per-lead difficulty of a window (m): the largest distance between any two of the candidate
+/// paths (model, CV, CA) plus the recent fit's noise growing with lead, floored at 1 mm.
+///
+/// Used to normalise the calibrated bands (config `band_normalized`): errors are stored as
+/// multiples of the difficulty of the forecast they belong to, and a new band is the quantile of
+/// those multiples times the new forecast's difficulty. When the candidates disagree (a manoeuvre,
+/// a turn, a launch) the band widens at once instead of after the misses arrive; when they agree
+/// it narrows.
+fn difficulty(c: &Candidates) -> Vec<f64> {
+    let n = c.t.len();
+    let dt = if n >= 2 { c.t[1] - c.t[0] } else { 0.0 };
+    let paths: Vec<&Vec<[f64; 3]>> = [
+        c.model.as_ref().map(|m| &m.median),
+        c.cv.as_ref(),
+        c.ca.as_ref(),
+    ]
+    .into_iter()
+    .flatten()
+    .filter(|p| p.len() == n)
+    .collect();
+    (0..n)
+        .map(|k| {
+            let lead = (k + 1) as f64 * dt;
+            let mut spread = 0.0f64;
+            for i in 0..paths.len() {
+                for j in i + 1..paths.len() {
+                    let d2: f64 = (0..3)
+                        .map(|a| (paths[i][k][a] - paths[j][k][a]).powi(2))
+                        .sum();
+                    spread = spread.max(d2.sqrt());
+                }
+            }
+            let d = spread + c.noise * (1.0 + lead);
+            if d.is_finite() {
+                d.max(1e-3 * (1.0 + lead))
+            } else {
+                1e-3 * (1.0 + lead)
+            }
+        })
+        .collect()
+}
+
 fn assemble(
     c: &Candidates,
     pick: Pick,
     window_s: f64,
     band: Option<&LeadErrors>,
-    _scores: &[Option<f64>],
+    scale: Option<&[f64]>,
 ) -> Forecast {
     let (path, members, model) = match pick {
         Pick::Model => {
@@ -559,10 +601,22 @@ fn assemble(
     let dt = if n >= 2 { c.t[1] - c.t[0] } else { 0.0 };
     for k in 0..n {
         let lead = (k + 1) as f64 * dt;
+        let d = scale.and_then(|s| s.get(k).copied());
         let (e50, e90) = match band.and_then(|b| Some((b.quantile(k, 0.5)?, b.quantile(k, 0.9)?))) {
-            Some(q) => q,
-            // rough prior: isotropic noise of the recent fit, growing with lead time
-            None => (1.54 * c.noise * (1.0 + lead), 2.5 * c.noise * (1.0 + lead)),
+            // normalised errors (see `difficulty`) are scaled back by this forecast's difficulty
+            Some((q50, q90)) => match d {
+                Some(d) => (q50 * d, q90 * d),
+                None => (q50, q90),
+            },
+            // rough prior: isotropic noise of the recent fit, growing with lead time, and the
+            // candidates' disagreement
+            None => {
+                let (p50, p90) = (1.54 * c.noise * (1.0 + lead), 2.5 * c.noise * (1.0 + lead));
+                match d {
+                    Some(d) => (p50.max(1.0 * d), p90.max(2.0 * d)),
+                    None => (p50, p90),
+                }
+            }
         };
         band50[k] = band50[k].max(e50);
         band90[k] = band90[k].max(e90).max(band50[k]);
@@ -646,7 +700,7 @@ pub struct Forecaster {
     /// Exponentially forgotten mean squared RMSE of slots model, CV, CA (index 1..3).
     scores: [Option<f64>; SLOTS],
     scored_buf: Vec<Scored>,
-    lead_buf: Vec<(usize, f64, f64)>,
+    lead_buf: Vec<(usize, f64, f64, f64)>,
     /// Adaptive scale of the 90 % band (adaptive conformal inference, see `band_adapt`).
     band_scale: f64,
 }
@@ -796,8 +850,9 @@ impl Predictor for Forecaster {
                 }
             }
         }
-        for &(k, e, b) in &self.lead_buf {
-            self.band.push(k, e);
+        for &(k, e, b, d) in &self.lead_buf {
+            self.band
+                .push(k, if self.cfg.band_normalized { e / d } else { e });
             if b.is_finite() && self.cfg.band_adapt > 0.0 {
                 let miss = if e > b { 1.0 } else { 0.0 };
                 self.band_scale =
@@ -820,7 +875,8 @@ impl Predictor for Forecaster {
         let pick = self.choose(&c);
         let n = c.t.len();
         self.band.prepare(req.dt_s, n);
-        let mut f = assemble(&c, pick, w, Some(&self.band), &self.scores);
+        let scale = self.cfg.band_normalized.then(|| difficulty(&c));
+        let mut f = assemble(&c, pick, w, Some(&self.band), scale.as_deref());
         if self.cfg.choice == Choice::Blend {
             self.blend(&c, &mut f);
         }
@@ -836,6 +892,7 @@ impl Predictor for Forecaster {
                 [Some(f.median.clone()), model, c.cv.clone(), c.ca.clone()],
                 score_n,
                 f.band90.clone(),
+                scale.unwrap_or_default(),
             );
         }
         f

@@ -80,6 +80,8 @@ struct Pending {
     sq: [f64; SLOTS],
     done: bool,
     band: Vec<f64>,
+    /// Per-lead difficulty scale (m) the band was normalised by.
+    scale: Vec<f64>,
 }
 
 /// The final score of one forecast: RMSE per slot (None where the slot had no path).
@@ -123,6 +125,7 @@ impl Scorer {
         paths: [Option<Vec<[f64; 3]>>; SLOTS],
         score_n: usize,
         band: Vec<f64>,
+        scale: Vec<f64>,
     ) {
         if t.is_empty() {
             return;
@@ -139,17 +142,19 @@ impl Scorer {
             sq: [0.0; SLOTS],
             done: false,
             band,
+            scale,
         });
     }
 
     /// Scores pending forecasts against an accepted sample. Appends final scores to `scored` and
-    /// `(lead index, error distance m, band radius m)` of the emitted path to `lead_err` (the band
-    /// radius registered with the forecast at that lead, or +∞ without one).
+    /// `(lead index, error distance m, band radius m, difficulty scale m)` of the emitted path to
+    /// `lead_err` (the band radius and scale registered with the forecast at that lead, or +∞ / 1
+    /// without one).
     pub fn observe(
         &mut self,
         s: Sample,
         scored: &mut Vec<Scored>,
-        lead_err: &mut Vec<(usize, f64, f64)>,
+        lead_err: &mut Vec<(usize, f64, f64, f64)>,
     ) {
         let Some(prev) = self.last.replace(s) else {
             return;
@@ -177,6 +182,7 @@ impl Scorer {
                                     pf.next,
                                     d2.sqrt(),
                                     pf.band.get(pf.next).copied().unwrap_or(f64::INFINITY),
+                                    pf.scale.get(pf.next).copied().unwrap_or(1.0),
                                 ));
                             }
                         }
@@ -226,7 +232,7 @@ mod tests {
         let t = vec![0.1, 0.2, 0.3];
         let exact: Vec<[f64; 3]> = t.iter().map(|&x| [x, 0.0, 0.0]).collect();
         let off: Vec<[f64; 3]> = t.iter().map(|&x| [x, 1.0, 0.0]).collect();
-        sc.add(t, [Some(exact), None, Some(off), None], 2, vec![]);
+        sc.add(t, [Some(exact), None, Some(off), None], 2, vec![], vec![]);
         sc.observe(Sample::new(0.15, [0.15, 0.0, 0.0]), &mut scored, &mut lead);
         assert!(scored.is_empty());
         sc.observe(Sample::new(0.25, [0.25, 0.0, 0.0]), &mut scored, &mut lead);

@@ -163,3 +163,30 @@ fn config_file_reaches_the_engine() {
         (&base["ade_1"], &base["coverage90"])
     );
 }
+
+#[test]
+fn calibrated_bands_cover_about_ninety_percent() {
+    // The 90 % band of wsindy's horizon forecasts (default: normalised by the candidates'
+    // disagreement) on three kinds of motion. Measured 2026-12-13: 0.887 (Gazebo UAV circle),
+    // 0.869 (frisbee), 0.867 (ETH pedestrians at 2.5 Hz, 466 cycles); with
+    // `band_normalized: false` the same runs gave 0.840, 0.800 and 0.351.
+    for (file, unit) in [
+        ("UAV_takeoff_circle.txt", "ms"),
+        ("Frisbee_frispy_dense.csv", "s"),
+        ("biwi_eth_tracks_cut.csv", "s"),
+    ] {
+        let path = fixture(file);
+        let r = eval_json(&[
+            path.as_str(),
+            "--time-unit",
+            unit,
+            "--protocol",
+            "horizon",
+            "--method",
+            "wsindy",
+        ])
+        .remove(0);
+        let cov = r["coverage90"].as_f64().unwrap();
+        assert!((0.84..=0.96).contains(&cov), "{file}: coverage {cov}");
+    }
+}

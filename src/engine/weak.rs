@@ -274,6 +274,21 @@ pub fn noise_level(t: &[f64], p: &[[f64; 3]]) -> [f64; 3] {
     out
 }
 
+/// [`gauss_legendre`] computed once per `n` per thread.
+fn gauss_cached(n: usize) -> (Vec<f64>, Vec<f64>) {
+    thread_local! {
+        static RULES: std::cell::RefCell<Vec<Option<(Vec<f64>, Vec<f64>)>>> =
+            const { std::cell::RefCell::new(Vec::new()) };
+    }
+    RULES.with(|r| {
+        let mut r = r.borrow_mut();
+        if r.len() <= n {
+            r.resize(n + 1, None);
+        }
+        r[n].get_or_insert_with(|| gauss_legendre(n)).clone()
+    })
+}
+
 /// Gauss–Legendre nodes and weights on [−1, 1] (Newton on the Legendre recurrence).
 pub fn gauss_legendre(n: usize) -> (Vec<f64>, Vec<f64>) {
     let mut x = vec![0.0; n];
@@ -565,7 +580,7 @@ pub fn build(
     // per-interval Gauss nodes, interpolated positions and position features
     let q = ws.exponent as i32;
     let ng = ws.exponent as usize + 2;
-    let (gx, gw) = gauss_legendre(ng);
+    let (gx, gw) = gauss_cached(ng);
     let npos = lib.n_pos();
     let nc = lib.n_cols();
     let stencil = |j: usize| -> (usize, usize) {
@@ -585,7 +600,11 @@ pub fn build(
         vec![0.0; nint * ng],
         vec![0.0; nint * ng],
     ];
-    let mut node_f = vec![0.0; nint * ng * npos];
+    let mut node_f = if npos != 4 {
+        vec![0.0; nint * ng * npos]
+    } else {
+        Vec::new()
+    };
     for j in 0..nint {
         let (a, b) = (t[j], t[j + 1]);
         let (lo, hi) = stencil(j);

@@ -702,37 +702,8 @@ pub(crate) fn axis_rows_many(
     Some(())
 }
 
-/// Weighted least-squares fits of `(p0, v0, a)` of one axis, one per given `(b, c)`: positions
-/// at local times `t` (≤ 0) are `r0 p0 + r1 v0 + a r2` with the rows of the generator at `a = 1`;
-/// each result is the state, `a` and the weighted residual sum of squares. Several `(b, c)` at once (see [`axis_rows_many`]); `bufs` holds at
-/// least `bc.len()` row buffers.
-fn axis_linear_fit_many(
-    bc: &[(f64, f64)],
-    t: &[f64],
-    p: &[f64],
-    w: &[f64],
-    bufs: &mut [Vec<[f64; 3]>],
-) -> [Option<(f64, f64, f64, f64)>; MANY] {
-    let mut res = [None; MANY];
-    let mut axes = [Axis {
-        a: 1.0,
-        b: 0.0,
-        c: 0.0,
-    }; MANY];
-    for (l, &(b, c)) in bc.iter().enumerate().take(MANY) {
-        axes[l].b = b;
-        axes[l].c = c;
-    }
-    let k = bc.len().min(MANY);
-    if axis_rows_many(&axes[..k], t, 0.0, bufs).is_some() {
-        for l in 0..k {
-            res[l] = linear_fit_rows(&bufs[l], p, w);
-        }
-    }
-    res
-}
-
-/// The weighted least squares of [`axis_linear_fit_many`] on given rows.
+/// Weighted least squares of `(p0, v0, a)` of one axis on given rows (positions `r0 p0 + r1 v0 +
+/// a r2`, rows of the generator at `a = 1`): the state, `a` and the weighted residual sum of squares.
 fn linear_fit_rows(rows: &[[f64; 3]], p: &[f64], w: &[f64]) -> Option<(f64, f64, f64, f64)> {
     let mut n = SMatrix::<f64, 3, 3>::zeros();
     let mut r = SMatrix::<f64, 3, 1>::zeros();
@@ -762,85 +733,120 @@ fn linear_fit_rows(rows: &[[f64; 3]], p: &[f64], w: &[f64]) -> Option<(f64, f64,
 /// The weak form picks the *support*; its coefficients are noisy, because every weak row sees the
 /// noise of the same samples. Here the active coefficients are re-estimated by matching the model's
 /// trajectory to the samples: for given `(b, c)` the best `(p0, v0, a)` is linear least squares
-/// (weights `w`), and `(b, c)` (those active) are improved by damped Newton steps on that residual
-/// (finite-difference derivatives, at most 6 iterations, a step is kept only if it lowers the
-/// residual). Returns the refined axis and state at local time 0, or `None` when the fit fails.
+/// (weights `w`), and `(b, c)` (those active) are improved by Gauss–Newton on the projected
+/// residual (Jacobian by forward differences: two propagations per iteration, batched; at most 8
+/// iterations; a step is kept only if it lowers the residual, else it is halved up to 4 times).
+/// Returns the refined axis and state at local time 0, or `None` when the fit fails.
 pub fn refine_axis(ax: &Axis, t: &[f64], p: &[f64], w: &[f64]) -> Option<(Axis, f64, f64)> {
     let (use_b, use_c) = (ax.b != 0.0, ax.c != 0.0);
     let use_a = ax.a != 0.0;
-    let mut bufs: Vec<Vec<[f64; 3]>> = vec![Vec::new(); 5];
-    let mut eval_many = |bc: &[(f64, f64)]| axis_linear_fit_many(bc, t, p, w, &mut bufs);
+    let n = t.len();
+    let mut bufs: Vec<Vec<[f64; 3]>> = vec![Vec::new(); 3];
+    // residuals e = √w (p − R x) of the projected problem at up to 3 (b, c) at once
+    let mut eval =
+        |bc: &[(f64, f64)], want: &mut [Vec<f64>]| -> [Option<(f64, f64, f64, f64)>; 3] {
+            let mut axes = [Axis {
+                a: 1.0,
+                b: 0.0,
+                c: 0.0,
+            }; 3];
+            for (l, &(b, c)) in bc.iter().enumerate() {
+                axes[l].b = b;
+                axes[l].c = c;
+            }
+            let mut res = [None; 3];
+            if axis_rows_many(&axes[..bc.len()], t, 0.0, &mut bufs).is_none() {
+                return res;
+            }
+            for l in 0..bc.len() {
+                if let Some(fit) = linear_fit_rows(&bufs[l], p, w) {
+                    let e = &mut want[l];
+                    e.clear();
+                    e.extend((0..n).map(|k| {
+                        let r = bufs[l][k];
+                        w[k].max(0.0).sqrt() * (p[k] - r[0] * fit.0 - r[1] * fit.1 - r[2] * fit.2)
+                    }));
+                    res[l] = Some(fit);
+                }
+            }
+            res
+        };
+    let mut es: Vec<Vec<f64>> = vec![Vec::new(); 3];
     let (mut b, mut c) = (ax.b, ax.c);
-    let mut best = eval_many(&[(b, c)])[0]?;
+    let mut best = eval(&[(b, c)], &mut es)[0]?;
+    let mut e0 = std::mem::take(&mut es[0]);
     let nparam = use_b as usize + use_c as usize;
-    for _ in 0..6 {
+    for _ in 0..8 {
         if nparam == 0 {
             break;
         }
-        let hb = 1e-4 * (1.0 + b.abs());
-        let hc = 1e-4 * (1.0 + c.abs());
-        let j0 = best.3;
-        // the finite-difference probes of this iteration, propagated together
-        let mut pts = [(0.0, 0.0); 5];
-        let mut np = 0;
-        let mut push = |db: f64, dc: f64| {
-            pts[np] = (b + db, c + dc);
-            np += 1;
-            np - 1
-        };
-        let ib = use_b.then(|| (push(hb, 0.0), push(-hb, 0.0)));
-        let ic = use_c.then(|| (push(0.0, hc), push(0.0, -hc)));
-        let ibc = (use_b && use_c).then(|| push(hb, hc));
-        let res = eval_many(&pts[..np]);
-        let get = |i: usize| res[i].map(|r| r.3);
-        let (mut g, mut h) = ([0.0; 2], [[0.0; 2]; 2]);
-        let (mut jbb, mut jcc) = (0.0, 0.0);
-        if let Some((ip, im)) = ib {
-            let (jp, jm) = (get(ip)?, get(im)?);
-            g[0] = (jp - jm) / (2.0 * hb);
-            h[0][0] = (jp - 2.0 * j0 + jm) / (hb * hb);
-            jbb = jp;
+        let hb = 1e-6 * (1.0 + b.abs());
+        let hc = 1e-6 * (1.0 + c.abs());
+        let mut probes = Vec::with_capacity(2);
+        if use_b {
+            probes.push((b + hb, c));
         }
-        if let Some((ip, im)) = ic {
-            let (jp, jm) = (get(ip)?, get(im)?);
-            g[1] = (jp - jm) / (2.0 * hc);
-            h[1][1] = (jp - 2.0 * j0 + jm) / (hc * hc);
-            jcc = jp;
+        if use_c {
+            probes.push((b, c + hc));
         }
-        if let Some(i) = ibc {
-            let jpp = get(i)?;
-            h[0][1] = (jpp - jbb - jcc + j0) / (hb * hc);
-            h[1][0] = h[0][1];
+        let res = eval(&probes, &mut es);
+        // Jacobian columns (forward differences of the projected residual)
+        let mut cols: Vec<(Vec<f64>, bool)> = Vec::with_capacity(2);
+        for (l, &(pb, pc)) in probes.iter().enumerate() {
+            res[l]?;
+            let hh = if pb != b { pb - b } else { pc - c };
+            let col: Vec<f64> = es[l].iter().zip(&e0).map(|(x, y)| (x - y) / hh).collect();
+            cols.push((col, pb != b));
         }
-        // Newton step (diagonal fallback when the Hessian is not positive definite)
-        let det = h[0][0] * h[1][1] - h[0][1] * h[1][0];
-        let (mut db, mut dc) = if use_b && use_c && h[0][0] > 0.0 && det > 0.0 {
-            (
-                -(h[1][1] * g[0] - h[0][1] * g[1]) / det,
-                -(h[0][0] * g[1] - h[1][0] * g[0]) / det,
-            )
+        // normal equations of min ‖e0 + J δ‖
+        let dot = |x: &[f64], y: &[f64]| x.iter().zip(y).map(|(a, b)| a * b).sum::<f64>();
+        // the step and the decrease of the residual the linearised model predicts for it
+        let (db, dc, predicted) = if cols.len() == 2 {
+            let (j0, j1) = (&cols[0].0, &cols[1].0);
+            let (a00, a01, a11) = (dot(j0, j0), dot(j0, j1), dot(j1, j1));
+            let (g0, g1) = (dot(j0, &e0), dot(j1, &e0));
+            let reg = 1e-12 * (a00 + a11);
+            let det = (a00 + reg) * (a11 + reg) - a01 * a01;
+            if !(det > 0.0) {
+                break;
+            }
+            let (d0, d1) = (
+                -((a11 + reg) * g0 - a01 * g1) / det,
+                -((a00 + reg) * g1 - a01 * g0) / det,
+            );
+            (d0, d1, -(g0 * d0 + g1 * d1))
         } else {
-            (
-                if use_b && h[0][0] > 0.0 {
-                    -g[0] / h[0][0]
-                } else {
-                    0.0
-                },
-                if use_c && h[1][1] > 0.0 {
-                    -g[1] / h[1][1]
-                } else {
-                    0.0
-                },
-            )
+            let j0 = &cols[0].0;
+            let a00 = dot(j0, j0);
+            if !(a00 > 0.0) {
+                break;
+            }
+            let g = dot(j0, &e0);
+            let d = -g / a00;
+            if cols[0].1 {
+                (d, 0.0, -g * d)
+            } else {
+                (0.0, d, -g * d)
+            }
         };
-        let mut improved = false;
+        // converged: the best step left would lower the residual by less than 1e-6 of it (its
+        // coefficient change is then far inside the noise)
+        if !(predicted > 1e-6 * best.3) {
+            break;
+        }
+        let (mut db, mut dc) = (db, dc);
         let before = best.3;
+        let mut improved = false;
         for _ in 0..5 {
-            if let Some(r) = eval_many(&[(b + db, c + dc)])[0] {
+            if !(db.is_finite() && dc.is_finite()) {
+                break;
+            }
+            if let Some(r) = eval(&[(b + db, c + dc)], &mut es)[0] {
                 if r.3 < best.3 {
                     b += db;
                     c += dc;
                     best = r;
+                    e0 = std::mem::take(&mut es[0]);
                     improved = true;
                     break;
                 }
@@ -848,8 +854,6 @@ pub fn refine_axis(ax: &Axis, t: &[f64], p: &[f64], w: &[f64]) -> Option<(Axis, 
             db *= 0.5;
             dc *= 0.5;
         }
-        // converged: no better point, a negligible step, or a negligible gain (Newton's next
-        // step would move the coefficients by less than the noise of the residual)
         if !improved
             || (db.abs() < 1e-9 * (1.0 + b.abs()) && dc.abs() < 1e-9 * (1.0 + c.abs()))
             || before - best.3 <= 1e-9 * before

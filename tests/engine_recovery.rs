@@ -271,3 +271,23 @@ fn same_seed_same_result_other_seed_other_members() {
     let (c, _) = fit(&s, &EngineConfig { seed: 99, ..cfg }, 2.0);
     assert_ne!(ma.members, c.model.unwrap().members);
 }
+
+#[test]
+fn enumerated_supports_keep_gravity_on_noisy_arcs() {
+    // `enumerate_supports: true` lets AICc compare every support of [1, x, ẋ] per axis. On the
+    // 2 % noisy ballistic draws of `noisy_recovery` the default can lose gravity on one axis
+    // (worst 1 s error 15.9 m, measured 2026-12-13); with enumeration the worst was 2.15 m.
+    let mut worst: f64 = 0.0;
+    for sd in 0..SEEDS {
+        let ts = stamps(3.0, sd + 1000);
+        let s = sample(&ts, ballistic, 0.02, sd + 2000);
+        let cfg = EngineConfig {
+            enumerate_supports: true,
+            ..cfg_window(3.0)
+        };
+        let (c, _) = fit(&s, &cfg, 1.0);
+        worst = worst.max(max_err(&c, ballistic));
+    }
+    println!("ballistic 2 %, enumerated supports: worst 1 s error {worst:.3} m");
+    assert!(worst < 4.0, "worst 1 s error {worst} m");
+}

@@ -13,11 +13,12 @@
 //! The result is unbiased by least squares on the support of `u` (PySINDy's default `unbias=True`).
 //! STLSQ alternates least squares on the support and dropping |ξ̃| < τ.
 //!
-//! Least squares on a support uses a Cholesky of `Ã_SS + 1e-12 I` (unit diagonal after normalising),
+//! Least squares on a support uses a Cholesky of `Ã_SS + 1e-12 I` (unit diagonal after normalising;
+//! hand-written, in stack buffers for up to 8 columns),
 //! which tolerates exactly collinear columns.
 
 use super::config::Optimizer;
-use nalgebra::{Cholesky, DMatrix, DVector};
+use nalgebra::{DMatrix, DVector};
 
 /// One normalised equation.
 #[derive(Clone, Debug)]
@@ -41,6 +42,79 @@ pub struct Factor {
 }
 
 const RIDGE: f64 = 1e-12;
+
+/// Problems with at most this many columns are solved in stack buffers (no heap allocation: the
+/// grid and the ensemble solve a few hundred 3-column problems per refit).
+const SMALL: usize = 8;
+
+/// A zeroed scratch buffer of `n` values: on the stack when `n ≤ SMALL²`, else on the heap.
+macro_rules! scratch {
+    ($stack:ident, $heap:ident, $n:expr) => {{
+        let n = $n;
+        if n <= SMALL * SMALL {
+            &mut $stack[..n]
+        } else {
+            $heap = vec![0.0; n];
+            &mut $heap[..]
+        }
+    }};
+}
+
+/// In-place Cholesky factor (lower triangle) of the `k × k` row-major `a`; false when not
+/// positive definite.
+fn chol(a: &mut [f64], k: usize) -> bool {
+    for j in 0..k {
+        let mut d = a[j * k + j];
+        for m in 0..j {
+            d -= a[j * k + m] * a[j * k + m];
+        }
+        if !(d > 0.0 && d.is_finite()) {
+            return false;
+        }
+        let l = d.sqrt();
+        a[j * k + j] = l;
+        for i in j + 1..k {
+            let mut v = a[i * k + j];
+            for m in 0..j {
+                v -= a[i * k + m] * a[j * k + m];
+            }
+            a[i * k + j] = v / l;
+        }
+    }
+    true
+}
+
+/// Solves `L Lᵀ x = b` in place with the factor of [`chol`].
+fn chol_solve(l: &[f64], k: usize, b: &mut [f64]) {
+    for i in 0..k {
+        let mut v = b[i];
+        for m in 0..i {
+            v -= l[i * k + m] * b[m];
+        }
+        b[i] = v / l[i * k + i];
+    }
+    for i in (0..k).rev() {
+        let mut v = b[i];
+        for m in i + 1..k {
+            v -= l[m * k + i] * b[m];
+        }
+        b[i] = v / l[i * k + i];
+    }
+}
+
+/// `[(L Lᵀ)⁻¹]_jj = ‖L⁻¹ e_j‖²` for the factor of [`chol`]; `y` is scratch of length k.
+fn chol_inv_diag(l: &[f64], k: usize, j: usize, y: &mut [f64]) -> f64 {
+    let mut acc = 0.0;
+    for i in 0..k {
+        let mut v = if i == j { 1.0 } else { 0.0 };
+        for m in 0..i {
+            v -= l[i * k + m] * y[m];
+        }
+        y[i] = v / l[i * k + i];
+        acc += y[i] * y[i];
+    }
+    acc
+}
 
 impl NormProblem {
     /// Normalises `A = GᵀG` (p × p), `g = Gᵀb` (p), `bb = bᵀb`.
@@ -136,35 +210,93 @@ impl NormProblem {
     /// `(Ã + I/ν)⁻¹` for SR3, dense row-major (computed once per ν and reused over the τ grid).
     pub fn factor(&self, nu: f64) -> Option<Factor> {
         let p = self.len();
-        let m = &self.a + DMatrix::identity(p, p) / nu;
-        let inv = Cholesky::new(m)?.inverse();
-        Some(Factor {
-            inv: (0..p * p).map(|k| inv[(k / p, k % p)]).collect(),
-            p,
-        })
+        let (mut ms, mut mh): ([f64; SMALL * SMALL], Vec<f64>);
+        ms = [0.0; SMALL * SMALL];
+        let m = scratch!(ms, mh, p * p);
+        for i in 0..p {
+            for j in 0..p {
+                m[i * p + j] = self.a[(i, j)] + if i == j { 1.0 / nu } else { 0.0 };
+            }
+        }
+        if !chol(m, p) {
+            return None;
+        }
+        // the inverse column by column
+        let mut inv = vec![0.0; p * p];
+        let mut col = vec![0.0; p];
+        for j in 0..p {
+            col.iter_mut()
+                .enumerate()
+                .for_each(|(i, c)| *c = if i == j { 1.0 } else { 0.0 });
+            chol_solve(m, p, &mut col);
+            for i in 0..p {
+                inv[i * p + j] = col[i];
+            }
+        }
+        inv.iter()
+            .all(|v| v.is_finite())
+            .then_some(Factor { inv, p })
     }
 
     /// Normalised least squares restricted to `support` (others 0).
     pub fn lstsq_support(&self, support: &[bool]) -> DVector<f64> {
-        let idx: Vec<usize> = (0..self.len())
-            .filter(|&i| support[i] && self.active[i])
-            .collect();
         let mut w = DVector::zeros(self.len());
-        if idx.is_empty() || self.s == 0.0 {
-            return w;
-        }
-        let k = idx.len();
-        let m = DMatrix::from_fn(k, k, |i, j| {
-            self.a[(idx[i], idx[j])] + if i == j { RIDGE } else { 0.0 }
-        });
-        let r = DVector::from_fn(k, |i, _| self.g[idx[i]]);
-        if let Some(ch) = Cholesky::new(m) {
-            let x = ch.solve(&r);
-            for (i, &j) in idx.iter().enumerate() {
-                w[j] = x[i];
+        self.lstsq_into(support, w.as_mut_slice(), None);
+        w
+    }
+
+    /// [`NormProblem::lstsq_support`] into `w` (length p); with `invd`, also writes
+    /// `[(Ã_SS)⁻¹]_jj` at each supported `j` (for removal costs). False when nothing was solved
+    /// (empty support, zero right-hand side or a singular block: `w` is then all zero).
+    fn lstsq_into(&self, support: &[bool], w: &mut [f64], mut invd: Option<&mut [f64]>) -> bool {
+        let p = self.len();
+        w.iter_mut().for_each(|x| *x = 0.0);
+        let mut idx = [0usize; SMALL];
+        let mut idx_heap: Vec<usize>;
+        let idx: &mut [usize] = if p <= SMALL {
+            &mut idx[..]
+        } else {
+            idx_heap = vec![0; p];
+            &mut idx_heap[..]
+        };
+        let mut k = 0;
+        for i in 0..p {
+            if support[i] && self.active[i] {
+                idx[k] = i;
+                k += 1;
             }
         }
-        w
+        if k == 0 || self.s == 0.0 {
+            return false;
+        }
+        let (mut ms, mut mh): ([f64; SMALL * SMALL], Vec<f64>);
+        ms = [0.0; SMALL * SMALL];
+        let m = scratch!(ms, mh, k * k);
+        for i in 0..k {
+            for j in 0..k {
+                m[i * k + j] = self.a[(idx[i], idx[j])] + if i == j { RIDGE } else { 0.0 };
+            }
+        }
+        if !chol(m, k) {
+            return false;
+        }
+        let (mut rs, mut rh): ([f64; SMALL * SMALL], Vec<f64>);
+        rs = [0.0; SMALL * SMALL];
+        let r = scratch!(rs, rh, 2 * k);
+        let (r, y) = r.split_at_mut(k);
+        for i in 0..k {
+            r[i] = self.g[idx[i]];
+        }
+        chol_solve(m, k, r);
+        for i in 0..k {
+            w[idx[i]] = r[i];
+        }
+        if let Some(d) = invd.as_deref_mut() {
+            for i in 0..k {
+                d[idx[i]] = chol_inv_diag(m, k, i, y);
+            }
+        }
+        true
     }
 
     /// SR3 with a precomputed factor of `Ã + I/ν`; returns unbiased normalised coefficients.
@@ -189,11 +321,16 @@ impl NormProblem {
                 x.signum() * (x.abs() - tau).max(0.0)
             }
         };
-        let mut u: Vec<f64> = (0..p).map(|i| prox(self.ls_all[i], i)).collect();
-        self.keep_anchored(self.ls_all.as_slice(), &mut u);
-        let mut rhs = vec![0.0; p];
-        let mut w = vec![0.0; p];
-        let mut un = vec![0.0; p];
+        let (mut bs, mut bh): ([f64; SMALL * SMALL], Vec<f64>);
+        bs = [0.0; SMALL * SMALL];
+        let buf = scratch!(bs, bh, 4 * p);
+        let (u, rest) = buf.split_at_mut(p);
+        let (rhs, rest) = rest.split_at_mut(p);
+        let (w, un) = rest.split_at_mut(p);
+        for i in 0..p {
+            u[i] = prox(self.ls_all[i], i);
+        }
+        self.keep_anchored(self.ls_all.as_slice(), u);
         let mut stable = 0;
         for _ in 0..max_iter {
             for i in 0..p {
@@ -201,10 +338,10 @@ impl NormProblem {
             }
             for i in 0..p {
                 let row = &f.inv[i * p..(i + 1) * p];
-                w[i] = row.iter().zip(&rhs).map(|(a, b)| a * b).sum();
+                w[i] = row.iter().zip(rhs.iter()).map(|(a, b)| a * b).sum();
                 un[i] = prox(w[i], i);
             }
-            self.keep_anchored(&w, &mut un);
+            self.keep_anchored(w, un);
             let mut delta = 0.0f64;
             let mut same = true;
             for i in 0..p {
@@ -233,41 +370,29 @@ impl NormProblem {
     /// its meaning. An anchored constant is not a candidate while its anchor is kept.
     fn prune(&self, mut support: Vec<bool>, tau: f64) -> DVector<f64> {
         let tau2 = tau * tau;
+        let p = self.len();
+        let mut w = DVector::zeros(p);
         if tau2 <= 0.0 || self.s == 0.0 {
-            return self.lstsq_support(&support);
+            self.lstsq_into(&support, w.as_mut_slice(), None);
+            return w;
         }
+        let (mut ds, mut dh): ([f64; SMALL * SMALL], Vec<f64>);
+        ds = [0.0; SMALL * SMALL];
+        let invd = scratch!(ds, dh, p);
         loop {
-            let idx: Vec<usize> = (0..self.len())
-                .filter(|&i| support[i] && self.active[i])
-                .collect();
-            let mut w = DVector::zeros(self.len());
-            if idx.is_empty() {
+            if !self.lstsq_into(&support, w.as_mut_slice(), Some(invd)) {
                 return w;
-            }
-            // one factorisation gives the fit and the removal costs
-            let k = idx.len();
-            let m = DMatrix::from_fn(k, k, |i, j| {
-                self.a[(idx[i], idx[j])] + if i == j { RIDGE } else { 0.0 }
-            });
-            let Some(ch) = Cholesky::new(m) else {
-                return self.lstsq_support(&support);
-            };
-            let inv = ch.inverse();
-            let r = DVector::from_fn(k, |i, _| self.g[idx[i]]);
-            let x = &inv * r;
-            for (i, &j) in idx.iter().enumerate() {
-                w[j] = x[i];
             }
             let anchored = |i: usize| match &self.anchor {
                 Some((c, anchors)) => i == *c && anchors.iter().any(|&a| support[a]),
                 None => false,
             };
             let mut cheapest: Option<(f64, usize)> = None;
-            for (r, &i) in idx.iter().enumerate() {
-                if anchored(i) {
+            for i in 0..p {
+                if !(support[i] && self.active[i]) || anchored(i) {
                     continue;
                 }
-                let cost = w[i] * w[i] / inv[(r, r)].max(1e-300);
+                let cost = w[i] * w[i] / invd[i].max(1e-300);
                 if cost < tau2 && cheapest.map_or(true, |(c, _)| cost < c) {
                     cheapest = Some((cost, i));
                 }

@@ -264,17 +264,7 @@ pub fn candidates(
     }
 
     let sys = match method {
-        Method::Weak => {
-            let ws = WeakSettings {
-                exponent: cfg.test_fn_exponent,
-                support_frac: cfg.support_frac,
-                support_min_steps: cfg.support_min_steps,
-                max_test_functions: cfg.test_functions_max,
-                min_test_functions: 6,
-                noise_correction: cfg.noise_correction,
-            };
-            weak::build(samples, p_ref, lib, &ws)
-        }
+        Method::Weak => weak::build(samples, p_ref, lib, &WeakSettings::from_config(cfg)),
         Method::FiniteDiff | Method::FiniteDiffEnsemble => super::fd::build(samples, p_ref, lib, 6),
     };
     let Ok(sys) = sys else { return out };
@@ -305,13 +295,7 @@ pub fn candidates(
     if integrate::is_axis_decoupled(&coef, lib) {
         for e in 0..3 {
             let ax = integrate::Axis::of(&coef, lib, e);
-            let disc = ax.c * ax.c + 4.0 * ax.b;
-            let g = if disc >= 0.0 {
-                0.5 * (ax.c + disc.sqrt())
-            } else {
-                0.5 * ax.c
-            };
-            if !(g <= cfg.max_growth_rate_per_s) {
+            if !(ax.growth_rate() <= cfg.max_growth_rate_per_s) {
                 for c in 0..lib.n_cols() {
                     coef[(e, c)] = 0.0;
                 }
@@ -332,17 +316,7 @@ pub fn candidates(
         return out;
     }
     // initial state at the newest stamp
-    let w: Vec<f64> = tl
-        .iter()
-        .map(|&s| {
-            let x = (s / cfg.ic_weight_tau_s).exp();
-            if x < 1e-3 {
-                0.0
-            } else {
-                x
-            }
-        })
-        .collect();
+    let w = integrate::recency_weights(&tl, 0.0, cfg.ic_weight_tau_s);
     let x0 = integrate::fit_initial_state(&coef, lib, &tl, &pl, &w).or_else(|| {
         motion::poly_fit(&tl, &pl, &w, 2)
             .map(|s: PolyState| [s.p[0], s.p[1], s.p[2], s.v[0], s.v[1], s.v[2]])
@@ -350,20 +324,7 @@ pub fn candidates(
     let mut x0 = x0;
     if cfg.refine && integrate::is_axis_decoupled(&coef, lib) {
         if let Some(x) = x0.as_mut() {
-            let wr: Vec<f64> = if cfg.refine_weight_tau_s > 0.0 {
-                tl.iter()
-                    .map(|&s| {
-                        let x = (s / cfg.refine_weight_tau_s).exp();
-                        if x < 1e-3 {
-                            0.0
-                        } else {
-                            x
-                        }
-                    })
-                    .collect()
-            } else {
-                vec![1.0; tl.len()]
-            };
+            let wr = integrate::recency_weights(&tl, 0.0, cfg.refine_weight_tau_s);
             let first = wr.iter().position(|&v| v > 0.0).unwrap_or(0);
             let same = cfg.refine_weight_tau_s == cfg.ic_weight_tau_s;
             for e in 0..3 {
@@ -385,13 +346,10 @@ pub fn candidates(
                         Some((r, p0, v0))
                     });
                 if let Some((r, p0, v0)) = refined {
-                    let disc = r.c * r.c + 4.0 * r.b;
-                    let g = if disc >= 0.0 {
-                        0.5 * (r.c + disc.sqrt())
-                    } else {
-                        0.5 * r.c
-                    };
-                    if g <= cfg.max_growth_rate_per_s && p0.is_finite() && v0.is_finite() {
+                    if r.growth_rate() <= cfg.max_growth_rate_per_s
+                        && p0.is_finite()
+                        && v0.is_finite()
+                    {
                         coef[(e, 0)] = r.a;
                         coef[(e, lib.pos_col(e))] = r.b;
                         coef[(e, lib.vel_col(e))] = r.c;

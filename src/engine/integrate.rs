@@ -106,14 +106,12 @@ pub fn growth_rate(coef: &DMatrix<f64>, lib: &Library) -> f64 {
     if !coupled {
         let mut r = f64::NEG_INFINITY;
         for e in 0..3 {
-            let (b, c) = (a[(3 + e, e)], a[(3 + e, 3 + e)]);
-            let disc = c * c + 4.0 * b;
-            let re = if disc >= 0.0 {
-                0.5 * (c + disc.sqrt())
-            } else {
-                0.5 * c
+            let ax = Axis {
+                a: 0.0,
+                b: a[(3 + e, e)],
+                c: a[(3 + e, 3 + e)],
             };
-            r = r.max(re);
+            r = r.max(ax.growth_rate());
         }
         return r;
     }
@@ -310,6 +308,24 @@ fn dopri_step(
         }
     }
     (xn, err)
+}
+
+/// Recency weights `exp((t − t_ref)/tau_s)` of samples at times `t` (≤ `t_ref`), 0 below 1e-3;
+/// `tau_s = 0` weighs every sample alike.
+pub fn recency_weights(t: &[f64], t_ref: f64, tau_s: f64) -> Vec<f64> {
+    if !(tau_s > 0.0) {
+        return vec![1.0; t.len()];
+    }
+    t.iter()
+        .map(|&x| {
+            let v = ((x - t_ref) / tau_s).exp();
+            if v < 1e-3 {
+                0.0
+            } else {
+                v
+            }
+        })
+        .collect()
 }
 
 /// The state at local time 0 that makes the affine model's trajectory closest (weighted least
@@ -509,6 +525,16 @@ impl Axis {
             a: coef[(e, 0)],
             b: coef[(e, lib.pos_col(e))],
             c: coef[(e, lib.vel_col(e))],
+        }
+    }
+
+    /// Largest real part of the eigenvalues of `p̈ = b p + c ṗ` (1/s): how fast the axis can grow.
+    pub fn growth_rate(&self) -> f64 {
+        let disc = self.c * self.c + 4.0 * self.b;
+        if disc >= 0.0 {
+            0.5 * (self.c + disc.sqrt())
+        } else {
+            0.5 * self.c
         }
     }
 
@@ -782,22 +808,28 @@ pub fn refine_axis(ax: &Axis, t: &[f64], p: &[f64], w: &[f64]) -> Option<(Axis, 
         }
         let hb = 1e-6 * (1.0 + b.abs());
         let hc = 1e-6 * (1.0 + c.abs());
-        let mut probes = Vec::with_capacity(2);
+        // (point, step, is the b probe)
+        let mut probes: Vec<((f64, f64), f64, bool)> = Vec::with_capacity(2);
         if use_b {
-            probes.push((b + hb, c));
+            probes.push(((b + hb, c), (b + hb) - b, true));
         }
         if use_c {
-            probes.push((b, c + hc));
+            probes.push(((b, c + hc), (c + hc) - c, false));
         }
-        let res = eval(&probes, &mut es);
+        let pts: Vec<(f64, f64)> = probes.iter().map(|p| p.0).collect();
+        let res = eval(&pts, &mut es);
+        if (0..probes.len()).any(|l| res[l].is_none()) || probes.iter().any(|p| !(p.1 > 0.0)) {
+            break; // keep the best point so far
+        }
         // Jacobian columns (forward differences of the projected residual)
-        let mut cols: Vec<(Vec<f64>, bool)> = Vec::with_capacity(2);
-        for (l, &(pb, pc)) in probes.iter().enumerate() {
-            res[l]?;
-            let hh = if pb != b { pb - b } else { pc - c };
-            let col: Vec<f64> = es[l].iter().zip(&e0).map(|(x, y)| (x - y) / hh).collect();
-            cols.push((col, pb != b));
-        }
+        let cols: Vec<(Vec<f64>, bool)> = probes
+            .iter()
+            .enumerate()
+            .map(|(l, &(_, hh, is_b))| {
+                let col = es[l].iter().zip(&e0).map(|(x, y)| (x - y) / hh).collect();
+                (col, is_b)
+            })
+            .collect();
         // normal equations of min ‖e0 + J δ‖
         let dot = |x: &[f64], y: &[f64]| x.iter().zip(y).map(|(a, b)| a * b).sum::<f64>();
         // the step and the decrease of the residual the linearised model predicts for it

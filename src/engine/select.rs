@@ -220,17 +220,7 @@ pub fn select_sim(
     } else {
         cfg.nu_grid.clone()
     };
-    let w: Vec<f64> = t[..split]
-        .iter()
-        .map(|&x| {
-            let v = ((x - t_s) / cfg.ic_weight_tau_s).exp();
-            if v < 1e-3 {
-                0.0
-            } else {
-                v
-            }
-        })
-        .collect();
+    let w = super::integrate::recency_weights(&t[..split], t_s, cfg.ic_weight_tau_s);
     // only the weighted samples before t_s and the held-out ones are simulated
     let first = w.iter().position(|&x| x > 0.0).unwrap_or(0);
     let zero = gate(sys, cfg);
@@ -244,14 +234,17 @@ pub fn select_sim(
         / n as f64;
     let m = nval * 3;
     let floor = 1e-18 * scale2.max(1e-300) * m as f64 + 1e-300;
-    let growth_ok = |ax: &Axis| {
-        let disc = ax.c * ax.c + 4.0 * ax.b;
-        let g = if disc >= 0.0 {
-            0.5 * (ax.c + disc.sqrt())
-        } else {
-            0.5 * ax.c
-        };
-        g <= cfg.max_growth_rate_per_s
+    let growth_ok = |ax: &Axis| ax.growth_rate() <= cfg.max_growth_rate_per_s;
+    // index of `ax` among an axis' distinct models (equal bits: the same simulation)
+    let intern = |list: &mut Vec<Axis>, ax: Axis| -> usize {
+        let key = |d: &Axis| [d.a.to_bits(), d.b.to_bits(), d.c.to_bits()];
+        match list.iter().position(|d| key(d) == key(&ax)) {
+            Some(i) => i,
+            None => {
+                list.push(ax);
+                list.len() - 1
+            }
+        }
     };
     // pass 1: every grid point's per-axis model and term count
     let mut grid: Vec<(f64, f64, [usize; 3], [usize; 3])> =
@@ -279,17 +272,7 @@ pub fn select_sim(
                     b: wv[1],
                     c: wv[2],
                 };
-                let key = [ax.a.to_bits(), ax.b.to_bits(), ax.c.to_bits()];
-                idx[e] = match distinct[e]
-                    .iter()
-                    .position(|d| [d.a.to_bits(), d.b.to_bits(), d.c.to_bits()] == key)
-                {
-                    Some(i) => i,
-                    None => {
-                        distinct[e].push(ax);
-                        distinct[e].len() - 1
-                    }
-                };
+                idx[e] = intern(&mut distinct[e], ax);
             }
             grid.push((tau, nu, k, idx));
         }
@@ -318,17 +301,7 @@ pub fn select_sim(
                     c: wv[2],
                 };
                 let k = wv.iter().filter(|x| **x != 0.0).count();
-                let key = [ax.a.to_bits(), ax.b.to_bits(), ax.c.to_bits()];
-                let i = match distinct[e]
-                    .iter()
-                    .position(|d| [d.a.to_bits(), d.b.to_bits(), d.c.to_bits()] == key)
-                {
-                    Some(i) => i,
-                    None => {
-                        distinct[e].push(ax);
-                        distinct[e].len() - 1
-                    }
-                };
+                let i = intern(&mut distinct[e], ax);
                 extra[e].push((sup, i, k));
             }
         }

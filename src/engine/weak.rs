@@ -522,6 +522,20 @@ pub struct WeakSettings {
     pub noise_correction: bool,
 }
 
+impl WeakSettings {
+    /// The settings the forecaster uses for `cfg` (at least 6 test functions per window).
+    pub fn from_config(cfg: &super::config::EngineConfig) -> Self {
+        Self {
+            exponent: cfg.test_fn_exponent,
+            support_frac: cfg.support_frac,
+            support_min_steps: cfg.support_min_steps,
+            max_test_functions: cfg.test_functions_max,
+            min_test_functions: 6,
+            noise_correction: cfg.noise_correction,
+        }
+    }
+}
+
 /// Builds the weak system of a window. `samples` must have strictly increasing time (as a
 /// [`super::history::History`] guarantees); positions are taken relative to `p_ref` and times
 /// relative to the last sample.

@@ -277,17 +277,28 @@ fn enumerated_supports_keep_gravity_on_noisy_arcs() {
     // `enumerate_supports: true` lets AICc compare every support of [1, x, ẋ] per axis. On the
     // 2 % noisy ballistic draws of `noisy_recovery` the default can lose gravity on one axis
     // (worst 1 s error 15.9 m, measured 2026-12-13); with enumeration the worst was 2.15 m.
-    let mut worst: f64 = 0.0;
-    for sd in 0..SEEDS {
-        let ts = stamps(3.0, sd + 1000);
-        let s = sample(&ts, ballistic, 0.02, sd + 2000);
-        let cfg = EngineConfig {
-            enumerate_supports: true,
-            ..cfg_window(3.0)
-        };
-        let (c, _) = fit(&s, &cfg, 1.0);
-        worst = worst.max(max_err(&c, ballistic));
-    }
-    println!("ballistic 2 %, enumerated supports: worst 1 s error {worst:.3} m");
+    // Both worsts are printed (`-- --nocapture`).
+    let worst_of = |enumerate: bool| -> f64 {
+        let mut worst: f64 = 0.0;
+        for sd in 0..SEEDS {
+            let ts = stamps(3.0, sd + 1000);
+            let s = sample(&ts, ballistic, 0.02, sd + 2000);
+            let cfg = EngineConfig {
+                enumerate_supports: enumerate,
+                ..cfg_window(3.0)
+            };
+            let (c, _) = fit(&s, &cfg, 1.0);
+            worst = worst.max(max_err(&c, ballistic));
+        }
+        worst
+    };
+    let (worst, default) = (worst_of(true), worst_of(false));
+    println!(
+        "ballistic 2 %: worst 1 s error {worst:.3} m with enumerated supports, {default:.3} m without"
+    );
     assert!(worst < 4.0, "worst 1 s error {worst} m");
+    assert!(
+        worst <= default,
+        "enumeration {worst} m, default {default} m"
+    );
 }

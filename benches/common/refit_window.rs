@@ -1,0 +1,28 @@
+// The refit benchmark's window, shared by benches/refit.rs and examples/refit_breakdown.rs
+// (`include!`d): a noisy helix, 300 samples with non-uniform 10–30 ms steps, 6 s long.
+
+/// The window (deterministic generator and seed).
+fn window() -> Vec<Sample> {
+    let mut s = Vec::with_capacity(300);
+    let mut t = 0.0;
+    let mut k: u64 = 12345;
+    let mut rnd = || {
+        k = k
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (k >> 11) as f64 / (1u64 << 53) as f64
+    };
+    for _ in 0..300 {
+        t += 0.01 + 0.02 * rnd();
+        let noise = [rnd() - 0.5, rnd() - 0.5, rnd() - 0.5];
+        s.push(Sample::new(
+            t,
+            [
+                5.0 * (0.8 * t).cos() + 0.02 * noise[0],
+                5.0 * (0.8 * t).sin() + 0.02 * noise[1],
+                10.0 + 0.5 * t + 0.02 * noise[2],
+            ],
+        ));
+    }
+    s
+}

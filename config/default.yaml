@@ -56,7 +56,7 @@ obstacle_forecaster:
     # --- engine: ensemble, guards, fallbacks ---------------------------------------------------
     ensemble_members: 20             # bootstrap members (1 = no ensemble)
     seed: 0
-    ic_weight_tau_s: 0.5             # s, time constant of the initial-state fit weights
+    ic_weight_tau_s: 0.3             # s, time constant of the initial-state fit weights
     max_growth_rate_per_s: 1.0       # 1/s, largest admitted growth rate of the identified model
     max_speed_mps: 100.0             # m/s along a forecast before it counts as diverged
     max_accel_mps2: 50.0             # m/s^2 along a forecast before it counts as diverged
@@ -71,3 +71,5 @@ obstacle_forecaster:
     selection_per_axis: true         # one (tau, nu) per axis, each by its own AICc
     enumerate_supports: false        # also offer AICc every support of [1, x, vx] (per axis)
     band_normalized: true            # calibrate bands on errors / the candidates' disagreement
+    # --- engine: keys added since the list above was written ---------------------------------
+    hindcast_prior: true             # before the first scored forecast, choose by hindcast on the window tail

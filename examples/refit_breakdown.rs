@@ -2,8 +2,8 @@
 //! 6 s, noisy helix): the weak system, the AICc selection, the 20-member ensemble and the whole
 //! `candidates` call (which adds refinement, initial state and member forecasts).
 //!
-//! Run: `cargo run --release --example refit_breakdown`. Wall times on a shared machine vary by
-//! ±30 %; `cargo bench --bench refit` is the number to quote. Allocation counts are exact.
+//! Run: `cargo run --release --example refit_breakdown`. Times are the fastest of 10 batches (a
+//! shared machine varies by ±30 %); `cargo bench --bench refit` is the number to quote. Allocation counts are exact.
 
 use obstacle_forecaster::engine::config::EngineConfig;
 use obstacle_forecaster::engine::ensemble::{self, EnsembleSettings};
@@ -33,16 +33,21 @@ static A: Counting = Counting;
 
 include!("../benches/common/refit_window.rs");
 
-/// Mean µs and allocations per call of `f` over `reps` calls.
+/// µs (the fastest of 10 batches, the least disturbed by other load) and allocations per call of
+/// `f` over `reps` calls.
 fn measure(reps: usize, mut f: impl FnMut()) -> (f64, f64) {
     let a0 = ALLOCS.load(Ordering::Relaxed);
-    let t0 = Instant::now();
-    for _ in 0..reps {
-        f();
+    let batch = (reps / 10).max(1);
+    let mut best = f64::INFINITY;
+    for _ in 0..10 {
+        let t0 = Instant::now();
+        for _ in 0..batch {
+            f();
+        }
+        best = best.min(t0.elapsed().as_secs_f64() / batch as f64 * 1e6);
     }
-    let us = t0.elapsed().as_secs_f64() / reps as f64 * 1e6;
-    let allocs = (ALLOCS.load(Ordering::Relaxed) - a0) as f64 / reps as f64;
-    (us, allocs)
+    let allocs = (ALLOCS.load(Ordering::Relaxed) - a0) as f64 / (10 * batch) as f64;
+    (best, allocs)
 }
 
 fn main() {

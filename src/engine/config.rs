@@ -169,6 +169,9 @@ pub struct EngineConfig {
     /// Calibrate the bands on errors normalised by each forecast's difficulty (the spread of
     /// the model, CV and CA paths plus the noise; `forecaster.rs`) instead of on raw errors.
     pub band_normalized: bool,
+    /// Before any forecast has been scored, let `choice` use each candidate's hindcast error
+    /// on the window's held-out tail (`select.rs`) instead of trusting the model blindly.
+    pub hindcast_prior: bool,
 }
 
 impl Default for EngineConfig {
@@ -202,7 +205,7 @@ impl Default for EngineConfig {
             max_iter: 100,
             ensemble_members: 20,
             seed: 0,
-            ic_weight_tau_s: 0.5,
+            ic_weight_tau_s: 0.3,
             refine: true,
             refine_weight_tau_s: 0.0,
             max_growth_rate_per_s: 1.0,
@@ -214,6 +217,7 @@ impl Default for EngineConfig {
             band_history: 60,
             band_adapt: 0.02,
             band_normalized: true,
+            hindcast_prior: true,
         }
     }
 }

@@ -92,6 +92,7 @@ pub fn build(
         bnoise,
         noise,
         ncov: Vec::new(),
+        products: Default::default(),
         cols: (lib.pos_col(0), lib.vel_col(0)),
     })
 }

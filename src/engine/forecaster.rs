@@ -21,8 +21,12 @@
 //!    acceleration over the last `fallback_fit_s` of samples (at least 2 / 3 samples).
 //! 6. The choice (config `choice`): with `best_recent` the path comes from whichever of
 //!    model / CV / CA has the lowest exponentially forgotten mean squared RMSE over its recent scored
-//!    forecasts (`window.rs` scores all three as the truth arrives). A candidate without a score yet
-//!    yields to the model. This is how the engine is never much worse than the simple motion models
+//!    forecasts (`window.rs` scores all three as the truth arrives). Before the first forecast has
+//!    been scored (a new obstacle, or the first seconds after a gap), the scores are the squared
+//!    *hindcast* errors of this window (`hindcast_prior`, default on): the selection already
+//!    forecasts the window's held-out tail with the model fitted on the part before it, and the CV
+//!    and CA fits of the samples before the split forecast the same tail (`select.rs`). Without a
+//!    hindcast (the weak-residual selection) a candidate without a score yields to the model. This is how the engine is never much worse than the simple motion models
 //!    on data the model cannot describe, while it uses the model where it predicts better. With
 //!    `model_only` the model is used whenever it passed the guards; with `blend` (default) the path is the
 //!    average of the three weighted by the inverse of their scores (status and model from the best).
@@ -122,6 +126,9 @@ pub struct Candidates {
     pub noise: f64,
     /// Samples in the window.
     pub window_samples: usize,
+    /// Hindcast RMSE (m) of model, CV and CA on the window's held-out tail (see
+    /// [`select::Selection::hindcast`]): the choice's scores before any forecast was scored.
+    pub hindcast: Option<[f64; 3]>,
 }
 
 /// Number of forecast steps for a request (0 for an invalid request; at most 100 000).
@@ -258,6 +265,7 @@ pub fn candidates(
         hold,
         noise,
         window_samples: n,
+        hindcast: None,
     };
     if n < cfg.min_samples || n_out == 0 {
         return out;
@@ -273,6 +281,7 @@ pub fn candidates(
         SelectionScore::WeakResidual => None,
     }
     .unwrap_or_else(|| select::select(&sys, lib, cfg));
+    out.hindcast = sel.hindcast;
     let members = if method == Method::FiniteDiff {
         1
     } else {
@@ -327,24 +336,56 @@ pub fn candidates(
             let wr = integrate::recency_weights(&tl, 0.0, cfg.refine_weight_tau_s);
             let first = wr.iter().position(|&v| v > 0.0).unwrap_or(0);
             let same = cfg.refine_weight_tau_s == cfg.ic_weight_tau_s;
-            for e in 0..3 {
-                let ax = integrate::Axis::of(&coef, lib, e);
-                if ax.a == 0.0 && ax.b == 0.0 && ax.c == 0.0 {
-                    continue;
-                }
-                let pa: Vec<f64> = pl[first..].iter().map(|q| q[e]).collect();
-                let refined = integrate::refine_axis(&ax, &tl[first..], &pa, &wr[first..])
-                    .and_then(|(r, p0, v0)| {
-                        if same {
-                            return Some((r, p0, v0));
-                        }
-                        // the state at the newest stamp with the initial-state weights
-                        let f = w.iter().position(|&v| v > 0.0)?;
-                        let pa: Vec<f64> = pl[f..].iter().map(|q| q[e]).collect();
-                        let rows = integrate::axis_rows(&r, &tl[f..], 0.0)?;
-                        let (p0, v0) = integrate::axis_state_fit(&rows, &pa, &w[f..])?;
-                        Some((r, p0, v0))
-                    });
+            let axes: Vec<usize> = (0..3)
+                .filter(|&e| {
+                    let ax = integrate::Axis::of(&coef, lib, e);
+                    !(ax.a == 0.0 && ax.b == 0.0 && ax.c == 0.0)
+                })
+                .collect();
+            let pa: Vec<Vec<f64>> = axes
+                .iter()
+                .map(|&e| pl[first..].iter().map(|q| q[e]).collect())
+                .collect();
+            let jobs: Vec<(integrate::Axis, &[f64])> = axes
+                .iter()
+                .zip(&pa)
+                .map(|(&e, p)| (integrate::Axis::of(&coef, lib, e), p.as_slice()))
+                .collect();
+            // all axes in lockstep (one batch of propagations per step of the refinement)
+            let refined = integrate::refine_axes(&jobs, &tl[first..], &wr[first..]);
+            // the state at the newest stamp with the initial-state weights (one batch)
+            let fw = w.iter().position(|&v| v > 0.0).unwrap_or(0);
+            let restated: Vec<Option<(f64, f64)>> = if same {
+                Vec::new()
+            } else {
+                let ok: Vec<integrate::Axis> = refined
+                    .iter()
+                    .map(|r| {
+                        r.map_or(
+                            integrate::Axis {
+                                a: 0.0,
+                                b: 0.0,
+                                c: 0.0,
+                            },
+                            |r| r.0,
+                        )
+                    })
+                    .collect();
+                let pw: Vec<Vec<f64>> = axes
+                    .iter()
+                    .map(|&e| pl[fw..].iter().map(|q| q[e]).collect())
+                    .collect();
+                let pr: Vec<&[f64]> = pw.iter().map(|v| v.as_slice()).collect();
+                integrate::axis_states(&ok, &tl[fw..], &pr, &w[fw..])
+            };
+            for (k, (&e, refined)) in axes.iter().zip(refined).enumerate() {
+                let refined = refined.and_then(|(r, p0, v0)| {
+                    if same {
+                        return Some((r, p0, v0));
+                    }
+                    let (p0, v0) = restated.get(k).copied().flatten()?;
+                    Some((r, p0, v0))
+                });
                 if let Some((r, p0, v0)) = refined {
                     if r.growth_rate() <= cfg.max_growth_rate_per_s
                         && p0.is_finite()
@@ -709,14 +750,30 @@ impl Forecaster {
 
     /// Inverse-score weighted average of the model, CV and CA paths (all with scores, the model
     /// among them); the members' spread is carried along with the shift of the path.
+    /// The scores `choice` uses: the recent scored errors once the model has one, before that
+    /// (with `hindcast_prior`) the squared hindcast errors of this window.
+    fn effective_scores(&self, c: &Candidates) -> [Option<f64>; SLOTS] {
+        if self.scores[1].is_some() || !self.cfg.hindcast_prior {
+            return self.scores;
+        }
+        match c.hindcast {
+            Some(h) => {
+                let f = |x: f64| (x.is_finite()).then_some(x * x);
+                [None, f(h[0]), f(h[1]), f(h[2])]
+            }
+            None => self.scores,
+        }
+    }
+
     fn blend(&self, c: &Candidates, f: &mut Forecast) {
+        let scores = self.effective_scores(c);
         let Some(m) = c.model.as_ref() else { return };
-        let Some(sm) = self.scores[1] else { return };
+        let Some(sm) = scores[1] else { return };
         let mut parts: Vec<(&Vec<[f64; 3]>, f64)> = vec![(&m.median, 1.0 / sm.max(1e-12))];
-        if let (Some(p), Some(sc)) = (c.cv.as_ref(), self.scores[2]) {
+        if let (Some(p), Some(sc)) = (c.cv.as_ref(), scores[2]) {
             parts.push((p, 1.0 / sc.max(1e-12)));
         }
-        if let (Some(p), Some(sc)) = (c.ca.as_ref(), self.scores[3]) {
+        if let (Some(p), Some(sc)) = (c.ca.as_ref(), scores[3]) {
             parts.push((p, 1.0 / sc.max(1e-12)));
         }
         let total: f64 = parts.iter().map(|p| p.1).sum();
@@ -735,12 +792,8 @@ impl Forecaster {
     }
 
     fn choose(&self, c: &Candidates) -> Pick {
-        let fallback = || match (
-            c.cv.is_some(),
-            c.ca.is_some(),
-            self.scores[2],
-            self.scores[3],
-        ) {
+        let scores = self.effective_scores(c);
+        let fallback = || match (c.cv.is_some(), c.ca.is_some(), scores[2], scores[3]) {
             (true, true, Some(v), Some(a)) if a < v => Pick::Ca,
             (true, _, _, _) => Pick::Cv,
             (false, true, _, _) => Pick::Ca,
@@ -752,19 +805,19 @@ impl Forecaster {
         if self.cfg.choice == Choice::ModelOnly {
             return Pick::Model;
         }
-        let Some(ms) = self.scores[1] else {
+        let Some(ms) = scores[1] else {
             return Pick::Model;
         };
         let mut best = (ms, Pick::Model);
         if c.cv.is_some() {
-            if let Some(s) = self.scores[2] {
+            if let Some(s) = scores[2] {
                 if s < best.0 {
                     best = (s, Pick::Cv);
                 }
             }
         }
         if c.ca.is_some() {
-            if let Some(s) = self.scores[3] {
+            if let Some(s) = scores[3] {
                 if s < best.0 {
                     best = (s, Pick::Ca);
                 }

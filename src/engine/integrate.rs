@@ -347,12 +347,17 @@ pub fn fit_initial_state(
     if is_axis_decoupled(coef, lib) {
         // per axis: 2 unknowns, 3 × 3 propagation of one row
         let first = w.iter().position(|&x| x > 0.0)?;
+        let axes: [Axis; 3] = std::array::from_fn(|e| Axis::of(coef, lib, e));
+        let pa: [Vec<f64>; 3] = std::array::from_fn(|e| p[first..].iter().map(|q| q[e]).collect());
+        let st = axis_states(
+            &axes,
+            &t[first..],
+            &pa.each_ref().map(|v| v.as_slice()),
+            &w[first..],
+        );
         let mut out = [0.0; 6];
         for e in 0..3 {
-            let ax = Axis::of(coef, lib, e);
-            let rows = axis_rows(&ax, &t[first..], 0.0)?;
-            let pa: Vec<f64> = p[first..].iter().map(|q| q[e]).collect();
-            let (p0, v0) = axis_state_fit(&rows, &pa, &w[first..])?;
+            let (p0, v0) = st[e]?;
             out[e] = p0;
             out[3 + e] = v0;
         }
@@ -575,24 +580,11 @@ pub fn axis_rows_into(ax: &Axis, t: &[f64], t0: f64, out: &mut [[f64; 3]]) -> Op
         return None;
     }
     let split = t.partition_point(|&x| x < t0);
+    let m = ([b], [c], [a], norm);
     let step = |r: &mut [f64; 3], span: f64| -> Option<()> {
-        let (nsub, hs, order) = taylor_plan(span, norm)?;
-        for _ in 0..nsub {
-            let (mut t0, mut t1) = (r[0], r[1]);
-            let mut acc = *r;
-            for inv in &INV[1..=order] {
-                let s = hs * inv;
-                let n0 = t1 * b * s;
-                let n1 = (t0 + t1 * c) * s;
-                let n2 = t1 * a * s;
-                t0 = n0;
-                t1 = n1;
-                acc[0] += n0;
-                acc[1] += n1;
-                acc[2] += n2;
-            }
-            *r = acc;
-        }
+        let mut v = [[r[0]], [r[1]], [r[2]]];
+        step_lanes::<1>(&mut v, &m, span)?;
+        *r = [v[0][0], v[1][0], v[2][0]];
         Some(())
     };
     // forward from t0
@@ -645,20 +637,78 @@ pub fn axis_state_fit(rows: &[[f64; 3]], p: &[f64], w: &[f64]) -> Option<(f64, f
     (p0.is_finite() && v0.is_finite()).then_some((p0, v0))
 }
 
+/// [`axis_state_fit`] of each axis' model on its positions `p[i]` (stamps `t`, weights `w`
+/// shared): the propagations in one batch of [`axis_rows_many`] (≤ 3 axes).
+pub fn axis_states(axes: &[Axis], t: &[f64], p: &[&[f64]], w: &[f64]) -> Vec<Option<(f64, f64)>> {
+    let k = axes.len().min(MANY);
+    let mut bufs: Vec<Vec<[f64; 3]>> = vec![Vec::new(); k];
+    let whole = axis_rows_many(&axes[..k], t, 0.0, &mut bufs).is_some();
+    (0..k)
+        .map(|i| {
+            if !whole {
+                axis_rows_many(&axes[i..i + 1], t, 0.0, &mut bufs[i..i + 1])?;
+            }
+            axis_state_fit(&bufs[i], p[i], w)
+        })
+        .collect()
+}
+
 /// Most axes [`axis_rows_many`] steps at once.
 pub(crate) const MANY: usize = 8;
 
 /// [`axis_rows_into`] for up to [`MANY`] axes at once on the same stamps: their Taylor chains are
-/// independent, so interleaving them hides the latency of one chain. Steps and orders follow the
-/// largest 2 × 2 norm of the batch (so each row is at least as accurate as alone).
+/// independent, so they are stepped side by side in lanes (structure of arrays, 4 or 8 lanes,
+/// unused lanes run a zero model). Steps and orders follow the largest 2 × 2 norm of the batch (so
+/// each row is at least as accurate as alone). On x86-64 CPUs with AVX2 the same code compiled for
+/// AVX2 is chosen at run time; the operations, hence the results, are the same on either path.
 pub(crate) fn axis_rows_many(
     axes: &[Axis],
     t: &[f64],
     t0: f64,
     out: &mut [Vec<[f64; 3]>],
 ) -> Option<()> {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2 (checked just above).
+            return unsafe {
+                if axes.len() <= 4 {
+                    rows_lanes_avx2::<4>(axes, t, t0, out)
+                } else {
+                    rows_lanes_avx2::<MANY>(axes, t, t0, out)
+                }
+            };
+        }
+    }
+    if axes.len() <= 4 {
+        rows_lanes::<4>(axes, t, t0, out)
+    } else {
+        rows_lanes::<MANY>(axes, t, t0, out)
+    }
+}
+
+/// [`rows_lanes`] compiled for AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn rows_lanes_avx2<const L: usize>(
+    axes: &[Axis],
+    t: &[f64],
+    t0: f64,
+    out: &mut [Vec<[f64; 3]>],
+) -> Option<()> {
+    rows_lanes::<L>(axes, t, t0, out)
+}
+
+/// The body of [`axis_rows_many`] with `L ≥ axes.len()` lanes.
+#[inline(always)]
+fn rows_lanes<const L: usize>(
+    axes: &[Axis],
+    t: &[f64],
+    t0: f64,
+    out: &mut [Vec<[f64; 3]>],
+) -> Option<()> {
     let k = axes.len();
-    if k == 0 || k > MANY || out.len() < k {
+    if k == 0 || k > L || out.len() < k {
         return None;
     }
     let mut norm = 0.0f64;
@@ -673,57 +723,70 @@ pub(crate) fn axis_rows_many(
         o.clear();
         o.resize(t.len(), [0.0; 3]);
     }
-    let (mut bs, mut cs, mut as_) = ([0.0; MANY], [0.0; MANY], [0.0; MANY]);
+    let (mut bs, mut cs, mut as_) = ([0.0; L], [0.0; L], [0.0; L]);
     for (l, ax) in axes.iter().enumerate() {
         bs[l] = ax.b;
         cs[l] = ax.c;
         as_[l] = ax.a;
     }
     let split = t.partition_point(|&x| x < t0);
-    let step = |r: &mut [[f64; 3]; MANY], span: f64| -> Option<()> {
-        let (nsub, hs, order) = taylor_plan(span, norm)?;
-        for _ in 0..nsub {
-            let mut t0 = [0.0; MANY];
-            let mut t1 = [0.0; MANY];
-            let mut acc = *r;
-            for l in 0..k {
-                t0[l] = r[l][0];
-                t1[l] = r[l][1];
-            }
-            for inv in &INV[1..=order] {
-                let s = hs * inv;
-                for l in 0..k {
-                    let n0 = t1[l] * bs[l] * s;
-                    let n1 = (t0[l] + t1[l] * cs[l]) * s;
-                    let n2 = t1[l] * as_[l] * s;
-                    t0[l] = n0;
-                    t1[l] = n1;
-                    acc[l][0] += n0;
-                    acc[l][1] += n1;
-                    acc[l][2] += n2;
-                }
-            }
-            *r = acc;
-        }
-        Some(())
-    };
-    let mut r = [[1.0, 0.0, 0.0]; MANY];
+    let m = (bs, cs, as_, norm);
+    let start = [[1.0; L], [0.0; L], [0.0; L]];
+    let mut r = start;
     let mut at = t0;
     for i in split..t.len() {
-        step(&mut r, t[i] - at)?;
+        step_lanes(&mut r, &m, t[i] - at)?;
         at = t[i];
         for l in 0..k {
-            out[l][i] = r[l];
+            out[l][i] = [r[0][l], r[1][l], r[2][l]];
         }
     }
-    let mut r = [[1.0, 0.0, 0.0]; MANY];
+    let mut r = start;
     let mut at = t0;
     for i in (0..split).rev() {
-        step(&mut r, t[i] - at)?;
+        step_lanes(&mut r, &m, t[i] - at)?;
         at = t[i];
         for l in 0..k {
-            out[l][i] = r[l];
+            out[l][i] = [r[0][l], r[1][l], r[2][l]];
         }
+    }
+    Some(())
+}
+
+/// One Taylor step of span `span` (s) of the lanes' rows `r[component][lane]`; `m` = the lanes'
+/// (b, c, a) and the batch norm.
+#[inline(always)]
+fn step_lanes<const L: usize>(
+    r: &mut [[f64; L]; 3],
+    m: &([f64; L], [f64; L], [f64; L], f64),
+    span: f64,
+) -> Option<()> {
+    let (bs, cs, as_, norm) = m;
+    let (nsub, hs, order) = taylor_plan(span, *norm)?;
+    // r·exp(M h) = Σ_k v_k / k! with v_k = v_{k−1}·(M h), M h = [[0, h, 0], [b h, c h, a h], 0]:
+    // the factorials stay off the dependency chain from one order to the next
+    let bh: [f64; L] = std::array::from_fn(|l| bs[l] * hs);
+    let ch: [f64; L] = std::array::from_fn(|l| cs[l] * hs);
+    let ah: [f64; L] = std::array::from_fn(|l| as_[l] * hs);
+    for _ in 0..nsub {
+        let mut v0 = r[0];
+        let mut v1 = r[1];
+        let mut acc = *r;
+        let mut f = 1.0;
+        for inv in &INV[1..=order] {
+            f *= inv;
+            for l in 0..L {
+                let n0 = v1[l] * bh[l];
+                let n1 = v0[l] * hs + v1[l] * ch[l];
+                let n2 = v1[l] * ah[l];
+                v0[l] = n0;
+                v1[l] = n1;
+                acc[0][l] += n0 * f;
+                acc[1][l] += n1 * f;
+                acc[2][l] += n2 * f;
+            }
+        }
+        *r = acc;
     }
     Some(())
 }
@@ -764,159 +827,273 @@ fn linear_fit_rows(rows: &[[f64; 3]], p: &[f64], w: &[f64]) -> Option<(f64, f64,
 /// iterations; a step is kept only if it lowers the residual, else it is halved up to 4 times).
 /// Returns the refined axis and state at local time 0, or `None` when the fit fails.
 pub fn refine_axis(ax: &Axis, t: &[f64], p: &[f64], w: &[f64]) -> Option<(Axis, f64, f64)> {
-    let (use_b, use_c) = (ax.b != 0.0, ax.c != 0.0);
-    let use_a = ax.a != 0.0;
+    refine_axes(&[(*ax, p)], t, w).pop().flatten()
+}
+
+/// [`refine_axis`] for up to [`MAX_REFINED`] axes on the same stamps and weights, in lockstep:
+/// every propagation of an iteration (all axes' probes, then all axes' trial steps) is one batch
+/// of [`axis_rows_many`], which costs about as much as a single axis (a propagation is bound by
+/// the latency of its Taylor chain, not by arithmetic). Each axis follows exactly the steps of
+/// [`refine_axis`]; results are per axis, in order.
+pub fn refine_axes(axes: &[(Axis, &[f64])], t: &[f64], w: &[f64]) -> Vec<Option<(Axis, f64, f64)>> {
+    type Fit = (f64, f64, f64, f64);
+    let na = axes.len().min(MAX_REFINED);
     let n = t.len();
-    let mut bufs: Vec<Vec<[f64; 3]>> = vec![Vec::new(); 3];
-    // residuals e = √w (p − R x) of the projected problem at up to 3 (b, c) at once
-    let mut eval =
-        |bc: &[(f64, f64)], want: &mut [Vec<f64>]| -> [Option<(f64, f64, f64, f64)>; 3] {
-            let mut axes = [Axis {
-                a: 1.0,
-                b: 0.0,
-                c: 0.0,
-            }; 3];
-            for (l, &(b, c)) in bc.iter().enumerate() {
-                axes[l].b = b;
-                axes[l].c = c;
+    let mut bufs: Vec<Vec<[f64; 3]>> = vec![Vec::new(); MANY];
+    let mut es: Vec<Vec<f64>> = vec![Vec::new(); MANY];
+    // lanes (axis, b, c) → the projected fit and residuals e = √w (p − R x) of each lane
+    let mut eval = |lanes: &[(usize, f64, f64)], es: &mut [Vec<f64>]| -> [Option<Fit>; MANY] {
+        let mut res = [None; MANY];
+        let batch: Vec<Axis> = lanes
+            .iter()
+            .map(|&(_, b, c)| Axis { a: 1.0, b, c })
+            .collect();
+        // a batch steps with its largest norm: if that fails, each lane is tried alone
+        let whole = axis_rows_many(&batch, t, 0.0, &mut bufs).is_some();
+        for (l, &(i, _, _)) in lanes.iter().enumerate() {
+            if !whole && axis_rows_many(&batch[l..l + 1], t, 0.0, &mut bufs[l..l + 1]).is_none() {
+                continue;
             }
-            let mut res = [None; 3];
-            if axis_rows_many(&axes[..bc.len()], t, 0.0, &mut bufs).is_none() {
-                return res;
+            let p = axes[i].1;
+            if let Some(fit) = linear_fit_rows(&bufs[l], p, w) {
+                let e = &mut es[l];
+                e.clear();
+                e.extend((0..n).map(|k| {
+                    let r = bufs[l][k];
+                    w[k].max(0.0).sqrt() * (p[k] - r[0] * fit.0 - r[1] * fit.1 - r[2] * fit.2)
+                }));
+                res[l] = Some(fit);
             }
-            for l in 0..bc.len() {
-                if let Some(fit) = linear_fit_rows(&bufs[l], p, w) {
-                    let e = &mut want[l];
-                    e.clear();
-                    e.extend((0..n).map(|k| {
-                        let r = bufs[l][k];
-                        w[k].max(0.0).sqrt() * (p[k] - r[0] * fit.0 - r[1] * fit.1 - r[2] * fit.2)
-                    }));
-                    res[l] = Some(fit);
-                }
-            }
-            res
-        };
-    let mut es: Vec<Vec<f64>> = vec![Vec::new(); 3];
-    let (mut b, mut c) = (ax.b, ax.c);
-    let mut best = eval(&[(b, c)], &mut es)[0]?;
-    let mut e0 = std::mem::take(&mut es[0]);
-    let nparam = use_b as usize + use_c as usize;
+        }
+        res
+    };
+    struct St {
+        b: f64,
+        c: f64,
+        best: Fit,
+        e0: Vec<f64>,
+        live: bool,
+    }
+    let lanes: Vec<(usize, f64, f64)> = (0..na).map(|i| (i, axes[i].0.b, axes[i].0.c)).collect();
+    let first = eval(&lanes, &mut es);
+    let mut st: Vec<Option<St>> = (0..na)
+        .map(|i| {
+            first[i].map(|best| St {
+                b: axes[i].0.b,
+                c: axes[i].0.c,
+                best,
+                e0: std::mem::take(&mut es[i]),
+                live: axes[i].0.b != 0.0 || axes[i].0.c != 0.0,
+            })
+        })
+        .collect();
+    let uses = |i: usize| (axes[i].0.b != 0.0, axes[i].0.c != 0.0);
     for _ in 0..8 {
-        if nparam == 0 {
+        // probes of every live axis: (lane's axis, point, step, is the b probe)
+        let mut probes: Vec<(usize, (f64, f64), f64, bool)> = Vec::with_capacity(2 * na);
+        for (i, s) in st.iter().enumerate() {
+            let Some(s) = s.as_ref().filter(|s| s.live) else {
+                continue;
+            };
+            let (use_b, use_c) = uses(i);
+            let hb = 1e-6 * (1.0 + s.b.abs());
+            let hc = 1e-6 * (1.0 + s.c.abs());
+            if use_b {
+                probes.push((i, (s.b + hb, s.c), (s.b + hb) - s.b, true));
+            }
+            if use_c {
+                probes.push((i, (s.b, s.c + hc), (s.c + hc) - s.c, false));
+            }
+        }
+        if probes.is_empty() {
             break;
         }
-        let hb = 1e-6 * (1.0 + b.abs());
-        let hc = 1e-6 * (1.0 + c.abs());
-        // (point, step, is the b probe)
-        let mut probes: Vec<((f64, f64), f64, bool)> = Vec::with_capacity(2);
-        if use_b {
-            probes.push(((b + hb, c), (b + hb) - b, true));
+        let pl: Vec<(usize, f64, f64)> = probes.iter().map(|p| (p.0, p.1 .0, p.1 .1)).collect();
+        let res = eval(&pl, &mut es);
+        // Gauss–Newton step of each live axis: (axis, db, dc)
+        let mut steps: Vec<(usize, f64, f64)> = Vec::with_capacity(na);
+        for i in 0..na {
+            let Some(s) = st[i].as_mut().filter(|s| s.live) else {
+                continue;
+            };
+            let mine: Vec<usize> = (0..probes.len()).filter(|&l| probes[l].0 == i).collect();
+            if mine
+                .iter()
+                .any(|&l| res[l].is_none() || !(probes[l].2 > 0.0))
+            {
+                s.live = false; // keep the best point so far
+                continue;
+            }
+            // Jacobian columns (forward differences of the projected residual)
+            let cols: Vec<(Vec<f64>, bool)> = mine
+                .iter()
+                .map(|&l| {
+                    let hh = probes[l].2;
+                    let col = es[l].iter().zip(&s.e0).map(|(x, y)| (x - y) / hh).collect();
+                    (col, probes[l].3)
+                })
+                .collect();
+            match gauss_newton_step(&cols, &s.e0) {
+                // converged: the best step left would lower the residual by less than 1e-6 of it
+                // (its coefficient change is then far inside the noise)
+                Some((db, dc, predicted)) if predicted > 1e-6 * s.best.3 => steps.push((i, db, dc)),
+                _ => s.live = false,
+            }
         }
-        if use_c {
-            probes.push(((b, c + hc), (c + hc) - c, false));
-        }
-        let pts: Vec<(f64, f64)> = probes.iter().map(|p| p.0).collect();
-        let res = eval(&pts, &mut es);
-        if (0..probes.len()).any(|l| res[l].is_none()) || probes.iter().any(|p| !(p.1 > 0.0)) {
-            break; // keep the best point so far
-        }
-        // Jacobian columns (forward differences of the projected residual)
-        let cols: Vec<(Vec<f64>, bool)> = probes
+        // line search in lockstep: a step is kept only if it lowers the residual, else halved
+        let before: Vec<f64> = st
             .iter()
-            .enumerate()
-            .map(|(l, &(_, hh, is_b))| {
-                let col = es[l].iter().zip(&e0).map(|(x, y)| (x - y) / hh).collect();
-                (col, is_b)
+            .map(|s| s.as_ref().map_or(0.0, |s| s.best.3))
+            .collect();
+        let mut improved = vec![false; na];
+        let mut last = vec![(0.0, 0.0); na];
+        for _ in 0..5 {
+            steps.retain(|&(_, db, dc)| db.is_finite() && dc.is_finite());
+            if steps.is_empty() {
+                break;
+            }
+            let tl: Vec<(usize, f64, f64)> = steps
+                .iter()
+                .map(|&(i, db, dc)| {
+                    let s = st[i].as_ref().expect("a stepping axis has a state");
+                    (i, s.b + db, s.c + dc)
+                })
+                .collect();
+            let res = eval(&tl, &mut es);
+            let mut next = Vec::with_capacity(steps.len());
+            for (l, &(i, db, dc)) in steps.iter().enumerate() {
+                let s = st[i].as_mut().expect("a stepping axis has a state");
+                last[i] = (db, dc);
+                match res[l] {
+                    Some(r) if r.3 < s.best.3 => {
+                        s.b += db;
+                        s.c += dc;
+                        s.best = r;
+                        s.e0 = std::mem::take(&mut es[l]);
+                        improved[i] = true;
+                    }
+                    _ => next.push((i, db * 0.5, dc * 0.5)),
+                }
+            }
+            for &(i, db, dc) in &next {
+                last[i] = (db, dc);
+            }
+            steps = next;
+        }
+        for i in 0..na {
+            let Some(s) = st[i].as_mut().filter(|s| s.live) else {
+                continue;
+            };
+            let (db, dc) = last[i];
+            if !improved[i]
+                || (db.abs() < 1e-9 * (1.0 + s.b.abs()) && dc.abs() < 1e-9 * (1.0 + s.c.abs()))
+                || before[i] - s.best.3 <= 1e-9 * before[i]
+            {
+                s.live = false;
+            }
+        }
+    }
+    // the constant keeps its place in the support: an inactive `a` stays 0 (refit without it)
+    let no_a: Vec<usize> = (0..na)
+        .filter(|&i| st[i].is_some() && axes[i].0.a == 0.0)
+        .collect();
+    let mut restated: Vec<Option<(f64, f64)>> = vec![None; na];
+    if !no_a.is_empty() {
+        let batch: Vec<Axis> = no_a
+            .iter()
+            .map(|&i| {
+                let s = st[i].as_ref().expect("filtered on a state");
+                Axis {
+                    a: 0.0,
+                    b: s.b,
+                    c: s.c,
+                }
             })
             .collect();
-        // normal equations of min ‖e0 + J δ‖
-        let dot = |x: &[f64], y: &[f64]| x.iter().zip(y).map(|(a, b)| a * b).sum::<f64>();
-        // the step and the decrease of the residual the linearised model predicts for it
-        let (db, dc, predicted) = if cols.len() == 2 {
-            let (j0, j1) = (&cols[0].0, &cols[1].0);
-            let (a00, a01, a11) = (dot(j0, j0), dot(j0, j1), dot(j1, j1));
-            let (g0, g1) = (dot(j0, &e0), dot(j1, &e0));
-            let reg = 1e-12 * (a00 + a11);
-            let det = (a00 + reg) * (a11 + reg) - a01 * a01;
-            if !(det > 0.0) {
-                break;
+        let whole = axis_rows_many(&batch, t, 0.0, &mut bufs).is_some();
+        for (l, &i) in no_a.iter().enumerate() {
+            let ok =
+                whole || axis_rows_many(&batch[l..l + 1], t, 0.0, &mut bufs[l..l + 1]).is_some();
+            if ok {
+                restated[i] = axis_state_fit(&bufs[l], axes[i].1, w);
             }
-            let (d0, d1) = (
-                -((a11 + reg) * g0 - a01 * g1) / det,
-                -((a00 + reg) * g1 - a01 * g0) / det,
-            );
-            (d0, d1, -(g0 * d0 + g1 * d1))
+        }
+    }
+    (0..na)
+        .map(|i| {
+            let s = st[i].as_ref()?;
+            if axes[i].0.a == 0.0 {
+                let (p0, v0) = restated[i]?;
+                return Some((
+                    Axis {
+                        a: 0.0,
+                        b: s.b,
+                        c: s.c,
+                    },
+                    p0,
+                    v0,
+                ));
+            }
+            let (p0, v0, a, _) = s.best;
+            Some((Axis { a, b: s.b, c: s.c }, p0, v0))
+        })
+        .collect()
+}
+
+/// Most axes [`refine_axes`] refines at once (two probes each fill [`MANY`] lanes).
+pub const MAX_REFINED: usize = MANY / 2;
+
+/// The Gauss–Newton step `(db, dc)` of `min ‖e0 + J δ‖` for Jacobian columns `(column, is the b
+/// column)` (one or two), and the decrease of the residual it predicts; `None` when singular.
+fn gauss_newton_step(cols: &[(Vec<f64>, bool)], e0: &[f64]) -> Option<(f64, f64, f64)> {
+    let dot = |x: &[f64], y: &[f64]| x.iter().zip(y).map(|(a, b)| a * b).sum::<f64>();
+    if cols.len() == 2 {
+        let (j0, j1) = (&cols[0].0, &cols[1].0);
+        let (a00, a01, a11) = (dot(j0, j0), dot(j0, j1), dot(j1, j1));
+        let (g0, g1) = (dot(j0, e0), dot(j1, e0));
+        let reg = 1e-12 * (a00 + a11);
+        let det = (a00 + reg) * (a11 + reg) - a01 * a01;
+        if !(det > 0.0) {
+            return None;
+        }
+        let (d0, d1) = (
+            -((a11 + reg) * g0 - a01 * g1) / det,
+            -((a00 + reg) * g1 - a01 * g0) / det,
+        );
+        Some((d0, d1, -(g0 * d0 + g1 * d1)))
+    } else {
+        let j0 = &cols.first()?.0;
+        let a00 = dot(j0, j0);
+        if !(a00 > 0.0) {
+            return None;
+        }
+        let g = dot(j0, e0);
+        let d = -g / a00;
+        if cols[0].1 {
+            Some((d, 0.0, -g * d))
         } else {
-            let j0 = &cols[0].0;
-            let a00 = dot(j0, j0);
-            if !(a00 > 0.0) {
-                break;
-            }
-            let g = dot(j0, &e0);
-            let d = -g / a00;
-            if cols[0].1 {
-                (d, 0.0, -g * d)
-            } else {
-                (0.0, d, -g * d)
-            }
-        };
-        // converged: the best step left would lower the residual by less than 1e-6 of it (its
-        // coefficient change is then far inside the noise)
-        if !(predicted > 1e-6 * best.3) {
-            break;
-        }
-        let (mut db, mut dc) = (db, dc);
-        let before = best.3;
-        let mut improved = false;
-        for _ in 0..5 {
-            if !(db.is_finite() && dc.is_finite()) {
-                break;
-            }
-            if let Some(r) = eval(&[(b + db, c + dc)], &mut es)[0] {
-                if r.3 < best.3 {
-                    b += db;
-                    c += dc;
-                    best = r;
-                    e0 = std::mem::take(&mut es[0]);
-                    improved = true;
-                    break;
-                }
-            }
-            db *= 0.5;
-            dc *= 0.5;
-        }
-        if !improved
-            || (db.abs() < 1e-9 * (1.0 + b.abs()) && dc.abs() < 1e-9 * (1.0 + c.abs()))
-            || before - best.3 <= 1e-9 * before
-        {
-            break;
+            Some((0.0, d, -g * d))
         }
     }
-    let (p0, v0, a, _) = best;
-    // the constant keeps its place in the support: an inactive `a` stays 0 (refit without it)
-    if !use_a {
-        let (p0, v0) = axis_state_fit(&axis_rows(&Axis { a: 0.0, b, c }, t, 0.0)?, p, w)?;
-        return Some((Axis { a: 0.0, b, c }, p0, v0));
-    }
-    Some((Axis { a, b, c }, p0, v0))
 }
 
 /// Sub-steps of a Taylor propagation over `span` (s) for a system of norm `norm` (1/s): the number
 /// of sub-steps (each with ‖A‖·h ≤ 0.25), their length h (s, signed like `span`) and the Taylor
 /// order K with x^(K+1)/(K+1)! below 1e-17 for x = ‖A‖·|h|. `None` when more than 10⁵ sub-steps
 /// would be needed (a blown-up model).
+#[inline(always)]
 fn taylor_plan(span: f64, norm: f64) -> Option<(usize, f64, usize)> {
-    let nsub = ((span.abs() * norm / 0.25).ceil() as usize).max(1);
+    // (multiplications by 1/k: a chain of divisions would dominate the cost of a short step)
+    let nsub = ((span.abs() * norm * 4.0).ceil() as usize).max(1);
     if nsub > 100_000 {
         return None;
     }
-    let hs = span / nsub as f64;
+    let hs = if nsub == 1 { span } else { span / nsub as f64 };
     let x = norm * hs.abs();
     let (mut order, mut bound) = (1usize, x);
     while order < 16 && bound > 1e-17 {
         order += 1;
-        bound *= x / order as f64;
+        bound *= x * INV[order];
     }
     Some((nsub, hs, order))
 }

@@ -45,6 +45,10 @@ pub struct Selection {
     pub nnz: usize,
     /// Grid points evaluated.
     pub evaluated: usize,
+    /// Hindcast RMSE (m, over the held-out samples and axes) of the selected model, the CV and
+    /// the CA fallback, each fitted only on the samples before the split (see [`select_sim`]);
+    /// `None` for the weak-residual selection.
+    pub hindcast: Option<[f64; 3]>,
 }
 
 /// The noise gate per equation over all rows (see [`LinearSystem::rhs_is_noise`]).
@@ -157,6 +161,7 @@ pub fn select(sys: &LinearSystem, lib: &Library, cfg: &EngineConfig) -> Selectio
                     aicc: score,
                     nnz: k,
                     evaluated: 0,
+                    hindcast: None,
                 });
             }
         }
@@ -170,6 +175,7 @@ pub fn select(sys: &LinearSystem, lib: &Library, cfg: &EngineConfig) -> Selectio
         aicc: f64::INFINITY,
         nnz: 0,
         evaluated: 0,
+        hindcast: None,
     });
     s.evaluated = evaluated;
     s
@@ -338,6 +344,9 @@ pub fn select_sim(
         }
         rss_of[e] = out;
     }
+    let [cv_rss, ca_rss] = fallback_hindcast_rss(t, p, split, t_s, cfg.fallback_fit_s);
+    let hindcast =
+        |model_rss: f64| -> [f64; 3] { [model_rss, cv_rss, ca_rss].map(|r| (r / m as f64).sqrt()) };
     // pass 3: scores (jointly, or per axis)
     let better = |score: f64, k: usize, b: &Option<(f64, usize)>| match b {
         None => true,
@@ -361,14 +370,17 @@ pub fn select_sim(
         let mut support_axes = [None; 3];
         let mut total = 0.0;
         let mut nnz = 0;
+        let mut model_rss = 0.0;
         for e in 0..3 {
             let mut best: Option<(f64, usize)> = None;
             let mut at = None;
+            let mut rss_e = f64::INFINITY;
             for (g, &(_, _, k, idx)) in grid.iter().enumerate() {
                 let score = score_of(rss_of[e][idx[e]], nval, k[e], floor / 3.0);
                 if score.is_finite() && better(score, k[e], &best) {
                     best = Some((score, k[e]));
                     at = Some(g);
+                    rss_e = rss_of[e][idx[e]];
                 }
             }
             let mut sup = None;
@@ -377,8 +389,10 @@ pub fn select_sim(
                 if score.is_finite() && better(score, k, &best) {
                     best = Some((score, k));
                     sup = Some((s, k));
+                    rss_e = rss_of[e][i];
                 }
             }
+            model_rss += rss_e;
             pick[e] = match at {
                 Some(g) => g,
                 None => (0..grid.len())
@@ -408,6 +422,7 @@ pub fn select_sim(
             aicc: total,
             nnz,
             evaluated,
+            hindcast: Some(hindcast(model_rss)),
         });
     }
     let mut best: Option<(f64, usize)> = None;
@@ -422,7 +437,8 @@ pub fn select_sim(
         }
     }
     let g = at?;
-    let (tau, nu, k, _) = grid[g];
+    let (tau, nu, k, idx) = grid[g];
+    let model_rss: f64 = (0..3).map(|e| rss_of[e][idx[e]]).sum();
     Some(Selection {
         tau,
         nu,
@@ -432,5 +448,34 @@ pub fn select_sim(
         aicc: best.map(|b| b.0).unwrap_or(f64::INFINITY),
         nnz: k.iter().sum(),
         evaluated,
+        hindcast: Some(hindcast(model_rss)),
     })
+}
+
+/// Residual sum of squares (m², held-out samples × axes) of the CV and CA fallbacks fitted on
+/// the last `fit_s` seconds before `t[split]` (as the forecaster fits them at the newest sample),
+/// forecasting the samples `split..`. `+∞` when a fit is impossible.
+fn fallback_hindcast_rss(
+    t: &[f64],
+    p: &[[f64; 3]],
+    split: usize,
+    t_s: f64,
+    fit_s: f64,
+) -> [f64; 2] {
+    let tb: Vec<f64> = t[..split].iter().map(|&x| x - t_s).collect();
+    let lead: Vec<f64> = t[split..].iter().map(|&x| x - t_s).collect();
+    let rss = |degree: usize, min_n: usize| -> f64 {
+        let Some(st) = super::motion::recent_fit(&tb, &p[..split], fit_s, min_n, degree) else {
+            return f64::INFINITY;
+        };
+        if st.degree != degree {
+            return f64::INFINITY;
+        }
+        let path = super::motion::path(&st, &lead, degree == 2);
+        path.iter()
+            .zip(&p[split..])
+            .map(|(a, b)| (0..3).map(|i| (a[i] - b[i]).powi(2)).sum::<f64>())
+            .sum()
+    };
+    [rss(1, 2), rss(2, 3)]
 }

@@ -81,6 +81,8 @@ pub struct LinearSystem {
     pub ncov: Vec<[f64; 5]>,
     /// Index of the `x` column and of the `vx` column (the noise correction's targets).
     pub cols: (usize, usize),
+    /// Per-row products for [`LinearSystem::gram_weighted`], computed on first use.
+    pub products: std::sync::OnceLock<Vec<f64>>,
 }
 
 impl LinearSystem {
@@ -201,43 +203,68 @@ impl LinearSystem {
         g
     }
 
+    /// Length of one row's block in [`Self::row_products`].
+    fn products_len(&self) -> usize {
+        let nc = self.g.ncols();
+        nc * (nc + 1) / 2 + 3 * nc + 6
+    }
+
+    /// Every row's products, row after row: `g_j g_l` (j ≤ l, row-major upper triangle), then
+    /// `g_j b_e` (j-major), then `b_e²` and `bmag_e²` — so that a weighted Gram is one weighted
+    /// sum of these blocks.
+    fn row_products(&self) -> &[f64] {
+        self.products.get_or_init(|| {
+            let (k, nc) = (self.g.nrows(), self.g.ncols());
+            let mut out = Vec::with_capacity(k * self.products_len());
+            let mut row = vec![0.0; nc];
+            for r in 0..k {
+                for (j, v) in row.iter_mut().enumerate() {
+                    *v = self.g[(r, j)];
+                }
+                let b: [f64; 3] = std::array::from_fn(|e| self.b[(r, e)]);
+                for j in 0..nc {
+                    out.extend(row[j..].iter().map(|&x| row[j] * x));
+                }
+                for &x in &row {
+                    out.extend(b.iter().map(|&y| x * y));
+                }
+                out.extend(b.iter().map(|&y| y * y));
+                out.extend((0..3).map(|e| self.bmag[(r, e)] * self.bmag[(r, e)]));
+            }
+            out
+        })
+    }
+
     /// Gram sums with a multiplicity per row (bootstrap counts).
     pub fn gram_weighted(&self, counts: &[u32]) -> Gram {
         let nc = self.g.ncols();
-        let mut a = DMatrix::zeros(nc, nc);
-        let mut gb = DMatrix::zeros(nc, 3);
-        let mut bb = [0.0; 3];
-        let mut bmag2 = [0.0; 3];
+        let np = self.products_len();
+        let prod = self.row_products();
+        let mut acc = vec![0.0; np];
         let mut rows = 0usize;
-        let mut row = vec![0.0; nc];
-        for (k, &c) in counts.iter().enumerate() {
+        for (k, &c) in counts.iter().enumerate().take(self.g.nrows()) {
             if c == 0 {
                 continue;
             }
             rows += c as usize;
             let w = c as f64;
-            for (j, r) in row.iter_mut().enumerate() {
-                *r = self.g[(k, j)];
-            }
-            for j in 0..nc {
-                let wj = w * row[j];
-                for l in j..nc {
-                    a[(j, l)] += wj * row[l];
-                }
-                for e in 0..3 {
-                    gb[(j, e)] += wj * self.b[(k, e)];
-                }
-            }
-            for e in 0..3 {
-                bb[e] += w * self.b[(k, e)] * self.b[(k, e)];
-                bmag2[e] += w * self.bmag[(k, e)] * self.bmag[(k, e)];
+            for (a, &o) in acc.iter_mut().zip(&prod[k * np..(k + 1) * np]) {
+                *a += w * o;
             }
         }
+        let mut a = DMatrix::zeros(nc, nc);
+        let mut at = 0;
         for j in 0..nc {
-            for l in 0..j {
-                a[(j, l)] = a[(l, j)];
+            for l in j..nc {
+                a[(j, l)] = acc[at];
+                a[(l, j)] = acc[at];
+                at += 1;
             }
         }
+        let gb = DMatrix::from_fn(nc, 3, |j, e| acc[at + 3 * j + e]);
+        at += 3 * nc;
+        let bb = std::array::from_fn(|e| acc[at + e]);
+        let bmag2 = std::array::from_fn(|e| acc[at + 3 + e]);
         let mut g = Gram {
             a,
             gb,
@@ -364,7 +391,44 @@ fn phi_r(t: f64, c: f64, r: f64, q: i32) -> (f64, f64, f64) {
 /// `[∫φ, ∫φx, ∫φy, ∫φz, −∫φ'x, −∫φ'y, −∫φ'z, ∫φ''x, ∫φ''y, ∫φ''z, |·| of the last three]`.
 /// Nodes are given as separate arrays (time, weight, x, y, z) and summed in [`LANES`]
 /// independent lanes so that the compiler can vectorise the loop.
-fn fast_sums(nt: &[f64], nw: &[f64], np: [&[f64]; 3], c: f64, r: f64, q: i32) -> [f64; 13] {
+///
+/// On x86-64 CPUs with AVX2 the same code is compiled a second time for AVX2 and chosen at run
+/// time (the 13 × 4 accumulators then fit in registers); the order of operations, hence every
+/// result bit, is the same on either path (no FMA contraction).
+fn fast_sums(nodes: Nodes, c: f64, r: f64, q: i32) -> [f64; 13] {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2 (checked just above).
+            return unsafe { fast_sums_avx2(nodes, c, r, q) };
+        }
+    }
+    fast_sums_portable(nodes, c, r, q)
+}
+
+/// A run of quadrature nodes: times (s), weights, and the three position coordinates (m).
+#[derive(Clone, Copy)]
+struct Nodes<'a> {
+    t: &'a [f64],
+    w: &'a [f64],
+    p: [&'a [f64]; 3],
+}
+
+/// [`fast_sums_portable`] compiled for AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn fast_sums_avx2(nodes: Nodes, c: f64, r: f64, q: i32) -> [f64; 13] {
+    fast_sums_portable(nodes, c, r, q)
+}
+
+/// The body of [`fast_sums`].
+#[inline(always)]
+fn fast_sums_portable(nodes: Nodes, c: f64, r: f64, q: i32) -> [f64; 13] {
+    let Nodes {
+        t: nt,
+        w: nw,
+        p: np,
+    } = nodes;
     let qf = q as f64;
     let k = [r, -2.0 * qf * r, -2.0 * qf * r * r, 2.0 * (qf - 1.0), c];
     let mut acc = [[0.0f64; LANES]; 13];
@@ -489,6 +553,19 @@ fn lagrange_inv_den(t: &[f64], lo: usize, hi: usize) -> [f64; 4] {
 /// [`interp`] with precomputed reciprocal denominators ([`lagrange_inv_den`]).
 #[inline]
 fn interp_pre(t: &[f64], p: &[[f64; 3]], lo: usize, hi: usize, inv: &[f64; 4], x: f64) -> [f64; 3] {
+    if hi == lo + 4 {
+        // the usual 4-point stencil, unrolled (the same products in the same order as below)
+        let d = [x - t[lo], x - t[lo + 1], x - t[lo + 2], x - t[lo + 3]];
+        let l = [
+            d[1] * d[2] * d[3] * inv[0],
+            d[0] * d[2] * d[3] * inv[1],
+            d[0] * d[1] * d[3] * inv[2],
+            d[0] * d[1] * d[2] * inv[3],
+        ];
+        return std::array::from_fn(|a| {
+            0.0 + l[0] * p[lo][a] + l[1] * p[lo + 1][a] + l[2] * p[lo + 2][a] + l[3] * p[lo + 3][a]
+        });
+    }
     let mut out = [0.0; 3];
     for m in lo..hi {
         let mut num = 1.0;
@@ -660,31 +737,36 @@ pub fn build(
             let jf0 = t.partition_point(|&x| x < s0);
             let jf1 = t.partition_point(|&x| x <= s1).saturating_sub(1).max(jf0);
             let (n0, n1) = (jf0 * ng, jf1 * ng);
-            let f = fast_sums(
-                &node_t[n0..n1],
-                &node_w[n0..n1],
-                [
+            let nodes = Nodes {
+                t: &node_t[n0..n1],
+                w: &node_w[n0..n1],
+                p: [
                     &node_xyz[0][n0..n1],
                     &node_xyz[1][n0..n1],
                     &node_xyz[2][n0..n1],
                 ],
-                c,
-                rh,
-                q,
-            );
+            };
+            let f = fast_sums(nodes, c, rh, q);
             acc0 = [f[0], f[1], f[2], f[3]];
             accv = [f[4], f[5], f[6]];
             rb = [f[7], f[8], f[9]];
             rm = [f[10], f[11], f[12]];
         }
-        for j in j0..j1 {
+        // the affine library's full intervals were summed by `fast_sums` above: only the (at most
+        // two) partial intervals at the support's ends remain
+        let ends = [j0, j1.saturating_sub(1).max(j0 + 1)];
+        let visit: &mut dyn Iterator<Item = usize> = if npos == 4 {
+            &mut ends.into_iter().filter(|&j| j < j1)
+        } else {
+            &mut (j0..j1)
+        };
+        for j in visit {
             let (a, b) = (t[j].max(s0), t[j + 1].min(s1));
             if b <= a {
                 continue;
             }
             let full = a == t[j] && b == t[j + 1];
             if full && npos == 4 {
-                // the affine library's full intervals were summed by `fast_sums` above
                 continue;
             }
             for g in 0..ng {
@@ -771,6 +853,7 @@ pub fn build(
         Vec::new()
     };
     Ok(LinearSystem {
+        products: Default::default(),
         ncov,
         cols: (lib.pos_col(0), lib.vel_col(0)),
         bnoise,

@@ -174,7 +174,7 @@ pub fn simulate(
     if is_axis_decoupled(coef, lib) {
         // three independent 3 × 3 propagators: same exact result, a fraction of the cost
         let axes: [Axis; 3] = std::array::from_fn(|e| Axis::of(coef, lib, e));
-        let props: [SMatrix<f64, 3, 3>; 3] = std::array::from_fn(|e| expm(&(axes[e].gen() * dt)));
+        let props = axis_propagators(&axes, dt).ok_or(Blowup::NonFinite)?;
         let mut x = x0;
         for _ in 0..n {
             let mut acc = [0.0; 3];
@@ -413,6 +413,48 @@ pub fn fit_initial_state(
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn axis_propagators_equal_the_matrix_exponential() {
+        use super::*;
+        let axes = [
+            Axis {
+                a: -9.81,
+                b: 0.0,
+                c: -0.3,
+            },
+            Axis {
+                a: 0.4,
+                b: -2.25,
+                c: 0.0,
+            },
+            Axis {
+                a: 0.0,
+                b: 0.0,
+                c: 0.0,
+            },
+        ];
+        for dt in [1e-4, 0.05, 0.1, 0.7, 3.0] {
+            let p = axis_propagators(&axes, dt).unwrap();
+            for e in 0..3 {
+                let want = expm(&(axes[e].gen() * dt));
+                assert!(
+                    (p[e] - want).abs().max() < 1e-13 * (1.0 + want.abs().max()),
+                    "{dt} {e}"
+                );
+            }
+        }
+        let bad = [
+            Axis {
+                a: f64::NAN,
+                b: 0.0,
+                c: 0.0,
+            },
+            axes[1],
+            axes[2],
+        ];
+        assert!(axis_propagators(&bad, 0.1).is_none());
+    }
+
     use super::*;
     use crate::engine::config::Coupling;
 
@@ -543,6 +585,8 @@ impl Axis {
         }
     }
 
+    /// The generator `M` of `(p, v, 1)`: `d/dt (p, v, 1) = M (p, v, 1)`.
+    #[cfg(test)]
     fn gen(&self) -> SMatrix<f64, 3, 3> {
         SMatrix::<f64, 3, 3>::new(0.0, 1.0, 0.0, self.b, self.c, self.a, 0.0, 0.0, 0.0)
     }
@@ -651,6 +695,60 @@ pub fn axis_states(axes: &[Axis], t: &[f64], p: &[&[f64]], w: &[f64]) -> Vec<Opt
             axis_state_fit(&bufs[i], p[i], w)
         })
         .collect()
+}
+
+/// `exp(M_e dt)` of each axis' generator `M_e` (see [`Axis`]), all in one batch of Taylor steps
+/// (rows `e₀ᵀ exp(M dt)` and `e₁ᵀ exp(M dt)` as two lanes per axis; the third row is `e₂ᵀ`).
+/// `None` for a non-finite or blown-up generator.
+pub fn axis_propagators(axes: &[Axis; 3], dt: f64) -> Option<[SMatrix<f64, 3, 3>; 3]> {
+    let mut m = ([0.0; MANY], [0.0; MANY], [0.0; MANY], 0.0f64);
+    let mut r = [[0.0; MANY]; 3];
+    for (e, ax) in axes.iter().enumerate() {
+        let nm = ax.b.abs().max(1.0 + ax.c.abs());
+        if !nm.is_finite() || !ax.a.is_finite() {
+            return None;
+        }
+        m.3 = m.3.max(nm);
+        for row in 0..2 {
+            let l = 2 * e + row;
+            (m.0[l], m.1[l], m.2[l]) = (ax.b, ax.c, ax.a);
+            r[row][l] = 1.0;
+        }
+    }
+    step_lanes_dispatch(&mut r, &m, dt)?;
+    Some(std::array::from_fn(|e| {
+        let (l0, l1) = (2 * e, 2 * e + 1);
+        SMatrix::<f64, 3, 3>::new(
+            r[0][l0], r[1][l0], r[2][l0], r[0][l1], r[1][l1], r[2][l1], 0.0, 0.0, 1.0,
+        )
+    }))
+}
+
+/// [`step_lanes`] with [`MANY`] lanes, on the AVX2 path where the CPU has it.
+fn step_lanes_dispatch(
+    r: &mut [[f64; MANY]; 3],
+    m: &([f64; MANY], [f64; MANY], [f64; MANY], f64),
+    span: f64,
+) -> Option<()> {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2 (checked just above).
+            return unsafe { step_lanes_avx2(r, m, span) };
+        }
+    }
+    step_lanes::<MANY>(r, m, span)
+}
+
+/// [`step_lanes`] compiled for AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn step_lanes_avx2(
+    r: &mut [[f64; MANY]; 3],
+    m: &([f64; MANY], [f64; MANY], [f64; MANY], f64),
+    span: f64,
+) -> Option<()> {
+    step_lanes::<MANY>(r, m, span)
 }
 
 /// Most axes [`axis_rows_many`] steps at once.

@@ -301,7 +301,7 @@ impl NormProblem {
 
     /// SR3 with a precomputed factor of `Ã + I/ν`; returns unbiased normalised coefficients.
     ///
-    /// Stops when the iterate moves less than 1e-10 or its support has not changed for 8
+    /// Stops when the iterate moves less than 1e-10 or its support has not changed for 4
     /// iterations (the unbiased result depends on the support only), or after `max_iter`.
     pub fn sr3(&self, f: &Factor, nu: f64, tau: f64, l0: bool, max_iter: usize) -> DVector<f64> {
         let p = self.len();
@@ -350,7 +350,7 @@ impl NormProblem {
                 u[i] = un[i];
             }
             stable = if same { stable + 1 } else { 0 };
-            if delta < 1e-10 || stable >= 8 {
+            if delta < 1e-10 || stable >= 4 {
                 break;
             }
         }

@@ -928,120 +928,162 @@ pub fn refine_axis(ax: &Axis, t: &[f64], p: &[f64], w: &[f64]) -> Option<(Axis, 
     refine_axes(&[(*ax, p)], t, w).pop().flatten()
 }
 
-/// [`refine_axis`] for up to [`MAX_REFINED`] axes on the same stamps and weights, in lockstep:
-/// every propagation of an iteration (all axes' probes, then all axes' trial steps) is one batch
-/// of [`axis_rows_many`], which costs about as much as a single axis (a propagation is bound by
-/// the latency of its Taylor chain, not by arithmetic). Each axis follows exactly the steps of
+/// [`refine_axis`] for up to [`MAX_REFINED`] axes on the same stamps and weights, in lockstep.
+///
+/// Every point is evaluated together with its finite-difference probes, and all axes' points of
+/// a step of the iteration are one batch of [`axis_rows_many`] (a batch costs about as much as a
+/// single row: a propagation is bound by the latency of its Taylor chain, not by arithmetic).
+/// So an accepted step already carries the Jacobian of the next iteration, and an iteration costs
+/// one batched propagation instead of two per axis. Each axis follows the steps of
 /// [`refine_axis`]; results are per axis, in order.
 pub fn refine_axes(axes: &[(Axis, &[f64])], t: &[f64], w: &[f64]) -> Vec<Option<(Axis, f64, f64)>> {
     type Fit = (f64, f64, f64, f64);
     let na = axes.len().min(MAX_REFINED);
     let n = t.len();
-    let mut bufs: Vec<Vec<[f64; 3]>> = vec![Vec::new(); MANY];
-    let mut es: Vec<Vec<f64>> = vec![Vec::new(); MANY];
-    // lanes (axis, b, c) → the projected fit and residuals e = √w (p − R x) of each lane
-    let mut eval = |lanes: &[(usize, f64, f64)], es: &mut [Vec<f64>]| -> [Option<Fit>; MANY] {
-        let mut res = [None; MANY];
-        let batch: Vec<Axis> = lanes
-            .iter()
-            .map(|&(_, b, c)| Axis { a: 1.0, b, c })
-            .collect();
-        // a batch steps with its largest norm: if that fails, each lane is tried alone
-        let whole = axis_rows_many(&batch, t, 0.0, &mut bufs).is_some();
-        for (l, &(i, _, _)) in lanes.iter().enumerate() {
-            if !whole && axis_rows_many(&batch[l..l + 1], t, 0.0, &mut bufs[l..l + 1]).is_none() {
-                continue;
-            }
-            let p = axes[i].1;
-            if let Some(fit) = linear_fit_rows(&bufs[l], p, w) {
-                let e = &mut es[l];
-                e.clear();
-                e.extend((0..n).map(|k| {
-                    let r = bufs[l][k];
-                    w[k].max(0.0).sqrt() * (p[k] - r[0] * fit.0 - r[1] * fit.1 - r[2] * fit.2)
-                }));
-                res[l] = Some(fit);
-            }
-        }
-        res
-    };
-    struct St {
+    let uses = |i: usize| (axes[i].0.b != 0.0, axes[i].0.c != 0.0);
+    /// A point, its projected fit and residual, and the (residual, step, is b) of its probes.
+    struct Point {
         b: f64,
         c: f64,
-        best: Fit,
-        e0: Vec<f64>,
-        live: bool,
+        fit: Fit,
+        e: Vec<f64>,
+        probes: Vec<(Vec<f64>, f64, bool)>,
     }
-    let lanes: Vec<(usize, f64, f64)> = (0..na).map(|i| (i, axes[i].0.b, axes[i].0.c)).collect();
-    let first = eval(&lanes, &mut es);
-    let mut st: Vec<Option<St>> = (0..na)
-        .map(|i| {
-            first[i].map(|best| St {
-                b: axes[i].0.b,
-                c: axes[i].0.c,
-                best,
-                e0: std::mem::take(&mut es[i]),
-                live: axes[i].0.b != 0.0 || axes[i].0.c != 0.0,
+    let mut bufs: Vec<Vec<[f64; 3]>> = vec![Vec::new(); MANY];
+    // evaluates each (axis, b, c) with its probes; `None` where the point or a probe fails
+    let mut eval = |pts: &[(usize, f64, f64)]| -> Vec<Option<Point>> {
+        // lanes: (point index, b, c, probe: None for the point itself, else (step, is the b probe))
+        type Lane = (usize, f64, f64, Option<(f64, bool)>);
+        let mut lanes: Vec<Lane> = Vec::with_capacity(3 * pts.len());
+        for (k, &(i, b, c)) in pts.iter().enumerate() {
+            lanes.push((k, b, c, None));
+            let (use_b, use_c) = uses(i);
+            if use_b {
+                let bb = b + 1e-6 * (1.0 + b.abs());
+                lanes.push((k, bb, c, Some((bb - b, true))));
+            }
+            if use_c {
+                let cc = c + 1e-6 * (1.0 + c.abs());
+                lanes.push((k, b, cc, Some((cc - c, false))));
+            }
+        }
+        let mut out: Vec<Option<Point>> = Vec::with_capacity(pts.len());
+        let mut ok = vec![true; pts.len()];
+        let mut res: Vec<Option<(Fit, Vec<f64>)>> = Vec::with_capacity(lanes.len());
+        for chunk in lanes.chunks(MANY) {
+            let batch: Vec<Axis> = chunk
+                .iter()
+                .map(|l| Axis {
+                    a: 1.0,
+                    b: l.1,
+                    c: l.2,
+                })
+                .collect();
+            // a batch steps with its largest norm: if that fails, each lane is tried alone
+            let whole = axis_rows_many(&batch, t, 0.0, &mut bufs).is_some();
+            for (l, lane) in chunk.iter().enumerate() {
+                let rows_ok = whole
+                    || axis_rows_many(&batch[l..l + 1], t, 0.0, &mut bufs[l..l + 1]).is_some();
+                let p = axes[pts[lane.0].0].1;
+                let r = rows_ok
+                    .then(|| linear_fit_rows(&bufs[l], p, w))
+                    .flatten()
+                    .map(|fit| {
+                        let e = (0..n)
+                            .map(|k| {
+                                let r = bufs[l][k];
+                                w[k].max(0.0).sqrt()
+                                    * (p[k] - r[0] * fit.0 - r[1] * fit.1 - r[2] * fit.2)
+                            })
+                            .collect();
+                        (fit, e)
+                    });
+                res.push(r);
+            }
+        }
+        let mut at = 0;
+        for (k, &(_, b, c)) in pts.iter().enumerate() {
+            let mut point: Option<Point> = None;
+            while at < lanes.len() && lanes[at].0 == k {
+                match (res[at].take(), lanes[at].3) {
+                    (Some((fit, e)), None) => {
+                        point = Some(Point {
+                            b,
+                            c,
+                            fit,
+                            e,
+                            probes: Vec::with_capacity(2),
+                        })
+                    }
+                    (Some((_, e)), Some((step, is_b))) if step > 0.0 => {
+                        if let Some(pt) = point.as_mut() {
+                            pt.probes.push((e, step, is_b));
+                        }
+                    }
+                    _ => ok[k] = false,
+                }
+                at += 1;
+            }
+            out.push(point.map(|mut pt| {
+                if !ok[k] {
+                    pt.probes.clear(); // no Jacobian: the point is kept, the iteration stops
+                }
+                pt
+            }));
+        }
+        out
+    };
+    // per axis: the best point and whether it still iterates
+    let first = eval(
+        &(0..na)
+            .map(|i| (i, axes[i].0.b, axes[i].0.c))
+            .collect::<Vec<_>>(),
+    );
+    let mut st: Vec<Option<(Point, bool)>> = first
+        .into_iter()
+        .enumerate()
+        .map(|(i, p)| {
+            p.map(|p| {
+                let live = axes[i].0.b != 0.0 || axes[i].0.c != 0.0;
+                (p, live)
             })
         })
         .collect();
-    let uses = |i: usize| (axes[i].0.b != 0.0, axes[i].0.c != 0.0);
+    let nparam = |i: usize| uses(i).0 as usize + uses(i).1 as usize;
     for _ in 0..8 {
-        // probes of every live axis: (lane's axis, point, step, is the b probe)
-        let mut probes: Vec<(usize, (f64, f64), f64, bool)> = Vec::with_capacity(2 * na);
-        for (i, s) in st.iter().enumerate() {
-            let Some(s) = s.as_ref().filter(|s| s.live) else {
-                continue;
-            };
-            let (use_b, use_c) = uses(i);
-            let hb = 1e-6 * (1.0 + s.b.abs());
-            let hc = 1e-6 * (1.0 + s.c.abs());
-            if use_b {
-                probes.push((i, (s.b + hb, s.c), (s.b + hb) - s.b, true));
-            }
-            if use_c {
-                probes.push((i, (s.b, s.c + hc), (s.c + hc) - s.c, false));
-            }
-        }
-        if probes.is_empty() {
-            break;
-        }
-        let pl: Vec<(usize, f64, f64)> = probes.iter().map(|p| (p.0, p.1 .0, p.1 .1)).collect();
-        let res = eval(&pl, &mut es);
         // Gauss–Newton step of each live axis: (axis, db, dc)
         let mut steps: Vec<(usize, f64, f64)> = Vec::with_capacity(na);
         for i in 0..na {
-            let Some(s) = st[i].as_mut().filter(|s| s.live) else {
+            let Some((pt, live)) = st[i].as_mut().filter(|s| s.1) else {
                 continue;
             };
-            let mine: Vec<usize> = (0..probes.len()).filter(|&l| probes[l].0 == i).collect();
-            if mine
-                .iter()
-                .any(|&l| res[l].is_none() || !(probes[l].2 > 0.0))
-            {
-                s.live = false; // keep the best point so far
+            if pt.probes.len() != nparam(i) {
+                *live = false; // a probe failed: keep the best point so far
                 continue;
             }
             // Jacobian columns (forward differences of the projected residual)
-            let cols: Vec<(Vec<f64>, bool)> = mine
+            let cols: Vec<(Vec<f64>, bool)> = pt
+                .probes
                 .iter()
-                .map(|&l| {
-                    let hh = probes[l].2;
-                    let col = es[l].iter().zip(&s.e0).map(|(x, y)| (x - y) / hh).collect();
-                    (col, probes[l].3)
+                .map(|(e, hh, is_b)| {
+                    let col = e.iter().zip(&pt.e).map(|(x, y)| (x - y) / hh).collect();
+                    (col, *is_b)
                 })
                 .collect();
-            match gauss_newton_step(&cols, &s.e0) {
+            match gauss_newton_step(&cols, &pt.e) {
                 // converged: the best step left would lower the residual by less than 1e-6 of it
                 // (its coefficient change is then far inside the noise)
-                Some((db, dc, predicted)) if predicted > 1e-6 * s.best.3 => steps.push((i, db, dc)),
-                _ => s.live = false,
+                Some((db, dc, predicted)) if predicted > 1e-6 * pt.fit.3 => steps.push((i, db, dc)),
+                _ => *live = false,
             }
+        }
+        if steps.is_empty() {
+            break;
         }
         // line search in lockstep: a step is kept only if it lowers the residual, else halved
         let before: Vec<f64> = st
             .iter()
-            .map(|s| s.as_ref().map_or(0.0, |s| s.best.3))
+            .map(|s| s.as_ref().map_or(0.0, |s| s.0.fit.3))
             .collect();
         let mut improved = vec![false; na];
         let mut last = vec![(0.0, 0.0); na];
@@ -1050,96 +1092,88 @@ pub fn refine_axes(axes: &[(Axis, &[f64])], t: &[f64], w: &[f64]) -> Vec<Option<
             if steps.is_empty() {
                 break;
             }
-            let tl: Vec<(usize, f64, f64)> = steps
+            let pts: Vec<(usize, f64, f64)> = steps
                 .iter()
                 .map(|&(i, db, dc)| {
-                    let s = st[i].as_ref().expect("a stepping axis has a state");
+                    let s = &st[i].as_ref().expect("a stepping axis has a state").0;
                     (i, s.b + db, s.c + dc)
                 })
                 .collect();
-            let res = eval(&tl, &mut es);
+            let res = eval(&pts);
             let mut next = Vec::with_capacity(steps.len());
-            for (l, &(i, db, dc)) in steps.iter().enumerate() {
+            for (&(i, db, dc), r) in steps.iter().zip(res) {
                 let s = st[i].as_mut().expect("a stepping axis has a state");
                 last[i] = (db, dc);
-                match res[l] {
-                    Some(r) if r.3 < s.best.3 => {
-                        s.b += db;
-                        s.c += dc;
-                        s.best = r;
-                        s.e0 = std::mem::take(&mut es[l]);
+                match r {
+                    Some(p) if p.fit.3 < s.0.fit.3 => {
+                        s.0 = p;
                         improved[i] = true;
                     }
-                    _ => next.push((i, db * 0.5, dc * 0.5)),
+                    _ => {
+                        next.push((i, db * 0.5, dc * 0.5));
+                        last[i] = (db * 0.5, dc * 0.5);
+                    }
                 }
-            }
-            for &(i, db, dc) in &next {
-                last[i] = (db, dc);
             }
             steps = next;
         }
         for i in 0..na {
-            let Some(s) = st[i].as_mut().filter(|s| s.live) else {
+            let Some((pt, live)) = st[i].as_mut().filter(|s| s.1) else {
                 continue;
             };
             let (db, dc) = last[i];
             if !improved[i]
-                || (db.abs() < 1e-9 * (1.0 + s.b.abs()) && dc.abs() < 1e-9 * (1.0 + s.c.abs()))
-                || before[i] - s.best.3 <= 1e-9 * before[i]
+                || (db.abs() < 1e-9 * (1.0 + pt.b.abs()) && dc.abs() < 1e-9 * (1.0 + pt.c.abs()))
+                || before[i] - pt.fit.3 <= 1e-9 * before[i]
             {
-                s.live = false;
+                *live = false;
             }
         }
     }
     // the constant keeps its place in the support: an inactive `a` stays 0 (refit without it)
-    let no_a: Vec<usize> = (0..na)
-        .filter(|&i| st[i].is_some() && axes[i].0.a == 0.0)
+    let refit: Vec<Axis> = (0..na)
+        .map(|i| match &st[i] {
+            Some((p, _)) if axes[i].0.a == 0.0 => Axis {
+                a: 0.0,
+                b: p.b,
+                c: p.c,
+            },
+            _ => Axis {
+                a: 0.0,
+                b: 0.0,
+                c: 0.0,
+            },
+        })
         .collect();
-    let mut restated: Vec<Option<(f64, f64)>> = vec![None; na];
-    if !no_a.is_empty() {
-        let batch: Vec<Axis> = no_a
-            .iter()
-            .map(|&i| {
-                let s = st[i].as_ref().expect("filtered on a state");
-                Axis {
-                    a: 0.0,
-                    b: s.b,
-                    c: s.c,
-                }
-            })
-            .collect();
-        let whole = axis_rows_many(&batch, t, 0.0, &mut bufs).is_some();
-        for (l, &i) in no_a.iter().enumerate() {
-            let ok =
-                whole || axis_rows_many(&batch[l..l + 1], t, 0.0, &mut bufs[l..l + 1]).is_some();
-            if ok {
-                restated[i] = axis_state_fit(&bufs[l], axes[i].1, w);
-            }
-        }
-    }
+    let ps: Vec<&[f64]> = axes[..na].iter().map(|a| a.1).collect();
+    let restated = if (0..na).any(|i| axes[i].0.a == 0.0) {
+        axis_states(&refit, t, &ps, w)
+    } else {
+        vec![None; na]
+    };
     (0..na)
         .map(|i| {
-            let s = st[i].as_ref()?;
+            let (p, _) = st[i].as_ref()?;
             if axes[i].0.a == 0.0 {
                 let (p0, v0) = restated[i]?;
                 return Some((
                     Axis {
                         a: 0.0,
-                        b: s.b,
-                        c: s.c,
+                        b: p.b,
+                        c: p.c,
                     },
                     p0,
                     v0,
                 ));
             }
-            let (p0, v0, a, _) = s.best;
-            Some((Axis { a, b: s.b, c: s.c }, p0, v0))
+            let (p0, v0, a, _) = p.fit;
+            Some((Axis { a, b: p.b, c: p.c }, p0, v0))
         })
         .collect()
 }
 
-/// Most axes [`refine_axes`] refines at once (two probes each fill [`MANY`] lanes).
-pub const MAX_REFINED: usize = MANY / 2;
+/// Most axes [`refine_axes`] refines at once.
+pub const MAX_REFINED: usize = 3;
 
 /// The Gauss–Newton step `(db, dc)` of `min ‖e0 + J δ‖` for Jacobian columns `(column, is the b
 /// column)` (one or two), and the decrease of the residual it predicts; `None` when singular.

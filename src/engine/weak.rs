@@ -514,26 +514,6 @@ fn sums_lanes<const L: usize>(
     }
 }
 
-/// Lagrange interpolation of positions at `x` through the stencil `idx` of (local) stamps.
-#[inline]
-fn interp(t: &[f64], p: &[[f64; 3]], lo: usize, hi: usize, x: f64) -> [f64; 3] {
-    let mut out = [0.0; 3];
-    for m in lo..hi {
-        let (mut num, mut den) = (1.0, 1.0);
-        for j in lo..hi {
-            if j != m {
-                num *= x - t[j];
-                den *= t[m] - t[j];
-            }
-        }
-        let l = num / den;
-        for a in 0..3 {
-            out[a] += l * p[m][a];
-        }
-    }
-    out
-}
-
 /// Reciprocal Lagrange denominators `1 / Π_{j≠m} (t_m − t_j)` of the stencil `lo..hi` (≤ 4 points).
 #[inline]
 fn lagrange_inv_den(t: &[f64], lo: usize, hi: usize) -> [f64; 4] {
@@ -550,7 +530,8 @@ fn lagrange_inv_den(t: &[f64], lo: usize, hi: usize) -> [f64; 4] {
     out
 }
 
-/// [`interp`] with precomputed reciprocal denominators ([`lagrange_inv_den`]).
+/// Lagrange interpolation of positions at `x` through the stencil `lo..hi` of (local) stamps,
+/// with precomputed reciprocal denominators ([`lagrange_inv_den`]).
 #[inline]
 fn interp_pre(t: &[f64], p: &[[f64; 3]], lo: usize, hi: usize, inv: &[f64; 4], x: f64) -> [f64; 3] {
     if hi == lo + 4 {
@@ -696,10 +677,16 @@ pub fn build(
     } else {
         Vec::new()
     };
+    let invs: Vec<[f64; 4]> = (0..nint)
+        .map(|j| {
+            let (lo, hi) = stencil(j);
+            lagrange_inv_den(&t, lo, hi)
+        })
+        .collect();
     for j in 0..nint {
         let (a, b) = (t[j], t[j + 1]);
         let (lo, hi) = stencil(j);
-        let inv = lagrange_inv_den(&t, lo, hi);
+        let inv = invs[j];
         for g in 0..ng {
             let x = 0.5 * (a + b) + 0.5 * (b - a) * gx[g];
             let k = j * ng + g;
@@ -781,11 +768,11 @@ pub fn build(
                 } else {
                     let x = 0.5 * (a + b) + 0.5 * (b - a) * gx[g];
                     let (lo, hi) = stencil(j);
-                    let pp = interp(&t, &p, lo, hi, x);
+                    let pp = interp_pre(&t, &p, lo, hi, &invs[j], x);
                     lib.eval_pos(pp, &mut feat);
                     (x, 0.5 * (b - a) * gw[g], pp, &feat)
                 };
-                let (f0, f1, f2) = phi(x, c, h, q);
+                let (f0, f1, f2) = phi_r(x, c, rh, q);
                 let (w0, w1, w2) = (w * f0, w * f1, w * f2);
                 for (o, &f) in row[..npos].iter_mut().zip(ff) {
                     *o += w0 * f;
@@ -814,16 +801,16 @@ pub fn build(
         }
     }
     // noise gain of each row: ‖β_k‖ ≈ sqrt(Σ_i (Δ_i φ_k''(t_i))²), Δ_i the sample's trapezoid weight
+    let trap: Vec<f64> = (0..n)
+        .map(|i| 0.5 * (t[(i + 1).min(n - 1)] - t[i.saturating_sub(1)]))
+        .collect();
     let bnoise: Vec<f64> = centers
         .iter()
         .map(|&c| {
             let lo = t.partition_point(|&x| x <= c - h);
             let hi = t.partition_point(|&x| x < c + h);
             (lo..hi)
-                .map(|i| {
-                    let d = 0.5 * (t[(i + 1).min(n - 1)] - t[i.saturating_sub(1)]);
-                    (d * phi(t[i], c, h, q).2).powi(2)
-                })
+                .map(|i| (trap[i] * phi_r(t[i], c, rh, q).2).powi(2))
                 .sum::<f64>()
                 .sqrt()
         })

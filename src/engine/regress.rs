@@ -154,11 +154,16 @@ impl NormProblem {
             d,
             s,
             active,
-            ls_all: DVector::zeros(p),
+            ls_all: DVector::zeros(0),
             anchor: None,
         };
-        let all = vec![true; p];
-        pr.ls_all = pr.lstsq_support(&all);
+        let mut ls = DVector::zeros(p);
+        if p <= SMALL {
+            pr.lstsq_into(&[true; SMALL][..p], ls.as_mut_slice(), None);
+        } else {
+            pr.lstsq_into(&vec![true; p], ls.as_mut_slice(), None);
+        }
+        pr.ls_all = ls;
         pr
     }
 

@@ -240,7 +240,14 @@ impl LinearSystem {
         let nc = self.g.ncols();
         let np = self.products_len();
         let prod = self.row_products();
-        let mut acc = vec![0.0; np];
+        // on the stack for the axis library (7 columns: 55 products)
+        let (mut acc_s, mut acc_h) = ([0.0; 64], Vec::new());
+        let acc: &mut [f64] = if np <= 64 {
+            &mut acc_s[..np]
+        } else {
+            acc_h.resize(np, 0.0);
+            &mut acc_h
+        };
         let mut rows = 0usize;
         for (k, &c) in counts.iter().enumerate().take(self.g.nrows()) {
             if c == 0 {

@@ -100,7 +100,7 @@ def horizon():
       "data, ≤ 1.1 × on every file, and its 90 % coverage in 85–95 %.\n")
     w("| file | group | best baseline ADE@1 | wsindy ADE@1 | ratio | target | ADE goal | wsindy cov90 % | coverage goal |")
     w("|---|---|---|---|---|---|---|---|---|")
-    n_ok = n_cov = 0
+    n_ok = n_cov = n_11 = n_exact = 0
     for name, rel, unit, group, res in rows:
         ws = res.get("wsindy", {})
         bl = [(res[m]["ade_1"], m) for m in BASELINES if m in res and res[m]["ade_1"] is not None]
@@ -111,11 +111,18 @@ def horizon():
         ok = ratio is not None and ratio <= target
         cov = ws.get("coverage90")
         cok = cov is not None and 0.85 <= cov <= 0.95
+        # a band cannot miss errors at rounding level (the noise-free projectile: ~1e-8 m): coverage
+        # is then 100 % by construction and says nothing about calibration
+        exact = all((ws.get(k) is not None and ws.get(k) < 1e-6) for k in ("ade_2", "fde_2"))
         n_ok += ok
+        n_11 += ratio is not None and ratio <= 1.1
         n_cov += cok
+        n_exact += exact
+        cov_txt = "n/a (errors < 1 µm)" if exact else ("met" if cok else "**not met**")
         w(f"| {name} | {group} | {f(best[0])} ({best[1]}) | {f(a)} | {f(ratio, 2)} | ≤ {target} | "
-          f"{'met' if ok else '**not met**'} | {pct(cov)} | {'met' if cok else '**not met**'} |")
-    w(f"\nADE goal met on {n_ok} of {len(rows)} files; coverage goal met on {n_cov} of {len(rows)}.\n")
+          f"{'met' if ok else '**not met**'} | {pct(cov)} | {cov_txt} |")
+    w(f"\nADE goal met on {n_ok} of {len(rows)} files; ratio ≤ 1.1 on {n_11} of {len(rows)}; "
+      f"coverage goal met on {n_cov} of {len(rows) - n_exact} files with non-zero errors.\n")
     w("## Per file\n")
     for name, rel, unit, group, res in rows:
         any_r = next(iter(res.values()))

@@ -44,12 +44,23 @@ def venv_python():
 
 
 def run_ref(py, path, preset, noise, impl):
-    cmd = [py, "-W", "ignore", REF, path, "--preset", preset, "--noise", str(noise), "--impl", impl]
+    cmd = [py, "-W", "ignore", REF, path, "--preset", preset, "--noise", str(noise), "--impl", impl, "-v"]
     t0 = time.time()
     out = subprocess.run(cmd, check=True, capture_output=True, text=True, cwd=os.path.dirname(REF)).stdout
-    kv = dict(re.findall(r"(\w+)=([^\s]+)", out))
+    summary = [l for l in out.splitlines() if "ms_per_cycle=" in l][-1]
+    kv = dict(re.findall(r"(\w+)=([^\s]+)", summary))
+    # per-cycle times of the verbose lines (whole ms), for the median
+    cyc = sorted(float(m) for m in re.findall(r"^\s+start=.* ms=(\d+)$", out, re.M))
     return dict(rmse=float(kv["mean_rmse"]), cycles=int(kv["cycles"]), empty=int(kv["empty_models"]),
-                ms=float(kv["ms_per_cycle"]), wall=time.time() - t0)
+                ms=float(kv["ms_per_cycle"]), p50=median(cyc), wall=time.time() - t0)
+
+
+def median(v):
+    if not v:
+        return float("nan")
+    v = sorted(v)
+    n = len(v)
+    return v[n // 2] if n % 2 else 0.5 * (v[n // 2 - 1] + v[n // 2])
 
 
 def run_ours(binary, path, protocol, unit, noise):
@@ -72,22 +83,26 @@ def main():
     py = venv_python()
     print(f"reference: {REF} (--impl {a.ref_impl}, PySINDy 2.1.0); ours: {a.bin} eval --method wsindy")
     hdr = f"{'run':<20} {'ref rmse':>9} {'our rmse':>9} {'ref cyc':>7} {'our cyc':>7} {'ref empty':>9} {'our empty':>9} " \
-          f"{'ref ms/cyc':>10} {'our ms/cyc':>10} {'ratio':>8}"
+          f"{'ref ms/cyc':>10} {'our ms/cyc':>10} {'ratio':>8} {'ref p50':>8} {'our p50':>8} {'p50 ratio':>9}"
     print(hdr)
-    ratios = []
+    ratios, ratios50 = [], []
     for label, path, preset, protocol, unit, noise in RUNS:
         if a.only and a.only not in label:
             continue
         r = run_ref(py, path, preset, noise, a.ref_impl)
         o = run_ours(a.bin, path, protocol, unit, noise)
         ratio = r["ms"] / o["ms"] if o["ms"] else float("nan")
+        ratio50 = r["p50"] / o["p50"] if o["p50"] else float("nan")
         ratios.append(ratio)
+        ratios50.append(ratio50)
         print(f"{label:<20} {r['rmse']:>9.4g} {o['rmse']:>9.4g} {r['cycles']:>7} {o['cycles']:>7} {r['empty']:>9} "
-              f"{o['empty']:>9} {r['ms']:>10.1f} {o['ms']:>10.3f} {ratio:>7.0f}x", flush=True)
-    if ratios:
-        ratios.sort()
-        print(f"per-cycle speed ratio: min {ratios[0]:.0f}x, median {ratios[len(ratios) // 2]:.0f}x "
-              f"(goal >= 1000x: {'met' if ratios[0] >= 1000 else 'NOT met'} on every run)")
+              f"{o['empty']:>9} {r['ms']:>10.1f} {o['ms']:>10.3f} {ratio:>7.0f}x {r['p50']:>8.0f} {o['p50']:>8.3f} "
+              f"{ratio50:>8.0f}x", flush=True)
+    for name, rs in (("mean", ratios), ("median (p50)", ratios50)):
+        if rs:
+            rs.sort()
+            print(f"per-cycle speed ratio of the {name} times: min {rs[0]:.0f}x, median {rs[len(rs) // 2]:.0f}x "
+                  f"(goal >= 1000x: {'met' if rs[0] >= 1000 else 'NOT met'} on every run)")
 
 
 if __name__ == "__main__":

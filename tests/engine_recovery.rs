@@ -302,3 +302,61 @@ fn enumerated_supports_keep_gravity_on_noisy_arcs() {
         "enumeration {worst} m, default {default} m"
     );
 }
+
+/// The hindcast (model and fallbacks fitted before the window's held-out tail, forecasting it)
+/// ranks the candidates as the physics says, and before any scored forecast it steers the choice.
+#[test]
+fn hindcast_ranks_the_candidates_and_steers_the_first_choice() {
+    // ballistic: the model and CA are exact, CV is not
+    let s = sample(&stamps(2.5, 1), ballistic, 0.0, 0);
+    let (c, _) = fit(&s, &cfg_window(3.0), 2.0);
+    let [m, cv, ca] = c.hindcast.expect("a hindcast");
+    println!("ballistic hindcast RMSE m: model {m:.3e} cv {cv:.3e} ca {ca:.3e}");
+    assert!(m < 1e-6 && ca < 1e-6 && cv > 1e-2, "{m} {cv} {ca}");
+    // circle: only the model is exact, CV is worse than CA
+    let s = sample(&stamps(3.0, 2), circle, 0.0, 0);
+    let (c, _) = fit(&s, &cfg_window(3.0), 2.0);
+    let [m, cv, ca] = c.hindcast.expect("a hindcast");
+    println!("circle hindcast RMSE m: model {m:.3e} cv {cv:.3e} ca {ca:.3e}");
+    assert!(m < 1e-4 && ca > 10.0 * m && cv > ca, "{m} {cv} {ca}");
+
+    // the first forecast of a fresh predictor (nothing scored yet) on a circle is the model's ...
+    use obstacle_forecaster::engine::{make_predictor, Status};
+    let first_status = |cfg: &EngineConfig, s: &[Sample]| {
+        let mut p = make_predictor("wsindy", cfg).unwrap();
+        for q in s {
+            p.push(*q);
+        }
+        p.forecast(&ForecastRequest {
+            horizon_s: 1.0,
+            dt_s: 0.1,
+        })
+        .status
+    };
+    let cfg = cfg_window(3.0);
+    assert_eq!(first_status(&cfg, &s), Status::Ok);
+    // ... and on a jerk (x = t³, which no affine second-order model continues: the fit is empty)
+    // the fallback is the one that hindcasts better (CA), where without the prior it would be CV
+    let jerk = |t: f64| [2.0 * t * t * t, 1.0, -0.5 * t * t * t];
+    let s = sample(&stamps(2.0, 3), jerk, 0.0, 0);
+    let (c, _) = fit(&s, &cfg_window(2.0), 1.0);
+    let [_, cv, ca] = c.hindcast.expect("a hindcast");
+    println!(
+        "jerk hindcast RMSE m: {:?}, outcome {:?}",
+        c.hindcast, c.outcome
+    );
+    assert!(ca < cv, "{ca} {cv}");
+    use obstacle_forecaster::engine::FallbackKind;
+    assert_eq!(
+        first_status(&cfg_window(2.0), &s),
+        Status::Fallback(FallbackKind::ConstantAcceleration)
+    );
+    let no_prior = EngineConfig {
+        hindcast_prior: false,
+        ..cfg_window(2.0)
+    };
+    assert_eq!(
+        first_status(&no_prior, &s),
+        Status::Fallback(FallbackKind::ConstantVelocity)
+    );
+}

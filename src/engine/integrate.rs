@@ -1209,12 +1209,22 @@ fn gauss_newton_step(cols: &[(Vec<f64>, bool)], e0: &[f64]) -> Option<(f64, f64,
     }
 }
 
+/// Largest generator norm `max(|b|, 1 + |c|)` of an axis model that is propagated at all: `|b|`
+/// = 2500 s⁻² is a natural frequency of 50 rad/s (8 Hz). Obstacles do not oscillate that fast (a
+/// 2 cm amplitude would already exceed the 50 m/s² acceleration guard), but a model fitted to noise
+/// can, and its propagation costs steps in proportion to the norm: a 300-sample window of a model
+/// with `|b|` = 10⁶ took over a second in the node's load test. Such a model counts as blown up.
+pub const MAX_AXIS_NORM: f64 = 2500.0;
+
 /// Sub-steps of a Taylor propagation over `span` (s) for a system of norm `norm` (1/s): the number
 /// of sub-steps (each with ‖A‖·h ≤ 0.25), their length h (s, signed like `span`) and the Taylor
-/// order K with x^(K+1)/(K+1)! below 1e-17 for x = ‖A‖·|h|. `None` when more than 10⁵ sub-steps
-/// would be needed (a blown-up model).
+/// order K with x^(K+1)/(K+1)! below 1e-17 for x = ‖A‖·|h|. `None` for a norm above
+/// [`MAX_AXIS_NORM`] or when more than 10⁵ sub-steps would be needed (a blown-up model).
 #[inline(always)]
 fn taylor_plan(span: f64, norm: f64) -> Option<(usize, f64, usize)> {
+    if !(norm <= MAX_AXIS_NORM) {
+        return None;
+    }
     // (multiplications by 1/k: a chain of divisions would dominate the cost of a short step)
     let nsub = ((span.abs() * norm * 4.0).ceil() as usize).max(1);
     if nsub > 100_000 {

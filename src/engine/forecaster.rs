@@ -22,7 +22,7 @@
 //! 6. The choice (config `choice`): with `best_recent` the path comes from whichever of
 //!    model / CV / CA has the lowest exponentially forgotten mean squared RMSE over its recent scored
 //!    forecasts (`window.rs` scores all three as the truth arrives). Before the first forecast has
-//!    been scored (a new obstacle, or the first seconds after a gap), the scores are the squared
+//!    been scored (a new obstacle: the scores are kept across gaps), the scores are the squared
 //!    *hindcast* errors of this window (`hindcast_prior`, default on): the selection already
 //!    forecasts the window's held-out tail with the model fitted on the part before it, and the CV
 //!    and CA fits of the samples before the split forecast the same tail (`select.rs`). Without a
@@ -748,23 +748,27 @@ impl Forecaster {
         [self.scores[1], self.scores[2], self.scores[3]]
     }
 
-    /// Inverse-score weighted average of the model, CV and CA paths (all with scores, the model
-    /// among them); the members' spread is carried along with the shift of the path.
-    /// The scores `choice` uses: the recent scored errors once the model has one, before that
-    /// (with `hindcast_prior`) the squared hindcast errors of this window.
+    /// The scores `choice` uses: the recent scored errors once the model has one; before that (with
+    /// `hindcast_prior`) the squared hindcast errors of this window for all three candidates (one
+    /// scale for all: the scored errors of CV / CA, if any, are over a different lead). A model
+    /// without a finite hindcast (every candidate of an axis grew too fast on the held-out tail)
+    /// scores worst rather than unknown, so that it is not trusted by default.
     fn effective_scores(&self, c: &Candidates) -> [Option<f64>; SLOTS] {
         if self.scores[1].is_some() || !self.cfg.hindcast_prior {
             return self.scores;
         }
         match c.hindcast {
-            Some(h) => {
-                let f = |x: f64| (x.is_finite()).then_some(x * x);
-                [None, f(h[0]), f(h[1]), f(h[2])]
+            Some(h) if h[1].is_finite() || h[2].is_finite() => {
+                let f = |x: f64| x.is_finite().then_some(x * x);
+                let model = f(h[0]).or(Some(f64::MAX));
+                [None, model, f(h[1]), f(h[2])]
             }
-            None => self.scores,
+            _ => self.scores,
         }
     }
 
+    /// Inverse-score weighted average of the model, CV and CA paths (all with scores, the model
+    /// among them); the members' spread is carried along with the shift of the path.
     fn blend(&self, c: &Candidates, f: &mut Forecast) {
         let scores = self.effective_scores(c);
         let Some(m) = c.model.as_ref() else { return };

@@ -931,8 +931,9 @@ pub fn refine_axis(ax: &Axis, t: &[f64], p: &[f64], w: &[f64]) -> Option<(Axis, 
 /// [`refine_axis`] for up to [`MAX_REFINED`] axes on the same stamps and weights, in lockstep.
 ///
 /// Every point is evaluated together with its finite-difference probes, and all axes' points of
-/// a step of the iteration are one batch of [`axis_rows_many`] (a batch costs about as much as a
-/// single row: a propagation is bound by the latency of its Taylor chain, not by arithmetic).
+/// a step of the iteration are one batch of [`axis_rows_many`] (two when three axes fit both `b`
+/// and `c`: 9 lanes for [`MANY`] = 8), and a batch costs about as much as a single row (a
+/// propagation is bound by the latency of its Taylor chain, not by arithmetic).
 /// So an accepted step already carries the Jacobian of the next iteration, and an iteration costs
 /// one batched propagation instead of two per axis. Each axis follows the steps of
 /// [`refine_axis`]; results are per axis, in order.

@@ -750,20 +750,23 @@ impl Forecaster {
 
     /// The scores `choice` uses: the recent scored errors once the model has one; before that (with
     /// `hindcast_prior`) the squared hindcast errors of this window for all three candidates (one
-    /// scale for all: the scored errors of CV / CA, if any, are over a different lead). A model
-    /// without a finite hindcast (every candidate of an axis grew too fast on the held-out tail)
-    /// scores worst rather than unknown, so that it is not trusted by default.
+    /// scale for all: the scored errors of CV / CA, if any, are over a different lead).
+    ///
+    /// A model without a finite hindcast stays *unknown* (no score: the model that passed its own
+    /// guards is used, as without the prior). The hindcast model is another fit, on the part of the
+    /// window before the split, and its failing the growth guard says little about the full fit:
+    /// scoring it worst instead raised wsindy's ADE@1 on UAV_takeoff from 0.083 to 0.094 m and on
+    /// UAV_takeoff_circle_cut from 0.219 to 0.226 m (horizon protocol).
     fn effective_scores(&self, c: &Candidates) -> [Option<f64>; SLOTS] {
         if self.scores[1].is_some() || !self.cfg.hindcast_prior {
             return self.scores;
         }
         match c.hindcast {
-            Some(h) if h[1].is_finite() || h[2].is_finite() => {
+            Some(h) => {
                 let f = |x: f64| x.is_finite().then_some(x * x);
-                let model = f(h[0]).or(Some(f64::MAX));
-                [None, model, f(h[1]), f(h[2])]
+                [None, f(h[0]), f(h[1]), f(h[2])]
             }
-            _ => self.scores,
+            None => self.scores,
         }
     }
 

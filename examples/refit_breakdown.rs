@@ -1,6 +1,7 @@
 //! Where one refit's time and allocations go, on the window of `benches/refit.rs` (300 samples,
 //! 6 s, noisy helix): the weak system, the AICc selection, the 20-member ensemble and the whole
-//! `candidates` call (which adds refinement, initial state and member forecasts).
+//! `candidates` call (which adds refinement, initial state and member forecasts), and the first
+//! (cold) call of the process.
 //!
 //! Run: `cargo run --release --example refit_breakdown`. Times are the fastest of 10 batches (a
 //! shared machine varies by ±30 %); `cargo bench --bench refit` is the number to quote. Allocation counts are exact.
@@ -58,6 +59,14 @@ fn main() {
         ..EngineConfig::default()
     };
     let lib = Library::new(cfg.coupling, cfg.poly_degree);
+    let req = ForecastRequest {
+        horizon_s: 2.0,
+        dt_s: 0.1,
+    };
+    // the first refit of a process runs on cold code and caches
+    let t0 = Instant::now();
+    black_box(candidates(&s, &cfg, &lib, Method::Weak, &req));
+    let cold_us = t0.elapsed().as_secs_f64() * 1e6;
     let n = s.len();
     let t_ref = s[n - 1].t;
     // the same local frame as `candidates`: times relative to the newest stamp, positions to the mean
@@ -70,20 +79,7 @@ fn main() {
     let ws = WeakSettings::from_config(&cfg);
     let sys = weak::build(&s, p_ref, &lib, &ws).expect("weak system");
     let sel = select::select_sim(&sys, &tl, &pl, &lib, &cfg).expect("simulation selection");
-    let es = EnsembleSettings {
-        members: cfg.ensemble_members,
-        seed: cfg.seed,
-        optimizer: cfg.optimizer,
-        tau: sel.tau_axes,
-        nu: sel.nu_axes,
-        support: sel.support_axes,
-        max_iter: cfg.max_iter,
-        zero: select::gate(&sys, &cfg),
-    };
-    let req = ForecastRequest {
-        horizon_s: 2.0,
-        dt_s: 0.1,
-    };
+    let es = EnsembleSettings::from_selection(&sel, &sys, &cfg, cfg.ensemble_members);
     let reps = 1000;
     let rows = [
         (
@@ -111,6 +107,7 @@ fn main() {
             }),
         ),
     ];
+    println!("first candidates() call of the process (cold): {cold_us:.1} µs");
     println!("{} test-function rows; per call:", sys.rows());
     for (name, (us, allocs)) in rows {
         println!("  {name:20} {us:8.1} µs {allocs:8.0} allocations");

@@ -44,6 +44,28 @@ pub struct EnsembleSettings {
     pub zero: [bool; 3],
 }
 
+impl EnsembleSettings {
+    /// The settings the forecaster uses after a selection: `members` bootstrap members, the
+    /// selected (τ, ν) and supports of each equation, and the noise gate of `sys`.
+    pub fn from_selection(
+        sel: &super::select::Selection,
+        sys: &LinearSystem,
+        cfg: &super::config::EngineConfig,
+        members: usize,
+    ) -> Self {
+        Self {
+            members,
+            seed: cfg.seed,
+            optimizer: cfg.optimizer,
+            tau: sel.tau_axes,
+            nu: sel.nu_axes,
+            support: sel.support_axes,
+            max_iter: cfg.max_iter,
+            zero: super::select::gate(sys, cfg),
+        }
+    }
+}
+
 /// Element-wise median of matrices of equal shape (mean of the middle two for even counts).
 pub fn median(ms: &[DMatrix<f64>]) -> DMatrix<f64> {
     let (r, c) = ms[0].shape();

@@ -287,16 +287,7 @@ pub fn candidates(
     } else {
         cfg.ensemble_members
     };
-    let es = EnsembleSettings {
-        members,
-        seed: cfg.seed,
-        optimizer: cfg.optimizer,
-        tau: sel.tau_axes,
-        nu: sel.nu_axes,
-        support: sel.support_axes,
-        max_iter: cfg.max_iter,
-        zero: select::gate(&sys, cfg),
-    };
+    let es = EnsembleSettings::from_selection(&sel, &sys, cfg, members);
     let ens = ensemble::fit(&sys, lib, &es);
     let mut coef = ens.median;
     // an axis-decoupled model whose axis grows too fast loses that axis' terms (constant velocity
@@ -336,20 +327,20 @@ pub fn candidates(
             let wr = integrate::recency_weights(&tl, 0.0, cfg.refine_weight_tau_s);
             let first = wr.iter().position(|&v| v > 0.0).unwrap_or(0);
             let same = cfg.refine_weight_tau_s == cfg.ic_weight_tau_s;
-            let axes: Vec<usize> = (0..3)
-                .filter(|&e| {
-                    let ax = integrate::Axis::of(&coef, lib, e);
-                    !(ax.a == 0.0 && ax.b == 0.0 && ax.c == 0.0)
-                })
+            // the axes with a model: (axis index, its model)
+            let active: Vec<(usize, integrate::Axis)> = (0..3)
+                .map(|e| (e, integrate::Axis::of(&coef, lib, e)))
+                .filter(|(_, ax)| !(ax.a == 0.0 && ax.b == 0.0 && ax.c == 0.0))
                 .collect();
+            let axes: Vec<usize> = active.iter().map(|&(e, _)| e).collect();
             let pa: Vec<Vec<f64>> = axes
                 .iter()
                 .map(|&e| pl[first..].iter().map(|q| q[e]).collect())
                 .collect();
-            let jobs: Vec<(integrate::Axis, &[f64])> = axes
+            let jobs: Vec<(integrate::Axis, &[f64])> = active
                 .iter()
                 .zip(&pa)
-                .map(|(&e, p)| (integrate::Axis::of(&coef, lib, e), p.as_slice()))
+                .map(|(&(_, ax), p)| (ax, p.as_slice()))
                 .collect();
             // all axes in lockstep (one batch of propagations per step of the refinement)
             let refined = integrate::refine_axes(&jobs, &tl[first..], &wr[first..]);

@@ -575,6 +575,13 @@ impl Axis {
         }
     }
 
+    /// Norm `max(|b|, 1 + |c|)` of the generator's 2 × 2 block, which sets the Taylor steps of a
+    /// propagation; `None` when a coefficient is not finite (`f64::max` alone would hide a NaN).
+    pub fn norm(&self) -> Option<f64> {
+        (self.a.is_finite() && self.b.is_finite() && self.c.is_finite())
+            .then(|| self.b.abs().max(1.0 + self.c.abs()))
+    }
+
     /// Largest real part of the eigenvalues of `p̈ = b p + c ṗ` (1/s): how fast the axis can grow.
     pub fn growth_rate(&self) -> f64 {
         let disc = self.c * self.c + 4.0 * self.b;
@@ -604,50 +611,16 @@ pub fn is_axis_decoupled(coef: &DMatrix<f64>, lib: &Library) -> bool {
 
 /// Rows `r(t_k) = e₀ᵀ exp(M (t_k − t0))` of one axis for increasing times `t` (any side of `t0`):
 /// the position at `t_k` is `r · (p(t0), v(t0), 1)`. Stepped sample to sample with a Taylor series
-/// truncated at rounding (steps with ‖MΔ‖₁ ≤ 0.25).
-pub fn axis_rows(ax: &Axis, t: &[f64], t0: f64) -> Option<Vec<[f64; 3]>> {
-    let mut out = vec![[0.0; 3]; t.len()];
-    axis_rows_into(ax, t, t0, &mut out)?;
-    Some(out)
-}
-
-/// [`axis_rows`] into a caller's buffer (`out.len() == t.len()`), without allocating.
+/// truncated at rounding (steps with ‖MΔ‖₁ ≤ 0.25); [`axis_rows_many`] with one axis.
 ///
 /// The generator `M = [[0, 1, 0], [b, c, a], [0, 0, 0]]` is applied in its structured form
 /// (`r·M = (r₁b, r₀ + r₁c, r₁a)`). The constant's column never feeds back into the position and
 /// velocity components, so step sizes and the Taylor order follow the 2 × 2 block's norm
-/// `max(|b|, 1 + |c|)` only: the third component's truncation error is relative to its own size.
-pub fn axis_rows_into(ax: &Axis, t: &[f64], t0: f64, out: &mut [[f64; 3]]) -> Option<()> {
-    let (b, c, a) = (ax.b, ax.c, ax.a);
-    let norm = b.abs().max(1.0 + c.abs());
-    if !norm.is_finite() || !a.is_finite() || out.len() != t.len() {
-        return None;
-    }
-    let split = t.partition_point(|&x| x < t0);
-    let m = ([b], [c], [a], norm);
-    let step = |r: &mut [f64; 3], span: f64| -> Option<()> {
-        let mut v = [[r[0]], [r[1]], [r[2]]];
-        step_lanes::<1>(&mut v, &m, span)?;
-        *r = [v[0][0], v[1][0], v[2][0]];
-        Some(())
-    };
-    // forward from t0
-    let mut r = [1.0, 0.0, 0.0];
-    let mut at = t0;
-    for k in split..t.len() {
-        step(&mut r, t[k] - at)?;
-        at = t[k];
-        out[k] = r;
-    }
-    // backward from t0
-    let mut r = [1.0, 0.0, 0.0];
-    let mut at = t0;
-    for k in (0..split).rev() {
-        step(&mut r, t[k] - at)?;
-        at = t[k];
-        out[k] = r;
-    }
-    Some(())
+/// [`Axis::norm`] only: the third component's truncation error is relative to its own size.
+pub fn axis_rows(ax: &Axis, t: &[f64], t0: f64) -> Option<Vec<[f64; 3]>> {
+    let mut out = vec![Vec::new()];
+    axis_rows_many(std::slice::from_ref(ax), t, t0, &mut out)?;
+    out.pop()
 }
 
 /// Weighted least-squares state `(p, v)` at the reference time of `rows` (see [`axis_rows`])
@@ -704,11 +677,7 @@ pub fn axis_propagators(axes: &[Axis; 3], dt: f64) -> Option<[SMatrix<f64, 3, 3>
     let mut m = ([0.0; MANY], [0.0; MANY], [0.0; MANY], 0.0f64);
     let mut r = [[0.0; MANY]; 3];
     for (e, ax) in axes.iter().enumerate() {
-        let nm = ax.b.abs().max(1.0 + ax.c.abs());
-        if !nm.is_finite() || !ax.a.is_finite() {
-            return None;
-        }
-        m.3 = m.3.max(nm);
+        m.3 = m.3.max(ax.norm()?);
         for row in 0..2 {
             let l = 2 * e + row;
             (m.0[l], m.1[l], m.2[l]) = (ax.b, ax.c, ax.a);
@@ -754,7 +723,7 @@ unsafe fn step_lanes_avx2(
 /// Most axes [`axis_rows_many`] steps at once.
 pub(crate) const MANY: usize = 8;
 
-/// [`axis_rows_into`] for up to [`MANY`] axes at once on the same stamps: their Taylor chains are
+/// [`axis_rows`] for up to [`MANY`] axes at once on the same stamps: their Taylor chains are
 /// independent, so they are stepped side by side in lanes (structure of arrays, 4 or 8 lanes,
 /// unused lanes run a zero model). Steps and orders follow the largest 2 × 2 norm of the batch (so
 /// each row is at least as accurate as alone). On x86-64 CPUs with AVX2 the same code compiled for
@@ -811,11 +780,7 @@ fn rows_lanes<const L: usize>(
     }
     let mut norm = 0.0f64;
     for ax in axes {
-        let nm = ax.b.abs().max(1.0 + ax.c.abs());
-        if !nm.is_finite() || !ax.a.is_finite() {
-            return None;
-        }
-        norm = norm.max(nm);
+        norm = norm.max(ax.norm()?);
     }
     for o in out.iter_mut().take(k) {
         o.clear();
@@ -915,28 +880,23 @@ fn linear_fit_rows(rows: &[[f64; 3]], p: &[f64], w: &[f64]) -> Option<(f64, f64,
     (x.iter().all(|v| v.is_finite()) && rss.is_finite()).then_some((x[0], x[1], x[2], rss))
 }
 
-/// Output-error refinement of one axis of an identified affine model (variable projection).
+/// Output-error refinement of the axes of an identified affine model (variable projection), up to
+/// [`MAX_REFINED`] axes on the same stamps and weights, in lockstep.
 ///
 /// The weak form picks the *support*; its coefficients are noisy, because every weak row sees the
 /// noise of the same samples. Here the active coefficients are re-estimated by matching the model's
 /// trajectory to the samples: for given `(b, c)` the best `(p0, v0, a)` is linear least squares
 /// (weights `w`), and `(b, c)` (those active) are improved by Gauss–Newton on the projected
-/// residual (Jacobian by forward differences: two propagations per iteration, batched; at most 8
-/// iterations; a step is kept only if it lowers the residual, else it is halved up to 4 times).
-/// Returns the refined axis and state at local time 0, or `None` when the fit fails.
-pub fn refine_axis(ax: &Axis, t: &[f64], p: &[f64], w: &[f64]) -> Option<(Axis, f64, f64)> {
-    refine_axes(&[(*ax, p)], t, w).pop().flatten()
-}
-
-/// [`refine_axis`] for up to [`MAX_REFINED`] axes on the same stamps and weights, in lockstep.
+/// residual (Jacobian by forward differences; at most 8 iterations; a step is kept only if it
+/// lowers the residual, else it is halved up to 4 times). Returns per axis, in order, the refined
+/// axis and state at local time 0, or `None` when the fit fails.
 ///
 /// Every point is evaluated together with its finite-difference probes, and all axes' points of
 /// a step of the iteration are one batch of [`axis_rows_many`] (two when three axes fit both `b`
 /// and `c`: 9 lanes for [`MANY`] = 8), and a batch costs about as much as a single row (a
 /// propagation is bound by the latency of its Taylor chain, not by arithmetic).
 /// So an accepted step already carries the Jacobian of the next iteration, and an iteration costs
-/// one batched propagation instead of two per axis. Each axis follows the steps of
-/// [`refine_axis`]; results are per axis, in order.
+/// one batched propagation instead of two per axis.
 pub fn refine_axes(axes: &[(Axis, &[f64])], t: &[f64], w: &[f64]) -> Vec<Option<(Axis, f64, f64)>> {
     type Fit = (f64, f64, f64, f64);
     let na = axes.len().min(MAX_REFINED);
@@ -1231,7 +1191,7 @@ fn taylor_plan(span: f64, norm: f64) -> Option<(usize, f64, usize)> {
     if nsub > 100_000 {
         return None;
     }
-    let hs = if nsub == 1 { span } else { span / nsub as f64 };
+    let hs = span / nsub as f64;
     let x = norm * hs.abs();
     let (mut order, mut bound) = (1usize, x);
     while order < 16 && bound > 1e-17 {

@@ -81,8 +81,9 @@ pub struct LinearSystem {
     pub ncov: Vec<[f64; 5]>,
     /// Index of the `x` column and of the `vx` column (the noise correction's targets).
     pub cols: (usize, usize),
-    /// Per-row products for [`LinearSystem::gram_weighted`], computed on first use.
-    pub products: std::sync::OnceLock<Vec<f64>>,
+    /// Per-row products for [`LinearSystem::gram_weighted`], computed on first use from `g`, `b`
+    /// and `bmag` (so those must not change once it is filled; only the builders set it).
+    pub(crate) products: std::sync::OnceLock<Vec<f64>>,
 }
 
 impl LinearSystem {

@@ -689,10 +689,39 @@ pub struct Forecaster {
     band: LeadErrors,
     /// Exponentially forgotten mean squared RMSE of slots model, CV, CA (index 1..3).
     scores: [Option<f64>; SLOTS],
+    choice_stats: ChoiceStats,
     scored_buf: Vec<Scored>,
     lead_buf: Vec<(usize, f64, f64, f64)>,
     /// Adaptive scale of the 90 % band (adaptive conformal inference, see `band_adapt`).
     band_scale: f64,
+}
+
+/// Running sums of the engine's own scores (RMSE over `score_horizon_s`, m) of the forecasts in
+/// which all three candidates existed: the emitted path, the model, CV and CA alone, and the
+/// per-forecast best of the three (an oracle no causal choice can beat). Divide by `n` for means.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ChoiceStats {
+    /// Forecasts counted.
+    pub n: usize,
+    /// Sum of the emitted path's RMSE, m.
+    pub emitted: f64,
+    /// Sums of the model's, CV's and CA's RMSE, m.
+    pub candidates: [f64; 3],
+    /// Sum of the per-forecast smallest of the three, m.
+    pub oracle: f64,
+}
+
+impl ChoiceStats {
+    fn add(&mut self, sc: &Scored) {
+        if let [Some(e), Some(m), Some(v), Some(a)] = sc.rmse {
+            self.n += 1;
+            self.emitted += e;
+            for (s, x) in self.candidates.iter_mut().zip([m, v, a]) {
+                *s += x;
+            }
+            self.oracle += m.min(v).min(a);
+        }
+    }
 }
 
 impl Forecaster {
@@ -716,6 +745,7 @@ impl Forecaster {
             history: History::new(limits),
             scorer: Scorer::new(),
             scores: [None; SLOTS],
+            choice_stats: ChoiceStats::default(),
             scored_buf: Vec::new(),
             lead_buf: Vec::new(),
             band_scale: 1.0,
@@ -732,6 +762,11 @@ impl Forecaster {
     /// Current elastic window length, s.
     pub fn window_length(&self) -> f64 {
         self.window.length()
+    }
+
+    /// What the choice between model, CV and CA has been worth so far (see [`ChoiceStats`]).
+    pub fn choice_stats(&self) -> ChoiceStats {
+        self.choice_stats
     }
 
     /// The recent error scores of model, CV and CA (mean squared RMSE, m²), when known.
@@ -846,6 +881,7 @@ impl Predictor for Forecaster {
             .observe(s, &mut self.scored_buf, &mut self.lead_buf);
         let f = self.cfg.choice_forget;
         for sc in &self.scored_buf {
+            self.choice_stats.add(sc);
             if let Some(r) = sc.rmse[1].or(sc.rmse[0]) {
                 self.window.update(r);
             }
@@ -915,5 +951,23 @@ impl Predictor for Forecaster {
 
     fn stats(&self) -> HistoryStats {
         self.history.stats()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn choice_stats_count_complete_scores_and_the_oracle_is_the_best_of_three() {
+        let mut st = ChoiceStats::default();
+        let sc = |r: [Option<f64>; SLOTS]| Scored { rmse: r };
+        st.add(&sc([Some(1.0), Some(3.0), Some(2.0), Some(4.0)]));
+        st.add(&sc([Some(1.0), Some(0.5), Some(2.0), Some(0.25)]));
+        st.add(&sc([Some(1.0), None, Some(2.0), Some(4.0)])); // no model: not counted
+        assert_eq!(st.n, 2);
+        assert_eq!(st.emitted, 2.0);
+        assert_eq!(st.candidates, [3.5, 4.0, 4.25]);
+        assert_eq!(st.oracle, 2.25);
     }
 }

@@ -701,6 +701,10 @@ fn step_lanes_dispatch(
 ) -> Option<()> {
     #[cfg(target_arch = "x86_64")]
     {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU supports AVX-512F (checked just above).
+            return unsafe { step_lanes_avx512(r, m, span) };
+        }
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU supports AVX2 (checked just above).
             return unsafe { step_lanes_avx2(r, m, span) };
@@ -713,6 +717,17 @@ fn step_lanes_dispatch(
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 unsafe fn step_lanes_avx2(
+    r: &mut [[f64; MANY]; 3],
+    m: &([f64; MANY], [f64; MANY], [f64; MANY], f64),
+    span: f64,
+) -> Option<()> {
+    step_lanes::<MANY>(r, m, span)
+}
+
+/// [`step_lanes`] compiled for AVX-512F (the same lane-wise operations: the same results).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn step_lanes_avx512(
     r: &mut [[f64; MANY]; 3],
     m: &([f64; MANY], [f64; MANY], [f64; MANY], f64),
     span: f64,
@@ -736,6 +751,10 @@ pub(crate) fn axis_rows_many(
 ) -> Option<()> {
     #[cfg(target_arch = "x86_64")]
     {
+        if axes.len() > 4 && std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU supports AVX-512F (checked just above).
+            return unsafe { rows_lanes_avx512::<MANY>(axes, t, t0, out) };
+        }
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU supports AVX2 (checked just above).
             return unsafe {
@@ -758,6 +777,19 @@ pub(crate) fn axis_rows_many(
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 unsafe fn rows_lanes_avx2<const L: usize>(
+    axes: &[Axis],
+    t: &[f64],
+    t0: f64,
+    out: &mut [Vec<[f64; 3]>],
+) -> Option<()> {
+    rows_lanes::<L>(axes, t, t0, out)
+}
+
+/// [`rows_lanes`] compiled for AVX-512F (8 lanes in one register; the same lane-wise operations:
+/// the same results).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn rows_lanes_avx512<const L: usize>(
     axes: &[Axis],
     t: &[f64],
     t0: f64,

@@ -312,37 +312,35 @@ pub fn select_sim(
             }
         }
     }
-    // pass 2: simulate each distinct axis model once, up to MANY at a time
+    // pass 2: simulate each distinct axis model once, the three axes' models together, up to MANY
+    // at a time (the axes share the stamps)
     let sp = split - first;
     let mut bufs: Vec<Vec<[f64; 3]>> = vec![Vec::new(); MANY];
-    let mut rss_of: [Vec<f64>; 3] = Default::default();
-    for e in 0..3 {
-        let pa: Vec<f64> = p[first..].iter().map(|q| q[e]).collect();
-        let mut out = vec![f64::INFINITY; distinct[e].len()];
-        let live: Vec<usize> = (0..distinct[e].len())
-            .filter(|&i| growth_ok(&distinct[e][i]))
-            .collect();
-        // a batch steps with its largest norm: if that fails, each model is tried alone
-        let batches: Vec<Vec<usize>> = live.chunks(MANY).map(|c| c.to_vec()).collect();
-        let mut queue: Vec<(Vec<usize>, bool)> = batches.into_iter().map(|b| (b, true)).collect();
-        while let Some((chunk, batched)) = queue.pop() {
-            let axes: Vec<Axis> = chunk.iter().map(|&i| distinct[e][i]).collect();
-            if axis_rows_many(&axes, &t[first..], t_s, &mut bufs).is_none() {
-                if batched && chunk.len() > 1 {
-                    queue.extend(chunk.iter().map(|&i| (vec![i], false)));
-                }
-                continue;
+    let pa: [Vec<f64>; 3] = std::array::from_fn(|e| p[first..].iter().map(|q| q[e]).collect());
+    let mut rss_of: [Vec<f64>; 3] = std::array::from_fn(|e| vec![f64::INFINITY; distinct[e].len()]);
+    let live: Vec<(usize, usize)> = (0..3)
+        .flat_map(|e| (0..distinct[e].len()).map(move |i| (e, i)))
+        .filter(|&(e, i)| growth_ok(&distinct[e][i]))
+        .collect();
+    // a batch steps with its largest norm: if that fails, each model is tried alone
+    let mut queue: Vec<(Vec<(usize, usize)>, bool)> =
+        live.chunks(MANY).map(|c| (c.to_vec(), true)).collect();
+    while let Some((chunk, batched)) = queue.pop() {
+        let axes: Vec<Axis> = chunk.iter().map(|&(e, i)| distinct[e][i]).collect();
+        if axis_rows_many(&axes, &t[first..], t_s, &mut bufs).is_none() {
+            if batched && chunk.len() > 1 {
+                queue.extend(chunk.iter().map(|&ei| (vec![ei], false)));
             }
-            for (l, &i) in chunk.iter().enumerate() {
-                let rows = &bufs[l];
-                if let Some((p0, v0)) = axis_state_fit(&rows[..sp], &pa[..sp], &w[first..]) {
-                    out[i] = (sp..n - first)
-                        .map(|k| (pa[k] - (rows[k][0] * p0 + rows[k][1] * v0 + rows[k][2])).powi(2))
-                        .sum();
-                }
+            continue;
+        }
+        for (l, &(e, i)) in chunk.iter().enumerate() {
+            let (rows, pa) = (&bufs[l], &pa[e]);
+            if let Some((p0, v0)) = axis_state_fit(&rows[..sp], &pa[..sp], &w[first..]) {
+                rss_of[e][i] = (sp..n - first)
+                    .map(|k| (pa[k] - (rows[k][0] * p0 + rows[k][1] * v0 + rows[k][2])).powi(2))
+                    .sum();
             }
         }
-        rss_of[e] = out;
     }
     let [cv_rss, ca_rss] = fallback_hindcast_rss(t, p, split, t_s, cfg.fallback_fit_s);
     let hindcast =

@@ -406,12 +406,16 @@ fn phi_r(t: f64, c: f64, r: f64, q: i32) -> (f64, f64, f64) {
 fn fast_sums(nodes: Nodes, c: f64, r: f64, q: i32) -> [f64; 13] {
     #[cfg(target_arch = "x86_64")]
     {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU supports AVX-512F (checked just above).
+            return unsafe { fast_sums_avx512(nodes, c, r, q) };
+        }
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU supports AVX2 (checked just above).
             return unsafe { fast_sums_avx2(nodes, c, r, q) };
         }
     }
-    fast_sums_portable(nodes, c, r, q)
+    fast_sums_portable::<LANES>(nodes, c, r, q)
 }
 
 /// A run of quadrature nodes: times (s), weights, and the three position coordinates (m).
@@ -426,12 +430,21 @@ struct Nodes<'a> {
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 unsafe fn fast_sums_avx2(nodes: Nodes, c: f64, r: f64, q: i32) -> [f64; 13] {
-    fast_sums_portable(nodes, c, r, q)
+    fast_sums_portable::<LANES>(nodes, c, r, q)
 }
 
-/// The body of [`fast_sums`].
+/// [`fast_sums_portable`] with [`LANES_512`] lanes compiled for AVX-512F (one register per
+/// accumulator, 32 registers: no spills). Its lanes group the nodes differently from the 4-lane
+/// path, so its sums can differ from the other paths' in the last bits (never in what is summed).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn fast_sums_avx512(nodes: Nodes, c: f64, r: f64, q: i32) -> [f64; 13] {
+    fast_sums_portable::<LANES_512>(nodes, c, r, q)
+}
+
+/// The body of [`fast_sums`] with `W` lanes (a power of two).
 #[inline(always)]
-fn fast_sums_portable(nodes: Nodes, c: f64, r: f64, q: i32) -> [f64; 13] {
+fn fast_sums_portable<const W: usize>(nodes: Nodes, c: f64, r: f64, q: i32) -> [f64; 13] {
     let Nodes {
         t: nt,
         w: nw,
@@ -439,26 +452,22 @@ fn fast_sums_portable(nodes: Nodes, c: f64, r: f64, q: i32) -> [f64; 13] {
     } = nodes;
     let qf = q as f64;
     let k = [r, -2.0 * qf * r, -2.0 * qf * r * r, 2.0 * (qf - 1.0), c];
-    let mut acc = [[0.0f64; LANES]; 13];
+    let mut acc = [[0.0f64; W]; 13];
     let n = nt.len().min(nw.len()).min(np[0].len());
-    let chunks = n / LANES;
+    let chunks = n / W;
     for ch in 0..chunks {
-        let b = ch * LANES;
-        sums_lanes::<LANES>(
+        let b = ch * W;
+        sums_lanes::<W, W>(
             &mut acc,
-            &nt[b..b + LANES],
-            &nw[b..b + LANES],
-            [
-                &np[0][b..b + LANES],
-                &np[1][b..b + LANES],
-                &np[2][b..b + LANES],
-            ],
+            &nt[b..b + W],
+            &nw[b..b + W],
+            [&np[0][b..b + W], &np[1][b..b + W], &np[2][b..b + W]],
             &k,
             q,
         );
     }
-    for i in chunks * LANES..n {
-        sums_lanes::<1>(
+    for i in chunks * W..n {
+        sums_lanes::<1, W>(
             &mut acc,
             &nt[i..i + 1],
             &nw[i..i + 1],
@@ -467,17 +476,31 @@ fn fast_sums_portable(nodes: Nodes, c: f64, r: f64, q: i32) -> [f64; 13] {
             q,
         );
     }
-    std::array::from_fn(|k| (acc[k][0] + acc[k][1]) + (acc[k][2] + acc[k][3]))
+    // pairwise over the lanes (for W = 4: (l0 + l1) + (l2 + l3))
+    std::array::from_fn(|k| {
+        let mut v = acc[k];
+        let mut w = W;
+        while w > 1 {
+            w /= 2;
+            for l in 0..w {
+                v[l] = v[2 * l] + v[2 * l + 1];
+            }
+        }
+        v[0]
+    })
 }
 
-/// Lanes of [`fast_sums`].
+/// Lanes of [`fast_sums`] (portable and AVX2 paths).
 const LANES: usize = 4;
+/// Lanes of the AVX-512 path of [`fast_sums`].
+#[cfg(target_arch = "x86_64")]
+const LANES_512: usize = 8;
 
-/// `L` (≤ [`LANES`]) nodes of [`fast_sums`], each into its own lane of `acc`;
+/// `L` (≤ `W`) nodes of [`fast_sums`], each into its own lane of `acc`;
 /// `k = [1/h, −2q/h, −2q/h², 2(q − 1), c]`.
 #[inline(always)]
-fn sums_lanes<const L: usize>(
-    acc: &mut [[f64; LANES]; 13],
+fn sums_lanes<const L: usize, const W: usize>(
+    acc: &mut [[f64; W]; 13],
     nt: &[f64],
     nw: &[f64],
     np: [&[f64]; 3],
@@ -913,6 +936,46 @@ mod tests {
                 rel_y < 1e-10 && rel_z < 1e-10,
                 "row {r}: {rel_y:e} {rel_z:e}"
             );
+        }
+    }
+
+    #[test]
+    fn simd_weak_sums_match_the_portable_sums() {
+        // 203 nodes (not a multiple of any lane count), a support covering part of them
+        let n = 203;
+        let t: Vec<f64> = (0..n)
+            .map(|i| -1.0 + i as f64 / 100.0 + 1e-3 * (i as f64).sin())
+            .collect();
+        let w: Vec<f64> = (0..n).map(|i| 0.01 + 1e-3 * (i as f64).cos()).collect();
+        let p: [Vec<f64>; 3] = std::array::from_fn(|a| {
+            t.iter()
+                .map(|&x| (a as f64 + 1.0) * x.sin() + 0.1 * x)
+                .collect()
+        });
+        let nodes = Nodes {
+            t: &t,
+            w: &w,
+            p: [&p[0], &p[1], &p[2]],
+        };
+        let (c, r) = (-0.1, 1.0 / 0.6);
+        for q in [3, 4, 6] {
+            let want = fast_sums_portable::<LANES>(nodes, c, r, q);
+            let got = fast_sums(nodes, c, r, q);
+            for k in 0..13 {
+                let tol = 1e-13 * (want[k].abs() + want[12].abs() + 1e-300);
+                assert!(
+                    (got[k] - want[k]).abs() <= tol,
+                    "q {q} sum {k}: {} vs {}",
+                    got[k],
+                    want[k]
+                );
+            }
+            #[cfg(target_arch = "x86_64")]
+            if std::arch::is_x86_feature_detected!("avx2") {
+                // the AVX2 path runs the portable path's operations: the same bits
+                // SAFETY: the CPU supports AVX2 (checked just above).
+                assert_eq!(unsafe { fast_sums_avx2(nodes, c, r, q) }, want);
+            }
         }
     }
 

@@ -19,25 +19,32 @@
 
 use super::config::Optimizer;
 use nalgebra::{DMatrix, DVector};
+use smallvec::SmallVec;
+
+/// A vector of one problem's columns, inline up to [`SMALL`] columns.
+type ColVec<T> = SmallVec<[T; SMALL]>;
+/// A row-major square matrix of one problem, inline up to [`SMALL`] columns.
+type SqMat = SmallVec<[f64; SMALL * SMALL]>;
 
 /// One normalised equation.
 #[derive(Clone, Debug)]
 pub struct NormProblem {
-    a: DMatrix<f64>,
-    g: DVector<f64>,
-    d: DVector<f64>,
+    /// Normalised `Ã` (p × p, row-major).
+    a: SqMat,
+    g: ColVec<f64>,
+    d: ColVec<f64>,
     s: f64,
-    active: Vec<bool>,
-    ls_all: DVector<f64>,
+    active: ColVec<bool>,
+    ls_all: ColVec<f64>,
     /// `(constant, anchors)`: the constant column is kept, whatever its size, while any anchor
     /// column (a degree-1 position term) is kept (see [`NormProblem::with_anchor`]).
-    anchor: Option<(usize, Vec<usize>)>,
+    anchor: Option<(usize, ColVec<usize>)>,
 }
 
 /// `(Ã + I/ν)⁻¹` of one problem (see [`NormProblem::factor`]).
 #[derive(Clone, Debug)]
 pub struct Factor {
-    inv: Vec<f64>,
+    inv: SqMat,
     p: usize,
 }
 
@@ -120,32 +127,42 @@ impl NormProblem {
     /// Normalises `A = GᵀG` (p × p), `g = Gᵀb` (p), `bb = bᵀb`.
     pub fn new(a: &DMatrix<f64>, g: &DVector<f64>, bb: f64) -> Self {
         let p = a.nrows();
-        let dmax = (0..p)
-            .map(|i| a[(i, i)].max(0.0).sqrt())
-            .fold(0.0, f64::max);
-        let active: Vec<bool> = (0..p)
-            .map(|i| a[(i, i)].is_finite() && a[(i, i)].sqrt() > 1e-12 * dmax && dmax > 0.0)
+        Self::from_fn(p, |i, j| a[(i, j)], |i| g[i], bb)
+    }
+
+    /// [`NormProblem::new`] with `A[i][j] = a(i, j)` and `g[i] = g(i)` (p columns).
+    fn from_fn(
+        p: usize,
+        a: impl Fn(usize, usize) -> f64,
+        g: impl Fn(usize) -> f64,
+        bb: f64,
+    ) -> Self {
+        let dmax = (0..p).map(|i| a(i, i).max(0.0).sqrt()).fold(0.0, f64::max);
+        let active: ColVec<bool> = (0..p)
+            .map(|i| a(i, i).is_finite() && a(i, i).sqrt() > 1e-12 * dmax && dmax > 0.0)
             .collect();
-        let d = DVector::from_fn(p, |i, _| if active[i] { a[(i, i)].sqrt() } else { 1.0 });
+        let d: ColVec<f64> = (0..p)
+            .map(|i| if active[i] { a(i, i).sqrt() } else { 1.0 })
+            .collect();
         let s = if bb.is_finite() && bb > 0.0 {
             bb.sqrt()
         } else {
             0.0
         };
-        let mut an = DMatrix::zeros(p, p);
-        let mut gn = DVector::zeros(p);
+        let mut an: SqMat = smallvec::smallvec![0.0; p * p];
+        let mut gn: ColVec<f64> = smallvec::smallvec![0.0; p];
         for i in 0..p {
             if !active[i] {
-                an[(i, i)] = 1.0;
+                an[i * p + i] = 1.0;
                 continue;
             }
             for j in 0..p {
                 if active[j] {
-                    an[(i, j)] = a[(i, j)] / (d[i] * d[j]);
+                    an[i * p + j] = a(i, j) / (d[i] * d[j]);
                 }
             }
             if s > 0.0 {
-                gn[i] = g[i] / (d[i] * s);
+                gn[i] = g(i) / (d[i] * s);
             }
         }
         let mut pr = Self {
@@ -154,15 +171,12 @@ impl NormProblem {
             d,
             s,
             active,
-            ls_all: DVector::zeros(0),
+            ls_all: ColVec::new(),
             anchor: None,
         };
-        let mut ls = DVector::zeros(p);
-        if p <= SMALL {
-            pr.lstsq_into(&[true; SMALL][..p], ls.as_mut_slice(), None);
-        } else {
-            pr.lstsq_into(&vec![true; p], ls.as_mut_slice(), None);
-        }
+        let mut ls: ColVec<f64> = smallvec::smallvec![0.0; p];
+        let all: ColVec<bool> = smallvec::smallvec![true; p];
+        pr.lstsq_into(&all, &mut ls, None);
         pr.ls_all = ls;
         pr
     }
@@ -175,7 +189,12 @@ impl NormProblem {
     /// is, so its size says nothing about sparsity; thresholding it on its own would pull the
     /// equilibrium (a circle's centre) to the window mean. Without an anchor the constant is a
     /// physical constant acceleration (gravity) and is thresholded like any other term.
-    pub fn with_anchor(mut self, constant: usize, anchors: Vec<usize>) -> Self {
+    pub fn with_anchor(
+        mut self,
+        constant: usize,
+        anchors: impl IntoIterator<Item = usize>,
+    ) -> Self {
+        let anchors: ColVec<usize> = anchors.into_iter().collect();
         if constant < self.len() && anchors.iter().all(|&a| a < self.len() && a != constant) {
             self.anchor = Some((constant, anchors));
         }
@@ -220,15 +239,15 @@ impl NormProblem {
         let m = scratch!(ms, mh, p * p);
         for i in 0..p {
             for j in 0..p {
-                m[i * p + j] = self.a[(i, j)] + if i == j { 1.0 / nu } else { 0.0 };
+                m[i * p + j] = self.a[i * p + j] + if i == j { 1.0 / nu } else { 0.0 };
             }
         }
         if !chol(m, p) {
             return None;
         }
         // the inverse column by column
-        let mut inv = vec![0.0; p * p];
-        let mut col = vec![0.0; p];
+        let mut inv: SqMat = smallvec::smallvec![0.0; p * p];
+        let mut col: ColVec<f64> = smallvec::smallvec![0.0; p];
         for j in 0..p {
             col.iter_mut()
                 .enumerate()
@@ -279,7 +298,7 @@ impl NormProblem {
         let m = scratch!(ms, mh, k * k);
         for i in 0..k {
             for j in 0..k {
-                m[i * k + j] = self.a[(idx[i], idx[j])] + if i == j { RIDGE } else { 0.0 };
+                m[i * k + j] = self.a[idx[i] * p + idx[j]] + if i == j { RIDGE } else { 0.0 };
             }
         }
         if !chol(m, k) {
@@ -335,7 +354,7 @@ impl NormProblem {
         for i in 0..p {
             u[i] = prox(self.ls_all[i], i);
         }
-        self.keep_anchored(self.ls_all.as_slice(), u);
+        self.keep_anchored(&self.ls_all, u);
         let mut stable = 0;
         for _ in 0..max_iter {
             for i in 0..p {
@@ -359,7 +378,7 @@ impl NormProblem {
                 break;
             }
         }
-        let support: Vec<bool> = u.iter().map(|&x| x != 0.0).collect();
+        let support: ColVec<bool> = u.iter().map(|&x| x != 0.0).collect();
         self.prune(support, tau)
     }
 
@@ -373,7 +392,7 @@ impl NormProblem {
     /// gives them large opposite coefficients that no τ of the grid removes). The removal cost is
     /// what a term actually contributes; for orthonormal columns it equals `w̃_j²`, so τ keeps
     /// its meaning. An anchored constant is not a candidate while its anchor is kept.
-    fn prune(&self, mut support: Vec<bool>, tau: f64) -> DVector<f64> {
+    fn prune(&self, mut support: ColVec<bool>, tau: f64) -> DVector<f64> {
         let tau2 = tau * tau;
         let p = self.len();
         let mut w = DVector::zeros(p);
@@ -411,10 +430,10 @@ impl NormProblem {
 
     /// STLSQ with threshold τ on normalised coefficients.
     pub fn stlsq(&self, tau: f64, max_iter: usize) -> DVector<f64> {
-        let mut support: Vec<bool> = self.active.clone();
+        let mut support: ColVec<bool> = self.active.clone();
         let mut w = self.lstsq_support(&support);
         for _ in 0..max_iter {
-            let mut next: Vec<bool> = (0..self.len())
+            let mut next: ColVec<bool> = (0..self.len())
                 .map(|i| support[i] && w[i].abs() >= tau)
                 .collect();
             if let Some((c, anchors)) = &self.anchor {
@@ -428,7 +447,7 @@ impl NormProblem {
             support = next;
             w = self.lstsq_support(&support);
         }
-        let support: Vec<bool> = (0..self.len()).map(|i| support[i] && w[i] != 0.0).collect();
+        let support: ColVec<bool> = (0..self.len()).map(|i| support[i] && w[i] != 0.0).collect();
         self.prune(support, tau)
     }
 
@@ -458,21 +477,21 @@ pub fn equation_problem_gated(
     zero: bool,
 ) -> NormProblem {
     let k = cols.len();
-    let a = DMatrix::from_fn(k, k, |i, j| gram.a[(cols[i], cols[j])]);
-    let g = DVector::from_fn(k, |i, _| gram.gb[(cols[i], eq)]);
     // a right-hand side at rounding level (straight flight on this axis) gives the zero model
     let bb = if zero || gram.bb[eq] <= super::weak::ROUNDING.powi(2) * gram.bmag2[eq] {
         0.0
     } else {
         gram.bb[eq]
     };
-    let pr = NormProblem::new(&a, &g, bb);
+    let pr = NormProblem::from_fn(
+        k,
+        |i, j| gram.a[(cols[i], cols[j])],
+        |i| gram.gb[(cols[i], eq)],
+        bb,
+    );
     // the constant (column 0) is anchored to the degree-1 position columns (1, 2, 3)
     match cols.iter().position(|&c| c == 0) {
-        Some(ci) => {
-            let anchors = (0..k).filter(|&i| (1..=3).contains(&cols[i])).collect();
-            pr.with_anchor(ci, anchors)
-        }
+        Some(ci) => pr.with_anchor(ci, (0..k).filter(|&i| (1..=3).contains(&cols[i]))),
         None => pr,
     }
 }

@@ -563,7 +563,7 @@ fn lagrange_inv_den(t: &[f64], lo: usize, hi: usize) -> [f64; 4] {
 
 /// Lagrange interpolation of positions at `x` through the stencil `lo..hi` of (local) stamps,
 /// with precomputed reciprocal denominators ([`lagrange_inv_den`]).
-#[inline]
+#[inline(always)]
 fn interp_pre(t: &[f64], p: &[[f64; 3]], lo: usize, hi: usize, inv: &[f64; 4], x: f64) -> [f64; 3] {
     if hi == lo + 4 {
         // the usual 4-point stencil, unrolled (the same products in the same order as below)
@@ -697,7 +697,12 @@ pub fn build(
     let nint = n - 1;
     let mut node_t = vec![0.0; nint * ng];
     let mut node_w = vec![0.0; nint * ng];
-    let mut node_p = vec![[0.0; 3]; nint * ng];
+    // positions as rows only where the library needs more than the affine columns' sums
+    let mut node_p = if npos != 4 {
+        vec![[0.0; 3]; nint * ng]
+    } else {
+        Vec::new()
+    };
     let mut node_xyz = [
         vec![0.0; nint * ng],
         vec![0.0; nint * ng],
@@ -723,13 +728,14 @@ pub fn build(
             let k = j * ng + g;
             node_t[k] = x;
             node_w[k] = 0.5 * (b - a) * gw[g];
-            node_p[k] = interp_pre(&t, &p, lo, hi, &inv, x);
+            let pk = interp_pre(&t, &p, lo, hi, &inv, x);
             for a in 0..3 {
-                node_xyz[a][k] = node_p[k][a];
+                node_xyz[a][k] = pk[a];
             }
             if npos != 4 {
                 // the affine library's full intervals use `fast_sums` (positions only)
-                lib.eval_pos(node_p[k], &mut node_f[k * npos..(k + 1) * npos]);
+                node_p[k] = pk;
+                lib.eval_pos(pk, &mut node_f[k * npos..(k + 1) * npos]);
             }
         }
     }

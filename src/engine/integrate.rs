@@ -693,7 +693,8 @@ pub fn axis_propagators(axes: &[Axis; 3], dt: f64) -> Option<[SMatrix<f64, 3, 3>
     }))
 }
 
-/// [`step_lanes`] with [`MANY`] lanes, on the AVX2 path where the CPU has it.
+/// [`step_lanes`] with [`MANY`] lanes, compiled for AVX-512F or AVX2 where the CPU has it (lane-wise
+/// operations only: the same results on every path).
 fn step_lanes_dispatch(
     r: &mut [[f64; MANY]; 3],
     m: &([f64; MANY], [f64; MANY], [f64; MANY], f64),
@@ -741,8 +742,9 @@ pub(crate) const MANY: usize = 8;
 /// [`axis_rows`] for up to [`MANY`] axes at once on the same stamps: their Taylor chains are
 /// independent, so they are stepped side by side in lanes (structure of arrays, 4 or 8 lanes,
 /// unused lanes run a zero model). Steps and orders follow the largest 2 × 2 norm of the batch (so
-/// each row is at least as accurate as alone). On x86-64 CPUs with AVX2 the same code compiled for
-/// AVX2 is chosen at run time; the operations, hence the results, are the same on either path.
+/// each row is at least as accurate as alone). On x86-64 the same code compiled for AVX-512F (more
+/// than 4 axes: 8 lanes in one register) or AVX2 is chosen at run time where the CPU has it; the
+/// operations are lane-wise, hence the results are the same on every path.
 pub(crate) fn axis_rows_many(
     axes: &[Axis],
     t: &[f64],

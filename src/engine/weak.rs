@@ -395,14 +395,17 @@ fn phi_r(t: f64, c: f64, r: f64, q: i32) -> (f64, f64, f64) {
     )
 }
 
-/// Weak sums of the affine library over a run of quadrature nodes, with scalar accumulators:
+/// Weak sums of the affine library over a run of quadrature nodes:
 /// `[∫φ, ∫φx, ∫φy, ∫φz, −∫φ'x, −∫φ'y, −∫φ'z, ∫φ''x, ∫φ''y, ∫φ''z, |·| of the last three]`.
-/// Nodes are given as separate arrays (time, weight, x, y, z) and summed in [`LANES`]
-/// independent lanes so that the compiler can vectorise the loop.
+/// Nodes are given as separate arrays (time, weight, x, y, z) and summed in independent lanes
+/// (per-lane accumulators, added pairwise at the end) so that the compiler can vectorise the loop.
 ///
-/// On x86-64 CPUs with AVX2 the same code is compiled a second time for AVX2 and chosen at run
-/// time (the 13 × 4 accumulators then fit in registers); the order of operations, hence every
-/// result bit, is the same on either path (no FMA contraction).
+/// The path is chosen at run time on x86-64:
+/// - AVX-512F: `LANES_512` = 8 lanes (one register per accumulator). Its lanes group the nodes
+///   differently, so its sums can differ from the other paths' in the last bits;
+/// - AVX2: [`LANES`] = 4 lanes, the portable code compiled for AVX2 (the 13 × 4 accumulators fit
+///   in registers): the same operations in the same order, hence the same bits, as the portable path;
+/// - otherwise the portable path, 4 lanes. No path contracts to FMA.
 fn fast_sums(nodes: Nodes, c: f64, r: f64, q: i32) -> [f64; 13] {
     #[cfg(target_arch = "x86_64")]
     {
@@ -445,6 +448,7 @@ unsafe fn fast_sums_avx512(nodes: Nodes, c: f64, r: f64, q: i32) -> [f64; 13] {
 /// The body of [`fast_sums`] with `W` lanes (a power of two).
 #[inline(always)]
 fn fast_sums_portable<const W: usize>(nodes: Nodes, c: f64, r: f64, q: i32) -> [f64; 13] {
+    const { assert!(W.is_power_of_two()) };
     let Nodes {
         t: nt,
         w: nw,
@@ -966,15 +970,26 @@ mod tests {
         let (c, r) = (-0.1, 1.0 / 0.6);
         for q in [3, 4, 6] {
             let want = fast_sums_portable::<LANES>(nodes, c, r, q);
-            let got = fast_sums(nodes, c, r, q);
-            for k in 0..13 {
-                let tol = 1e-13 * (want[k].abs() + want[12].abs() + 1e-300);
-                assert!(
-                    (got[k] - want[k]).abs() <= tol,
-                    "q {q} sum {k}: {} vs {}",
-                    got[k],
-                    want[k]
-                );
+            // the dispatched path of this CPU, and the 8-lane body of the AVX-512 path on any CPU
+            for got in [
+                fast_sums(nodes, c, r, q),
+                fast_sums_portable::<8>(nodes, c, r, q),
+            ] {
+                for k in 0..13 {
+                    // scale: the sum of magnitudes of the same quantity (the |·| sums for φ'')
+                    let scale = if (7..10).contains(&k) {
+                        want[k + 3]
+                    } else {
+                        want[k].abs()
+                    };
+                    let tol = 1e-13 * (scale + 1e-300);
+                    assert!(
+                        (got[k] - want[k]).abs() <= tol,
+                        "q {q} sum {k}: {} vs {}",
+                        got[k],
+                        want[k]
+                    );
+                }
             }
             #[cfg(target_arch = "x86_64")]
             if std::arch::is_x86_feature_detected!("avx2") {

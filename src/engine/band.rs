@@ -64,21 +64,36 @@ impl LeadErrors {
 
     /// The empirical `q`-quantile of the errors at lead `k`, when enough are known.
     pub fn quantile(&self, k: usize, q: f64) -> Option<f64> {
+        self.quantiles(k, [q]).map(|[x]| x)
+    }
+
+    /// The empirical quantiles `qs` of the errors at lead `k` (one sort), when enough are known.
+    pub fn quantiles<const N: usize>(&self, k: usize, qs: [f64; N]) -> Option<[f64; N]> {
         let b = self.bins.get(k)?;
         if b.len() < MIN_ERRORS {
             return None;
         }
         let mut v: Vec<f64> = b.iter().copied().collect();
-        Some(quantile_of(&mut v, q))
+        Some(quantiles_of(&mut v, qs))
     }
 }
 
 /// The `q`-quantile (linear interpolation) of `v` (sorted in place). 0 for an empty slice.
 pub fn quantile_of(v: &mut [f64], q: f64) -> f64 {
+    quantiles_of(v, [q])[0]
+}
+
+/// [`quantile_of`] for several `qs` with one sort of `v`.
+pub fn quantiles_of<const N: usize>(v: &mut [f64], qs: [f64; N]) -> [f64; N] {
     if v.is_empty() {
-        return 0.0;
+        return [0.0; N];
     }
-    v.sort_by(|a, b| a.total_cmp(b));
+    v.sort_unstable_by(|a, b| a.total_cmp(b));
+    qs.map(|q| sorted_quantile(v, q))
+}
+
+/// The `q`-quantile (linear interpolation) of the sorted, non-empty `v`.
+fn sorted_quantile(v: &[f64], q: f64) -> f64 {
     let x = q.clamp(0.0, 1.0) * (v.len() - 1) as f64;
     let i = x.floor() as usize;
     let f = x - i as f64;

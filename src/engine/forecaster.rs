@@ -39,7 +39,7 @@
 //! short window, or out-scored), `diverged` (the model blew up; the path is CV or CA),
 //! `insufficient_data` (< 2 samples: the last position is held, or the origin with no sample).
 
-use super::band::{quantile_of, LeadErrors};
+use super::band::{quantiles_of, LeadErrors};
 use super::config::{Choice, EngineConfig, SelectionScore};
 use super::ensemble::{self, EnsembleSettings};
 use super::history::{History, HistoryLimits};
@@ -469,8 +469,7 @@ fn spread(
                 .sum::<f64>()
                 .sqrt();
         }
-        r50[k] = quantile_of(&mut d, 0.5);
-        r90[k] = quantile_of(&mut d, 0.9);
+        [r50[k], r90[k]] = quantiles_of(&mut d, [0.5, 0.9]);
     }
     (mean, cov, r50, r90)
 }
@@ -592,7 +591,7 @@ fn assemble(
     for k in 0..n {
         let lead = (k + 1) as f64 * dt;
         let d = scale.and_then(|s| s.get(k).copied());
-        let (e50, e90) = match band.and_then(|b| Some((b.quantile(k, 0.5)?, b.quantile(k, 0.9)?))) {
+        let (e50, e90) = match band.and_then(|b| b.quantiles(k, [0.5, 0.9]).map(|[a, b]| (a, b))) {
             // normalised errors (see `difficulty`) are scaled back by this forecast's difficulty
             Some((q50, q90)) => match d {
                 Some(d) => (q50 * d, q90 * d),

@@ -1,7 +1,8 @@
 //! How much the choice between the identified model and the CV / CA fallbacks is worth, and how
 //! much any choice could be worth: runs the default `wsindy` forecaster over a trajectory file on
-//! the horizon protocol's schedule (a 2 s forecast every 0.1 s from 1 s after a track's first
-//! sample) and prints the engine's own 1 s scores (RMSE, m, mean over the forecasts where model,
+//! a schedule like the horizon protocol's (a 2 s forecast on the first sample at or after each
+//! 0.1 s tick, from 1 s after a track's first sample; `eval` forecasts at the ticks themselves, so
+//! the forecast count differs a little) and prints the engine's own 1 s scores (RMSE, m, mean over the forecasts where model,
 //! CV and CA all existed) of the emitted path, each candidate alone, and the per-forecast best of
 //! the three (an oracle: no causal choice or weighting of one candidate can beat it).
 //!

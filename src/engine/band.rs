@@ -78,12 +78,8 @@ impl LeadErrors {
     }
 }
 
-/// The `q`-quantile (linear interpolation) of `v` (sorted in place). 0 for an empty slice.
-pub fn quantile_of(v: &mut [f64], q: f64) -> f64 {
-    quantiles_of(v, [q])[0]
-}
-
-/// [`quantile_of`] for several `qs` with one sort of `v`.
+/// The `qs`-quantiles (linear interpolation) of `v`, with one sort of `v` in place. 0 for an empty
+/// slice.
 pub fn quantiles_of<const N: usize>(v: &mut [f64], qs: [f64; N]) -> [f64; N] {
     if v.is_empty() {
         return [0.0; N];

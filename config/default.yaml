@@ -51,6 +51,7 @@ obstacle_forecaster:
     tau_grid_len: 11
     holdout_frac: 0.25               # latest fraction of test functions held out for AICc
     selection_score: 'simulation'    # how AICc's residual is measured on the held-out part
+    selection_fit_window: true       # fit the grid on the whole window (false: only before the held-out split)
     signal_gate: 2.0                 # noise gate of the acceleration equations (0 = off)
     max_iter: 100
     # --- engine: ensemble, guards, fallbacks ---------------------------------------------------

@@ -227,13 +227,14 @@ fn aicc_picks_the_true_sparsity() {
     // With 1 % noise, over 20 noise draws, how often the selected (median) model keeps exactly the
     // true terms: ballistic: gravity on y and z (2 terms); circle in a plane: 1 and the own
     // coordinate on x, y (4); damped oscillator: 1, x and vx on x (3). Measured on 2026-12-13 with
-    // the default configuration: 14, 9 and 14 of 20. The misses keep a spurious ẋ term on a
+    // the default configuration: 14, 9 and 14 of 20; with the whole-window selection fits
+    // (`selection_fit_window`, 2026-12-13, fifth session): 11, 12 and 14. The misses keep a spurious ẋ term on a
     // circle axis, or fit a fast oscillation about the mean to an axis at rest (its forecast
     // stays within the noise). The bounds are a little below the measured rates: this is a
     // regression test of the selection, not a claim of perfect recovery.
     let cases: [(&str, fn(f64) -> [f64; 3], f64, usize, usize); 3] = [
-        ("ballistic", ballistic, 3.0, 2, 12),
-        ("circle", circle, 3.0, 4, 7),
+        ("ballistic", ballistic, 3.0, 2, 10),
+        ("circle", circle, 3.0, 4, 10),
         ("damped", damped, 4.0, 3, 12),
     ];
     for (name, f, span, want, need) in cases {
@@ -273,17 +274,20 @@ fn same_seed_same_result_other_seed_other_members() {
 }
 
 #[test]
-fn enumerated_supports_keep_gravity_on_noisy_arcs() {
-    // `enumerate_supports: true` lets AICc compare every support of [1, x, ẋ] per axis. On the
-    // 2 % noisy ballistic draws of `noisy_recovery` the default can lose gravity on one axis
-    // (worst 1 s error 15.9 m, measured 2026-12-13); with enumeration the worst was 2.15 m.
-    // Both worsts are printed (`-- --nocapture`).
-    let worst_of = |enumerate: bool| -> f64 {
+fn whole_window_selection_fits_keep_gravity_on_noisy_arcs() {
+    // On the 2 % noisy ballistic draws of `noisy_recovery`, fitting the grid only on the test
+    // functions before the held-out split (`selection_fit_window: false`) can lose gravity on one
+    // axis: the (τ, ν) chosen there thresholds the whole window's fit to another support.
+    // Measured 2026-12-13, worst 1 s error over the draws (m), printed with `-- --nocapture`:
+    // before-split fits 11.5 (2.20 with `enumerate_supports`); whole-window fits (default) 4.18,
+    // 4.18 with enumeration.
+    let worst_of = |window: bool, enumerate: bool| -> f64 {
         let mut worst: f64 = 0.0;
         for sd in 0..SEEDS {
             let ts = stamps(3.0, sd + 1000);
             let s = sample(&ts, ballistic, 0.02, sd + 2000);
             let cfg = EngineConfig {
+                selection_fit_window: window,
                 enumerate_supports: enumerate,
                 ..cfg_window(3.0)
             };
@@ -292,15 +296,18 @@ fn enumerated_supports_keep_gravity_on_noisy_arcs() {
         }
         worst
     };
-    let (worst, default) = (worst_of(true), worst_of(false));
+    let (pre, pre_enum) = (worst_of(false, false), worst_of(false, true));
+    let (whole, whole_enum) = (worst_of(true, false), worst_of(true, true));
     println!(
-        "ballistic 2 %: worst 1 s error {worst:.3} m with enumerated supports, {default:.3} m without"
+        "ballistic 2 %: worst 1 s error (m): before-split fits {pre:.3} ({pre_enum:.3} enumerated), \
+         whole-window fits {whole:.3} ({whole_enum:.3} enumerated)"
     );
-    assert!(worst < 4.0, "worst 1 s error {worst} m");
+    assert!(whole < 5.0, "worst 1 s error {whole} m");
     assert!(
-        worst <= default,
-        "enumeration {worst} m, default {default} m"
+        whole < 0.5 * pre,
+        "whole window {whole} m, before split {pre} m"
     );
+    assert!(pre_enum < pre, "enumeration {pre_enum} m, without {pre} m");
 }
 
 /// The hindcast (model and fallbacks fitted before the window's held-out tail, forecasting it)
@@ -321,8 +328,8 @@ fn hindcast_ranks_the_candidates_and_steers_the_first_choice() {
     assert!(m < 1e-4 && ca > 10.0 * m && cv > ca, "{m} {cv} {ca}");
 
     // the first forecast of a fresh predictor (nothing scored yet) on a circle is the model's ...
-    use obstacle_forecaster::engine::{make_predictor, Status};
-    let first_status = |cfg: &EngineConfig, s: &[Sample]| {
+    use obstacle_forecaster::engine::{make_predictor, Forecast, Status};
+    let first = |cfg: &EngineConfig, s: &[Sample]| -> Forecast {
         let mut p = make_predictor("wsindy", cfg).unwrap();
         for q in s {
             p.push(*q);
@@ -331,12 +338,12 @@ fn hindcast_ranks_the_candidates_and_steers_the_first_choice() {
             horizon_s: 1.0,
             dt_s: 0.1,
         })
-        .status
     };
     let cfg = cfg_window(3.0);
-    assert_eq!(first_status(&cfg, &s), Status::Ok);
-    // ... and on a jerk (x = t³, which no affine second-order model continues: the fit is empty)
-    // the fallback is the one that hindcasts better (CA), where without the prior it would be CV
+    assert_eq!(first(&cfg, &s).status, Status::Ok);
+    // ... and on a jerk (x = t³, which no affine second-order model continues: the fit is empty
+    // or diverges) the path is the fallback that hindcasts better (CA), where without the prior
+    // it would be CV
     let jerk = |t: f64| [2.0 * t * t * t, 1.0, -0.5 * t * t * t];
     let s = sample(&stamps(2.0, 3), jerk, 0.0, 0);
     let (c, _) = fit(&s, &cfg_window(2.0), 1.0);
@@ -346,17 +353,40 @@ fn hindcast_ranks_the_candidates_and_steers_the_first_choice() {
         c.hindcast, c.outcome
     );
     assert!(ca < cv, "{ca} {cv}");
+    let same = |f: &Forecast, path: &Option<Vec<[f64; 3]>>| {
+        let path = path.as_ref().expect("a fallback path");
+        f.median.len() == path.len()
+            && f.median
+                .iter()
+                .zip(path)
+                .all(|(a, b)| (0..3).all(|i| (a[i] - b[i]).abs() <= 1e-9 * (1.0 + b[i].abs())))
+    };
     use obstacle_forecaster::engine::FallbackKind;
-    assert_eq!(
-        first_status(&cfg_window(2.0), &s),
-        Status::Fallback(FallbackKind::ConstantAcceleration)
-    );
     let no_prior = EngineConfig {
         hindcast_prior: false,
         ..cfg_window(2.0)
     };
-    assert_eq!(
-        first_status(&no_prior, &s),
-        Status::Fallback(FallbackKind::ConstantVelocity)
-    );
+    for (cfg, kind, path, what) in [
+        (
+            cfg_window(2.0),
+            FallbackKind::ConstantAcceleration,
+            &c.ca,
+            "CA",
+        ),
+        (
+            no_prior,
+            FallbackKind::ConstantVelocity,
+            &c.cv,
+            "CV (no prior)",
+        ),
+    ] {
+        let f = first(&cfg, &s);
+        println!("jerk first forecast: {:?}", f.status);
+        assert!(
+            matches!(f.status, Status::Diverged) || f.status == Status::Fallback(kind),
+            "{:?}",
+            f.status
+        );
+        assert!(same(&f, path), "the path is not {what}'s");
+    }
 }

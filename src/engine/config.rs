@@ -114,6 +114,12 @@ pub struct EngineConfig {
     pub holdout_frac: f64,
     /// How AICc's residual is measured on the held-out part.
     pub selection_score: SelectionScore,
+    /// With `selection_score: simulation`, fit each grid point on the whole window's weak system
+    /// (the very fit that is forecast) instead of only the test functions that end before the
+    /// split; the held-out samples still score it, from a state fitted to the samples before the
+    /// split. The pre-split fit's threshold path can differ from the whole window's, so a (τ, ν)
+    /// chosen on it can land on another support (on noisy ballistic arcs: no gravity).
+    pub selection_fit_window: bool,
     /// Choose (τ, ν) per equation (x, y, z), each by the AICc of its own held-out forecast,
     /// instead of one pair for all three (only with `selection_score: simulation`). An obstacle's
     /// axes carry different physics (gravity on z, a turn in x–y): one threshold cannot suit all.
@@ -198,6 +204,7 @@ impl Default for EngineConfig {
             tau_grid_len: 11,
             holdout_frac: 0.25,
             selection_score: SelectionScore::Simulation,
+            selection_fit_window: true,
             selection_per_axis: true,
             enumerate_supports: false,
             signal_gate: 2.0,

@@ -16,8 +16,9 @@
 //! each axis takes the (τ, ν) whose fit forecasts *its* held-out samples best by AICc (m = held-out
 //! samples of that axis), since gravity on z and a turn in x–y want different thresholds. With
 //! `enumerate_supports` the candidates of an axis also include every support of `[1, x, ẋ]`
-//! (measured trade-off, README "Limitations": it fixes noisy ballistic arcs whose threshold path
-//! misses gravity-only, and costs up to 13 % ADE at 1 s on the Gazebo UAV files, so it is off).
+//! (off: with the default whole-window grid fits it no longer changed the worst noisy ballistic
+//! draw, see `tests/engine_recovery.rs`; with before-split fits it fixed draws that lost gravity
+//! but cost up to 13 % ADE at 1 s on the Gazebo UAV files).
 
 use super::config::{EngineConfig, Optimizer};
 use super::library::Library;
@@ -184,10 +185,17 @@ pub fn select(sys: &LinearSystem, lib: &Library, cfg: &EngineConfig) -> Selectio
 /// Selection scored by a short simulation (default for axis-decoupled affine libraries).
 ///
 /// The window is split at `t_s = t_N − holdout_frac · T`. Each grid point is fitted on the Gram
-/// sums of the test functions whose support ends before `t_s` (no test function sees a held-out
-/// sample: no leakage through overlapping supports); the fitted model's state at `t_s` is fitted to
-/// the samples before it (model-based, weights `exp((t − t_s)/ic_weight_tau_s)`), then the model
-/// forecasts the held-out samples. RSS is the squared forecast error in metres over held-out
+/// sums of the whole window (`selection_fit_window`, default) or only of the test functions whose
+/// support ends before `t_s` (no test function then sees a held-out sample); the fitted model's
+/// state at `t_s` is fitted to the samples before it (model-based, weights
+/// `exp((t − t_s)/ic_weight_tau_s)`), then the model forecasts the held-out samples.
+///
+/// Why the whole window by default: the forecast model is the whole window's fit, and the
+/// pre-split fit's threshold path can differ from it, so that a (τ, ν) chosen on the pre-split
+/// fit lands on another support of the whole-window fit. On the simulated projectile (1 cm noise,
+/// 2 ms stamp jitter) that dropped gravity (`z̈ = 0`) in 4 of its 12 first forecasts. Scoring the
+/// fit that is forecast costs the coefficients' independence from the held-out samples (their
+/// test functions overlap them), not the state's: the state is still fitted before `t_s`. RSS is the squared forecast error in metres over held-out
 /// samples and axes, so AICc directly rewards what the engine is for: models that *predict*.
 /// Noise-fitting terms forecast badly and lose; models growing faster than `max_growth_rate_per_s`
 /// score +∞. Evaluations are cached per axis by coefficient (unbiasing makes the coefficients a
@@ -219,7 +227,14 @@ pub fn select_sim(
     if nval < 3 || split < 4 || nfit < 4 {
         return None;
     }
-    let gram = sys.gram_range(0, nfit);
+    let gram = sys.gram_range(
+        0,
+        if cfg.selection_fit_window {
+            sys.rows()
+        } else {
+            nfit
+        },
+    );
     let taus = cfg.tau_grid();
     let nus: Vec<f64> = if cfg.optimizer == Optimizer::Stlsq {
         vec![0.0]
@@ -343,6 +358,20 @@ pub fn select_sim(
         }
     }
     let [cv_rss, ca_rss] = fallback_hindcast_rss(t, p, split, t_s, cfg.fallback_fit_s);
+    // the model's hindcast: the selected supports refitted on the test functions before `t_s`
+    // only (with `selection_fit_window` the grid's fits saw the held-out samples)
+    let pre = PreSplit {
+        sys,
+        nfit,
+        zero,
+        lib,
+        t: &t[first..],
+        t_s,
+        pa: &pa,
+        w: &w[first..],
+        sp,
+        growth: cfg.max_growth_rate_per_s,
+    };
     let hindcast =
         |model_rss: f64| -> [f64; 3] { [model_rss, cv_rss, ca_rss].map(|r| (r / m as f64).sqrt()) };
     // pass 3: scores (jointly, or per axis)
@@ -406,6 +435,15 @@ pub fn select_sim(
                 None => nnz += grid[pick[e]].2[e],
             }
         }
+        if cfg.selection_fit_window {
+            let sup: [[bool; 3]; 3] = std::array::from_fn(|e| {
+                support_axes[e].unwrap_or_else(|| {
+                    let d = distinct[e][grid[pick[e]].3[e]];
+                    [d.a != 0.0, d.b != 0.0, d.c != 0.0]
+                })
+            });
+            model_rss = pre.rss(&sup);
+        }
         let tau_axes: [f64; 3] = std::array::from_fn(|e| grid[pick[e]].0);
         let nu_axes: [f64; 3] = std::array::from_fn(|e| grid[pick[e]].1);
         let top = (0..3)
@@ -436,7 +474,14 @@ pub fn select_sim(
     }
     let g = at?;
     let (tau, nu, k, idx) = grid[g];
-    let model_rss: f64 = (0..3).map(|e| rss_of[e][idx[e]]).sum();
+    let model_rss: f64 = if cfg.selection_fit_window {
+        pre.rss(&std::array::from_fn(|e| {
+            let d = distinct[e][idx[e]];
+            [d.a != 0.0, d.b != 0.0, d.c != 0.0]
+        }))
+    } else {
+        (0..3).map(|e| rss_of[e][idx[e]]).sum()
+    };
     Some(Selection {
         tau,
         nu,
@@ -476,4 +521,62 @@ fn fallback_hindcast_rss(
             .sum()
     };
     [rss(1, 2), rss(2, 3)]
+}
+
+/// The pre-split refit of selected supports, forecasting the held-out samples (the model's
+/// hindcast when the grid was fitted on the whole window).
+struct PreSplit<'a> {
+    sys: &'a LinearSystem,
+    nfit: usize,
+    zero: [bool; 3],
+    lib: &'a Library,
+    /// Stamps from the first weighted sample on, s.
+    t: &'a [f64],
+    t_s: f64,
+    /// Positions per axis, aligned with `t`, m.
+    pa: &'a [Vec<f64>; 3],
+    /// State-fit weights of the samples before the split, aligned with `t`.
+    w: &'a [f64],
+    /// Samples of `t` before the split.
+    sp: usize,
+    growth: f64,
+}
+
+impl PreSplit<'_> {
+    /// Squared hindcast error (m², held-out samples × axes) of the least-squares fits of the
+    /// supports `sup` (per axis, of `[1, x, ẋ]`) on the rows before the split; `+∞` when a fit
+    /// grows too fast or its simulation or state fit fails.
+    fn rss(&self, sup: &[[bool; 3]; 3]) -> f64 {
+        use super::integrate::{axis_rows_many, axis_state_fit, Axis};
+        let gram = self.sys.gram_range(0, self.nfit);
+        let axes: Vec<Axis> = (0..3)
+            .map(|e| {
+                let pr = equation_problem_gated(&gram, self.lib.eq_cols(e), e, self.zero[e]);
+                let wv = pr.denormalize(&pr.lstsq_support(&sup[e]));
+                Axis {
+                    a: wv[0],
+                    b: wv[1],
+                    c: wv[2],
+                }
+            })
+            .collect();
+        if axes.iter().any(|ax| !(ax.growth_rate() <= self.growth)) {
+            return f64::INFINITY;
+        }
+        let mut bufs = vec![Vec::new(); 3];
+        if axis_rows_many(&axes, self.t, self.t_s, &mut bufs).is_none() {
+            return f64::INFINITY;
+        }
+        let mut rss = 0.0;
+        for (e, rows) in bufs.iter().enumerate() {
+            let pa = &self.pa[e];
+            let Some((p0, v0)) = axis_state_fit(&rows[..self.sp], &pa[..self.sp], self.w) else {
+                return f64::INFINITY;
+            };
+            rss += (self.sp..self.t.len())
+                .map(|k| (pa[k] - (rows[k][0] * p0 + rows[k][1] * v0 + rows[k][2])).powi(2))
+                .sum::<f64>();
+        }
+        rss
+    }
 }

@@ -199,3 +199,50 @@ proptest! {
         prop_assert!(f.is_finite());
     }
 }
+
+/// Single-sample outliers (a tracker glitch of 0.5 m) in the window, one of them the newest
+/// sample, are left out of the fits: the forecast stays close to the one without them, where
+/// with the gate off they pull it far away.
+#[test]
+fn outlier_samples_are_left_out_of_the_fits() {
+    use obstacle_forecaster::engine::forecaster::{candidates, Method};
+    use obstacle_forecaster::engine::library::Library;
+    let cfg = EngineConfig {
+        window_min_s: 1.0,
+        window_max_s: 1.0,
+        ..EngineConfig::default()
+    };
+    let lib = Library::new(cfg.coupling, cfg.poly_degree);
+    // a 50 Hz ballistic arc with 5 mm deterministic pseudo-noise
+    let clean: Vec<Sample> = (0..51)
+        .map(|k| {
+            let t = k as f64 * 0.02;
+            let e = 5e-3 * ((((k * 7919) % 17) as f64 / 17.0) - 0.5);
+            Sample::new(t, [8.0 * t + e, 1.0 - e, 2.0 + 6.0 * t - 4.905 * t * t + e])
+        })
+        .collect();
+    let mut dirty = clean.clone();
+    dirty[20].p[0] += 0.5;
+    dirty[50].p[2] -= 0.5;
+    let end = |s: &[Sample], cfg: &EngineConfig| {
+        let c = candidates(s, cfg, &lib, Method::Weak, &REQ);
+        let m = c.model.as_ref().expect("a model");
+        (m.median[9], c.outliers)
+    };
+    let dist = |a: [f64; 3], b: [f64; 3]| (0..3).map(|i| (a[i] - b[i]).powi(2)).sum::<f64>().sqrt();
+    let (ref_p, n0) = end(&clean, &cfg);
+    let (p, n) = end(&dirty, &cfg);
+    let off = EngineConfig {
+        outlier_gate: 0.0,
+        ..cfg.clone()
+    };
+    let (q, _) = end(&dirty, &off);
+    println!(
+        "1 s point moved by {:.4} m with the gate, {:.4} m without",
+        dist(p, ref_p),
+        dist(q, ref_p)
+    );
+    assert_eq!((n0, n), (0, 2));
+    assert!(dist(p, ref_p) < 0.03, "{}", dist(p, ref_p));
+    assert!(dist(q, ref_p) > 5.0 * dist(p, ref_p).max(0.01));
+}

@@ -159,6 +159,10 @@ pub struct EngineConfig {
     pub max_speed_mps: f64,
     /// Largest admitted acceleration along a forecast, m/s².
     pub max_accel_mps2: f64,
+    /// Outlier gate of a window's samples (`outliers.rs`): a sample deviating from the line
+    /// through its neighbours by more than this many times the window's robust noise scale, and by
+    /// more than `max_accel_mps2` allows, is left out of the window's fits (0 = off).
+    pub outlier_gate: f64,
 
     // --- fallbacks and choice ---
     /// Span of recent samples fitted by the CV / CA fallbacks, s.
@@ -218,6 +222,7 @@ impl Default for EngineConfig {
             max_growth_rate_per_s: 1.0,
             max_speed_mps: 100.0,
             max_accel_mps2: 50.0,
+            outlier_gate: 6.0,
             fallback_fit_s: 0.5,
             choice: Choice::Blend,
             choice_forget: 0.95,
@@ -385,6 +390,13 @@ impl EngineConfig {
         }
         pos("max_speed_mps", self.max_speed_mps)?;
         pos("max_accel_mps2", self.max_accel_mps2)?;
+        if !(self.outlier_gate.is_finite() && self.outlier_gate >= 0.0) {
+            return Err(bad(
+                "outlier_gate",
+                self.outlier_gate,
+                "must be finite and >= 0 (0: off)",
+            ));
+        }
         pos("fallback_fit_s", self.fallback_fit_s)?;
         if !(self.choice_forget > 0.0 && self.choice_forget < 1.0) {
             return Err(bad(

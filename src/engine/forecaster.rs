@@ -5,7 +5,10 @@
 //! 1. The window: the newest samples spanning the elastic window (`window.rs`), but at least the
 //!    newest `min_samples` when the history holds them (seconds can hold too few samples on sparse
 //!    data: 0.5 s is 6 samples at 10 Hz), positions relative
-//!    to the window's mean position `p_ref`, times relative to the newest stamp.
+//!    to the window's mean position `p_ref`, times relative to the newest stamp. Single samples
+//!    that jump off the line through their neighbours (`outliers.rs`, `outlier_gate`) are left out
+//!    of every fit of the window (the history keeps them; the forecast times still count from the
+//!    newest stamp).
 //! 2. The fit (when ≥ `min_samples`): the weak system (`weak.rs`; the `sindy`/`esindy` variants use
 //!    `fd.rs`), AICc over the (τ, ν) grid (`select.rs`), the bragging ensemble with the chosen pair
 //!    (`ensemble.rs`). The median model is the forecast model.
@@ -46,6 +49,7 @@ use super::history::{History, HistoryLimits};
 use super::integrate::{self, Limits};
 use super::library::Library;
 use super::motion::{self, PolyState};
+use super::outliers;
 use super::select;
 use super::weak::{self, WeakSettings};
 use super::window::{ElasticWindow, Scored, Scorer, SLOTS};
@@ -124,8 +128,10 @@ pub struct Candidates {
     pub hold: Vec<[f64; 3]>,
     /// Rough noise level of the recent samples, m (RMS residual of the CA fit).
     pub noise: f64,
-    /// Samples in the window.
+    /// Samples in the window (outliers excluded).
     pub window_samples: usize,
+    /// Samples of the window left out as outliers (`outliers.rs`).
+    pub outliers: usize,
     /// Hindcast RMSE (m) of model, CV and CA on the window's held-out tail (see
     /// [`select::Selection::hindcast`]): the choice's scores before any forecast was scored.
     pub hindcast: Option<[f64; 3]>,
@@ -213,11 +219,24 @@ pub fn candidates(
     req: &ForecastRequest,
 ) -> Candidates {
     let n_out = steps(req);
+    // the forecast times count from the newest stamp even when that sample is an outlier
+    let t_ref = samples.last().map(|s| s.t).unwrap_or(0.0);
+    let flags = outliers::flag(samples, cfg.outlier_gate, cfg.max_accel_mps2);
+    let n_outliers = flags.iter().filter(|&&f| f).count();
+    let kept: Vec<Sample>;
+    let samples: &[Sample] = if n_outliers > 0 {
+        kept = samples
+            .iter()
+            .zip(&flags)
+            .filter(|(_, &f)| !f)
+            .map(|(s, _)| *s)
+            .collect();
+        &kept
+    } else {
+        samples
+    };
     let n = samples.len();
-    let (t_ref, p_ref) = samples
-        .last()
-        .map(|s| (s.t, s.p))
-        .unwrap_or((0.0, [0.0; 3]));
+    let p_ref = samples.last().map(|s| s.p).unwrap_or([0.0; 3]);
     let t: Vec<f64> = (0..n_out)
         .map(|k| t_ref + (k + 1) as f64 * req.dt_s)
         .collect();
@@ -265,6 +284,7 @@ pub fn candidates(
         hold,
         noise,
         window_samples: n,
+        outliers: n_outliers,
         hindcast: None,
     };
     if n < cfg.min_samples || n_out == 0 {

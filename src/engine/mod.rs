@@ -18,6 +18,7 @@ pub mod history;
 pub mod integrate;
 pub mod library;
 pub mod motion;
+pub mod outliers;
 pub mod regress;
 pub mod select;
 pub mod weak;

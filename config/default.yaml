@@ -75,3 +75,4 @@ obstacle_forecaster:
     band_normalized: true            # calibrate bands on errors / the candidates' disagreement
     # --- engine: keys added since the list above was written ---------------------------------
     hindcast_prior: true             # before the first scored forecast, choose by hindcast on the window tail
+    choice_still: true               # also offer the choice a held position (the CV fit's, smoothed)

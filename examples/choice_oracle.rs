@@ -3,8 +3,8 @@
 //! a schedule like the horizon protocol's (a 2 s forecast on the first sample at or after each
 //! 0.1 s tick, from 1 s after a track's first sample; `eval` forecasts at the ticks themselves, so
 //! the forecast count differs a little) and prints the engine's own 1 s scores (RMSE, m, mean over the forecasts where model,
-//! CV and CA all existed) of the emitted path, each candidate alone, and the per-forecast best of
-//! the three (an oracle: no causal choice or weighting of one candidate can beat it).
+//! CV and CA all existed) of the emitted path, each candidate alone (model, CV, CA, still), and the
+//! per-forecast best candidate (an oracle: no causal choice of one candidate can beat it).
 //!
 //! Run: `cargo run --release --example choice_oracle -- FILE [s|ms]`
 //! (e.g. `../shared/data/seed/UAV_Gazebo_data/UAV_takeoff.txt ms`).
@@ -46,18 +46,21 @@ fn main() -> anyhow::Result<()> {
         }
         let st = f.choice_stats();
         total.n += st.n;
+        total.n_still += st.n_still;
         total.emitted += st.emitted;
         total.oracle += st.oracle;
-        for k in 0..3 {
+        for k in 0..4 {
             total.candidates[k] += st.candidates[k];
         }
     }
     let n = total.n.max(1) as f64;
-    let [m, v, a] = total.candidates.map(|x| x / n);
+    let [m, v, a, _] = total.candidates.map(|x| x / n);
+    let still = total.candidates[3] / total.n_still.max(1) as f64;
     println!(
-        "{file}: {} scored forecasts; 1 s RMSE (m): emitted {:.4}, model {m:.4}, cv {v:.4}, ca {a:.4}, per-forecast best of the three {:.4} ({:.2} x emitted)",
+        "{file}: {} scored forecasts; 1 s RMSE (m): emitted {:.4}, model {m:.4}, cv {v:.4}, ca {a:.4}, still {still:.4} (over {} with a still path), per-forecast best candidate {:.4} ({:.2} x emitted)",
         total.n,
         total.emitted / n,
+        total.n_still,
         total.oracle / n,
         total.oracle / total.emitted.max(1e-300)
     );

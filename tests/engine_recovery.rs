@@ -314,16 +314,19 @@ fn whole_window_selection_fits_keep_gravity_on_noisy_arcs() {
 /// ranks the candidates as the physics says, and before any scored forecast it steers the choice.
 #[test]
 fn hindcast_ranks_the_candidates_and_steers_the_first_choice() {
-    // ballistic: the model and CA are exact, CV is not
+    // ballistic: the model and CA are exact, CV is not, still (not moving) is worst
     let s = sample(&stamps(2.5, 1), ballistic, 0.0, 0);
     let (c, _) = fit(&s, &cfg_window(3.0), 2.0);
-    let [m, cv, ca] = c.hindcast.expect("a hindcast");
-    println!("ballistic hindcast RMSE m: model {m:.3e} cv {cv:.3e} ca {ca:.3e}");
-    assert!(m < 1e-6 && ca < 1e-6 && cv > 1e-2, "{m} {cv} {ca}");
+    let [m, cv, ca, still] = c.hindcast.expect("a hindcast");
+    println!("ballistic hindcast RMSE m: model {m:.3e} cv {cv:.3e} ca {ca:.3e} still {still:.3e}");
+    assert!(
+        m < 1e-6 && ca < 1e-6 && cv > 1e-2 && still > cv,
+        "{m} {cv} {ca} {still}"
+    );
     // circle: only the model is exact, CV is worse than CA
     let s = sample(&stamps(3.0, 2), circle, 0.0, 0);
     let (c, _) = fit(&s, &cfg_window(3.0), 2.0);
-    let [m, cv, ca] = c.hindcast.expect("a hindcast");
+    let [m, cv, ca, _] = c.hindcast.expect("a hindcast");
     println!("circle hindcast RMSE m: model {m:.3e} cv {cv:.3e} ca {ca:.3e}");
     assert!(m < 1e-4 && ca > 10.0 * m && cv > ca, "{m} {cv} {ca}");
 
@@ -342,51 +345,107 @@ fn hindcast_ranks_the_candidates_and_steers_the_first_choice() {
     let cfg = cfg_window(3.0);
     assert_eq!(first(&cfg, &s).status, Status::Ok);
     // ... and on a jerk (x = t³, which no affine second-order model continues: the fit is empty
-    // or diverges) the path is the fallback that hindcasts better (CA), where without the prior
-    // it would be CV
+    // or diverges) the fallback that hindcasts better (CA) gives the status and carries the blend
+    // of the fallbacks (`choice: blend`), where without the prior the path is CV's alone
     let jerk = |t: f64| [2.0 * t * t * t, 1.0, -0.5 * t * t * t];
     let s = sample(&stamps(2.0, 3), jerk, 0.0, 0);
     let (c, _) = fit(&s, &cfg_window(2.0), 1.0);
-    let [_, cv, ca] = c.hindcast.expect("a hindcast");
+    let [_, cv, ca, _] = c.hindcast.expect("a hindcast");
     println!(
         "jerk hindcast RMSE m: {:?}, outcome {:?}",
         c.hindcast, c.outcome
     );
     assert!(ca < cv, "{ca} {cv}");
-    let same = |f: &Forecast, path: &Option<Vec<[f64; 3]>>| {
+    // largest distance of the forecast from a fallback path, m
+    let off = |f: &Forecast, path: &Option<Vec<[f64; 3]>>| -> f64 {
         let path = path.as_ref().expect("a fallback path");
-        f.median.len() == path.len()
-            && f.median
-                .iter()
-                .zip(path)
-                .all(|(a, b)| (0..3).all(|i| (a[i] - b[i]).abs() <= 1e-9 * (1.0 + b[i].abs())))
+        assert_eq!(f.median.len(), path.len());
+        f.median
+            .iter()
+            .zip(path)
+            .map(|(a, b)| (0..3).map(|i| (a[i] - b[i]).powi(2)).sum::<f64>().sqrt())
+            .fold(0.0, f64::max)
     };
     use obstacle_forecaster::engine::FallbackKind;
-    let no_prior = EngineConfig {
-        hindcast_prior: false,
-        ..cfg_window(2.0)
-    };
-    for (cfg, kind, path, what) in [
-        (
-            cfg_window(2.0),
-            FallbackKind::ConstantAcceleration,
-            &c.ca,
-            "CA",
-        ),
-        (
-            no_prior,
-            FallbackKind::ConstantVelocity,
-            &c.cv,
-            "CV (no prior)",
-        ),
-    ] {
-        let f = first(&cfg, &s);
-        println!("jerk first forecast: {:?}", f.status);
+    let diverged_or = |f: &Forecast, kind| {
         assert!(
             matches!(f.status, Status::Diverged) || f.status == Status::Fallback(kind),
             "{:?}",
             f.status
-        );
-        assert!(same(&f, path), "the path is not {what}'s");
-    }
+        )
+    };
+    let f = first(&cfg_window(2.0), &s);
+    let (to_ca, to_cv) = (off(&f, &c.ca), off(&f, &c.cv));
+    println!(
+        "jerk first forecast: {:?}, {to_ca:.3} m from CA, {to_cv:.3} m from CV",
+        f.status
+    );
+    diverged_or(&f, FallbackKind::ConstantAcceleration);
+    assert!(to_ca < 0.5 * to_cv, "{to_ca} {to_cv}");
+    let no_prior = EngineConfig {
+        hindcast_prior: false,
+        ..cfg_window(2.0)
+    };
+    let f = first(&no_prior, &s);
+    diverged_or(&f, FallbackKind::ConstantVelocity);
+    assert!(
+        off(&f, &c.cv) < 1e-9,
+        "without the prior the path is not CV's"
+    );
+}
+
+/// A hovering obstacle (a fixed point under 1 cm noise) is best forecast by not moving: once
+/// forecasts have been scored, the still candidate (`choice_still`) carries the choice, and the
+/// emitted 1 s error falls below CV's, which extrapolates the noise, and below the emitted error
+/// without still.
+#[test]
+fn a_hovering_obstacle_is_forecast_still() {
+    use obstacle_forecaster::engine::forecaster::{Forecaster, Method};
+    use obstacle_forecaster::engine::{FallbackKind, Predictor, Status};
+    let run = |still: bool| {
+        let cfg = EngineConfig {
+            choice_still: still,
+            ..EngineConfig::default()
+        };
+        let mut f = Forecaster::new(cfg, Method::Weak).unwrap();
+        // 1 cm Gaussian noise about a fixed point (`sample` scales noise by the motion: none here)
+        let mut rng = ChaCha8Rng::seed_from_u64(12);
+        let nd = Normal::new(0.0, 0.01).unwrap();
+        let s: Vec<Sample> = stamps(8.0, 11)
+            .into_iter()
+            .map(|t| {
+                let p = [1.0, -2.0, 1.5];
+                Sample::new(t, std::array::from_fn(|i| p[i] + nd.sample(&mut rng)))
+            })
+            .collect();
+        let mut next = 1.0;
+        let mut last = None;
+        for q in &s {
+            f.push(*q);
+            if q.t >= next {
+                last = Some(f.forecast(&ForecastRequest {
+                    horizon_s: 2.0,
+                    dt_s: 0.05,
+                }));
+                next += 0.1;
+            }
+        }
+        (f.choice_stats(), last.unwrap().status)
+    };
+    let (with, status) = run(true);
+    let (without, _) = run(false);
+    let mean = |x: f64, n: usize| x / n.max(1) as f64;
+    let (e, cv) = (mean(with.emitted, with.n), mean(with.candidates[1], with.n));
+    let e0 = mean(without.emitted, without.n);
+    println!(
+        "hover, 1 s RMSE m: emitted {e:.4} (without still {e0:.4}), cv {cv:.4}, still {:.4}; last status {status:?}",
+        mean(with.candidates[3], with.n_still)
+    );
+    // measured 2026-12-13: emitted 0.0114 (0.0122 without still), cv 0.0137, still 0.0093 (the
+    // truth is the noisy samples themselves, so 1 cm noise is a floor for every candidate)
+    assert!(with.n_still > 20, "{with:?}");
+    let still = mean(with.candidates[3], with.n_still);
+    assert!(still < 0.8 * cv, "still {still}, cv {cv}");
+    assert!(e < cv && e < e0, "emitted {e}, cv {cv}, without still {e0}");
+    assert_eq!(status, Status::Fallback(FallbackKind::Hold));
 }

@@ -49,7 +49,7 @@ pub enum Choice {
     ModelOnly,
     /// Use whichever of model / CV / CA had the lowest recently scored error (see `forecaster.rs`).
     BestRecent,
-    /// Average the model / CV / CA paths weighted by the inverse of their recent scores.
+    /// Average the model / CV / CA (/ still) paths weighted by the inverse of their recent scores.
     Blend,
 }
 
@@ -167,7 +167,7 @@ pub struct EngineConfig {
     // --- fallbacks and choice ---
     /// Span of recent samples fitted by the CV / CA fallbacks, s.
     pub fallback_fit_s: f64,
-    /// How the output path is chosen among model / CV / CA.
+    /// How the output path is chosen among model / CV / CA (/ still, `choice_still`).
     pub choice: Choice,
     /// Forgetting factor of the recent-error scores used by `choice` (0..1, per scored forecast).
     pub choice_forget: f64,
@@ -182,6 +182,10 @@ pub struct EngineConfig {
     /// Before any forecast has been scored, let `choice` use each candidate's hindcast error
     /// on the window's held-out tail (`select.rs`) instead of trusting the model blindly.
     pub hindcast_prior: bool,
+    /// Offer `choice` a fourth candidate besides model, CV and CA: *still*, the CV fit's
+    /// position at the newest sample, held (status `fallback_hold`). Hovering and waiting
+    /// obstacles are best forecast by not moving, which a CV or CA fit of noisy samples cannot do.
+    pub choice_still: bool,
 }
 
 impl Default for EngineConfig {
@@ -230,6 +234,7 @@ impl Default for EngineConfig {
             band_adapt: 0.02,
             band_normalized: true,
             hindcast_prior: true,
+            choice_still: true,
         }
     }
 }

@@ -21,25 +21,28 @@
 //!    `exp((t − t_N)/ic_weight_tau_s)` (the model knows gravity or the turn rate, so this smooths noise
 //!    without lag); for nonlinear models a weighted quadratic fit over the same weights.
 //! 5. Fallbacks, always computed (they are cheap): least-squares constant velocity and constant
-//!    acceleration over the last `fallback_fit_s` of samples (at least 2 / 3 samples).
+//!    acceleration over the last `fallback_fit_s` of samples (at least 2 / 3 samples), and *still*
+//!    (`choice_still`): the CV fit's position at the newest stamp, held.
 //! 6. The choice (config `choice`): with `best_recent` the path comes from whichever of
-//!    model / CV / CA has the lowest exponentially forgotten mean squared RMSE over its recent scored
-//!    forecasts (`window.rs` scores all three as the truth arrives). Before the first forecast has
+//!    model / CV / CA / still has the lowest exponentially forgotten mean squared RMSE over its
+//!    recent scored forecasts (`window.rs` scores all of them as the truth arrives). Before the first forecast has
 //!    been scored (a new obstacle: the scores are kept across gaps), the scores are the squared
 //!    *hindcast* errors of this window (`hindcast_prior`, default on): the selection already
-//!    forecasts the window's held-out tail with the model fitted on the part before it, and the CV
-//!    and CA fits of the samples before the split forecast the same tail (`select.rs`). Without a
+//!    forecasts the window's held-out tail with the model's supports refitted on the part before
+//!    it, and the CV, CA and still fits of the samples before the split forecast the same tail
+//!    (`select.rs`). Without a
 //!    hindcast (the weak-residual selection) a candidate without a score yields to the model. This is how the engine is never much worse than the simple motion models
 //!    on data the model cannot describe, while it uses the model where it predicts better. With
 //!    `model_only` the model is used whenever it passed the guards; with `blend` (default) the path is the
-//!    average of the three weighted by the inverse of their scores (status and model from the best).
+//!    average of the candidates weighted by the inverse of their scores (status and model from the
+//!    best).
 //! 7. Bands (`band.rs`): the larger of the members' radius and the recent empirical error
 //!    quantiles at that lead; the 90 % radius is then multiplied by an adaptive scale (adaptive
 //!    conformal inference: ×exp(γ(miss − 0.1)) after each scored point, γ = `band_adapt`), so that
 //!    its observed miss rate tracks 10 % even when errors drift.
 //!
-//! Status: `ok` (model path), `fallback_cv` / `fallback_ca` (model empty, rejected, absent for a
-//! short window, or out-scored), `diverged` (the model blew up; the path is CV or CA),
+//! Status: `ok` (model path), `fallback_cv` / `fallback_ca` / `fallback_hold` (still; model empty,
+//! rejected, absent for a short window, or out-scored), `diverged` (the model blew up; the path is CV or CA),
 //! `insufficient_data` (< 2 samples: the last position is held, or the origin with no sample).
 
 use super::band::{quantiles_of, LeadErrors};
@@ -126,15 +129,18 @@ pub struct Candidates {
     pub ca: Option<Vec<[f64; 3]>>,
     /// Hold path (the last position, or the origin without samples).
     pub hold: Vec<[f64; 3]>,
+    /// Still path: the CV fit's position at the newest stamp, held (a smoothed hold; ≥ 2 samples,
+    /// `None` with `choice_still: false`).
+    pub still: Option<Vec<[f64; 3]>>,
     /// Rough noise level of the recent samples, m (RMS residual of the CA fit).
     pub noise: f64,
     /// Samples in the window (outliers excluded).
     pub window_samples: usize,
     /// Samples of the window left out as outliers (`outliers.rs`).
     pub outliers: usize,
-    /// Hindcast RMSE (m) of model, CV and CA on the window's held-out tail (see
+    /// Hindcast RMSE (m) of model, CV, CA and still on the window's held-out tail (see
     /// [`select::Selection::hindcast`]): the choice's scores before any forecast was scored.
-    pub hindcast: Option<[f64; 3]>,
+    pub hindcast: Option<[f64; 4]>,
 }
 
 /// Number of forecast steps for a request (0 for an invalid request; at most 100 000).
@@ -274,6 +280,10 @@ pub fn candidates(
     let ca = ca_st
         .as_ref()
         .map(|s| abs_path(&motion::path(s, &lead, true), p_ref));
+    let still = cv_st.as_ref().filter(|_| cfg.choice_still).map(|s| {
+        let at = abs_path(&motion::path(s, &[0.0], false), p_ref)[0];
+        vec![at; n_out]
+    });
     let noise = ca_st.map(|s| s.rms).or(cv_st.map(|s| s.rms)).unwrap_or(0.0);
     let mut out = Candidates {
         t,
@@ -282,6 +292,7 @@ pub fn candidates(
         cv,
         ca,
         hold,
+        still,
         noise,
         window_samples: n,
         outliers: n_outliers,
@@ -523,6 +534,7 @@ enum Pick {
     Cv,
     Ca,
     Hold,
+    Still,
 }
 
 fn default_fallback(c: &Candidates) -> Pick {
@@ -604,6 +616,11 @@ fn assemble(
             None,
         ),
         Pick::Hold => (c.hold.clone(), &[][..], None),
+        Pick::Still => (
+            c.still.clone().unwrap_or_else(|| c.hold.clone()),
+            &[][..],
+            None,
+        ),
     };
     let (mean, cov, mut band50, mut band90) = spread(&path, members);
     let n = path.len();
@@ -633,10 +650,10 @@ fn assemble(
     let status = match (pick, &c.outcome) {
         (Pick::Model, _) => Status::Ok,
         (_, _) if c.window_samples < 2 => Status::InsufficientData,
-        (p, ModelOutcome::Diverged) if p != Pick::Hold => Status::Diverged,
+        (p, ModelOutcome::Diverged) if p != Pick::Hold && p != Pick::Still => Status::Diverged,
         (Pick::Cv, _) => Status::Fallback(FallbackKind::ConstantVelocity),
         (Pick::Ca, _) => Status::Fallback(FallbackKind::ConstantAcceleration),
-        (Pick::Hold, _) => Status::Fallback(FallbackKind::Hold),
+        (Pick::Hold | Pick::Still, _) => Status::Fallback(FallbackKind::Hold),
     };
     let members_n = if pick == Pick::Model {
         members.len().max(1)
@@ -716,29 +733,38 @@ pub struct Forecaster {
 }
 
 /// Running sums of the engine's own scores (RMSE over `score_horizon_s`, m) of the forecasts in
-/// which all three candidates existed: the emitted path, the model, CV and CA alone, and the
-/// per-forecast best of the three (an oracle no causal choice can beat). Divide by `n` for means.
+/// which model, CV and CA existed: the emitted path, the model, CV, CA and still alone (still: 0
+/// when a forecast had none, `choice_still: false`), and the per-forecast best of the candidates (an
+/// oracle no causal choice of one candidate can beat). Divide by `n` for means.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct ChoiceStats {
     /// Forecasts counted.
     pub n: usize,
     /// Sum of the emitted path's RMSE, m.
     pub emitted: f64,
-    /// Sums of the model's, CV's and CA's RMSE, m.
-    pub candidates: [f64; 3],
-    /// Sum of the per-forecast smallest of the three, m.
+    /// Sums of the model's, CV's, CA's and still's RMSE, m.
+    pub candidates: [f64; 4],
+    /// Forecasts counted that had a still path.
+    pub n_still: usize,
+    /// Sum of the per-forecast smallest of the candidates, m.
     pub oracle: f64,
 }
 
 impl ChoiceStats {
     fn add(&mut self, sc: &Scored) {
-        if let [Some(e), Some(m), Some(v), Some(a)] = sc.rmse {
+        if let [Some(e), Some(m), Some(v), Some(a), still] = sc.rmse {
             self.n += 1;
             self.emitted += e;
             for (s, x) in self.candidates.iter_mut().zip([m, v, a]) {
                 *s += x;
             }
-            self.oracle += m.min(v).min(a);
+            let mut best = m.min(v).min(a);
+            if let Some(h) = still {
+                self.n_still += 1;
+                self.candidates[3] += h;
+                best = best.min(h);
+            }
+            self.oracle += best;
         }
     }
 }
@@ -783,19 +809,25 @@ impl Forecaster {
         self.window.length()
     }
 
-    /// What the choice between model, CV and CA has been worth so far (see [`ChoiceStats`]).
+    /// What the choice between model, CV, CA and still has been worth so far (see [`ChoiceStats`]).
     pub fn choice_stats(&self) -> ChoiceStats {
         self.choice_stats
     }
 
-    /// The recent error scores of model, CV and CA (mean squared RMSE, m²), when known.
-    pub fn scores(&self) -> [Option<f64>; 3] {
-        [self.scores[1], self.scores[2], self.scores[3]]
+    /// The recent error scores of model, CV, CA and still (mean squared RMSE, m²), when known.
+    pub fn scores(&self) -> [Option<f64>; 4] {
+        [
+            self.scores[1],
+            self.scores[2],
+            self.scores[3],
+            self.scores[4],
+        ]
     }
 
     /// The scores `choice` uses: the recent scored errors once the model has one; before that (with
-    /// `hindcast_prior`) the squared hindcast errors of this window for all three candidates (one
-    /// scale for all: the scored errors of CV / CA, if any, are over a different lead).
+    /// `hindcast_prior`) the squared hindcast errors of this window for model, CV and CA (one
+    /// scale for all: the scored errors of CV / CA, if any, are over a different lead), and none
+    /// for still.
     ///
     /// A model without a finite hindcast stays *unknown* (no score: the model that passed its own
     /// guards is used, as without the prior). The hindcast model is another fit, on the part of the
@@ -809,23 +841,36 @@ impl Forecaster {
         match c.hindcast {
             Some(h) => {
                 let f = |x: f64| x.is_finite().then_some(x * x);
-                [None, f(h[0]), f(h[1]), f(h[2])]
+                // still waits for real scores: over a window's short tail a slow object hindcasts
+                // like a still one (on the thesis' noisy projectile still won a cycle and stopped it)
+                [None, f(h[0]), f(h[1]), f(h[2]), None]
             }
             None => self.scores,
         }
     }
 
-    /// Inverse-score weighted average of the model, CV and CA paths (all with scores, the model
-    /// among them); the members' spread is carried along with the shift of the path.
+    /// Inverse-score weighted average of the scored candidate paths (model, CV, CA, still; the
+    /// fallbacks alone when there is no model, nothing when the model has no score); the members'
+    /// spread is carried along with the shift of the path. So still, the one candidate that does
+    /// not move, only ever pulls a blend towards the present position: the emitted path moves
+    /// whenever a moving candidate has a score.
     fn blend(&self, c: &Candidates, f: &mut Forecast) {
         let scores = self.effective_scores(c);
-        let Some(m) = c.model.as_ref() else { return };
-        let Some(sm) = scores[1] else { return };
-        let mut parts: Vec<(&Vec<[f64; 3]>, f64)> = vec![(&m.median, 1.0 / sm.max(1e-12))];
+        let mut parts: Vec<(&Vec<[f64; 3]>, f64)> = Vec::with_capacity(4);
+        match (c.model.as_ref(), scores[1]) {
+            (Some(m), Some(sm)) => parts.push((&m.median, 1.0 / sm.max(1e-12))),
+            // a model without a score is used alone (see `choose`)
+            (Some(_), None) => return,
+            // no model: the fallbacks are blended among themselves
+            (None, _) => {}
+        }
         if let (Some(p), Some(sc)) = (c.cv.as_ref(), scores[2]) {
             parts.push((p, 1.0 / sc.max(1e-12)));
         }
         if let (Some(p), Some(sc)) = (c.ca.as_ref(), scores[3]) {
+            parts.push((p, 1.0 / sc.max(1e-12)));
+        }
+        if let (Some(p), Some(sc)) = (c.still.as_ref(), scores[4]) {
             parts.push((p, 1.0 / sc.max(1e-12)));
         }
         let total: f64 = parts.iter().map(|p| p.1).sum();
@@ -845,11 +890,27 @@ impl Forecaster {
 
     fn choose(&self, c: &Candidates) -> Pick {
         let scores = self.effective_scores(c);
-        let fallback = || match (c.cv.is_some(), c.ca.is_some(), scores[2], scores[3]) {
-            (true, true, Some(v), Some(a)) if a < v => Pick::Ca,
-            (true, _, _, _) => Pick::Cv,
-            (false, true, _, _) => Pick::Ca,
-            _ => Pick::Hold,
+        // the scored candidates other than the model, in order of preference on ties
+        let others = [
+            (c.cv.is_some(), scores[2], Pick::Cv),
+            (c.ca.is_some(), scores[3], Pick::Ca),
+            (c.still.is_some(), scores[4], Pick::Still),
+        ];
+        let fallback = || {
+            let mut best: Option<(f64, Pick)> = None;
+            for &(ok, sc, pick) in &others {
+                if let (true, Some(s)) = (ok, sc) {
+                    if best.is_none_or(|b| s < b.0) {
+                        best = Some((s, pick));
+                    }
+                }
+            }
+            match best {
+                Some((_, p)) => p,
+                None if c.cv.is_some() => Pick::Cv,
+                None if c.ca.is_some() => Pick::Ca,
+                None => Pick::Hold,
+            }
         };
         if c.model.is_none() {
             return fallback();
@@ -861,17 +922,10 @@ impl Forecaster {
             return Pick::Model;
         };
         let mut best = (ms, Pick::Model);
-        if c.cv.is_some() {
-            if let Some(s) = scores[2] {
+        for &(ok, sc, pick) in &others {
+            if let (true, Some(s)) = (ok, sc) {
                 if s < best.0 {
-                    best = (s, Pick::Cv);
-                }
-            }
-        }
-        if c.ca.is_some() {
-            if let Some(s) = scores[3] {
-                if s < best.0 {
-                    best = (s, Pick::Ca);
+                    best = (s, pick);
                 }
             }
         }
@@ -953,7 +1007,13 @@ impl Predictor for Forecaster {
             let model = c.model.as_ref().map(|m| m.median.clone());
             self.scorer.add(
                 c.t.clone(),
-                [Some(f.median.clone()), model, c.cv.clone(), c.ca.clone()],
+                [
+                    Some(f.median.clone()),
+                    model,
+                    c.cv.clone(),
+                    c.ca.clone(),
+                    c.still.clone(),
+                ],
                 score_n,
                 f.band90.clone(),
                 scale.unwrap_or_default(),
@@ -978,15 +1038,28 @@ mod tests {
     use super::*;
 
     #[test]
-    fn choice_stats_count_complete_scores_and_the_oracle_is_the_best_of_three() {
+    fn choice_stats_count_complete_scores_and_the_oracle_is_the_best_candidate() {
         let mut st = ChoiceStats::default();
         let sc = |r: [Option<f64>; SLOTS]| Scored { rmse: r };
-        st.add(&sc([Some(1.0), Some(3.0), Some(2.0), Some(4.0)]));
-        st.add(&sc([Some(1.0), Some(0.5), Some(2.0), Some(0.25)]));
-        st.add(&sc([Some(1.0), None, Some(2.0), Some(4.0)])); // no model: not counted
-        assert_eq!(st.n, 2);
-        assert_eq!(st.emitted, 2.0);
-        assert_eq!(st.candidates, [3.5, 4.0, 4.25]);
-        assert_eq!(st.oracle, 2.25);
+        st.add(&sc([Some(1.0), Some(3.0), Some(2.0), Some(4.0), None]));
+        st.add(&sc([
+            Some(1.0),
+            Some(0.5),
+            Some(2.0),
+            Some(0.25),
+            Some(3.0),
+        ]));
+        st.add(&sc([
+            Some(1.0),
+            Some(0.5),
+            Some(2.0),
+            Some(0.25),
+            Some(0.125),
+        ]));
+        st.add(&sc([Some(1.0), None, Some(2.0), Some(4.0), Some(0.1)])); // no model: not counted
+        assert_eq!((st.n, st.n_still), (3, 2));
+        assert_eq!(st.emitted, 3.0);
+        assert_eq!(st.candidates, [4.0, 6.0, 4.5, 3.125]);
+        assert_eq!(st.oracle, 2.0 + 0.25 + 0.125);
     }
 }

@@ -134,7 +134,6 @@ mod tests {
 
     #[test]
     fn jumps_in_the_middle_and_at_or_near_the_end_are_flagged_and_nothing_else() {
-        let mut s = line(40, 0.02);
         let at = |s: &[Sample]| -> Vec<usize> {
             let f = flag(s, 6.0, 50.0);
             (0..s.len()).filter(|&i| f[i]).collect()

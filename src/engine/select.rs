@@ -47,9 +47,9 @@ pub struct Selection {
     /// Grid points evaluated.
     pub evaluated: usize,
     /// Hindcast RMSE (m, over the held-out samples and axes) of the selected model, the CV and
-    /// the CA fallback, each fitted only on the samples before the split (see [`select_sim`]);
-    /// `None` for the weak-residual selection.
-    pub hindcast: Option<[f64; 3]>,
+    /// the CA fallback and the still candidate (the CV fit's position, held), each fitted only on
+    /// the samples before the split (see [`select_sim`]); `None` for the weak-residual selection.
+    pub hindcast: Option<[f64; 4]>,
 }
 
 /// The noise gate per equation over all rows (see [`LinearSystem::rhs_is_noise`]).
@@ -357,7 +357,7 @@ pub fn select_sim(
             }
         }
     }
-    let [cv_rss, ca_rss] = fallback_hindcast_rss(t, p, split, t_s, cfg.fallback_fit_s);
+    let [cv_rss, ca_rss, still_rss] = fallback_hindcast_rss(t, p, split, t_s, cfg.fallback_fit_s);
     // the model's hindcast: the selected supports refitted on the test functions before `t_s`
     // only (with `selection_fit_window` the grid's fits saw the held-out samples)
     let pre = PreSplit {
@@ -372,8 +372,9 @@ pub fn select_sim(
         sp,
         growth: cfg.max_growth_rate_per_s,
     };
-    let hindcast =
-        |model_rss: f64| -> [f64; 3] { [model_rss, cv_rss, ca_rss].map(|r| (r / m as f64).sqrt()) };
+    let hindcast = |model_rss: f64| -> [f64; 4] {
+        [model_rss, cv_rss, ca_rss, still_rss].map(|r| (r / m as f64).sqrt())
+    };
     // pass 3: scores (jointly, or per axis)
     let better = |score: f64, k: usize, b: &Option<(f64, usize)>| match b {
         None => true,
@@ -495,7 +496,8 @@ pub fn select_sim(
     })
 }
 
-/// Residual sum of squares (m², held-out samples × axes) of the CV and CA fallbacks fitted on
+/// Residual sum of squares (m², held-out samples × axes) of the CV and CA fallbacks and the still
+/// candidate (the CV fit's position at `t_s`, held) fitted on
 /// the last `fit_s` seconds before `t[split]` (as the forecaster fits them at the newest sample),
 /// forecasting the samples `split..`. `+∞` when a fit is impossible.
 fn fallback_hindcast_rss(
@@ -504,7 +506,7 @@ fn fallback_hindcast_rss(
     split: usize,
     t_s: f64,
     fit_s: f64,
-) -> [f64; 2] {
+) -> [f64; 3] {
     let tb: Vec<f64> = t[..split].iter().map(|&x| x - t_s).collect();
     let lead: Vec<f64> = t[split..].iter().map(|&x| x - t_s).collect();
     let rss = |degree: usize, min_n: usize| -> f64 {
@@ -520,7 +522,17 @@ fn fallback_hindcast_rss(
             .map(|(a, b)| (0..3).map(|i| (a[i] - b[i]).powi(2)).sum::<f64>())
             .sum()
     };
-    [rss(1, 2), rss(2, 3)]
+    let still = match super::motion::recent_fit(&tb, &p[..split], fit_s, 2, 1) {
+        Some(st) if st.degree == 1 => {
+            let at = super::motion::path(&st, &[0.0], false)[0];
+            p[split..]
+                .iter()
+                .map(|b| (0..3).map(|i| (at[i] - b[i]).powi(2)).sum::<f64>())
+                .sum()
+        }
+        _ => f64::INFINITY,
+    };
+    [rss(1, 2), rss(2, 3), still]
 }
 
 /// The pre-split refit of selected supports, forecasting the held-out samples (the model's

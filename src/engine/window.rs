@@ -68,8 +68,8 @@ impl ElasticWindow {
     }
 }
 
-/// Number of candidate slots per forecast: emitted, model, CV, CA.
-pub const SLOTS: usize = 4;
+/// Number of candidate slots per forecast: emitted, model, CV, CA, still.
+pub const SLOTS: usize = 5;
 
 #[derive(Clone, Debug)]
 struct Pending {
@@ -232,7 +232,13 @@ mod tests {
         let t = vec![0.1, 0.2, 0.3];
         let exact: Vec<[f64; 3]> = t.iter().map(|&x| [x, 0.0, 0.0]).collect();
         let off: Vec<[f64; 3]> = t.iter().map(|&x| [x, 1.0, 0.0]).collect();
-        sc.add(t, [Some(exact), None, Some(off), None], 2, vec![], vec![]);
+        sc.add(
+            t,
+            [Some(exact), None, Some(off), None, None],
+            2,
+            vec![],
+            vec![],
+        );
         sc.observe(Sample::new(0.15, [0.15, 0.0, 0.0]), &mut scored, &mut lead);
         assert!(scored.is_empty());
         sc.observe(Sample::new(0.25, [0.25, 0.0, 0.0]), &mut scored, &mut lead);

@@ -76,3 +76,4 @@ obstacle_forecaster:
     # --- engine: keys added since the list above was written ---------------------------------
     hindcast_prior: true             # before the first scored forecast, choose by hindcast on the window tail
     choice_still: true               # also offer the choice a held position (the CV fit's, smoothed)
+    partial_score_min_s: 0.2         # s of truth a pending forecast needs before the choice uses its error (0 = off)

@@ -186,6 +186,10 @@ pub struct EngineConfig {
     /// position at the newest sample, held (status `fallback_hold`). Hovering and waiting
     /// obstacles are best forecast by not moving, which a CV or CA fit of noisy samples cannot do.
     pub choice_still: bool,
+    /// Before the first forecast has been scored over its whole `score_horizon_s`, let `choice`
+    /// use the errors of the pending forecasts whose truth already reaches this lead, s (0 = off;
+    /// `window.rs`): the hindcast prior's lead is only the window's held-out tail.
+    pub partial_score_min_s: f64,
 }
 
 impl Default for EngineConfig {
@@ -235,6 +239,7 @@ impl Default for EngineConfig {
             band_normalized: true,
             hindcast_prior: true,
             choice_still: true,
+            partial_score_min_s: 0.2,
         }
     }
 }
@@ -395,6 +400,13 @@ impl EngineConfig {
         }
         pos("max_speed_mps", self.max_speed_mps)?;
         pos("max_accel_mps2", self.max_accel_mps2)?;
+        if !(self.partial_score_min_s.is_finite() && self.partial_score_min_s >= 0.0) {
+            return Err(bad(
+                "partial_score_min_s",
+                self.partial_score_min_s,
+                "must be finite and >= 0 (0: off)",
+            ));
+        }
         if !(self.outlier_gate.is_finite() && self.outlier_gate >= 0.0) {
             return Err(bad(
                 "outlier_gate",

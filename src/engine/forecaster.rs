@@ -25,12 +25,14 @@
 //!    (`choice_still`): the CV fit's position at the newest stamp, held.
 //! 6. The choice (config `choice`): with `best_recent` the path comes from whichever of
 //!    model / CV / CA / still has the lowest exponentially forgotten mean squared RMSE over its
-//!    recent scored forecasts (`window.rs` scores all of them as the truth arrives). Before the first forecast has
-//!    been scored (a new obstacle: the scores are kept across gaps), the scores are the squared
-//!    *hindcast* errors of this window (`hindcast_prior`, default on): the selection already
+//!    recent scored forecasts (`window.rs` scores all of them as the truth arrives). Before the
+//!    first forecast has been scored over `score_horizon_s` (a new obstacle: the scores are kept
+//!    across gaps), the scores are the *partial* errors of the pending forecasts whose truth
+//!    already reaches `partial_score_min_s` of lead, and before that the squared *hindcast* errors
+//!    of this window (`hindcast_prior`, default on): the selection already
 //!    forecasts the window's held-out tail with the model's supports refitted on the part before
-//!    it, and the CV, CA and still fits of the samples before the split forecast the same tail
-//!    (`select.rs`). Without a
+//!    it, and the CV and CA fits of the samples before the split forecast the same tail
+//!    (`select.rs`; still gets no prior: over so short a tail a slow object looks still). Without a
 //!    hindcast (the weak-residual selection) a candidate without a score yields to the model. This is how the engine is never much worse than the simple motion models
 //!    on data the model cannot describe, while it uses the model where it predicts better. With
 //!    `model_only` the model is used whenever it passed the guards; with `blend` (default) the path is the
@@ -824,7 +826,8 @@ impl Forecaster {
         ]
     }
 
-    /// The scores `choice` uses: the recent scored errors once the model has one; before that (with
+    /// The scores `choice` uses: the recent scored errors once the model has one; before that the
+    /// partial scores of the pending forecasts (`partial_score_min_s`), and before those (with
     /// `hindcast_prior`) the squared hindcast errors of this window for model, CV and CA (one
     /// scale for all: the scored errors of CV / CA, if any, are over a different lead), and none
     /// for still.
@@ -835,7 +838,16 @@ impl Forecaster {
     /// scoring it worst instead raised wsindy's ADE@1 on UAV_takeoff from 0.083 to 0.094 m and on
     /// UAV_takeoff_circle_cut from 0.219 to 0.226 m (horizon protocol).
     fn effective_scores(&self, c: &Candidates) -> [Option<f64>; SLOTS] {
-        if self.scores[1].is_some() || !self.cfg.hindcast_prior {
+        if self.scores[1].is_some() {
+            return self.scores;
+        }
+        if self.cfg.partial_score_min_s > 0.0 {
+            let part = self.scorer.partial(self.cfg.partial_score_min_s);
+            if part[1].is_some() {
+                return part;
+            }
+        }
+        if !self.cfg.hindcast_prior {
             return self.scores;
         }
         match c.hindcast {

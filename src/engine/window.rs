@@ -78,6 +78,10 @@ struct Pending {
     next: usize,
     score_n: usize,
     sq: [f64; SLOTS],
+    /// Points counted in `sq` so far.
+    pts: usize,
+    /// Forecast origin (one step before `t[0]`), s.
+    origin: f64,
     done: bool,
     band: Vec<f64>,
     /// Per-lead difficulty scale (m) the band was normalised by.
@@ -134,12 +138,16 @@ impl Scorer {
             self.pending.pop_front();
         }
         let score_n = score_n.clamp(1, t.len());
+        let step = if t.len() >= 2 { t[1] - t[0] } else { 0.0 };
+        let origin = t[0] - step;
         self.pending.push_back(Pending {
             t,
             paths,
             next: 0,
             score_n,
             sq: [0.0; SLOTS],
+            pts: 0,
+            origin,
             done: false,
             band,
             scale,
@@ -170,6 +178,9 @@ impl Scorer {
                     let a = (tk - prev.t) / dt;
                     let truth: [f64; 3] =
                         std::array::from_fn(|i| prev.p[i] + a * (s.p[i] - prev.p[i]));
+                    if pf.next < pf.score_n {
+                        pf.pts += 1;
+                    }
                     for (slot, path) in pf.paths.iter().enumerate() {
                         if let Some(path) = path {
                             let d2: f64 =
@@ -200,6 +211,29 @@ impl Scorer {
             }
         }
         self.pending.retain(|pf| pf.next < pf.t.len());
+    }
+
+    /// Partial scores: per slot, the mean over the pending forecasts not yet finally scored whose
+    /// scored points already reach `min_lead_s` of lead, of their mean squared error so far (m²
+    /// per axis, the square of an RMSE over the points scored so far). `None` for a slot no such
+    /// forecast has. A new obstacle's choice can use these long before the first forecast has
+    /// been scored over its whole `score_horizon_s`.
+    pub fn partial(&self, min_lead_s: f64) -> [Option<f64>; SLOTS] {
+        let mut sum = [0.0; SLOTS];
+        let mut cnt = [0usize; SLOTS];
+        for pf in &self.pending {
+            if pf.done || pf.pts == 0 || pf.next == 0 || pf.t[pf.next - 1] - pf.origin < min_lead_s
+            {
+                continue;
+            }
+            for k in 0..SLOTS {
+                if pf.paths[k].is_some() {
+                    sum[k] += pf.sq[k] / (3 * pf.pts) as f64;
+                    cnt[k] += 1;
+                }
+            }
+        }
+        std::array::from_fn(|k| (cnt[k] > 0).then(|| sum[k] / cnt[k] as f64))
     }
 }
 
@@ -251,5 +285,36 @@ mod tests {
         sc.observe(Sample::new(0.4, [0.4, 0.0, 0.0]), &mut scored, &mut lead);
         assert_eq!(sc.pending(), 0);
         assert_eq!(lead.len(), 3);
+    }
+
+    #[test]
+    fn partial_scores_come_from_forecasts_whose_truth_reaches_the_lead() {
+        let mut sc = Scorer::new();
+        let (mut scored, mut lead) = (Vec::new(), Vec::new());
+        sc.observe(Sample::new(0.0, [0.0; 3]), &mut scored, &mut lead);
+        // a 1 s forecast on a 0.1 s grid, scored over all 10 points; CV slot 1 m off in y
+        let t: Vec<f64> = (1..=10).map(|k| 0.1 * k as f64).collect();
+        let exact: Vec<[f64; 3]> = t.iter().map(|&x| [x, 0.0, 0.0]).collect();
+        let off: Vec<[f64; 3]> = t.iter().map(|&x| [x, 1.0, 0.0]).collect();
+        sc.add(
+            t,
+            [Some(exact), None, Some(off), None, None],
+            10,
+            vec![],
+            vec![],
+        );
+        assert_eq!(sc.partial(0.2), [None; SLOTS]);
+        sc.observe(Sample::new(0.35, [0.35, 0.0, 0.0]), &mut scored, &mut lead);
+        assert!(scored.is_empty());
+        // points at 0.1, 0.2, 0.3 s scored: lead 0.3 s reached, 0.5 s not
+        let p = sc.partial(0.2);
+        assert!(p[0].unwrap() < 1e-15);
+        assert_eq!((p[1], p[3], p[4]), (None, None, None));
+        assert!((p[2].unwrap() - 1.0 / 3.0).abs() < 1e-12);
+        assert_eq!(sc.partial(0.5), [None; SLOTS]);
+        // once final, a forecast no longer gives partial scores
+        sc.observe(Sample::new(1.05, [1.05, 0.0, 0.0]), &mut scored, &mut lead);
+        assert_eq!(scored.len(), 1);
+        assert_eq!(sc.partial(0.2), [None; SLOTS]);
     }
 }

@@ -67,9 +67,9 @@ pub fn flag(s: &[Sample], gate: f64, max_accel_mps2: f64) -> Vec<bool> {
     let mut dev: Vec<(f64, f64)> = (0..n)
         .map(|j| deviation(s, &idx, j, max_accel_mps2))
         .collect();
-    let mut sorted: Vec<f64> = dev[1..].iter().map(|d| d.0).collect();
-    sorted.sort_by(|a, b| a.total_cmp(b));
-    let sigma = sorted[sorted.len() / 2] / 0.6745;
+    let mut devs: Vec<f64> = dev[1..].iter().map(|d| d.0).collect();
+    let mid = devs.len() / 2;
+    let sigma = *devs.select_nth_unstable_by(mid, |a, b| a.total_cmp(b)).1 / 0.6745;
     if !(sigma > 0.0 && sigma.is_finite()) {
         return out;
     }

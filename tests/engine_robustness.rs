@@ -246,3 +246,25 @@ fn outlier_samples_are_left_out_of_the_fits() {
     assert!(dist(p, ref_p) < 0.03, "{}", dist(p, ref_p));
     assert!(dist(q, ref_p) > 5.0 * dist(p, ref_p).max(0.01));
 }
+
+/// At the `min_samples` floor (10 Hz: the window holds just 12 samples), an outlier left out of
+/// the fits must not leave too few samples for the model: the forecaster takes one more sample
+/// from the history instead.
+#[test]
+fn an_outlier_at_the_sample_floor_does_not_switch_the_model_off() {
+    let cfg = EngineConfig::default();
+    let mut p = make_predictor("wsindy", &cfg).unwrap();
+    for k in 0..30 {
+        let t = k as f64 * 0.1;
+        let mut q = [4.0 * t, -1.0, 1.0 + 5.0 * t - 4.905 * t * t];
+        if k == 27 {
+            q[0] += 1.5;
+        }
+        p.push(Sample::new(t, q));
+    }
+    let f = p.forecast(&REQ);
+    check(&f);
+    println!("{:?}, {} samples", f.status, f.window_samples);
+    assert_eq!(f.window_samples, cfg.min_samples);
+    assert_eq!(f.status, Status::Ok);
+}

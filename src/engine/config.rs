@@ -47,7 +47,8 @@ pub enum SelectionScore {
 pub enum Choice {
     /// Always use the identified model when it passes the guards.
     ModelOnly,
-    /// Use whichever of model / CV / CA had the lowest recently scored error (see `forecaster.rs`).
+    /// Use whichever of model / CV / CA / still had the lowest recently scored error (see
+    /// `forecaster.rs`).
     BestRecent,
     /// Average the model / CV / CA (/ still) paths weighted by the inverse of their recent scores.
     Blend,

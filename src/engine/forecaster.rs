@@ -44,7 +44,8 @@
 //!    its observed miss rate tracks 10 % even when errors drift.
 //!
 //! Status: `ok` (model path), `fallback_cv` / `fallback_ca` / `fallback_hold` (still; model empty,
-//! rejected, absent for a short window, or out-scored), `diverged` (the model blew up; the path is CV or CA),
+//! rejected, absent for a short window, or out-scored), `diverged` (the model blew up; the path is the
+//! fallbacks' blend or best),
 //! `insufficient_data` (< 2 samples: the last position is held, or the origin with no sample).
 
 use super::band::{quantiles_of, LeadErrors};
@@ -737,7 +738,8 @@ pub struct Forecaster {
 /// Running sums of the engine's own scores (RMSE over `score_horizon_s`, m) of the forecasts in
 /// which model, CV and CA existed: the emitted path, the model, CV, CA and still alone (still: 0
 /// when a forecast had none, `choice_still: false`), and the per-forecast best of the candidates (an
-/// oracle no causal choice of one candidate can beat). Divide by `n` for means.
+/// oracle no causal choice of one candidate can beat). Divide by `n` for means (still's sum by
+/// `n_still`).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct ChoiceStats {
     /// Forecasts counted.
@@ -994,10 +996,24 @@ impl Predictor for Forecaster {
 
     fn forecast(&mut self, req: &ForecastRequest) -> Forecast {
         let mut w = self.window.length();
-        let samples = self
+        let mut samples = self
             .history
             .window_at_least(w, self.cfg.min_samples)
             .to_vec();
+        // near the `min_samples` floor, outliers left out of the fits would take the window below
+        // it (at 10 Hz a 1.2 s window holds 12 samples): take as many more from the history
+        if samples.len() < self.cfg.min_samples + 4 {
+            let flagged = outliers::flag(&samples, self.cfg.outlier_gate, self.cfg.max_accel_mps2)
+                .iter()
+                .filter(|&&f| f)
+                .count();
+            if flagged > 0 {
+                samples = self
+                    .history
+                    .window_at_least(w, self.cfg.min_samples + flagged)
+                    .to_vec();
+            }
+        }
         if let (Some(a), Some(b)) = (samples.first(), samples.last()) {
             w = w.max(b.t - a.t);
         }

@@ -49,14 +49,47 @@ fn deviation(s: &[Sample], idx: &[usize], j: usize, max_accel_mps2: f64) -> (f64
     )
 }
 
+/// Largest normalised excess `dev / max(limit, allowance)` left around position `j` of `idx`
+/// once the positions `gone` (ascending, near `j`) are removed; only the samples within three
+/// positions of `j` are looked at (a removal changes the deviations of its two neighbours on each
+/// side only), so a trial costs O(1).
+fn left_after(
+    s: &[Sample],
+    idx: &[usize],
+    j: usize,
+    gone: &[usize],
+    limit: f64,
+    max_accel_mps2: f64,
+) -> f64 {
+    let lo = j.saturating_sub(3);
+    let hi = (j + 4).min(idx.len());
+    let local: Vec<usize> = (lo..hi)
+        .filter(|r| !gone.contains(r))
+        .map(|r| idx[r])
+        .collect();
+    let at_end = hi == idx.len();
+    let mut worst: f64 = 0.0;
+    for r in 1..local.len() {
+        // interior samples of the local run, and its last only if it is the window's newest
+        if r + 1 == local.len() && !at_end {
+            continue;
+        }
+        let (d, allow) = deviation(s, &local, r, max_accel_mps2);
+        worst = worst.max(d / limit.max(allow));
+    }
+    worst
+}
+
 /// Flags the outliers of `s` (time-ordered, finite). `gate` is the threshold in units of the
 /// window's noise scale (0 or non-finite: nothing is flagged); `max_accel_mps2` bounds the motion
 /// a genuine sample can show between its neighbours. Returns one flag per sample.
 ///
-/// Greedy: while some sample deviates beyond the limit, the one is removed whose removal leaves
-/// its neighbourhood deviating least (an outlier also displaces the predictions of its
-/// neighbours, and the newest sample's extrapolation amplifies that: removing the true outlier
-/// clears them all), at most a fifth of the window.
+/// Greedy: while some sample deviates beyond the limit, a removal is made that leaves its
+/// neighbourhood within the limit (an outlier also displaces the predictions of its neighbours,
+/// and the newest sample's extrapolation amplifies that: removing the true outlier clears them
+/// all). A single sample is tried first, then two adjacent ones (a two-sample glitch: removing
+/// one of a pair leaves its twin); when neither clears, the single removal that leaves the least.
+/// At most a fifth of the window is removed, and the eight largest suspects are tried per round.
 pub fn flag(s: &[Sample], gate: f64, max_accel_mps2: f64) -> Vec<bool> {
     let n = s.len();
     let mut out = vec![false; n];
@@ -64,10 +97,10 @@ pub fn flag(s: &[Sample], gate: f64, max_accel_mps2: f64) -> Vec<bool> {
         return out;
     }
     let mut idx: Vec<usize> = (0..n).collect();
-    let mut dev: Vec<(f64, f64)> = (0..n)
+    let dev0: Vec<(f64, f64)> = (0..n)
         .map(|j| deviation(s, &idx, j, max_accel_mps2))
         .collect();
-    let mut devs: Vec<f64> = dev[1..].iter().map(|d| d.0).collect();
+    let mut devs: Vec<f64> = dev0[1..].iter().map(|d| d.0).collect();
     let mid = devs.len() / 2;
     let sigma = *devs.select_nth_unstable_by(mid, |a, b| a.total_cmp(b)).1 / 0.6745;
     if !(sigma > 0.0 && sigma.is_finite()) {
@@ -75,38 +108,41 @@ pub fn flag(s: &[Sample], gate: f64, max_accel_mps2: f64) -> Vec<bool> {
     }
     let limit = gate * sigma;
     let bad = |d: (f64, f64)| d.0 > limit && d.0 > d.1;
-    for _ in 0..n / 5 {
-        let suspects: Vec<usize> = (0..idx.len()).filter(|&j| bad(dev[j])).collect();
+    let mut dev = dev0;
+    let mut removed = 0;
+    while removed < n / 5 {
+        let mut suspects: Vec<usize> = (0..idx.len()).filter(|&j| bad(dev[j])).collect();
         if suspects.is_empty() {
             break;
         }
-        // each suspect and its neighbours are candidates; score = worst deviation left nearby
-        let mut best: Option<(f64, f64, usize)> = None;
+        suspects.sort_by(|&a, &b| dev[b].0.total_cmp(&dev[a].0));
+        suspects.truncate(8);
+        let mut single: Option<(f64, usize)> = None;
+        let mut pair: Option<(f64, usize)> = None;
         for &j0 in &suspects {
             for j in j0.saturating_sub(1)..(j0 + 2).min(idx.len()) {
-                let mut rest = idx.clone();
-                rest.remove(j);
-                let lo = j.saturating_sub(2);
-                let hi = (j + 2).min(rest.len());
-                let left = (lo..hi)
-                    .map(|r| {
-                        let d = deviation(s, &rest, r, max_accel_mps2);
-                        if bad(d) {
-                            d.0
-                        } else {
-                            0.0
-                        }
-                    })
-                    .fold(0.0, f64::max);
-                let own = dev[j].0;
-                if best.is_none_or(|(l, o, _)| left < l || (left == l && own > o)) {
-                    best = Some((left, own, j));
+                let left = left_after(s, &idx, j, &[j], limit, max_accel_mps2);
+                if single.is_none_or(|(l, _)| left < l) {
+                    single = Some((left, j));
+                }
+                if j + 1 < idx.len() && removed + 2 <= n / 5 {
+                    let left = left_after(s, &idx, j, &[j, j + 1], limit, max_accel_mps2);
+                    if pair.is_none_or(|(l, _)| left < l) {
+                        pair = Some((left, j));
+                    }
                 }
             }
         }
-        let Some((_, _, j)) = best else { break };
-        out[idx[j]] = true;
-        idx.remove(j);
+        let Some((ls, js)) = single else { break };
+        let gone: Vec<usize> = match pair {
+            Some((lp, jp)) if ls > 1.0 && lp <= 1.0 => vec![jp, jp + 1],
+            _ => vec![js],
+        };
+        for &j in gone.iter().rev() {
+            out[idx[j]] = true;
+            idx.remove(j);
+            removed += 1;
+        }
         dev = (0..idx.len())
             .map(|r| deviation(s, &idx, r, max_accel_mps2))
             .collect();
@@ -139,6 +175,18 @@ mod tests {
             (0..s.len()).filter(|&i| f[i]).collect()
         };
         let clean = line(40, 0.02);
+        // a two-sample glitch: both samples, not their neighbours
+        let mut s = clean.clone();
+        s[20].p[1] += 0.5;
+        s[21].p[1] += 0.5;
+        assert_eq!(at(&s), vec![20, 21], "two-sample glitch");
+        // glitches of the newest sample, from just above the kinematic allowance (50 m/s² over
+        // the 40 ms back to its second neighbour: 4 cm) up
+        for size in [0.05, 0.08, 0.5] {
+            let mut s = clean.clone();
+            s[39].p[0] += size;
+            assert_eq!(at(&s), vec![39], "newest off by {size} m");
+        }
         for (k, last) in [(17, 39), (5, 38), (20, 37)] {
             let mut s = clean.clone();
             s[k].p[0] += 0.5;

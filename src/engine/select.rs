@@ -219,10 +219,12 @@ pub fn select_sim(
     let t_s = t[n - 1] - cfg.holdout_frac * span;
     let split = t.partition_point(|&x| x <= t_s);
     let nval = n - split;
+    // the weak system's times count from its newest sample, `t` from the newest stamp (they
+    // differ by `t[n - 1]` when the newest sample was left out as an outlier)
     let nfit = sys
         .centers
         .iter()
-        .take_while(|&&c| c + sys.half_width <= t_s + 1e-12 * span)
+        .take_while(|&&c| c + t[n - 1] + sys.half_width <= t_s + 1e-12 * span)
         .count();
     if nval < 3 || split < 4 || nfit < 4 {
         return None;

@@ -213,8 +213,8 @@ impl Scorer {
         self.pending.retain(|pf| pf.next < pf.t.len());
     }
 
-    /// Partial scores: per slot, the mean over the pending forecasts not yet finally scored whose
-    /// scored points already reach `min_lead_s` of lead, of their mean squared error so far (m²
+    /// Partial scores: per slot, the mean over the pending forecasts with a model path, not yet
+    /// finally scored, whose scored points already reach `min_lead_s` of lead, of their mean squared error so far (m²
     /// per axis, the square of an RMSE over the points scored so far). `None` for a slot no such
     /// forecast has. A new obstacle's choice can use these long before the first forecast has
     /// been scored over its whole `score_horizon_s`.
@@ -222,7 +222,12 @@ impl Scorer {
         let mut sum = [0.0; SLOTS];
         let mut cnt = [0usize; SLOTS];
         for pf in &self.pending {
-            if pf.done || pf.pts == 0 || pf.next == 0 || pf.t[pf.next - 1] - pf.origin < min_lead_s
+            // only forecasts with a model path: all slots are then averaged over the same ones
+            if pf.done
+                || pf.paths[1].is_none()
+                || pf.pts == 0
+                || pf.next == 0
+                || pf.t[pf.next - 1] - pf.origin < min_lead_s
             {
                 continue;
             }
@@ -292,29 +297,38 @@ mod tests {
         let mut sc = Scorer::new();
         let (mut scored, mut lead) = (Vec::new(), Vec::new());
         sc.observe(Sample::new(0.0, [0.0; 3]), &mut scored, &mut lead);
-        // a 1 s forecast on a 0.1 s grid, scored over all 10 points; CV slot 1 m off in y
+        // a 1 s forecast on a 0.1 s grid, scored over its first 5 points (so that it stays pending
+        // after its final score); model and CV slots 1 m off in y
         let t: Vec<f64> = (1..=10).map(|k| 0.1 * k as f64).collect();
         let exact: Vec<[f64; 3]> = t.iter().map(|&x| [x, 0.0, 0.0]).collect();
         let off: Vec<[f64; 3]> = t.iter().map(|&x| [x, 1.0, 0.0]).collect();
-        sc.add(
-            t,
-            [Some(exact), None, Some(off), None, None],
-            10,
-            vec![],
-            vec![],
-        );
+        let paths = [Some(exact), Some(off.clone()), Some(off), None, None];
+        sc.add(t, paths, 5, vec![], vec![]);
         assert_eq!(sc.partial(0.2), [None; SLOTS]);
         sc.observe(Sample::new(0.35, [0.35, 0.0, 0.0]), &mut scored, &mut lead);
         assert!(scored.is_empty());
         // points at 0.1, 0.2, 0.3 s scored: lead 0.3 s reached, 0.5 s not
         let p = sc.partial(0.2);
         assert!(p[0].unwrap() < 1e-15);
-        assert_eq!((p[1], p[3], p[4]), (None, None, None));
+        assert_eq!((p[3], p[4]), (None, None));
+        assert!((p[1].unwrap() - 1.0 / 3.0).abs() < 1e-12);
         assert!((p[2].unwrap() - 1.0 / 3.0).abs() < 1e-12);
         assert_eq!(sc.partial(0.5), [None; SLOTS]);
-        // once final, a forecast no longer gives partial scores
+        // once final, a forecast no longer gives partial scores, though it is still pending
+        sc.observe(Sample::new(0.55, [0.55, 0.0, 0.0]), &mut scored, &mut lead);
+        assert_eq!((scored.len(), sc.pending()), (1, 1));
+        assert_eq!(sc.partial(0.2), [None; SLOTS]);
+        // a forecast without a model path gives none either
+        let t2: Vec<f64> = (1..=10).map(|k| 0.6 + 0.1 * k as f64).collect();
+        let p2: Vec<[f64; 3]> = t2.iter().map(|&x| [x, 0.0, 0.0]).collect();
+        sc.add(
+            t2,
+            [Some(p2.clone()), None, Some(p2), None, None],
+            10,
+            vec![],
+            vec![],
+        );
         sc.observe(Sample::new(1.05, [1.05, 0.0, 0.0]), &mut scored, &mut lead);
-        assert_eq!(scored.len(), 1);
         assert_eq!(sc.partial(0.2), [None; SLOTS]);
     }
 }

@@ -268,6 +268,15 @@ fn bad(key: &'static str, value: impl std::fmt::Display, why: &'static str) -> C
     }
 }
 
+/// `v` must be finite and ≥ 0; `why` says so (and what 0 means, where it means something).
+fn non_neg(key: &'static str, v: f64, why: &'static str) -> Result<(), ConfigError> {
+    if v.is_finite() && v >= 0.0 {
+        Ok(())
+    } else {
+        Err(bad(key, v, why))
+    }
+}
+
 fn pos(key: &'static str, v: f64) -> Result<(), ConfigError> {
     if v.is_finite() && v > 0.0 {
         Ok(())
@@ -343,9 +352,7 @@ impl EngineConfig {
         for &nu in &self.nu_grid {
             pos("nu_grid", nu)?;
         }
-        if !(self.tau_min.is_finite() && self.tau_min >= 0.0) {
-            return Err(bad("tau_min", self.tau_min, "must be finite and >= 0"));
-        }
+        non_neg("tau_min", self.tau_min, "must be finite and >= 0")?;
         if !(self.tau_max.is_finite() && self.tau_max >= self.tau_min) {
             return Err(bad(
                 "tau_max",
@@ -367,13 +374,7 @@ impl EngineConfig {
                 "must be in (0, 0.9)",
             ));
         }
-        if !(self.signal_gate.is_finite() && self.signal_gate >= 0.0) {
-            return Err(bad(
-                "signal_gate",
-                self.signal_gate,
-                "must be finite and >= 0",
-            ));
-        }
+        non_neg("signal_gate", self.signal_gate, "must be finite and >= 0")?;
         if self.max_iter == 0 {
             return Err(bad("max_iter", self.max_iter, "must be >= 1"));
         }
@@ -385,36 +386,28 @@ impl EngineConfig {
             ));
         }
         pos("ic_weight_tau_s", self.ic_weight_tau_s)?;
-        if !(self.refine_weight_tau_s.is_finite() && self.refine_weight_tau_s >= 0.0) {
-            return Err(bad(
-                "refine_weight_tau_s",
-                self.refine_weight_tau_s,
-                "must be finite and >= 0 (0: uniform weights)",
-            ));
-        }
-        if !(self.max_growth_rate_per_s.is_finite() && self.max_growth_rate_per_s >= 0.0) {
-            return Err(bad(
-                "max_growth_rate_per_s",
-                self.max_growth_rate_per_s,
-                "must be finite and >= 0",
-            ));
-        }
+        non_neg(
+            "refine_weight_tau_s",
+            self.refine_weight_tau_s,
+            "must be finite and >= 0 (0: uniform weights)",
+        )?;
+        non_neg(
+            "max_growth_rate_per_s",
+            self.max_growth_rate_per_s,
+            "must be finite and >= 0",
+        )?;
         pos("max_speed_mps", self.max_speed_mps)?;
         pos("max_accel_mps2", self.max_accel_mps2)?;
-        if !(self.partial_score_min_s.is_finite() && self.partial_score_min_s >= 0.0) {
-            return Err(bad(
-                "partial_score_min_s",
-                self.partial_score_min_s,
-                "must be finite and >= 0 (0: off)",
-            ));
-        }
-        if !(self.outlier_gate.is_finite() && self.outlier_gate >= 0.0) {
-            return Err(bad(
-                "outlier_gate",
-                self.outlier_gate,
-                "must be finite and >= 0 (0: off)",
-            ));
-        }
+        non_neg(
+            "partial_score_min_s",
+            self.partial_score_min_s,
+            "must be finite and >= 0 (0: off)",
+        )?;
+        non_neg(
+            "outlier_gate",
+            self.outlier_gate,
+            "must be finite and >= 0 (0: off)",
+        )?;
         pos("fallback_fit_s", self.fallback_fit_s)?;
         if !(self.choice_forget > 0.0 && self.choice_forget < 1.0) {
             return Err(bad(

@@ -550,6 +550,19 @@ fn default_fallback(c: &Candidates) -> Pick {
     }
 }
 
+/// The fallback candidates (CV, CA, still; the order breaks ties) with their paths, when they
+/// exist, and their scores in `scores` (slots of [`SLOTS`]).
+fn fallbacks<'a>(
+    c: &'a Candidates,
+    scores: &[Option<f64>; SLOTS],
+) -> [(Option<&'a Vec<[f64; 3]>>, Option<f64>, Pick); 3] {
+    [
+        (c.cv.as_ref(), scores[2], Pick::Cv),
+        (c.ca.as_ref(), scores[3], Pick::Ca),
+        (c.still.as_ref(), scores[4], Pick::Still),
+    ]
+}
+
 /// Per-lead difficulty of a window (m): the largest distance between any two of the candidate
 /// paths (model, CV, CA) plus the recent fit's noise growing with lead, floored at 1 mm.
 ///
@@ -868,8 +881,7 @@ impl Forecaster {
     /// spread is carried along with the shift of the path. So still, the one candidate that does
     /// not move, only ever pulls a blend towards the present position: the emitted path moves
     /// whenever a moving candidate has a score.
-    fn blend(&self, c: &Candidates, f: &mut Forecast) {
-        let scores = self.effective_scores(c);
+    fn blend(&self, c: &Candidates, scores: &[Option<f64>; SLOTS], f: &mut Forecast) {
         let mut parts: Vec<(&Vec<[f64; 3]>, f64)> = Vec::with_capacity(4);
         match (c.model.as_ref(), scores[1]) {
             (Some(m), Some(sm)) => parts.push((&m.median, 1.0 / sm.max(1e-12))),
@@ -878,14 +890,10 @@ impl Forecaster {
             // no model: the fallbacks are blended among themselves
             (None, _) => {}
         }
-        if let (Some(p), Some(sc)) = (c.cv.as_ref(), scores[2]) {
-            parts.push((p, 1.0 / sc.max(1e-12)));
-        }
-        if let (Some(p), Some(sc)) = (c.ca.as_ref(), scores[3]) {
-            parts.push((p, 1.0 / sc.max(1e-12)));
-        }
-        if let (Some(p), Some(sc)) = (c.still.as_ref(), scores[4]) {
-            parts.push((p, 1.0 / sc.max(1e-12)));
+        for (path, sc, _) in fallbacks(c, scores) {
+            if let (Some(p), Some(sc)) = (path, sc) {
+                parts.push((p, 1.0 / sc.max(1e-12)));
+            }
         }
         let total: f64 = parts.iter().map(|p| p.1).sum();
         if parts.len() < 2 || !(total > 0.0 && total.is_finite()) {
@@ -902,29 +910,19 @@ impl Forecaster {
         }
     }
 
-    fn choose(&self, c: &Candidates) -> Pick {
-        let scores = self.effective_scores(c);
-        // the scored candidates other than the model, in order of preference on ties
-        let others = [
-            (c.cv.is_some(), scores[2], Pick::Cv),
-            (c.ca.is_some(), scores[3], Pick::Ca),
-            (c.still.is_some(), scores[4], Pick::Still),
-        ];
+    fn choose(&self, c: &Candidates, scores: &[Option<f64>; SLOTS]) -> Pick {
+        let others = fallbacks(c, scores);
+        // the best-scored fallback, or without scores the default order
         let fallback = || {
             let mut best: Option<(f64, Pick)> = None;
-            for &(ok, sc, pick) in &others {
-                if let (true, Some(s)) = (ok, sc) {
+            for &(path, sc, pick) in &others {
+                if let (Some(_), Some(s)) = (path, sc) {
                     if best.is_none_or(|b| s < b.0) {
                         best = Some((s, pick));
                     }
                 }
             }
-            match best {
-                Some((_, p)) => p,
-                None if c.cv.is_some() => Pick::Cv,
-                None if c.ca.is_some() => Pick::Ca,
-                None => Pick::Hold,
-            }
+            best.map_or_else(|| default_fallback(c), |b| b.1)
         };
         if c.model.is_none() {
             return fallback();
@@ -936,8 +934,8 @@ impl Forecaster {
             return Pick::Model;
         };
         let mut best = (ms, Pick::Model);
-        for &(ok, sc, pick) in &others {
-            if let (true, Some(s)) = (ok, sc) {
+        for &(path, sc, pick) in &others {
+            if let (Some(_), Some(s)) = (path, sc) {
                 if s < best.0 {
                     best = (s, pick);
                 }
@@ -1018,13 +1016,15 @@ impl Predictor for Forecaster {
             w = w.max(b.t - a.t);
         }
         let c = candidates(&samples, &self.cfg, &self.lib, self.method, req);
-        let pick = self.choose(&c);
+        // the choice's scores, once for the pick and the blend
+        let scores = self.effective_scores(&c);
+        let pick = self.choose(&c, &scores);
         let n = c.t.len();
         self.band.prepare(req.dt_s, n);
         let scale = self.cfg.band_normalized.then(|| difficulty(&c));
         let mut f = assemble(&c, pick, w, Some(&self.band), scale.as_deref());
         if self.cfg.choice == Choice::Blend {
-            self.blend(&c, &mut f);
+            self.blend(&c, &scores, &mut f);
         }
         for k in 0..f.len() {
             f.band90[k] = (f.band90[k] * self.band_scale).max(f.band50[k]);

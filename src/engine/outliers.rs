@@ -7,10 +7,11 @@
 //! amplifies independent position noise (`√(1 + α² + β²)` for weights α, β of the neighbours), so
 //! that every normalised deviation has the noise's scale; the scale σ is the median absolute
 //! normalised deviation over the window / 0.6745 (a noise estimate that the outliers themselves
-//! cannot inflate). A sample is an outlier when its normalised deviation exceeds `gate · σ` and
+//! cannot inflate). A sample is a suspect when its normalised deviation exceeds `gate · σ` and
 //! the kinematic allowance `max_accel · Δt² / 2` of its neighbours' span Δt (a real manoeuvre
-//! within the acceleration limit is never flagged), and it is the larger of the two when a
-//! neighbour deviates too (an outlier displaces its neighbours' predictions as well).
+//! within the acceleration limit is never flagged). An outlier displaces its neighbours'
+//! predictions as well, so which samples are flagged is decided by what their removal leaves
+//! (see [`flag`]).
 //!
 //! Outliers are only left out of the fits of this window: the history keeps every sample, so a
 //! jump that the next samples confirm stops deviating and is used.
@@ -20,18 +21,21 @@ use super::Sample;
 /// Fewest samples for which outliers are looked for (the scale needs a few deviations).
 pub const MIN_SAMPLES: usize = 8;
 
-/// Normalised deviation and kinematic allowance (m) of the sample at position `j` of the kept
-/// samples `idx` of `s` (see the module doc); `(0, ∞)` when it has no usable neighbours.
-fn deviation(s: &[Sample], idx: &[usize], j: usize, max_accel_mps2: f64) -> (f64, f64) {
-    let m = idx.len();
-    let (a, b) = if j + 1 < m && j >= 1 {
-        (j - 1, j + 1)
+/// Positions of the neighbours that predict position `j` of a run of `m` samples: the two either
+/// side, or the two before it for the newest; `None` for the oldest (and runs of < 3).
+fn neighbours(j: usize, m: usize) -> Option<(usize, usize)> {
+    if j + 1 < m && j >= 1 {
+        Some((j - 1, j + 1))
     } else if j + 1 == m && j >= 2 {
-        (j - 2, j - 1)
+        Some((j - 2, j - 1))
     } else {
-        return (0.0, f64::INFINITY);
-    };
-    let (sa, si, sb) = (&s[idx[a]], &s[idx[j]], &s[idx[b]]);
+        None
+    }
+}
+
+/// Normalised deviation of `si` from the line through `sa` and `sb`, and its kinematic allowance
+/// (m; see the module doc); `(0, ∞)` when the neighbours' stamps do not span a positive time.
+fn deviation3(sa: &Sample, si: &Sample, sb: &Sample, max_accel_mps2: f64) -> (f64, f64) {
     let span = sb.t - sa.t;
     if !(span > 0.0) {
         return (0.0, f64::INFINITY);
@@ -47,6 +51,14 @@ fn deviation(s: &[Sample], idx: &[usize], j: usize, max_accel_mps2: f64) -> (f64
         d2.sqrt() / amp,
         0.5 * max_accel_mps2.max(0.0) * reach * reach / amp,
     )
+}
+
+/// [`deviation3`] of the sample at position `j` of the kept samples `idx` of `s`.
+fn deviation(s: &[Sample], idx: &[usize], j: usize, max_accel_mps2: f64) -> (f64, f64) {
+    match neighbours(j, idx.len()) {
+        Some((a, b)) => deviation3(&s[idx[a]], &s[idx[j]], &s[idx[b]], max_accel_mps2),
+        None => (0.0, f64::INFINITY),
+    }
 }
 
 /// Largest normalised excess `dev / max(limit, allowance)` left around position `j` of `idx`
@@ -96,11 +108,13 @@ pub fn flag(s: &[Sample], gate: f64, max_accel_mps2: f64) -> Vec<bool> {
     if n < MIN_SAMPLES || !(gate > 0.0 && gate.is_finite()) {
         return out;
     }
-    let mut idx: Vec<usize> = (0..n).collect();
-    let dev0: Vec<(f64, f64)> = (0..n)
-        .map(|j| deviation(s, &idx, j, max_accel_mps2))
+    let mut dev: Vec<(f64, f64)> = (0..n)
+        .map(|j| match neighbours(j, n) {
+            Some((a, b)) => deviation3(&s[a], &s[j], &s[b], max_accel_mps2),
+            None => (0.0, f64::INFINITY),
+        })
         .collect();
-    let mut devs: Vec<f64> = dev0[1..].iter().map(|d| d.0).collect();
+    let mut devs: Vec<f64> = dev[1..].iter().map(|d| d.0).collect();
     let mid = devs.len() / 2;
     let sigma = *devs.select_nth_unstable_by(mid, |a, b| a.total_cmp(b)).1 / 0.6745;
     if !(sigma > 0.0 && sigma.is_finite()) {
@@ -108,7 +122,11 @@ pub fn flag(s: &[Sample], gate: f64, max_accel_mps2: f64) -> Vec<bool> {
     }
     let limit = gate * sigma;
     let bad = |d: (f64, f64)| d.0 > limit && d.0 > d.1;
-    let mut dev = dev0;
+    if !dev.iter().any(|&d| bad(d)) {
+        return out;
+    }
+    // positions in `s` of the samples not (yet) flagged
+    let mut idx: Vec<usize> = (0..n).collect();
     let mut removed = 0;
     while removed < n / 5 {
         let mut suspects: Vec<usize> = (0..idx.len()).filter(|&j| bad(dev[j])).collect();

@@ -210,7 +210,7 @@ pub fn select_sim(
     lib: &Library,
     cfg: &EngineConfig,
 ) -> Option<Selection> {
-    use super::integrate::{axis_rows_many, axis_state_fit, Axis, MANY};
+    use super::integrate::{axis_rows_many, Axis, MANY};
     if lib.degree() != 1 || (0..3).any(|e| lib.eq_cols(e).len() != 3) {
         return None;
     }
@@ -352,10 +352,8 @@ pub fn select_sim(
         }
         for (l, &(e, i)) in chunk.iter().enumerate() {
             let (rows, pa) = (&bufs[l], &pa[e]);
-            if let Some((p0, v0)) = axis_state_fit(&rows[..sp], &pa[..sp], &w[first..]) {
-                rss_of[e][i] = (sp..n - first)
-                    .map(|k| (pa[k] - (rows[k][0] * p0 + rows[k][1] * v0 + rows[k][2])).powi(2))
-                    .sum();
+            if let Some(r) = tail_rss(rows, pa, &w[first..], sp) {
+                rss_of[e][i] = r;
             }
         }
     }
@@ -440,10 +438,7 @@ pub fn select_sim(
         }
         if cfg.selection_fit_window {
             let sup: [[bool; 3]; 3] = std::array::from_fn(|e| {
-                support_axes[e].unwrap_or_else(|| {
-                    let d = distinct[e][grid[pick[e]].3[e]];
-                    [d.a != 0.0, d.b != 0.0, d.c != 0.0]
-                })
+                support_axes[e].unwrap_or_else(|| support(&distinct[e][grid[pick[e]].3[e]]))
             });
             model_rss = pre.rss(&sup);
         }
@@ -478,10 +473,7 @@ pub fn select_sim(
     let g = at?;
     let (tau, nu, k, idx) = grid[g];
     let model_rss: f64 = if cfg.selection_fit_window {
-        pre.rss(&std::array::from_fn(|e| {
-            let d = distinct[e][idx[e]];
-            [d.a != 0.0, d.b != 0.0, d.c != 0.0]
-        }))
+        pre.rss(&std::array::from_fn(|e| support(&distinct[e][idx[e]])))
     } else {
         (0..3).map(|e| rss_of[e][idx[e]]).sum()
     };
@@ -511,30 +503,29 @@ fn fallback_hindcast_rss(
 ) -> [f64; 3] {
     let tb: Vec<f64> = t[..split].iter().map(|&x| x - t_s).collect();
     let lead: Vec<f64> = t[split..].iter().map(|&x| x - t_s).collect();
-    let rss = |degree: usize, min_n: usize| -> f64 {
-        let Some(st) = super::motion::recent_fit(&tb, &p[..split], fit_s, min_n, degree) else {
-            return f64::INFINITY;
-        };
-        if st.degree != degree {
-            return f64::INFINITY;
-        }
-        let path = super::motion::path(&st, &lead, degree == 2);
-        path.iter()
-            .zip(&p[split..])
+    let fit = |degree: usize, min_n: usize| {
+        super::motion::recent_fit(&tb, &p[..split], fit_s, min_n, degree)
+            .filter(|st| st.degree == degree)
+    };
+    let rss = |path: &mut dyn Iterator<Item = [f64; 3]>| -> f64 {
+        path.zip(&p[split..])
             .map(|(a, b)| (0..3).map(|i| (a[i] - b[i]).powi(2)).sum::<f64>())
             .sum()
     };
-    let still = match super::motion::recent_fit(&tb, &p[..split], fit_s, 2, 1) {
-        Some(st) if st.degree == 1 => {
-            let at = super::motion::path(&st, &[0.0], false)[0];
-            p[split..]
-                .iter()
-                .map(|b| (0..3).map(|i| (at[i] - b[i]).powi(2)).sum::<f64>())
-                .sum()
-        }
-        _ => f64::INFINITY,
+    let (cv, ca) = (fit(1, 2), fit(2, 3));
+    let path_rss = |st: &Option<super::motion::PolyState>, accel: bool| match st {
+        Some(st) => rss(&mut super::motion::path(st, &lead, accel).into_iter()),
+        None => f64::INFINITY,
     };
-    [rss(1, 2), rss(2, 3), still]
+    // still: the CV fit's position at `t_s`, held
+    let still = match &cv {
+        Some(st) => {
+            let at = super::motion::path(st, &[0.0], false)[0];
+            rss(&mut std::iter::repeat(at))
+        }
+        None => f64::INFINITY,
+    };
+    [path_rss(&cv, false), path_rss(&ca, true), still]
 }
 
 /// The pre-split refit of selected supports, forecasting the held-out samples (the model's
@@ -561,7 +552,7 @@ impl PreSplit<'_> {
     /// supports `sup` (per axis, of `[1, x, ẋ]`) on the rows before the split; `+∞` when a fit
     /// grows too fast or its simulation or state fit fails.
     fn rss(&self, sup: &[[bool; 3]; 3]) -> f64 {
-        use super::integrate::{axis_rows_many, axis_state_fit, Axis};
+        use super::integrate::{axis_rows_many, Axis};
         let gram = self.sys.gram_range(0, self.nfit);
         let axes: Vec<Axis> = (0..3)
             .map(|e| {
@@ -583,14 +574,28 @@ impl PreSplit<'_> {
         }
         let mut rss = 0.0;
         for (e, rows) in bufs.iter().enumerate() {
-            let pa = &self.pa[e];
-            let Some((p0, v0)) = axis_state_fit(&rows[..self.sp], &pa[..self.sp], self.w) else {
+            let Some(r) = tail_rss(rows, &self.pa[e], self.w, self.sp) else {
                 return f64::INFINITY;
             };
-            rss += (self.sp..self.t.len())
-                .map(|k| (pa[k] - (rows[k][0] * p0 + rows[k][1] * v0 + rows[k][2])).powi(2))
-                .sum::<f64>();
+            rss += r;
         }
         rss
     }
+}
+
+/// The support (non-zero terms of `[1, x, ẋ]`) of an axis model.
+fn support(ax: &super::integrate::Axis) -> [bool; 3] {
+    [ax.a != 0.0, ax.b != 0.0, ax.c != 0.0]
+}
+
+/// Squared forecast error (m²) of the held-out samples `pa[sp..]` from the state fitted to the
+/// samples before them (weights `w`, aligned with `pa[..sp]`); `rows` are the model's propagation
+/// rows at the same stamps (see `integrate::axis_rows`). `None` when the state fit fails.
+fn tail_rss(rows: &[[f64; 3]], pa: &[f64], w: &[f64], sp: usize) -> Option<f64> {
+    let (p0, v0) = super::integrate::axis_state_fit(&rows[..sp], &pa[..sp], w)?;
+    Some(
+        (sp..pa.len())
+            .map(|k| (pa[k] - (rows[k][0] * p0 + rows[k][1] * v0 + rows[k][2])).powi(2))
+            .sum(),
+    )
 }

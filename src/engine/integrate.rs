@@ -534,6 +534,37 @@ mod tests {
     }
 }
 
+/// `ORDER_AT[k − 1]` is the largest `x` with `x^k / k! ≤ 1e-17` (k = 1..15), by bisection on the
+/// same products as the series' bound: the Taylor order of a step with `x = ‖A‖·|h|` (≤ 0.25) is
+/// 1 + the number of these that `x` exceeds. (Comparisons that do not depend on each other: the
+/// loop that multiplied the bound up order by order was a chain as long as the series itself.)
+const ORDER_AT: [f64; 15] = {
+    let mut out = [0.0; 15];
+    let mut k = 1;
+    while k <= 15 {
+        let (mut lo, mut hi) = (0.0f64, 1.0f64);
+        let mut it = 0;
+        while it < 200 {
+            let mid = 0.5 * (lo + hi);
+            let mut bound = 1.0;
+            let mut j = 1;
+            while j <= k {
+                bound *= mid * INV[j];
+                j += 1;
+            }
+            if bound > 1e-17 {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+            it += 1;
+        }
+        out[k - 1] = lo;
+        k += 1;
+    }
+    out
+};
+
 const INV: [f64; 17] = [
     0.0,
     1.0,
@@ -1225,12 +1256,8 @@ fn taylor_plan(span: f64, norm: f64) -> Option<(usize, f64, usize)> {
     if nsub > 100_000 {
         return None;
     }
-    let hs = span / nsub as f64;
+    let hs = if nsub == 1 { span } else { span / nsub as f64 };
     let x = norm * hs.abs();
-    let (mut order, mut bound) = (1usize, x);
-    while order < 16 && bound > 1e-17 {
-        order += 1;
-        bound *= x * INV[order];
-    }
+    let order = 1 + ORDER_AT.iter().map(|&xk| (x > xk) as usize).sum::<usize>();
     Some((nsub, hs, order))
 }

@@ -368,13 +368,8 @@ pub fn half_width(t: &[f64], support_frac: f64, support_min_steps: f64) -> f64 {
     0.5 * two_h
 }
 
-/// φ, φ', φ'' at `t` for centre `c`, half-width `h`, exponent `q` (zero outside the support).
-#[inline]
-fn phi(t: f64, c: f64, h: f64, q: i32) -> (f64, f64, f64) {
-    phi_r(t, c, 1.0 / h, q)
-}
-
-/// [`phi`] with the reciprocal half-width `r = 1/h` (no division in the inner loops).
+/// φ, φ', φ'' at `t` for centre `c`, reciprocal half-width `r = 1/h` (no division in the inner
+/// loops) and exponent `q`; zero outside the support.
 #[inline]
 fn phi_r(t: f64, c: f64, r: f64, q: i32) -> (f64, f64, f64) {
     let s = (t - c) * r;
@@ -598,6 +593,115 @@ fn interp_pre(t: &[f64], p: &[[f64; 3]], lo: usize, hi: usize, inv: &[f64; 4], x
     out
 }
 
+/// The Gauss nodes of every interval `[t_j, t_{j+1}]` (`gx.len()` per interval, row-major by
+/// interval): times, weights and the positions interpolated by each interval's 4-point stencil
+/// `lo = clamp(j − 1, 0, n − 4)` (`n ≥ 4`) with reciprocal denominators `invs[j]`.
+///
+/// The nodes of an interval are computed side by side in lanes (they share the stencil), with
+/// exactly [`interp_pre`]'s operations in its order: the same bits on every path. On x86-64 the
+/// same code compiled for AVX-512F or AVX2 is chosen at run time where the CPU has it.
+fn fill_nodes(
+    t: &[f64],
+    p: &[[f64; 3]],
+    invs: &[[f64; 4]],
+    gauss: (&[f64], &[f64]),
+    nodes: (&mut [f64], &mut [f64]),
+    xyz: &mut [Vec<f64>; 3],
+) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU supports AVX-512F (checked just above).
+            return unsafe { fill_nodes_avx512(t, p, invs, gauss, nodes, xyz) };
+        }
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2 (checked just above).
+            return unsafe { fill_nodes_avx2(t, p, invs, gauss, nodes, xyz) };
+        }
+    }
+    fill_nodes_lanes::<4>(t, p, invs, gauss, nodes, xyz)
+}
+
+/// [`fill_nodes_lanes`] with 8 lanes compiled for AVX-512F.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn fill_nodes_avx512(
+    t: &[f64],
+    p: &[[f64; 3]],
+    invs: &[[f64; 4]],
+    gauss: (&[f64], &[f64]),
+    nodes: (&mut [f64], &mut [f64]),
+    xyz: &mut [Vec<f64>; 3],
+) {
+    fill_nodes_lanes::<8>(t, p, invs, gauss, nodes, xyz)
+}
+
+/// [`fill_nodes_lanes`] with 4 lanes compiled for AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn fill_nodes_avx2(
+    t: &[f64],
+    p: &[[f64; 3]],
+    invs: &[[f64; 4]],
+    gauss: (&[f64], &[f64]),
+    nodes: (&mut [f64], &mut [f64]),
+    xyz: &mut [Vec<f64>; 3],
+) {
+    fill_nodes_lanes::<4>(t, p, invs, gauss, nodes, xyz)
+}
+
+/// The body of [`fill_nodes`], `W` nodes of an interval at a time.
+#[inline(always)]
+fn fill_nodes_lanes<const W: usize>(
+    t: &[f64],
+    p: &[[f64; 3]],
+    invs: &[[f64; 4]],
+    (gx, gw): (&[f64], &[f64]),
+    (node_t, node_w): (&mut [f64], &mut [f64]),
+    xyz: &mut [Vec<f64>; 3],
+) {
+    let n = t.len();
+    let ng = gx.len();
+    if n < 4 {
+        return;
+    }
+    for (j, inv) in invs.iter().enumerate().take(n - 1) {
+        let (a, b) = (t[j], t[j + 1]);
+        let lo = j.saturating_sub(1).min(n - 4);
+        let ts = [t[lo], t[lo + 1], t[lo + 2], t[lo + 3]];
+        let ps = [p[lo], p[lo + 1], p[lo + 2], p[lo + 3]];
+        let (mid, half) = (0.5 * (a + b), 0.5 * (b - a));
+        let mut g0 = 0;
+        while g0 < ng {
+            let m = W.min(ng - g0);
+            let x: [f64; W] = std::array::from_fn(|l| mid + half * gx[g0 + l.min(m - 1)]);
+            let d: [[f64; W]; 4] = std::array::from_fn(|s| std::array::from_fn(|l| x[l] - ts[s]));
+            let mut lw = [[0.0; W]; 4];
+            for l in 0..W {
+                lw[0][l] = d[1][l] * d[2][l] * d[3][l] * inv[0];
+                lw[1][l] = d[0][l] * d[2][l] * d[3][l] * inv[1];
+                lw[2][l] = d[0][l] * d[1][l] * d[3][l] * inv[2];
+                lw[3][l] = d[0][l] * d[1][l] * d[2][l] * inv[3];
+            }
+            let k0 = j * ng + g0;
+            for (ax, out) in xyz.iter_mut().enumerate() {
+                let v: [f64; W] = std::array::from_fn(|l| {
+                    0.0 + lw[0][l] * ps[0][ax]
+                        + lw[1][l] * ps[1][ax]
+                        + lw[2][l] * ps[2][ax]
+                        + lw[3][l] * ps[3][ax]
+                });
+                out[k0..k0 + m].copy_from_slice(&v[..m]);
+            }
+            node_t[k0..k0 + m].copy_from_slice(&x[..m]);
+            for l in 0..m {
+                node_w[k0 + l] = half * gw[g0 + l];
+            }
+            g0 += m;
+        }
+    }
+}
+
 /// Weak-form settings (from the engine config).
 #[derive(Clone, Copy, Debug)]
 pub struct WeakSettings {
@@ -656,17 +760,26 @@ pub fn build(
         return Err(WeakError::DegenerateTime);
     }
 
-    // admissible centres: a sample whose support [c-h, c+h] lies in the window and holds >= 3 samples
+    // admissible centres: a sample whose support [c-h, c+h] lies in the window and holds >= 3
+    // samples; with the support's samples `lo..hi` (lo = #{t <= c - h}, hi = #{t < c + h}), found
+    // by one sweep (both ends only move forward as c increases)
     let tol = 1e-12 * (t[n - 1] - t[0]);
     let mut centers: Vec<f64> = Vec::new();
+    let mut spans: Vec<(usize, usize)> = Vec::new();
+    let (mut lo, mut hi) = (0usize, 0usize);
     for &c in &t {
         if c - h < t[0] - tol || c + h > t[n - 1] + tol {
             continue;
         }
-        let lo = t.partition_point(|&x| x <= c - h);
-        let hi = t.partition_point(|&x| x < c + h);
+        while lo < n && t[lo] <= c - h {
+            lo += 1;
+        }
+        while hi < n && t[hi] < c + h {
+            hi += 1;
+        }
         if hi.saturating_sub(lo) >= 3 {
             centers.push(c);
+            spans.push((lo, hi));
         }
     }
     if centers.len() < ws.min_test_functions {
@@ -678,10 +791,12 @@ pub fn build(
     if centers.len() > ws.max_test_functions {
         let m = ws.max_test_functions;
         let nc = centers.len();
-        centers = (0..m)
-            .map(|i| centers[(i * (nc - 1) + (m - 1) / 2) / (m - 1)])
+        let mut pick: Vec<usize> = (0..m)
+            .map(|i| (i * (nc - 1) + (m - 1) / 2) / (m - 1))
             .collect();
-        centers.dedup();
+        pick.dedup();
+        centers = pick.iter().map(|&i| centers[i]).collect();
+        spans = pick.iter().map(|&i| spans[i]).collect();
     }
 
     // per-interval Gauss nodes, interpolated positions and position features
@@ -723,24 +838,20 @@ pub fn build(
             lagrange_inv_den(&t, lo, hi)
         })
         .collect();
-    for j in 0..nint {
-        let (a, b) = (t[j], t[j + 1]);
-        let (lo, hi) = stencil(j);
-        let inv = invs[j];
-        for g in 0..ng {
-            let x = 0.5 * (a + b) + 0.5 * (b - a) * gx[g];
-            let k = j * ng + g;
-            node_t[k] = x;
-            node_w[k] = 0.5 * (b - a) * gw[g];
-            let pk = interp_pre(&t, &p, lo, hi, &inv, x);
-            for a in 0..3 {
-                node_xyz[a][k] = pk[a];
-            }
-            if npos != 4 {
-                // the affine library's full intervals use `fast_sums` (positions only)
-                node_p[k] = pk;
-                lib.eval_pos(pk, &mut node_f[k * npos..(k + 1) * npos]);
-            }
+    fill_nodes(
+        &t,
+        &p,
+        &invs,
+        (&gx, &gw),
+        (&mut node_t, &mut node_w),
+        &mut node_xyz,
+    );
+    if npos != 4 {
+        // the affine library's full intervals use `fast_sums` (positions only)
+        for k in 0..nint * ng {
+            let pk = [node_xyz[0][k], node_xyz[1][k], node_xyz[2][k]];
+            node_p[k] = pk;
+            lib.eval_pos(pk, &mut node_f[k * npos..(k + 1) * npos]);
         }
     }
 
@@ -751,15 +862,14 @@ pub fn build(
     let mut feat = vec![0.0; npos];
     let mut row = vec![0.0; nc];
     let rh = 1.0 / h;
-    for (r, &c) in centers.iter().enumerate() {
+    for (r, (&c, &(lo, hi))) in centers.iter().zip(&spans).enumerate() {
         row.iter_mut().for_each(|v| *v = 0.0);
         let mut rb = [0.0; 3];
         let mut rm = [0.0; 3];
         let mut acc0 = [0.0; 4];
         let mut accv = [0.0; 3];
         let (s0, s1) = (c - h, c + h);
-        let j0 = t.partition_point(|&x| x <= s0).saturating_sub(1);
-        let j1 = t.partition_point(|&x| x < s1).min(nint);
+        let (j0, j1) = (lo.saturating_sub(1), hi.min(nint));
         if npos == 4 {
             // full intervals: t[j] >= s0 and t[j + 1] <= s1, one contiguous run of nodes
             let jf0 = t.partition_point(|&x| x < s0);
@@ -841,45 +951,36 @@ pub fn build(
             bmm[(r, a)] = rm[a];
         }
     }
-    // noise gain of each row: ‖β_k‖ ≈ sqrt(Σ_i (Δ_i φ_k''(t_i))²), Δ_i the sample's trapezoid weight
+    // per row, over the samples in its support (Δ_i the sample's trapezoid weight):
+    // - the noise gain ‖β_k‖ ≈ sqrt(Σ_i (Δ_i φ_k''(t_i))²);
+    // - with the noise correction, the expected noise products Σ Δ_i² (φφ, φφ', φφ'', φ'φ', φ'φ'')
     let trap: Vec<f64> = (0..n)
         .map(|i| 0.5 * (t[(i + 1).min(n - 1)] - t[i.saturating_sub(1)]))
         .collect();
-    let bnoise: Vec<f64> = centers
-        .iter()
-        .map(|&c| {
-            let lo = t.partition_point(|&x| x <= c - h);
-            let hi = t.partition_point(|&x| x < c + h);
-            (lo..hi)
-                .map(|i| (trap[i] * phi_r(t[i], c, rh, q).2).powi(2))
-                .sum::<f64>()
-                .sqrt()
-        })
-        .collect();
+    let want_cov = ws.noise_correction && lib.degree() == 1;
+    let mut bnoise: Vec<f64> = Vec::with_capacity(centers.len());
+    let mut ncov: Vec<[f64; 5]> = Vec::with_capacity(if want_cov { centers.len() } else { 0 });
+    for (&c, &(lo, hi)) in centers.iter().zip(&spans) {
+        let mut gain = 0.0;
+        let mut acc = [0.0; 5];
+        for i in lo..hi {
+            let (f0, f1, f2) = phi_r(t[i], c, rh, q);
+            gain += (trap[i] * f2).powi(2);
+            if want_cov {
+                let d2 = trap[i] * trap[i];
+                acc[0] += d2 * f0 * f0;
+                acc[1] += d2 * f0 * f1;
+                acc[2] += d2 * f0 * f2;
+                acc[3] += d2 * f1 * f1;
+                acc[4] += d2 * f1 * f2;
+            }
+        }
+        bnoise.push(gain.sqrt());
+        if want_cov {
+            ncov.push(acc);
+        }
+    }
     let noise = noise_level(&t, &p);
-    let ncov: Vec<[f64; 5]> = if ws.noise_correction && lib.degree() == 1 {
-        centers
-            .iter()
-            .map(|&c| {
-                let lo = t.partition_point(|&x| x <= c - h);
-                let hi = t.partition_point(|&x| x < c + h);
-                let mut acc = [0.0; 5];
-                for i in lo..hi {
-                    let d = 0.5 * (t[(i + 1).min(n - 1)] - t[i.saturating_sub(1)]);
-                    let (f0, f1, f2) = phi(t[i], c, h, q);
-                    let d2 = d * d;
-                    acc[0] += d2 * f0 * f0;
-                    acc[1] += d2 * f0 * f1;
-                    acc[2] += d2 * f0 * f2;
-                    acc[3] += d2 * f1 * f1;
-                    acc[4] += d2 * f1 * f2;
-                }
-                acc
-            })
-            .collect()
-    } else {
-        Vec::new()
-    };
     Ok(LinearSystem {
         products: Default::default(),
         ncov,

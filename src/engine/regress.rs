@@ -23,6 +23,9 @@ use smallvec::SmallVec;
 
 /// A vector of one problem's columns, inline up to [`SMALL`] columns.
 type ColVec<T> = SmallVec<[T; SMALL]>;
+
+/// Coefficients of one equation (normalised or in original units), inline up to 8 columns.
+pub type Coefs = SmallVec<[f64; SMALL]>;
 /// A row-major square matrix of one problem, inline up to [`SMALL`] columns.
 type SqMat = SmallVec<[f64; SMALL * SMALL]>;
 
@@ -221,14 +224,16 @@ impl NormProblem {
     }
 
     /// Coefficients in the original units from normalised ones.
-    pub fn denormalize(&self, wn: &DVector<f64>) -> DVector<f64> {
-        DVector::from_fn(self.len(), |i, _| {
-            if self.active[i] && self.s > 0.0 {
-                wn[i] * self.s / self.d[i]
-            } else {
-                0.0
-            }
-        })
+    pub fn denormalize(&self, wn: &[f64]) -> Coefs {
+        (0..self.len())
+            .map(|i| {
+                if self.active[i] && self.s > 0.0 {
+                    wn[i] * self.s / self.d[i]
+                } else {
+                    0.0
+                }
+            })
+            .collect()
     }
 
     /// `(Ã + I/ν)⁻¹` for SR3, dense row-major (computed once per ν and reused over the τ grid).
@@ -263,9 +268,9 @@ impl NormProblem {
     }
 
     /// Normalised least squares restricted to `support` (others 0).
-    pub fn lstsq_support(&self, support: &[bool]) -> DVector<f64> {
-        let mut w = DVector::zeros(self.len());
-        self.lstsq_into(support, w.as_mut_slice(), None);
+    pub fn lstsq_support(&self, support: &[bool]) -> Coefs {
+        let mut w: Coefs = smallvec::smallvec![0.0; self.len()];
+        self.lstsq_into(support, &mut w, None);
         w
     }
 
@@ -327,10 +332,10 @@ impl NormProblem {
     ///
     /// Stops when the iterate moves less than 1e-10 or its support has not changed for 4
     /// iterations (the unbiased result depends on the support only), or after `max_iter`.
-    pub fn sr3(&self, f: &Factor, nu: f64, tau: f64, l0: bool, max_iter: usize) -> DVector<f64> {
+    pub fn sr3(&self, f: &Factor, nu: f64, tau: f64, l0: bool, max_iter: usize) -> Coefs {
         let p = self.len();
         if self.s == 0.0 || f.p != p {
-            return DVector::zeros(p);
+            return smallvec::smallvec![0.0; p];
         }
         let prox = |x: f64, i: usize| -> f64 {
             if !self.active[i] {
@@ -392,19 +397,19 @@ impl NormProblem {
     /// gives them large opposite coefficients that no τ of the grid removes). The removal cost is
     /// what a term actually contributes; for orthonormal columns it equals `w̃_j²`, so τ keeps
     /// its meaning. An anchored constant is not a candidate while its anchor is kept.
-    fn prune(&self, mut support: ColVec<bool>, tau: f64) -> DVector<f64> {
+    fn prune(&self, mut support: ColVec<bool>, tau: f64) -> Coefs {
         let tau2 = tau * tau;
         let p = self.len();
-        let mut w = DVector::zeros(p);
+        let mut w: Coefs = smallvec::smallvec![0.0; p];
         if tau2 <= 0.0 || self.s == 0.0 {
-            self.lstsq_into(&support, w.as_mut_slice(), None);
+            self.lstsq_into(&support, &mut w, None);
             return w;
         }
         let (mut ds, mut dh): ([f64; SMALL * SMALL], Vec<f64>);
         ds = [0.0; SMALL * SMALL];
         let invd = scratch!(ds, dh, p);
         loop {
-            if !self.lstsq_into(&support, w.as_mut_slice(), Some(invd)) {
+            if !self.lstsq_into(&support, &mut w, Some(invd)) {
                 return w;
             }
             let anchored = |i: usize| match &self.anchor {
@@ -429,7 +434,7 @@ impl NormProblem {
     }
 
     /// STLSQ with threshold τ on normalised coefficients.
-    pub fn stlsq(&self, tau: f64, max_iter: usize) -> DVector<f64> {
+    pub fn stlsq(&self, tau: f64, max_iter: usize) -> Coefs {
         let mut support: ColVec<bool> = self.active.clone();
         let mut w = self.lstsq_support(&support);
         for _ in 0..max_iter {
@@ -452,7 +457,7 @@ impl NormProblem {
     }
 
     /// Solves with the configured optimizer (factoring on the fly); original units.
-    pub fn solve(&self, opt: Optimizer, tau: f64, nu: f64, max_iter: usize) -> DVector<f64> {
+    pub fn solve(&self, opt: Optimizer, tau: f64, nu: f64, max_iter: usize) -> Coefs {
         let wn = match opt {
             Optimizer::Stlsq => self.stlsq(tau, max_iter),
             Optimizer::Sr3L0 | Optimizer::Sr3L1 => match self.factor(nu) {
@@ -551,7 +556,7 @@ mod tests {
             // L1-SR3 soft-thresholds by τ, which acts as a lasso weight τ/ν at the fixed point
             let w = pr.solve(opt, 0.01, 1.0, 100);
             for (x, y) in w.iter().zip(coef) {
-                assert!((x - y).abs() < 1e-9, "{opt:?}: {w}");
+                assert!((x - y).abs() < 1e-9, "{opt:?}: {w:?}");
             }
         }
     }
@@ -561,7 +566,7 @@ mod tests {
         let (a, g, bb) = problem(&[1.0, 0.0, 0.0, 1e-5], 0.01);
         let pr = NormProblem::new(&a, &g, bb);
         let w = pr.solve(Optimizer::Sr3L0, 0.1, 1.0, 100);
-        assert_eq!(w.iter().filter(|x| **x != 0.0).count(), 1, "{w}");
+        assert_eq!(w.iter().filter(|x| **x != 0.0).count(), 1, "{w:?}");
         let z = NormProblem::new(&a, &DVector::zeros(4), 0.0);
         assert!(z
             .solve(Optimizer::Sr3L0, 0.0, 1.0, 100)
@@ -576,7 +581,7 @@ mod tests {
         let g = DVector::from_vec(vec![2.0, 2.0]);
         let w = NormProblem::new(&a, &g, 1.0).solve(Optimizer::Sr3L0, 0.0, 1.0, 50);
         assert!(w.iter().all(|x| x.is_finite()));
-        assert!((w.sum() - 0.5).abs() < 1e-6, "{w}");
+        assert!((w.iter().sum::<f64>() - 0.5).abs() < 1e-6, "{w:?}");
     }
 
     /// `b = 1·a` over t ∈ [1, 2] with columns [1, t (nearly collinear with 1 there), small
@@ -590,10 +595,10 @@ mod tests {
         let b = DVector::from_fn(n, |i, _| -9.81 + 0.3 * ((i as f64) * 2.3).sin());
         let pr = NormProblem::new(&(gm.transpose() * &gm), &(gm.transpose() * &b), b.dot(&b));
         let ls = pr.solve(Optimizer::Stlsq, 0.0, 1.0, 50);
-        assert!(ls.iter().all(|x| *x != 0.0), "{ls}");
+        assert!(ls.iter().all(|x| *x != 0.0), "{ls:?}");
         for opt in [Optimizer::Sr3L0, Optimizer::Stlsq] {
             let w = pr.solve(opt, 0.1, 1.0, 100);
-            assert!(w[1] == 0.0 && (w[0] + 9.81).abs() < 0.2, "{opt:?}: {w}");
+            assert!(w[1] == 0.0 && (w[0] + 9.81).abs() < 0.2, "{opt:?}: {w:?}");
         }
     }
 
@@ -610,14 +615,14 @@ mod tests {
         let free = NormProblem::new(&a, &g, bb).solve(Optimizer::Sr3L0, 0.1, 1.0, 100);
         assert_eq!(
             free[0], 0.0,
-            "unanchored, the constant is thresholded: {free}"
+            "unanchored, the constant is thresholded: {free:?}"
         );
         let pr = NormProblem::new(&a, &g, bb).with_anchor(0, vec![1]);
         for opt in [Optimizer::Sr3L0, Optimizer::Stlsq] {
             let w = pr.solve(opt, 0.1, 1.0, 100);
             assert!(
                 (w[0] - 0.1).abs() < 1e-9 && (w[1] + 2.0).abs() < 1e-9,
-                "{opt:?}: {w}"
+                "{opt:?}: {w:?}"
             );
         }
     }

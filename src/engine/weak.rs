@@ -293,20 +293,22 @@ pub fn noise_level(t: &[f64], p: &[[f64; 3]]) -> [f64; 3] {
     if n < 3 {
         return [0.0; 3];
     }
-    let mut out = [0.0; 3];
-    let mut r = vec![0.0; n - 2];
-    for (a, o) in out.iter_mut().enumerate() {
-        for i in 1..n - 1 {
-            let al = (t[i] - t[i - 1]) / (t[i + 1] - t[i - 1]);
+    let m = n - 2;
+    // the three axes' deviations side by side (one division and root per sample, not per axis)
+    let mut r = vec![0.0; 3 * m];
+    for i in 1..n - 1 {
+        let al = (t[i] - t[i - 1]) / (t[i + 1] - t[i - 1]);
+        let gain = (1.0 + al * al + (1.0 - al) * (1.0 - al)).sqrt();
+        for a in 0..3 {
             let lin = p[i - 1][a] * (1.0 - al) + p[i + 1][a] * al;
-            let gain = (1.0 + al * al + (1.0 - al) * (1.0 - al)).sqrt();
-            r[i - 1] = ((p[i][a] - lin) / gain).abs();
+            r[a * m + i - 1] = ((p[i][a] - lin) / gain).abs();
         }
-        let mid = r.len() / 2;
-        let med = *r.select_nth_unstable_by(mid, |x, y| x.total_cmp(y)).1;
-        *o = med / 0.6745;
     }
-    out
+    std::array::from_fn(|a| {
+        let ra = &mut r[a * m..(a + 1) * m];
+        let med = *ra.select_nth_unstable_by(m / 2, |x, y| x.total_cmp(y)).1;
+        med / 0.6745
+    })
 }
 
 /// [`gauss_legendre`] computed once per `n` per thread.

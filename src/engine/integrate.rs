@@ -414,6 +414,36 @@ pub fn fit_initial_state(
 #[cfg(test)]
 mod tests {
     #[test]
+    fn taylor_orders_from_thresholds_equal_the_bound_loop() {
+        // the loop the thresholds replaced: the first order whose bound x^K / K! is <= 1e-17
+        let looped = |x: f64| {
+            let (mut order, mut bound) = (1usize, x);
+            while order < 16 && bound > 1e-17 {
+                order += 1;
+                bound *= x * INV[order];
+            }
+            order
+        };
+        let mut x = 1e-20;
+        while x <= 0.25 {
+            let (_, _, order) = taylor_plan(x, 1.0).expect("a plan");
+            assert_eq!(order, looped(x), "x = {x:e}");
+            x *= 1.001;
+        }
+        // and right at every threshold, from both sides
+        for &xk in ORDER_AT.iter().filter(|&&xk| xk <= 0.25) {
+            for y in [
+                xk,
+                f64::from_bits(xk.to_bits() + 1),
+                f64::from_bits(xk.to_bits() - 1),
+            ] {
+                let (_, _, order) = taylor_plan(y, 1.0).expect("a plan");
+                assert_eq!(order, looped(y), "x = {y:e}");
+            }
+        }
+    }
+
+    #[test]
     fn axis_propagators_equal_the_matrix_exponential() {
         use super::*;
         let axes = [

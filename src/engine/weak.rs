@@ -1053,6 +1053,61 @@ mod tests {
     }
 
     #[test]
+    fn lane_interpolated_nodes_equal_the_scalar_interpolation_bit_for_bit() {
+        // irregular stamps; 2..14 Gauss nodes per interval (q = 0..12: one or two lane chunks)
+        let n: usize = 37;
+        let t: Vec<f64> = (0..n)
+            .map(|i| -1.0 + i as f64 / 20.0 + 7e-3 * (3.0 * i as f64).sin())
+            .collect();
+        let p: Vec<[f64; 3]> = t
+            .iter()
+            .map(|&x| [x.sin(), 2.0 * x * x - 1.0, (0.5 * x).exp()])
+            .collect();
+        let invs: Vec<[f64; 4]> = (0..n - 1)
+            .map(|j| {
+                let lo = j.saturating_sub(1).min(n - 4);
+                lagrange_inv_den(&t, lo, lo + 4)
+            })
+            .collect();
+        for ng in [2, 5, 8, 9, 14] {
+            let (gx, gw) = gauss_legendre(ng);
+            let len = (n - 1) * ng;
+            let run = |lanes: usize| {
+                let (mut nt, mut nw) = (vec![0.0; len], vec![0.0; len]);
+                let mut xyz = [vec![0.0; len], vec![0.0; len], vec![0.0; len]];
+                let nodes = (&mut nt[..], &mut nw[..]);
+                match lanes {
+                    0 => fill_nodes(&t, &p, &invs, (&gx, &gw), nodes, &mut xyz),
+                    4 => fill_nodes_lanes::<4>(&t, &p, &invs, (&gx, &gw), nodes, &mut xyz),
+                    _ => fill_nodes_lanes::<8>(&t, &p, &invs, (&gx, &gw), nodes, &mut xyz),
+                }
+                (nt, nw, xyz)
+            };
+            for lanes in [0, 4, 8] {
+                let (nt, nw, xyz) = run(lanes);
+                for j in 0..n - 1 {
+                    let (a, b) = (t[j], t[j + 1]);
+                    let lo = j.saturating_sub(1).min(n - 4);
+                    for g in 0..ng {
+                        let k = j * ng + g;
+                        let x = 0.5 * (a + b) + 0.5 * (b - a) * gx[g];
+                        let want = interp_pre(&t, &p, lo, lo + 4, &invs[j], x);
+                        assert_eq!(
+                            nt[k].to_bits(),
+                            x.to_bits(),
+                            "ng {ng} lanes {lanes} node {k}"
+                        );
+                        assert_eq!(nw[k].to_bits(), (0.5 * (b - a) * gw[g]).to_bits());
+                        for a in 0..3 {
+                            assert_eq!(xyz[a][k].to_bits(), want[a].to_bits(), "ng {ng} axis {a}");
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
     fn simd_weak_sums_match_the_portable_sums() {
         // 203 nodes (not a multiple of any lane count), a support covering part of them
         let n = 203;

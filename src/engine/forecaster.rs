@@ -227,16 +227,29 @@ pub fn candidates(
     method: Method,
     req: &ForecastRequest,
 ) -> Candidates {
+    let flags = outliers::flag(samples, cfg.outlier_gate, cfg.max_accel_mps2);
+    candidates_flagged(samples, &flags, cfg, lib, method, req)
+}
+
+/// [`candidates`] with the window's outlier flags already computed (one per sample, from
+/// [`outliers::flag`] with `cfg`'s `outlier_gate` and `max_accel_mps2`).
+fn candidates_flagged(
+    samples: &[Sample],
+    flags: &[bool],
+    cfg: &EngineConfig,
+    lib: &Library,
+    method: Method,
+    req: &ForecastRequest,
+) -> Candidates {
     let n_out = steps(req);
     // the forecast times count from the newest stamp even when that sample is an outlier
     let t_ref = samples.last().map(|s| s.t).unwrap_or(0.0);
-    let flags = outliers::flag(samples, cfg.outlier_gate, cfg.max_accel_mps2);
     let n_outliers = flags.iter().filter(|&&f| f).count();
     let kept: Vec<Sample>;
     let samples: &[Sample] = if n_outliers > 0 {
         kept = samples
             .iter()
-            .zip(&flags)
+            .zip(flags)
             .filter(|(_, &f)| !f)
             .map(|(s, _)| *s)
             .collect();
@@ -833,12 +846,7 @@ impl Forecaster {
 
     /// The recent error scores of model, CV, CA and still (mean squared RMSE, m²), when known.
     pub fn scores(&self) -> [Option<f64>; 4] {
-        [
-            self.scores[1],
-            self.scores[2],
-            self.scores[3],
-            self.scores[4],
-        ]
+        std::array::from_fn(|i| self.scores[i + 1])
     }
 
     /// The scores `choice` uses: the recent scored errors once the model has one; before that the
@@ -911,37 +919,26 @@ impl Forecaster {
     }
 
     fn choose(&self, c: &Candidates, scores: &[Option<f64>; SLOTS]) -> Pick {
-        let others = fallbacks(c, scores);
-        // the best-scored fallback, or without scores the default order
-        let fallback = || {
-            let mut best: Option<(f64, Pick)> = None;
-            for &(path, sc, pick) in &others {
-                if let (Some(_), Some(s)) = (path, sc) {
-                    if best.is_none_or(|b| s < b.0) {
-                        best = Some((s, pick));
-                    }
+        // the best-scored fallback (ties: the earlier; a NaN score counts as none)
+        let mut best_fallback: Option<(f64, Pick)> = None;
+        for (path, sc, pick) in fallbacks(c, scores) {
+            if let (Some(_), Some(s)) = (path, sc.filter(|s| !s.is_nan())) {
+                if best_fallback.is_none_or(|b| s < b.0) {
+                    best_fallback = Some((s, pick));
                 }
             }
-            best.map_or_else(|| default_fallback(c), |b| b.1)
-        };
+        }
         if c.model.is_none() {
-            return fallback();
+            return best_fallback.map_or_else(|| default_fallback(c), |b| b.1);
         }
         if self.cfg.choice == Choice::ModelOnly {
             return Pick::Model;
         }
-        let Some(ms) = scores[1] else {
-            return Pick::Model;
-        };
-        let mut best = (ms, Pick::Model);
-        for &(path, sc, pick) in &others {
-            if let (Some(_), Some(s)) = (path, sc) {
-                if s < best.0 {
-                    best = (s, pick);
-                }
-            }
+        // a model without a score is used (ties go to the model)
+        match (scores[1], best_fallback) {
+            (Some(ms), Some((s, pick))) if s < ms => pick,
+            _ => Pick::Model,
         }
-        best.1
     }
 }
 
@@ -998,24 +995,24 @@ impl Predictor for Forecaster {
             .history
             .window_at_least(w, self.cfg.min_samples)
             .to_vec();
+        let flag = |s: &[Sample]| outliers::flag(s, self.cfg.outlier_gate, self.cfg.max_accel_mps2);
+        let mut flags = flag(&samples);
         // near the `min_samples` floor, outliers left out of the fits would take the window below
         // it (at 10 Hz a 1.2 s window holds 12 samples): take as many more from the history
         if samples.len() < self.cfg.min_samples + 4 {
-            let flagged = outliers::flag(&samples, self.cfg.outlier_gate, self.cfg.max_accel_mps2)
-                .iter()
-                .filter(|&&f| f)
-                .count();
+            let flagged = flags.iter().filter(|&&f| f).count();
             if flagged > 0 {
                 samples = self
                     .history
                     .window_at_least(w, self.cfg.min_samples + flagged)
                     .to_vec();
+                flags = flag(&samples);
             }
         }
         if let (Some(a), Some(b)) = (samples.first(), samples.last()) {
             w = w.max(b.t - a.t);
         }
-        let c = candidates(&samples, &self.cfg, &self.lib, self.method, req);
+        let c = candidates_flagged(&samples, &flags, &self.cfg, &self.lib, self.method, req);
         // the choice's scores, once for the pick and the blend
         let scores = self.effective_scores(&c);
         let pick = self.choose(&c, &scores);

@@ -1286,7 +1286,7 @@ fn taylor_plan(span: f64, norm: f64) -> Option<(usize, f64, usize)> {
     if nsub > 100_000 {
         return None;
     }
-    let hs = if nsub == 1 { span } else { span / nsub as f64 };
+    let hs = span / nsub as f64;
     let x = norm * hs.abs();
     let order = 1 + ORDER_AT.iter().map(|&xk| (x > xk) as usize).sum::<usize>();
     Some((nsub, hs, order))

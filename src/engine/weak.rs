@@ -595,73 +595,72 @@ fn interp_pre(t: &[f64], p: &[[f64; 3]], lo: usize, hi: usize, inv: &[f64; 4], x
     out
 }
 
-/// The Gauss nodes of every interval `[t_j, t_{j+1}]` (`gx.len()` per interval, row-major by
-/// interval): times, weights and the positions interpolated by each interval's 4-point stencil
-/// `lo = clamp(j − 1, 0, n − 4)` (`n ≥ 4`) with reciprocal denominators `invs[j]`.
+/// First sample of the 4-point interpolation stencil of interval `[t_j, t_{j+1}]` among `n ≥ 4`
+/// samples: `clamp(j − 1, 0, n − 4)`.
+#[inline]
+fn stencil_lo(j: usize, n: usize) -> usize {
+    j.saturating_sub(1).min(n - 4)
+}
+
+/// What [`fill_nodes`] reads: local stamps `t` (s, increasing, ≥ 4), positions `p` (m), each
+/// interval's reciprocal Lagrange denominators `invs` ([`lagrange_inv_den`] of its
+/// [`stencil_lo`] stencil) and the Gauss rule `(gx, gw)` on [−1, 1].
+#[derive(Clone, Copy)]
+struct NodeInputs<'a> {
+    t: &'a [f64],
+    p: &'a [[f64; 3]],
+    invs: &'a [[f64; 4]],
+    gx: &'a [f64],
+    gw: &'a [f64],
+}
+
+/// What [`fill_nodes`] writes, `gx.len()` nodes per interval, row-major by interval: node times
+/// (s), weights, and the interpolated positions per axis (m).
+struct NodeOutputs<'a> {
+    t: &'a mut [f64],
+    w: &'a mut [f64],
+    xyz: &'a mut [Vec<f64>; 3],
+}
+
+/// The Gauss nodes of every interval `[t_j, t_{j+1}]`, with the positions interpolated by the
+/// interval's 4-point stencil.
 ///
 /// The nodes of an interval are computed side by side in lanes (they share the stencil), with
 /// exactly [`interp_pre`]'s operations in its order: the same bits on every path. On x86-64 the
 /// same code compiled for AVX-512F or AVX2 is chosen at run time where the CPU has it.
-fn fill_nodes(
-    t: &[f64],
-    p: &[[f64; 3]],
-    invs: &[[f64; 4]],
-    gauss: (&[f64], &[f64]),
-    nodes: (&mut [f64], &mut [f64]),
-    xyz: &mut [Vec<f64>; 3],
-) {
+fn fill_nodes(inp: NodeInputs, out: NodeOutputs) {
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx512f") {
             // SAFETY: the CPU supports AVX-512F (checked just above).
-            return unsafe { fill_nodes_avx512(t, p, invs, gauss, nodes, xyz) };
+            return unsafe { fill_nodes_avx512(inp, out) };
         }
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU supports AVX2 (checked just above).
-            return unsafe { fill_nodes_avx2(t, p, invs, gauss, nodes, xyz) };
+            return unsafe { fill_nodes_avx2(inp, out) };
         }
     }
-    fill_nodes_lanes::<4>(t, p, invs, gauss, nodes, xyz)
+    fill_nodes_lanes::<4>(inp, out)
 }
 
 /// [`fill_nodes_lanes`] with 8 lanes compiled for AVX-512F.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
-unsafe fn fill_nodes_avx512(
-    t: &[f64],
-    p: &[[f64; 3]],
-    invs: &[[f64; 4]],
-    gauss: (&[f64], &[f64]),
-    nodes: (&mut [f64], &mut [f64]),
-    xyz: &mut [Vec<f64>; 3],
-) {
-    fill_nodes_lanes::<8>(t, p, invs, gauss, nodes, xyz)
+unsafe fn fill_nodes_avx512(inp: NodeInputs, out: NodeOutputs) {
+    fill_nodes_lanes::<8>(inp, out)
 }
 
 /// [`fill_nodes_lanes`] with 4 lanes compiled for AVX2.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn fill_nodes_avx2(
-    t: &[f64],
-    p: &[[f64; 3]],
-    invs: &[[f64; 4]],
-    gauss: (&[f64], &[f64]),
-    nodes: (&mut [f64], &mut [f64]),
-    xyz: &mut [Vec<f64>; 3],
-) {
-    fill_nodes_lanes::<4>(t, p, invs, gauss, nodes, xyz)
+unsafe fn fill_nodes_avx2(inp: NodeInputs, out: NodeOutputs) {
+    fill_nodes_lanes::<4>(inp, out)
 }
 
 /// The body of [`fill_nodes`], `W` nodes of an interval at a time.
 #[inline(always)]
-fn fill_nodes_lanes<const W: usize>(
-    t: &[f64],
-    p: &[[f64; 3]],
-    invs: &[[f64; 4]],
-    (gx, gw): (&[f64], &[f64]),
-    (node_t, node_w): (&mut [f64], &mut [f64]),
-    xyz: &mut [Vec<f64>; 3],
-) {
+fn fill_nodes_lanes<const W: usize>(inp: NodeInputs, out: NodeOutputs) {
+    let NodeInputs { t, p, invs, gx, gw } = inp;
     let n = t.len();
     let ng = gx.len();
     if n < 4 {
@@ -669,7 +668,7 @@ fn fill_nodes_lanes<const W: usize>(
     }
     for (j, inv) in invs.iter().enumerate().take(n - 1) {
         let (a, b) = (t[j], t[j + 1]);
-        let lo = j.saturating_sub(1).min(n - 4);
+        let lo = stencil_lo(j, n);
         let ts = [t[lo], t[lo + 1], t[lo + 2], t[lo + 3]];
         let ps = [p[lo], p[lo + 1], p[lo + 2], p[lo + 3]];
         let (mid, half) = (0.5 * (a + b), 0.5 * (b - a));
@@ -686,18 +685,18 @@ fn fill_nodes_lanes<const W: usize>(
                 lw[3][l] = d[0][l] * d[1][l] * d[2][l] * inv[3];
             }
             let k0 = j * ng + g0;
-            for (ax, out) in xyz.iter_mut().enumerate() {
+            for (ax, o) in out.xyz.iter_mut().enumerate() {
                 let v: [f64; W] = std::array::from_fn(|l| {
                     0.0 + lw[0][l] * ps[0][ax]
                         + lw[1][l] * ps[1][ax]
                         + lw[2][l] * ps[2][ax]
                         + lw[3][l] * ps[3][ax]
                 });
-                out[k0..k0 + m].copy_from_slice(&v[..m]);
+                o[k0..k0 + m].copy_from_slice(&v[..m]);
             }
-            node_t[k0..k0 + m].copy_from_slice(&x[..m]);
+            out.t[k0..k0 + m].copy_from_slice(&x[..m]);
             for l in 0..m {
-                node_w[k0 + l] = half * gw[g0 + l];
+                out.w[k0 + l] = half * gw[g0 + l];
             }
             g0 += m;
         }
@@ -807,13 +806,10 @@ pub fn build(
     let (gx, gw) = gauss_cached(ng);
     let npos = lib.n_pos();
     let nc = lib.n_cols();
+    // (n >= 5 here: every interval has a 4-point stencil)
     let stencil = |j: usize| -> (usize, usize) {
-        if n >= 4 {
-            let lo = j.saturating_sub(1).min(n - 4);
-            (lo, lo + 4)
-        } else {
-            (0, n)
-        }
+        let lo = stencil_lo(j, n);
+        (lo, lo + 4)
     };
     let nint = n - 1;
     let mut node_t = vec![0.0; nint * ng];
@@ -841,12 +837,18 @@ pub fn build(
         })
         .collect();
     fill_nodes(
-        &t,
-        &p,
-        &invs,
-        (&gx, &gw),
-        (&mut node_t, &mut node_w),
-        &mut node_xyz,
+        NodeInputs {
+            t: &t,
+            p: &p,
+            invs: &invs,
+            gx: &gx,
+            gw: &gw,
+        },
+        NodeOutputs {
+            t: &mut node_t,
+            w: &mut node_w,
+            xyz: &mut node_xyz,
+        },
     );
     if npos != 4 {
         // the affine library's full intervals use `fast_sums` (positions only)
@@ -1064,10 +1066,7 @@ mod tests {
             .map(|&x| [x.sin(), 2.0 * x * x - 1.0, (0.5 * x).exp()])
             .collect();
         let invs: Vec<[f64; 4]> = (0..n - 1)
-            .map(|j| {
-                let lo = j.saturating_sub(1).min(n - 4);
-                lagrange_inv_den(&t, lo, lo + 4)
-            })
+            .map(|j| lagrange_inv_den(&t, stencil_lo(j, n), stencil_lo(j, n) + 4))
             .collect();
         for ng in [2, 5, 8, 9, 14] {
             let (gx, gw) = gauss_legendre(ng);
@@ -1075,11 +1074,22 @@ mod tests {
             let run = |lanes: usize| {
                 let (mut nt, mut nw) = (vec![0.0; len], vec![0.0; len]);
                 let mut xyz = [vec![0.0; len], vec![0.0; len], vec![0.0; len]];
-                let nodes = (&mut nt[..], &mut nw[..]);
+                let inp = NodeInputs {
+                    t: &t,
+                    p: &p,
+                    invs: &invs,
+                    gx: &gx,
+                    gw: &gw,
+                };
+                let out = NodeOutputs {
+                    t: &mut nt,
+                    w: &mut nw,
+                    xyz: &mut xyz,
+                };
                 match lanes {
-                    0 => fill_nodes(&t, &p, &invs, (&gx, &gw), nodes, &mut xyz),
-                    4 => fill_nodes_lanes::<4>(&t, &p, &invs, (&gx, &gw), nodes, &mut xyz),
-                    _ => fill_nodes_lanes::<8>(&t, &p, &invs, (&gx, &gw), nodes, &mut xyz),
+                    0 => fill_nodes(inp, out),
+                    4 => fill_nodes_lanes::<4>(inp, out),
+                    _ => fill_nodes_lanes::<8>(inp, out),
                 }
                 (nt, nw, xyz)
             };
@@ -1087,7 +1097,7 @@ mod tests {
                 let (nt, nw, xyz) = run(lanes);
                 for j in 0..n - 1 {
                     let (a, b) = (t[j], t[j + 1]);
-                    let lo = j.saturating_sub(1).min(n - 4);
+                    let lo = stencil_lo(j, n);
                     for g in 0..ng {
                         let k = j * ng + g;
                         let x = 0.5 * (a + b) + 0.5 * (b - a) * gx[g];

@@ -213,10 +213,10 @@ impl Scorer {
         self.pending.retain(|pf| pf.next < pf.t.len());
     }
 
-    /// Partial scores: per slot, the mean over the pending forecasts with a model path, not yet
-    /// finally scored, whose scored points already reach `min_lead_s` of lead, of their mean squared error so far (m²
-    /// per axis, the square of an RMSE over the points scored so far). `None` for a slot no such
-    /// forecast has. A new obstacle's choice can use these long before the first forecast has
+    /// Partial scores: per slot, the mean of the mean squared errors so far (m² per axis, the square
+    /// of an RMSE over the points scored so far) of the pending forecasts that have a model path,
+    /// are not yet finally scored, and whose scored points already reach `min_lead_s` of lead.
+    /// `None` for a slot no such forecast has. A new obstacle's choice can use these long before the first forecast has
     /// been scored over its whole `score_horizon_s`.
     pub fn partial(&self, min_lead_s: f64) -> [Option<f64>; SLOTS] {
         let mut sum = [0.0; SLOTS];

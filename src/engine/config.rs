@@ -54,6 +54,19 @@ pub enum Choice {
     Blend,
 }
 
+/// How the fitting window's length is chosen.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum WindowMode {
+    /// Fit a ladder of nested windows from `window_min_s` to `window_max_s` at every refit and
+    /// forecast with the one whose recent forecasts best predicted the arriving samples
+    /// (`ladder.rs`).
+    Ladder,
+    /// The thesis' Algorithm 2: one window, ×`window_grow` / ×`window_shrink` after each scored
+    /// forecast (`window.rs`).
+    Elastic,
+}
+
 /// Every tunable of the engine. `Default` gives the thesis' settings where the thesis has one
 /// (ν grid, 11 τ values, 20 members, ×1.5 / ×0.75 window factors). The window bounds (0.5–1.5 s,
 /// close to the thesis' Gazebo preset 0.5–1 s), `choice = blend` and `choice_forget = 0.95` were
@@ -62,11 +75,18 @@ pub enum Choice {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct EngineConfig {
-    // --- history and elastic window (thesis Algorithm 2) ---
-    /// Shortest fitting window, s (the window starts here).
+    // --- history and window ---
+    /// How the window length is chosen: `ladder` (by the data, at every refit) or `elastic`
+    /// (thesis Algorithm 2).
+    pub window_mode: WindowMode,
+    /// Shortest fitting window, s (the ladder's first rung; the elastic window starts here).
     pub window_min_s: f64,
     /// Longest fitting window, s.
     pub window_max_s: f64,
+    /// Ratio between consecutive rungs of the window ladder (> 1).
+    pub window_ladder_ratio: f64,
+    /// Time constant of the forgetting of the ladder's per-sample scores, s (`ladder.rs`).
+    pub score_memory_s: f64,
     /// Window factor when the last scored forecast's RMSE fell (thesis 1.5).
     pub window_grow: f64,
     /// Window factor when the last scored forecast's RMSE rose (thesis 0.75).
@@ -196,8 +216,11 @@ pub struct EngineConfig {
 impl Default for EngineConfig {
     fn default() -> Self {
         Self {
+            window_mode: WindowMode::Ladder,
             window_min_s: 0.5,
-            window_max_s: 1.5,
+            window_max_s: 8.0,
+            window_ladder_ratio: 2.0,
+            score_memory_s: 1.0,
             window_grow: 1.5,
             window_shrink: 0.75,
             gap_s: 1.0,
@@ -297,6 +320,14 @@ impl EngineConfig {
                 "must be >= window_min_s",
             ));
         }
+        if !(self.window_ladder_ratio.is_finite() && self.window_ladder_ratio > 1.0) {
+            return Err(bad(
+                "window_ladder_ratio",
+                self.window_ladder_ratio,
+                "must be finite and > 1",
+            ));
+        }
+        pos("score_memory_s", self.score_memory_s)?;
         if !(self.window_grow.is_finite() && self.window_grow >= 1.0) {
             return Err(bad(
                 "window_grow",

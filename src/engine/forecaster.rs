@@ -49,10 +49,11 @@
 //! `insufficient_data` (< 2 samples: the last position is held, or the origin with no sample).
 
 use super::band::{quantiles_of, LeadErrors};
-use super::config::{Choice, EngineConfig, SelectionScore};
+use super::config::{Choice, EngineConfig, SelectionScore, WindowMode};
 use super::ensemble::{self, EnsembleSettings};
 use super::history::{History, HistoryLimits};
 use super::integrate::{self, Limits};
+use super::ladder::{self, LeadScorer};
 use super::library::Library;
 use super::motion::{self, PolyState};
 use super::outliers;
@@ -228,11 +229,12 @@ pub fn candidates(
     req: &ForecastRequest,
 ) -> Candidates {
     let flags = outliers::flag(samples, cfg.outlier_gate, cfg.max_accel_mps2);
-    candidates_flagged(samples, &flags, cfg, lib, method, req)
+    candidates_flagged(samples, &flags, cfg, lib, method, req, true)
 }
 
 /// [`candidates`] with the window's outlier flags already computed (one per sample, from
-/// [`outliers::flag`] with `cfg`'s `outlier_gate` and `max_accel_mps2`).
+/// [`outliers::flag`] with `cfg`'s `outlier_gate` and `max_accel_mps2`); without `ensemble` the
+/// model is a single fit on all rows (no members: the ladder's other rungs).
 fn candidates_flagged(
     samples: &[Sample],
     flags: &[bool],
@@ -240,6 +242,7 @@ fn candidates_flagged(
     lib: &Library,
     method: Method,
     req: &ForecastRequest,
+    ensemble: bool,
 ) -> Candidates {
     let n_out = steps(req);
     // the forecast times count from the newest stamp even when that sample is an outlier
@@ -329,7 +332,7 @@ fn candidates_flagged(
     }
     .unwrap_or_else(|| select::select(&sys, lib, cfg));
     out.hindcast = sel.hindcast;
-    let members = if method == Method::FiniteDiff {
+    let members = if method == Method::FiniteDiff || !ensemble {
         1
     } else {
         cfg.ensemble_members
@@ -759,6 +762,10 @@ pub struct Forecaster {
     lead_buf: Vec<(usize, f64, f64, f64)>,
     /// Adaptive scale of the 90 % band (adaptive conformal inference, see `band_adapt`).
     band_scale: f64,
+    /// Window lengths of the ladder, s (`window_mode: ladder`).
+    rungs: Vec<f64>,
+    /// Per-sample scores of the rungs' models (slots `0..rungs.len()`), then CV, CA and still.
+    lead: LeadScorer,
 }
 
 /// Running sums of the engine's own scores (RMSE over `score_horizon_s`, m) of the forecasts in
@@ -824,6 +831,12 @@ impl Forecaster {
             scored_buf: Vec::new(),
             lead_buf: Vec::new(),
             band_scale: 1.0,
+            rungs: ladder::rungs(cfg.window_min_s, cfg.window_max_s, cfg.window_ladder_ratio),
+            lead: LeadScorer::new(
+                ladder::rungs(cfg.window_min_s, cfg.window_max_s, cfg.window_ladder_ratio).len()
+                    + 3,
+                cfg.score_memory_s,
+            ),
             method,
             cfg,
         })
@@ -847,6 +860,108 @@ impl Forecaster {
     /// The recent error scores of model, CV, CA and still (mean squared RMSE, m²), when known.
     pub fn scores(&self) -> [Option<f64>; 4] {
         std::array::from_fn(|i| self.scores[i + 1])
+    }
+
+    /// The newest samples spanning `w` s (at least `min_samples`, and as many more as outliers
+    /// are flagged near that floor), their outlier flags and the span they cover, s.
+    fn window_samples(&mut self, w: f64) -> (Vec<Sample>, Vec<bool>, f64) {
+        let mut samples = self
+            .history
+            .window_at_least(w, self.cfg.min_samples)
+            .to_vec();
+        let flag = |s: &[Sample]| outliers::flag(s, self.cfg.outlier_gate, self.cfg.max_accel_mps2);
+        let mut flags = flag(&samples);
+        // near the `min_samples` floor, outliers left out of the fits would take the window below
+        // it (at 10 Hz a 1.2 s window holds 12 samples): take as many more from the history
+        if samples.len() < self.cfg.min_samples + 4 {
+            let flagged = flags.iter().filter(|&&f| f).count();
+            if flagged > 0 {
+                samples = self
+                    .history
+                    .window_at_least(w, self.cfg.min_samples + flagged)
+                    .to_vec();
+                flags = flag(&samples);
+            }
+        }
+        let span = match (samples.first(), samples.last()) {
+            (Some(a), Some(b)) => w.max(b.t - a.t),
+            _ => w,
+        };
+        (samples, flags, span)
+    }
+
+    /// The window ladder (`ladder.rs`): every rung the history spans is fitted (the best-scored
+    /// one with the ensemble, the others as single fits), every rung's model path and the
+    /// fallbacks are registered with the per-sample scorer, and the best-scored rung with a model
+    /// (the shortest before any score) gives the candidates. Returns them, the window span (s)
+    /// and the choice's per-sample scores (slots of [`SLOTS`]; the model's is `None` before it
+    /// has one).
+    fn ladder_candidates(&mut self, req: &ForecastRequest) -> (Candidates, f64, [Option<f64>; SLOTS]) {
+        let span = match (self.history.iter().next(), self.history.last()) {
+            (Some(a), Some(b)) => b.t - a.t,
+            _ => 0.0,
+        };
+        let n_rungs = self.rungs.len();
+        let avail = 1 + self.rungs[1..]
+            .iter()
+            .take_while(|&&r| span >= 0.9 * r)
+            .count();
+        let all: Vec<Option<f64>> = (0..n_rungs + 3).map(|k| self.lead.score(k)).collect();
+        let score = |k: usize| all[k];
+        let by_score = |a: &(usize, f64), b: &(usize, f64)| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0));
+        let preferred = (0..avail)
+            .filter_map(|k| score(k).map(|s| (k, s)))
+            .min_by(by_score)
+            .map_or(0, |b| b.0);
+        let mut fits: Vec<(Candidates, f64)> = Vec::with_capacity(avail);
+        for k in 0..avail {
+            let (samples, flags, w) = self.window_samples(self.rungs[k]);
+            let c = candidates_flagged(
+                &samples,
+                &flags,
+                &self.cfg,
+                &self.lib,
+                self.method,
+                req,
+                k == preferred,
+            );
+            fits.push((c, w));
+        }
+        let chosen = if fits[preferred].0.model.is_some() {
+            preferred
+        } else {
+            (0..avail)
+                .filter(|&k| fits[k].0.model.is_some())
+                .map(|k| (k, score(k).unwrap_or(f64::INFINITY)))
+                .min_by(by_score)
+                .map_or(preferred, |b| b.0)
+        };
+        let origin = self.history.last().map_or(0.0, |s| s.t);
+        {
+            let c = &fits[chosen].0;
+            let mut paths: Vec<Option<&[[f64; 3]]>> = Vec::with_capacity(n_rungs + 3);
+            for k in 0..n_rungs {
+                paths.push(
+                    fits.get(k)
+                        .and_then(|f| f.0.model.as_ref())
+                        .map(|m| m.median.as_slice()),
+                );
+            }
+            paths.push(c.cv.as_deref());
+            paths.push(c.ca.as_deref());
+            paths.push(c.still.as_deref());
+            self.lead
+                .add(origin, &c.t, &paths, self.cfg.score_horizon_s);
+        }
+        let scores = [
+            None,
+            score(chosen),
+            score(n_rungs),
+            score(n_rungs + 1),
+            score(n_rungs + 2),
+        ];
+        let (c, w) = fits.swap_remove(chosen);
+        (c, w, scores)
     }
 
     /// The scores `choice` uses: the recent scored errors once the model has one; before that the
@@ -953,10 +1068,12 @@ impl Predictor for Forecaster {
             PushOutcome::Rejected(_) => return out,
             PushOutcome::AcceptedAfterGap => {
                 self.scorer.clear();
+                self.lead.clear();
                 self.window.reset();
             }
             PushOutcome::Accepted => {}
         }
+        self.lead.observe(s);
         self.scored_buf.clear();
         self.lead_buf.clear();
         self.scorer
@@ -990,31 +1107,24 @@ impl Predictor for Forecaster {
     }
 
     fn forecast(&mut self, req: &ForecastRequest) -> Forecast {
-        let mut w = self.window.length();
-        let mut samples = self
-            .history
-            .window_at_least(w, self.cfg.min_samples)
-            .to_vec();
-        let flag = |s: &[Sample]| outliers::flag(s, self.cfg.outlier_gate, self.cfg.max_accel_mps2);
-        let mut flags = flag(&samples);
-        // near the `min_samples` floor, outliers left out of the fits would take the window below
-        // it (at 10 Hz a 1.2 s window holds 12 samples): take as many more from the history
-        if samples.len() < self.cfg.min_samples + 4 {
-            let flagged = flags.iter().filter(|&&f| f).count();
-            if flagged > 0 {
-                samples = self
-                    .history
-                    .window_at_least(w, self.cfg.min_samples + flagged)
-                    .to_vec();
-                flags = flag(&samples);
+        let (c, w, lead_scores) = match self.cfg.window_mode {
+            WindowMode::Elastic => {
+                let (samples, flags, w) = self.window_samples(self.window.length());
+                let c = candidates_flagged(
+                    &samples, &flags, &self.cfg, &self.lib, self.method, req, true,
+                );
+                (c, w, None)
             }
-        }
-        if let (Some(a), Some(b)) = (samples.first(), samples.last()) {
-            w = w.max(b.t - a.t);
-        }
-        let c = candidates_flagged(&samples, &flags, &self.cfg, &self.lib, self.method, req);
+            WindowMode::Ladder => {
+                let (c, w, sc) = self.ladder_candidates(req);
+                (c, w, Some(sc))
+            }
+        };
         // the choice's scores, once for the pick and the blend
-        let scores = self.effective_scores(&c);
+        let scores = match lead_scores {
+            Some(sc) if sc[1].is_some() => sc,
+            _ => self.effective_scores(&c),
+        };
         let pick = self.choose(&c, &scores);
         let n = c.t.len();
         self.band.prepare(req.dt_s, n);
@@ -1026,7 +1136,7 @@ impl Predictor for Forecaster {
         for k in 0..f.len() {
             f.band90[k] = (f.band90[k] * self.band_scale).max(f.band50[k]);
         }
-        if n > 0 && !samples.is_empty() {
+        if n > 0 && c.window_samples > 0 {
             let score_n =
                 ((self.cfg.score_horizon_s / req.dt_s - 1e-9).ceil() as usize).clamp(1, n);
             let model = c.model.as_ref().map(|m| m.median.clone());
@@ -1050,6 +1160,7 @@ impl Predictor for Forecaster {
     fn reset(&mut self) {
         self.history.clear();
         self.scorer.clear();
+        self.lead.clear();
         self.window.reset();
     }
 

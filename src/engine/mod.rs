@@ -16,6 +16,7 @@ pub mod fd;
 pub mod forecaster;
 pub mod history;
 pub mod integrate;
+pub mod ladder;
 pub mod library;
 pub mod motion;
 pub mod outliers;

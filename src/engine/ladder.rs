@@ -1,0 +1,231 @@
+//! The window ladder: the fitting window's length chosen by the data at every refit.
+//!
+//! No fixed window length serves both regimes an obstacle lives in: a steady turn is identified
+//! best from several seconds of samples (the noise averages out over a long window), a manoeuvre
+//! only from the samples since it began. The ladder fits the model on a geometric series of nested
+//! windows ([`rungs`]: `window_min_s`, `window_min_s · ratio`, …, up to `window_max_s`, each one
+//! only once the history spans it) and keeps forecasting with each of them.
+//!
+//! [`LeadScorer`] scores every rung's forecast, and the CV / CA / still fallbacks', against each
+//! sample as it arrives, at every lead up to `score_horizon_s` that the sample reaches: the truth
+//! at a forecast time is the linear interpolation between the two samples around it. A slot's
+//! score is its mean squared error (m², summed over the axes) over the scored points, each point
+//! weighted by `exp(−age / memory_s)` where `age` is the time since that point was scored. So a
+//! candidate that stops predicting the samples loses its weight within samples of the change, not
+//! one `score_horizon_s` later, and long leads (where the candidates differ most) count as much as
+//! short ones.
+//!
+//! The forecaster emits the best-scored rung's model (`forecaster.rs`); its score and the
+//! fallbacks' are the choice's scores.
+
+use super::Sample;
+use std::collections::VecDeque;
+
+/// Most rungs of a ladder (bounds the work of one refit).
+pub const MAX_RUNGS: usize = 8;
+
+/// The window lengths of the ladder (s): `min_s · ratioᵏ` for k = 0, 1, … while below `max_s`,
+/// then `max_s` itself (a last rung closer than 10 % to the previous one replaces it), at most
+/// [`MAX_RUNGS`]. `min_s > 0`, `max_s ≥ min_s` and `ratio > 1` are assumed (validated config).
+pub fn rungs(min_s: f64, max_s: f64, ratio: f64) -> Vec<f64> {
+    let mut out = vec![min_s];
+    let mut w = min_s;
+    while out.len() < MAX_RUNGS {
+        w *= ratio;
+        if !(w < max_s * 0.999) {
+            break;
+        }
+        out.push(w);
+    }
+    let last = *out.last().unwrap_or(&min_s);
+    if max_s > last * 1.1 {
+        if out.len() == MAX_RUNGS {
+            out.pop();
+        }
+        out.push(max_s);
+    } else if out.len() > 1 {
+        *out.last_mut().unwrap_or(&mut 0.0) = max_s;
+    }
+    out
+}
+
+#[derive(Clone, Debug)]
+struct Pending {
+    /// Absolute forecast times within the scored lead, s.
+    t: Vec<f64>,
+    /// One path per slot (None where the slot had none), absolute m, as long as `t`.
+    paths: Vec<Option<Vec<[f64; 3]>>>,
+    /// Next point to score.
+    next: usize,
+}
+
+/// Scores of candidate paths on the samples that already arrived (see the module doc).
+#[derive(Clone, Debug)]
+pub struct LeadScorer {
+    slots: usize,
+    memory_s: f64,
+    pending: VecDeque<Pending>,
+    /// Per slot: decayed sum of squared errors (m²) and decayed number of points.
+    sums: Vec<(f64, f64)>,
+    last: Option<Sample>,
+}
+
+/// Most pending forecasts kept (the oldest is dropped).
+const MAX_PENDING: usize = 128;
+
+/// Fewest (decayed) scored points before a slot has a score.
+const MIN_POINTS: f64 = 1.5;
+
+impl LeadScorer {
+    /// A scorer of `slots` candidates forgetting with time constant `memory_s` (s).
+    pub fn new(slots: usize, memory_s: f64) -> Self {
+        Self {
+            slots,
+            memory_s,
+            pending: VecDeque::new(),
+            sums: vec![(0.0, 0.0); slots],
+            last: None,
+        }
+    }
+
+    /// Forgets every pending forecast and every score (after a gap or a reset).
+    pub fn clear(&mut self) {
+        self.pending.clear();
+        self.sums.iter_mut().for_each(|s| *s = (0.0, 0.0));
+        self.last = None;
+    }
+
+    /// Registers a forecast: absolute times `t` (s, increasing) and one path per slot (`paths.len()`
+    /// = the scorer's slots, each path as long as `t`); only the points up to `lead_s` after
+    /// `origin` are kept.
+    pub fn add(&mut self, origin: f64, t: &[f64], paths: &[Option<&[[f64; 3]]>], lead_s: f64) {
+        let n = t.iter().take_while(|&&x| x - origin <= lead_s + 1e-9).count();
+        if n == 0 || paths.len() != self.slots {
+            return;
+        }
+        if self.pending.len() >= MAX_PENDING {
+            self.pending.pop_front();
+        }
+        let paths = paths
+            .iter()
+            .map(|p| p.filter(|p| p.len() >= n).map(|p| p[..n].to_vec()))
+            .collect();
+        self.pending.push_back(Pending {
+            t: t[..n].to_vec(),
+            paths,
+            next: 0,
+        });
+    }
+
+    /// Scores the pending forecasts against an accepted sample (times must increase; others are
+    /// ignored).
+    pub fn observe(&mut self, s: Sample) {
+        let Some(prev) = self.last.replace(s) else {
+            return;
+        };
+        let dt = s.t - prev.t;
+        if !(dt > 0.0) {
+            self.last = Some(prev);
+            return;
+        }
+        let decay = (-dt / self.memory_s).exp();
+        for (sq, w) in self.sums.iter_mut() {
+            *sq *= decay;
+            *w *= decay;
+        }
+        for pf in self.pending.iter_mut() {
+            while pf.next < pf.t.len() && pf.t[pf.next] <= s.t {
+                let tk = pf.t[pf.next];
+                if tk >= prev.t {
+                    let a = (tk - prev.t) / dt;
+                    let truth: [f64; 3] =
+                        std::array::from_fn(|i| prev.p[i] + a * (s.p[i] - prev.p[i]));
+                    for (sum, path) in self.sums.iter_mut().zip(&pf.paths) {
+                        if let Some(path) = path {
+                            let d2: f64 =
+                                (0..3).map(|i| (path[pf.next][i] - truth[i]).powi(2)).sum();
+                            if d2.is_finite() {
+                                sum.0 += d2;
+                                sum.1 += 1.0;
+                            }
+                        }
+                    }
+                }
+                pf.next += 1;
+            }
+        }
+        self.pending.retain(|pf| pf.next < pf.t.len());
+    }
+
+    /// The score of `slot`: decayed mean squared error (m²), `None` before enough points.
+    pub fn score(&self, slot: usize) -> Option<f64> {
+        let (sq, w) = *self.sums.get(slot)?;
+        (w >= MIN_POINTS).then(|| sq / w)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rungs_are_geometric_and_end_at_the_maximum() {
+        assert_eq!(rungs(0.5, 8.0, 2.0), vec![0.5, 1.0, 2.0, 4.0, 8.0]);
+        assert_eq!(rungs(0.5, 6.0, 2.0), vec![0.5, 1.0, 2.0, 4.0, 6.0]);
+        assert_eq!(rungs(0.5, 4.2, 2.0), vec![0.5, 1.0, 2.0, 4.2]);
+        assert_eq!(rungs(1.0, 1.0, 2.0), vec![1.0]);
+        let many = rungs(0.01, 100.0, 1.5);
+        assert_eq!(many.len(), MAX_RUNGS);
+        assert_eq!(*many.last().unwrap(), 100.0);
+        assert!(many.windows(2).all(|w| w[1] > w[0]));
+    }
+
+    #[test]
+    fn the_slot_that_predicts_the_arriving_samples_scores_best_within_samples() {
+        let mut sc = LeadScorer::new(2, 1.0);
+        sc.observe(Sample::new(0.0, [0.0; 3]));
+        // truth x = t; slot 0 exact, slot 1 0.1 m off in y
+        let t: Vec<f64> = (1..=20).map(|k| 0.1 * k as f64).collect();
+        let exact: Vec<[f64; 3]> = t.iter().map(|&x| [x, 0.0, 0.0]).collect();
+        let off: Vec<[f64; 3]> = t.iter().map(|&x| [x, 0.1, 0.0]).collect();
+        sc.add(0.0, &t, &[Some(&exact), Some(&off)], 1.0);
+        assert_eq!(sc.score(0), None);
+        for k in 1..=3 {
+            let x = 0.1 * k as f64;
+            sc.observe(Sample::new(x, [x, 0.0, 0.0]));
+        }
+        // three points scored (0.1, 0.2, 0.3 s): already a score, long before the 1 s lead
+        assert!(sc.score(0).unwrap() < 1e-20);
+        assert!((sc.score(1).unwrap() - 0.01).abs() < 1e-12);
+        // points beyond the scored lead (1 s) are not kept
+        for k in 4..=20 {
+            let x = 0.1 * k as f64;
+            sc.observe(Sample::new(x, [x, 0.0, 0.0]));
+        }
+        assert_eq!(sc.pending.len(), 0);
+        // memory: scores decay away, and a reset forgets them
+        sc.clear();
+        assert_eq!(sc.score(1), None);
+    }
+
+    #[test]
+    fn old_errors_are_forgotten_with_the_memory_time_constant() {
+        let mut sc = LeadScorer::new(1, 0.5);
+        sc.observe(Sample::new(0.0, [0.0; 3]));
+        let t = [0.1, 0.2, 0.3];
+        let bad = [[1.0, 0.0, 0.0]; 3];
+        sc.add(0.0, &t, &[Some(&bad)], 1.0);
+        for k in 1..=3 {
+            sc.observe(Sample::new(0.1 * k as f64, [0.0; 3]));
+        }
+        assert!((sc.score(0).unwrap() - 1.0).abs() < 1e-12);
+        // new exact forecasts over the next 3 s: the old misses weigh exp(-6) of new points
+        for j in 0..30 {
+            let o = 0.3 + 0.1 * j as f64;
+            let t = [o + 0.1];
+            sc.add(o, &t, &[Some(&[[0.0; 3]])], 1.0);
+            sc.observe(Sample::new(o + 0.1, [0.0; 3]));
+        }
+        assert!(sc.score(0).unwrap() < 0.05, "{:?}", sc.score(0));
+    }
+}

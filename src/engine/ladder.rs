@@ -67,6 +67,9 @@ pub struct LeadScorer {
     pending: VecDeque<Pending>,
     /// Per slot: decayed sum of squared errors (m²) and decayed number of points.
     sums: Vec<(f64, f64)>,
+    /// Per slot: the time (s) from which its score counts every lead, i.e. the origin of its
+    /// first registered path plus the scored lead; `None` before it had a path.
+    full_from: Vec<Option<f64>>,
     last: Option<Sample>,
 }
 
@@ -84,6 +87,7 @@ impl LeadScorer {
             memory_s,
             pending: VecDeque::new(),
             sums: vec![(0.0, 0.0); slots],
+            full_from: vec![None; slots],
             last: None,
         }
     }
@@ -92,6 +96,7 @@ impl LeadScorer {
     pub fn clear(&mut self) {
         self.pending.clear();
         self.sums.iter_mut().for_each(|s| *s = (0.0, 0.0));
+        self.full_from.iter_mut().for_each(|s| *s = None);
         self.last = None;
     }
 
@@ -106,10 +111,15 @@ impl LeadScorer {
         if self.pending.len() >= MAX_PENDING {
             self.pending.pop_front();
         }
-        let paths = paths
+        let paths: Vec<Option<Vec<[f64; 3]>>> = paths
             .iter()
             .map(|p| p.filter(|p| p.len() >= n).map(|p| p[..n].to_vec()))
             .collect();
+        for (from, p) in self.full_from.iter_mut().zip(&paths) {
+            if from.is_none() && p.is_some() {
+                *from = Some(t[n - 1]);
+            }
+        }
         self.pending.push_back(Pending {
             t: t[..n].to_vec(),
             paths,
@@ -157,10 +167,13 @@ impl LeadScorer {
         self.pending.retain(|pf| pf.next < pf.t.len());
     }
 
-    /// The score of `slot`: decayed mean squared error (m²), `None` before enough points.
+    /// The score of `slot`: decayed mean squared error (m²); `None` before enough points, and
+    /// before the truth has reached the last lead of the slot's first path (until then only its
+    /// short leads are scored, and its score would not compare with the other slots').
     pub fn score(&self, slot: usize) -> Option<f64> {
         let (sq, w) = *self.sums.get(slot)?;
-        (w >= MIN_POINTS).then(|| sq / w)
+        let full = self.full_from[slot]? <= self.last?.t;
+        (full && w >= MIN_POINTS).then(|| sq / w)
     }
 }
 
@@ -194,11 +207,27 @@ mod tests {
             let x = 0.1 * k as f64;
             sc.observe(Sample::new(x, [x, 0.0, 0.0]));
         }
-        // three points scored (0.1, 0.2, 0.3 s): already a score, long before the 1 s lead
+        // a slot's first path counts once the truth reaches its last lead (1 s): until then
+        // only its short leads were scored
+        assert_eq!(sc.score(0), None);
+        for k in 4..=10 {
+            let x = 0.1 * k as f64;
+            sc.observe(Sample::new(x, [x, 0.0, 0.0]));
+        }
         assert!(sc.score(0).unwrap() < 1e-20);
         assert!((sc.score(1).unwrap() - 0.01).abs() < 1e-12);
+        // a new forecast is scored from its first point on: within samples
+        let t2: Vec<f64> = (11..=30).map(|k| 0.1 * k as f64).collect();
+        let bad: Vec<[f64; 3]> = t2.iter().map(|&x| [x, 1.0, 0.0]).collect();
+        let good: Vec<[f64; 3]> = t2.iter().map(|&x| [x, 0.0, 0.0]).collect();
+        sc.add(1.0, &t2, &[Some(&bad), Some(&good)], 1.0);
+        for k in 11..=13 {
+            let x = 0.1 * k as f64;
+            sc.observe(Sample::new(x, [x, 0.0, 0.0]));
+        }
+        assert!(sc.score(0).unwrap() > sc.score(1).unwrap());
         // points beyond the scored lead (1 s) are not kept
-        for k in 4..=20 {
+        for k in 14..=30 {
             let x = 0.1 * k as f64;
             sc.observe(Sample::new(x, [x, 0.0, 0.0]));
         }
@@ -214,7 +243,7 @@ mod tests {
         sc.observe(Sample::new(0.0, [0.0; 3]));
         let t = [0.1, 0.2, 0.3];
         let bad = [[1.0, 0.0, 0.0]; 3];
-        sc.add(0.0, &t, &[Some(&bad)], 1.0);
+        sc.add(0.0, &t, &[Some(&bad)], 0.3);
         for k in 1..=3 {
             sc.observe(Sample::new(0.1 * k as f64, [0.0; 3]));
         }

@@ -184,6 +184,7 @@ fn score(out: &Outputs, truth: &[Sample], gap_s: f64) -> Cycle {
                 lead: t - last.t,
                 err,
                 band90: band_at(f, last.t, t),
+                in_ellipsoid90: crate::eval::protocol::in_ellipsoid90(f, t, err),
             });
         }
     }
@@ -192,6 +193,8 @@ fn score(out: &Outputs, truth: &[Sample], gap_s: f64) -> Cycle {
         fallback: f.status != Status::Ok,
         static_path: is_static(f),
         refit_ms: out.fit_time_s * 1e3,
+        model_weight: (f.model.is_some() || !f.hypotheses.is_empty()).then(|| f.model_weight()),
+        age_s: 0.0,
     }
 }
 

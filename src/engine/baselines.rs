@@ -85,6 +85,7 @@ pub fn hold_forecast(t_last: f64, p: [f64; 3], req: &ForecastRequest, status: St
         model: None,
         window_s: 0.0,
         window_samples: 0,
+        hypotheses: Vec::new(),
     }
 }
 

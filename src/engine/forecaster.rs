@@ -61,8 +61,8 @@ use super::select;
 use super::weak::{self, WeakSettings};
 use super::window::{ElasticWindow, Scored, Scorer, SLOTS};
 use super::{
-    FallbackKind, Forecast, ForecastRequest, HistoryStats, ModelSummary, Predictor, PushOutcome,
-    Sample, Status, Term,
+    FallbackKind, Forecast, ForecastRequest, HistoryStats, Hypothesis, HypothesisKind,
+    ModelSummary, Predictor, PushOutcome, Sample, Status, Term,
 };
 use nalgebra::DMatrix;
 
@@ -704,9 +704,54 @@ fn assemble(
         model,
         window_s,
         window_samples: c.window_samples,
+        hypotheses: Vec::new(),
     };
     sanitize(&mut f);
     f
+}
+
+/// The candidates' paths with their weights, as [`Hypothesis`] values (hold has none: it only
+/// stands in when nothing else exists).
+fn hypotheses(c: &Candidates, weights: Vec<(Pick, f64)>) -> Vec<Hypothesis> {
+    weights
+        .into_iter()
+        .filter_map(|(pick, weight)| {
+            let (kind, path) = match pick {
+                Pick::Model => (HypothesisKind::Model, c.model.as_ref().map(|m| &m.median)),
+                Pick::Cv => (HypothesisKind::ConstantVelocity, c.cv.as_ref()),
+                Pick::Ca => (HypothesisKind::ConstantAcceleration, c.ca.as_ref()),
+                Pick::Still => (HypothesisKind::Still, c.still.as_ref()),
+                Pick::Hold => return None,
+            };
+            Some(Hypothesis {
+                kind,
+                weight,
+                path: path?.clone(),
+            })
+        })
+        .collect()
+}
+
+/// χ² quantile of 3 degrees of freedom at 90 %.
+const CHI2_3_90: f64 = 6.251_388_6;
+
+/// Smallest 90 % radius, m: a forecast's covariance is never zero.
+const MIN_BAND90_M: f64 = 1e-3;
+
+/// The per-step covariance whose 90 % ellipsoid is the 90 % band's sphere: `r² / χ²₃(0.9) · I`
+/// with `r` the band radius, floored at [`MIN_BAND90_M`] (the band is raised to the floor too, so
+/// both stay consistent).
+fn calibrated_cov(band90: &mut [f64]) -> Vec<[[f64; 3]; 3]> {
+    band90
+        .iter_mut()
+        .map(|r| {
+            if !(r.is_finite() && *r >= MIN_BAND90_M) {
+                *r = MIN_BAND90_M;
+            }
+            let v = *r * *r / CHI2_3_90;
+            [[v, 0.0, 0.0], [0.0, v, 0.0], [0.0, 0.0, v]]
+        })
+        .collect()
 }
 
 /// Last line of defence of the finiteness contract: any non-finite number (which the guards
@@ -1004,33 +1049,42 @@ impl Forecaster {
     /// spread is carried along with the shift of the path. So still, the one candidate that does
     /// not move, only ever pulls a blend towards the present position: the emitted path moves
     /// whenever a moving candidate has a score.
-    fn blend(&self, c: &Candidates, scores: &[Option<f64>; SLOTS], f: &mut Forecast) {
-        let mut parts: Vec<(&Vec<[f64; 3]>, f64)> = Vec::with_capacity(4);
+    ///
+    /// Returns the blended candidates with their weights (summing to 1), or `None` when the
+    /// path is the pick alone.
+    fn blend(
+        &self,
+        c: &Candidates,
+        scores: &[Option<f64>; SLOTS],
+        f: &mut Forecast,
+    ) -> Option<Vec<(Pick, f64)>> {
+        let mut parts: Vec<(&Vec<[f64; 3]>, f64, Pick)> = Vec::with_capacity(4);
         match (c.model.as_ref(), scores[1]) {
-            (Some(m), Some(sm)) => parts.push((&m.median, 1.0 / sm.max(1e-12))),
+            (Some(m), Some(sm)) => parts.push((&m.median, 1.0 / sm.max(1e-12), Pick::Model)),
             // a model without a score is used alone (see `choose`)
-            (Some(_), None) => return,
+            (Some(_), None) => return None,
             // no model: the fallbacks are blended among themselves
             (None, _) => {}
         }
-        for (path, sc, _) in fallbacks(c, scores) {
+        for (path, sc, pick) in fallbacks(c, scores) {
             if let (Some(p), Some(sc)) = (path, sc) {
-                parts.push((p, 1.0 / sc.max(1e-12)));
+                parts.push((p, 1.0 / sc.max(1e-12), pick));
             }
         }
         let total: f64 = parts.iter().map(|p| p.1).sum();
         if parts.len() < 2 || !(total > 0.0 && total.is_finite()) {
-            return;
+            return None;
         }
         for k in 0..f.len() {
             let b: [f64; 3] = std::array::from_fn(|i| {
-                parts.iter().map(|(p, w)| p[k][i] * w).sum::<f64>() / total
+                parts.iter().map(|(p, w, _)| p[k][i] * w).sum::<f64>() / total
             });
             for i in 0..3 {
                 f.mean[k][i] += b[i] - f.median[k][i];
             }
             f.median[k] = b;
         }
+        Some(parts.iter().map(|&(_, w, p)| (p, w / total)).collect())
     }
 
     fn choose(&self, c: &Candidates, scores: &[Option<f64>; SLOTS]) -> Pick {
@@ -1130,12 +1184,15 @@ impl Predictor for Forecaster {
         self.band.prepare(req.dt_s, n);
         let scale = self.cfg.band_normalized.then(|| difficulty(&c));
         let mut f = assemble(&c, pick, w, Some(&self.band), scale.as_deref());
-        if self.cfg.choice == Choice::Blend {
-            self.blend(&c, &scores, &mut f);
-        }
+        let weights = match self.cfg.choice {
+            Choice::Blend => self.blend(&c, &scores, &mut f),
+            _ => None,
+        };
+        f.hypotheses = hypotheses(&c, weights.unwrap_or_else(|| vec![(pick, 1.0)]));
         for k in 0..f.len() {
             f.band90[k] = (f.band90[k] * self.band_scale).max(f.band50[k]);
         }
+        f.cov = calibrated_cov(&mut f.band90);
         if n > 0 && c.window_samples > 0 {
             let score_n =
                 ((self.cfg.score_horizon_s / req.dt_s - 1e-9).ceil() as usize).clamp(1, n);

@@ -141,7 +141,10 @@ pub struct Forecast {
     pub median: Vec<[f64; 3]>,
     /// Per-step mean of the members' positions, m.
     pub mean: Vec<[f64; 3]>,
-    /// Per-step 3×3 position covariance of the members, m², row-major.
+    /// Per-step 3×3 position covariance, m², row-major. The weak-SINDy forecaster's is
+    /// calibrated: isotropic, `band90² / χ²₃(0.9)` on the diagonal, so that its 90 % ellipsoid is
+    /// the 90 % band's sphere and covers what the band covers; never zero. The Kalman baselines
+    /// give their predictive covariance.
     pub cov: Vec<[[f64; 3]; 3]>,
     /// Per-step radius (m) around `median` holding 50 % of the members.
     pub band50: Vec<f64>,
@@ -158,9 +161,46 @@ pub struct Forecast {
     pub window_s: f64,
     /// Number of samples in the window used.
     pub window_samples: usize,
+    /// The candidate paths behind the forecast with their weights in it (summing to 1), for
+    /// planners that take several hypotheses; empty for methods with a single path.
+    pub hypotheses: Vec<Hypothesis>,
+}
+
+/// Which candidate a [`Hypothesis`] is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum HypothesisKind {
+    /// The identified model.
+    Model,
+    /// Least-squares constant velocity over the recent samples.
+    ConstantVelocity,
+    /// Least-squares constant acceleration over the recent samples.
+    ConstantAcceleration,
+    /// The CV fit's current position, held.
+    Still,
+}
+
+/// One candidate path of a forecast.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Hypothesis {
+    /// Which candidate.
+    pub kind: HypothesisKind,
+    /// Its weight in the emitted path (0..1).
+    pub weight: f64,
+    /// Its path at the forecast's times, m.
+    pub path: Vec<[f64; 3]>,
 }
 
 impl Forecast {
+    /// Weight of the identified model in the emitted path: its hypothesis' weight, else 1 for a
+    /// forecast with status `ok` and 0 otherwise.
+    pub fn model_weight(&self) -> f64 {
+        self.hypotheses
+            .iter()
+            .find(|h| h.kind == HypothesisKind::Model)
+            .map_or(if self.status == Status::Ok { 1.0 } else { 0.0 }, |h| h.weight)
+    }
+
     /// Number of forecast steps.
     pub fn len(&self) -> usize {
         self.t.len()

@@ -37,6 +37,8 @@ pub struct Step {
     pub err: [f64; 3],
     /// 90 % band radius, m.
     pub band90: f64,
+    /// The error lies inside the 90 % ellipsoid of the forecast's covariance.
+    pub in_ellipsoid90: bool,
 }
 
 impl Step {
@@ -57,6 +59,10 @@ pub struct Cycle {
     pub static_path: bool,
     /// Wall time of the `forecast` call, ms.
     pub refit_ms: f64,
+    /// Weight of the identified model in the emitted path (`None` for methods without one).
+    pub model_weight: Option<f64>,
+    /// Time from the track's first sample to the forecast's latest sample, s.
+    pub age_s: f64,
 }
 
 impl Cycle {
@@ -135,6 +141,18 @@ pub struct Summary {
     pub rmse_2: Option<f64>,
     /// Fraction of scored steps inside the 90 % band.
     pub coverage90: Option<f64>,
+    /// Fraction of the steps at lead 0.5 s inside the 90 % band.
+    pub coverage90_0_5: Option<f64>,
+    /// Fraction of the steps at lead 1 s inside the 90 % band.
+    pub coverage90_1: Option<f64>,
+    /// Fraction of the steps at lead 2 s inside the 90 % band.
+    pub coverage90_2: Option<f64>,
+    /// Fraction of scored steps inside the 90 % ellipsoid of the forecast's covariance.
+    pub cov_coverage90: Option<f64>,
+    /// Fraction of the cycles from [`MODEL_SHARE_AFTER_S`] after a track's start whose emitted
+    /// path is the identified model or weighted at least half on it (`None` for methods without
+    /// a model).
+    pub model_share: Option<f64>,
     /// Cycles whose path does not move (`None` for `hold`, which never moves by design).
     pub empty_models: Option<usize>,
     /// Cycles whose status was not `ok`.
@@ -145,6 +163,19 @@ pub struct Summary {
     pub refit_ms_p50: Option<f64>,
     /// 99th-percentile refit time, ms.
     pub refit_ms_p99: Option<f64>,
+}
+
+/// `model_share` counts the cycles from this long after a track's first sample, s.
+pub const MODEL_SHARE_AFTER_S: f64 = 3.0;
+
+/// Fraction of `steps` inside their 90 % band.
+fn coverage<'a>(steps: impl Iterator<Item = &'a Step>) -> Option<f64> {
+    let (mut inside, mut n) = (0usize, 0usize);
+    for s in steps {
+        n += 1;
+        inside += usize::from(s.dist() <= s.band90 + COVER_TOL_M);
+    }
+    (n > 0).then(|| inside as f64 / n as f64)
 }
 
 fn mean(v: impl Iterator<Item = f64>) -> Option<f64> {
@@ -203,13 +234,21 @@ pub fn summarize(cycles: &[Cycle], horizon: Option<f64>, is_hold: bool) -> Summa
         rmse_0_5: at(0.5, &|c| c.rmse_upto(0.5)),
         rmse_1: at(1.0, &|c| c.rmse_upto(1.0)),
         rmse_2: at(2.0, &|c| c.rmse_upto(2.0)),
-        coverage90: (!steps.is_empty()).then(|| {
-            steps
-                .iter()
-                .filter(|s| s.dist() <= s.band90 + COVER_TOL_M)
-                .count() as f64
-                / steps.len() as f64
+        coverage90: coverage(steps.iter().copied()),
+        coverage90_0_5: coverage(steps.iter().copied().filter(|s| (s.lead - 0.5).abs() <= LEAD_TOL)),
+        coverage90_1: coverage(steps.iter().copied().filter(|s| (s.lead - 1.0).abs() <= LEAD_TOL)),
+        coverage90_2: coverage(steps.iter().copied().filter(|s| (s.lead - 2.0).abs() <= LEAD_TOL)),
+        cov_coverage90: (!steps.is_empty()).then(|| {
+            steps.iter().filter(|s| s.in_ellipsoid90).count() as f64 / steps.len() as f64
         }),
+        model_share: {
+            let w: Vec<f64> = c
+                .iter()
+                .filter(|c| c.age_s >= MODEL_SHARE_AFTER_S)
+                .filter_map(|c| c.model_weight)
+                .collect();
+            (!w.is_empty()).then(|| w.iter().filter(|&&x| x >= 0.5).count() as f64 / w.len() as f64)
+        },
         empty_models: (!is_hold && !c.is_empty())
             .then(|| c.iter().filter(|c| c.static_path).count()),
         fallbacks: (!c.is_empty()).then(|| c.iter().filter(|c| c.fallback).count()),
@@ -256,11 +295,14 @@ mod tests {
                     lead,
                     err: [e, 0.0, 0.0],
                     band90: band,
+                    in_ellipsoid90: e <= band,
                 })
                 .collect(),
             fallback: false,
             static_path: false,
             refit_ms: 1.0,
+            model_weight: None,
+            age_s: 0.0,
         }
     }
 

@@ -240,6 +240,27 @@ pub fn band_at(f: &Forecast, t_last: f64, t: f64) -> f64 {
     b0 + (f.band90[i] - b0) * w
 }
 
+/// True when `err` (m) lies inside the 90 % ellipsoid of the forecast's covariance at the
+/// forecast step nearest to `t` (`errᵀ C⁻¹ err ≤ χ²₃(0.9)`; a singular covariance holds only
+/// errors below [`super::metrics::COVER_TOL_M`]).
+pub fn in_ellipsoid90(f: &Forecast, t: f64, err: [f64; 3]) -> bool {
+    const CHI2_3_90: f64 = 6.251_388_6;
+    let small = err.iter().map(|e| e * e).sum::<f64>().sqrt() <= super::metrics::COVER_TOL_M;
+    let i = f.t.partition_point(|&ft| ft < t);
+    let i = match (i.checked_sub(1), f.t.get(i)) {
+        (Some(j), Some(&ti)) if (t - f.t[j]) < (ti - t) => j,
+        (Some(j), None) => j,
+        _ => i,
+    };
+    let Some(c) = f.cov.get(i) else { return small };
+    let m = nalgebra::Matrix3::from_fn(|r, k| c[r][k]);
+    let e = nalgebra::Vector3::from(err);
+    match m.try_inverse() {
+        Some(inv) if m.determinant() > 0.0 => (e.transpose() * inv * e)[0] <= CHI2_3_90 || small,
+        _ => small,
+    }
+}
+
 /// True when the forecast does not move (the thesis' "empty model": the obstacle stays put).
 pub fn is_static(f: &Forecast) -> bool {
     let Some(p0) = f.median.first() else {
@@ -296,6 +317,7 @@ fn drive(
                     lead: t - last.t,
                     err,
                     band90: band_at(&f, last.t, t),
+                    in_ellipsoid90: in_ellipsoid90(&f, t, err),
                 });
             }
         }
@@ -311,6 +333,9 @@ fn drive(
             fallback: f.status != Status::Ok,
             static_path: is_static(&f),
             refit_ms,
+            model_weight: (f.model.is_some() || !f.hypotheses.is_empty())
+                .then(|| f.model_weight()),
+            age_s: input.first().map_or(0.0, |s0| last.t - s0.t),
         });
     }
     run

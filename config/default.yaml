@@ -27,11 +27,14 @@ obstacle_forecaster:
     publish_diagnostics: true
     diagnostics_topic: '/diagnostics'
     diagnostics_period: 1.0          # s
-    # --- engine: history and elastic window -------------------------------------------------------
-    window_min_s: 0.5                # s, shortest fitting window (the window starts here)
-    window_max_s: 1.5                # s, longest fitting window
-    window_grow: 1.5                 # factor when the last scored forecast's RMSE fell
-    window_shrink: 0.75              # factor when it rose
+    # --- engine: history and window -----------------------------------------------------------
+    window_mode: 'ladder'            # ladder: window length chosen by the data at every refit; elastic: thesis Algorithm 2
+    window_min_s: 0.5                # s, shortest fitting window (the ladder's first rung)
+    window_max_s: 8.0                # s, longest fitting window
+    window_ladder_ratio: 2.0         # ratio between consecutive rungs of the ladder
+    score_memory_s: 1.0              # s, forgetting time constant of the ladder's per-sample scores
+    window_grow: 1.5                 # elastic: factor when the last scored forecast's RMSE fell
+    window_shrink: 0.75              # elastic: factor when it rose
     gap_s: 1.0                       # s; a longer step between samples restarts the history
     max_samples: 4096                # samples held per obstacle (memory bound)
     score_horizon_s: 1.0             # s of lead over which the engine scores its own forecasts

@@ -935,6 +935,11 @@ impl Forecaster {
         (samples, flags, span)
     }
 
+    /// Forgets the ladder's scores.
+    fn clear_ladder(&mut self) {
+        self.lead.clear();
+    }
+
     /// The window ladder (`ladder.rs`): every rung the history spans is fitted (the best-scored
     /// one with the ensemble, the others as single fits), every rung's model path and the
     /// fallbacks are registered with the per-sample scorer, and the best-scored rung with a model
@@ -1122,12 +1127,13 @@ impl Predictor for Forecaster {
             PushOutcome::Rejected(_) => return out,
             PushOutcome::AcceptedAfterGap => {
                 self.scorer.clear();
-                self.lead.clear();
+                self.clear_ladder();
                 self.window.reset();
             }
             PushOutcome::Accepted => {}
         }
         self.lead.observe(s);
+
         self.scored_buf.clear();
         self.lead_buf.clear();
         self.scorer
@@ -1217,7 +1223,7 @@ impl Predictor for Forecaster {
     fn reset(&mut self) {
         self.history.clear();
         self.scorer.clear();
-        self.lead.clear();
+        self.clear_ladder();
         self.window.reset();
     }
 

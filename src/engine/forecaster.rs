@@ -966,6 +966,7 @@ impl Forecaster {
         let mut fits: Vec<(Candidates, f64)> = Vec::with_capacity(avail);
         for k in 0..avail {
             let (samples, flags, w) = self.window_samples(self.rungs[k]);
+            let (samples, flags) = ladder::thin(samples, flags, ladder::MAX_FIT_SAMPLES);
             let c = candidates_flagged(
                 &samples,
                 &flags,
@@ -997,9 +998,10 @@ impl Forecaster {
                         .map(|m| m.median.as_slice()),
                 );
             }
-            paths.push(c.cv.as_deref());
-            paths.push(c.ca.as_deref());
-            paths.push(c.still.as_deref());
+            let f0 = &fits[0].0;
+            paths.push(f0.cv.as_deref());
+            paths.push(f0.ca.as_deref());
+            paths.push(f0.still.as_deref());
             self.lead
                 .add(origin, &c.t, &paths, self.cfg.score_horizon_s);
         }
@@ -1010,7 +1012,16 @@ impl Forecaster {
             score(n_rungs + 1),
             score(n_rungs + 2),
         ];
-        let (c, w) = fits.swap_remove(chosen);
+        // the fallbacks of the shortest rung: never thinned, they fit the newest samples densely
+        let shortest = &fits[0].0;
+        let (cv, ca, still, noise) = (
+            shortest.cv.clone(),
+            shortest.ca.clone(),
+            shortest.still.clone(),
+            shortest.noise,
+        );
+        let (mut c, w) = fits.swap_remove(chosen);
+        (c.cv, c.ca, c.still, c.noise) = (cv, ca, still, noise);
         (c, w, scores)
     }
 

@@ -49,6 +49,25 @@ pub fn rungs(min_s: f64, max_s: f64, ratio: f64) -> Vec<f64> {
     out
 }
 
+/// Most samples a rung's fit uses: a longer window is thinned to every k-th sample (the newest
+/// kept), which bounds the work of a rung by this count whatever the window's length or the rate.
+pub const MAX_FIT_SAMPLES: usize = 200;
+
+/// `samples` (and their outlier flags) thinned to at most `max_n` (≥ 2): every k-th sample
+/// counting back from the newest, `k = ⌈len / max_n⌉`.
+pub fn thin(samples: Vec<Sample>, flags: Vec<bool>, max_n: usize) -> (Vec<Sample>, Vec<bool>) {
+    let n = samples.len();
+    let max_n = max_n.max(2);
+    if n <= max_n {
+        return (samples, flags);
+    }
+    let k = n.div_ceil(max_n);
+    let keep = |i: &usize| (n - 1 - i) % k == 0;
+    let s = (0..n).filter(keep).map(|i| samples[i]).collect();
+    let f = (0..n).filter(keep).map(|i| flags.get(i).copied().unwrap_or(false)).collect();
+    (s, f)
+}
+
 #[derive(Clone, Debug)]
 struct Pending {
     /// Absolute forecast times within the scored lead, s.
@@ -184,6 +203,7 @@ mod tests {
     #[test]
     fn rungs_are_geometric_and_end_at_the_maximum() {
         assert_eq!(rungs(0.5, 8.0, 2.0), vec![0.5, 1.0, 2.0, 4.0, 8.0]);
+        assert_eq!(rungs(0.5, 8.0, 1.5).len(), 8);
         assert_eq!(rungs(0.5, 6.0, 2.0), vec![0.5, 1.0, 2.0, 4.0, 6.0]);
         assert_eq!(rungs(0.5, 4.2, 2.0), vec![0.5, 1.0, 2.0, 4.2]);
         assert_eq!(rungs(1.0, 1.0, 2.0), vec![1.0]);
@@ -235,6 +255,19 @@ mod tests {
         // memory: scores decay away, and a reset forgets them
         sc.clear();
         assert_eq!(sc.score(1), None);
+    }
+
+    #[test]
+    fn thinning_keeps_the_newest_sample_and_bounds_the_count() {
+        let s: Vec<Sample> = (0..1000).map(|i| Sample::new(i as f64, [0.0; 3])).collect();
+        let f = vec![false; 1000];
+        let (t, g) = thin(s.clone(), f.clone(), 120);
+        assert!(t.len() <= 120 && t.len() >= 100, "{}", t.len());
+        assert_eq!(t.len(), g.len());
+        assert_eq!(t.last().unwrap().t, 999.0);
+        assert!(t.windows(2).all(|w| w[1].t - w[0].t == 9.0));
+        let (u, _) = thin(s[..50].to_vec(), f[..50].to_vec(), 120);
+        assert_eq!(u.len(), 50);
     }
 
     #[test]

@@ -92,6 +92,7 @@ pub fn main(args: Args) -> anyhow::Result<()> {
                 by_lead: error_by_lead(&o.cycles, 0.1),
                 summary: o.summary,
                 kept: o.kept,
+                oracle: None,
             });
         }
     }

@@ -23,8 +23,16 @@ pub enum MethodArg {
     CvKf,
     /// Constant-acceleration Kalman filter.
     CaKf,
+    /// Interacting-multiple-model filter (CV, CA, coordinated turn).
+    Imm,
     /// Hold the last position.
     Hold,
+    /// Oracle: cv-kf with the noise settings best on this file (grid search on its own ADE@1 s).
+    CvKfTuned,
+    /// Oracle: ca-kf with the noise settings best on this file.
+    CaKfTuned,
+    /// Oracle: imm with the noise settings best on this file.
+    ImmTuned,
     /// Every method above, on the same forecast times.
     All,
 }
@@ -37,7 +45,11 @@ impl MethodArg {
             MethodArg::Esindy => vec![Method::Esindy],
             MethodArg::CvKf => vec![Method::CvKf],
             MethodArg::CaKf => vec![Method::CaKf],
+            MethodArg::Imm => vec![Method::Imm],
             MethodArg::Hold => vec![Method::Hold],
+            MethodArg::CvKfTuned => vec![Method::CvKfTuned],
+            MethodArg::CaKfTuned => vec![Method::CaKfTuned],
+            MethodArg::ImmTuned => vec![Method::ImmTuned],
             MethodArg::All => Method::ALL.to_vec(),
         }
     }

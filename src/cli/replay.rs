@@ -111,6 +111,7 @@ pub fn print_report(report: &ReplayReport, method: Method, json: bool) {
             summary: o.summary.clone(),
             by_lead: Vec::new(),
             kept: Vec::new(),
+            oracle: None,
         })
         .collect();
     if json {

@@ -12,13 +12,17 @@
 //!   `Q = q [[dt³/3, dt²/2], [dt²/2, dt]]`.
 //! - **CA** (`ca-kf`): state `[p, v, a]`; white-noise jerk of PSD `q` (m²/s⁵):
 //!   `Q = q [[dt⁵/20, dt⁴/8, dt³/6], [dt⁴/8, dt³/3, dt²/2], [dt³/6, dt²/2, dt]]`.
-//! - Measurement: position with variance `r` (m²).
+//! - Measurement: position with variance `r` (m²). By default ([`MeasNoise::Estimated`]) `r` is
+//!   estimated online from the data by [`NoiseEstimator`] (MAD of the interpolation residuals of
+//!   the positions, see [`super::meas_noise`]) and updated at every sample; the configured `r`
+//!   is the prior used until enough residuals exist (and always, with [`MeasNoise::Fixed`]).
 //! - Start: `p` = first sample, `v` = 0, `a` = 0, with standard deviations
 //!   `sqrt(r)`, `init_speed_sd` (m/s) and `init_accel_sd` (m/s²).
 //!
-//! Defaults ([`KalmanConfig::cv`], [`KalmanConfig::ca`]): `r = (0.05 m)²`, `q = 1 m²/s³` (CV) and
-//! `q = 10 m²/s⁵` (CA), `init_speed_sd = 10 m/s`, `init_accel_sd = 10 m/s²` — a generic
-//! "manoeuvring object measured to 5 cm" tuning, chosen once and not per data set.
+//! Defaults ([`KalmanConfig::cv`], [`KalmanConfig::ca`]): `r` estimated (prior `(0.05 m)²`),
+//! `q = 1 m²/s³` (CV) and `q = 10 m²/s⁵` (CA), fixed (not scaled with the data),
+//! `init_speed_sd = 10 m/s`, `init_accel_sd = 10 m/s²` — a generic "manoeuvring object" process
+//! noise, chosen once and not per data set.
 //!
 //! The forecast is the filter's prediction `x_k = F(τ_k) x`, `P_k = F P Fᵀ + Q(τ_k)` at the lead
 //! times `τ_k`; its position covariance plus `r` (the truth that arrives is itself a measurement)
@@ -33,6 +37,8 @@
 //! samples in that span the band is zero.
 
 use super::history::{History, HistoryLimits};
+pub use super::meas_noise::MeasNoise;
+use super::meas_noise::NoiseEstimator;
 use super::{Forecast, ForecastRequest, HistoryStats, Predictor, PushOutcome, Sample, Status};
 use nalgebra::{SMatrix, SVector};
 
@@ -58,15 +64,75 @@ pub fn steps_of(req: &ForecastRequest) -> usize {
     }
 }
 
-/// Number of axes whose coordinate changed over the samples (at least 1).
-fn moving_axes(samples: &[Sample]) -> usize {
+/// Which axes' coordinate changed over the samples (all three when none did).
+fn moving_mask(samples: &[Sample]) -> [bool; 3] {
     let Some(first) = samples.first() else {
-        return 3;
+        return [true; 3];
     };
-    let d = (0..3)
-        .filter(|&a| samples.iter().any(|s| s.p[a] != first.p[a]))
-        .count();
-    d.max(1)
+    let m = [0, 1, 2].map(|a| samples.iter().any(|s| s.p[a] != first.p[a]));
+    if m.iter().any(|&b| b) {
+        m
+    } else {
+        [true; 3]
+    }
+}
+
+/// A Gaussian position forecast: per lead time `τ_k = (k + 1) dt`, `predict(τ_k)` gives the mean
+/// (m) and the 3×3 covariance (m², measurement variance included); the bands are
+/// `sqrt(χ²_d(p) · σ²)` with `d` the number of axes that moved in `samples` (the history) and
+/// `σ²` the mean variance of those axes. A prediction that is `None` or not finite holds the
+/// previous position from there on with status [`Status::Diverged`]. `window_s` /
+/// `window_samples` report `samples`' span and count.
+pub(crate) fn gaussian_forecast(
+    last: Sample,
+    samples: &[Sample],
+    req: &ForecastRequest,
+    mut predict: impl FnMut(f64) -> Option<([f64; 3], [[f64; 3]; 3])>,
+) -> Forecast {
+    let mask = moving_mask(samples);
+    let d = mask.iter().filter(|&&b| b).count();
+    let n = steps_of(req);
+    let mut f = hold_forecast(last.t, last.p, req, Status::Ok);
+    for k in 0..n {
+        let tau = (k + 1) as f64 * req.dt_s;
+        let pred = predict(tau).filter(|(p, c)| {
+            p.iter().all(|v| v.is_finite())
+                && c.iter().flatten().all(|v| v.is_finite())
+                && (0..3).all(|a| c[a][a] >= 0.0)
+        });
+        let Some((p, cov)) = pred else {
+            // Keep the contract (all finite): hold from here on.
+            let prev = if k == 0 { last.p } else { f.median[k - 1] };
+            for j in k..n {
+                f.median[j] = prev;
+                f.mean[j] = prev;
+            }
+            f.status = Status::Diverged;
+            break;
+        };
+        let var = (0..3).filter(|&a| mask[a]).map(|a| cov[a][a]).sum::<f64>() / d as f64;
+        f.median[k] = p;
+        f.mean[k] = p;
+        f.cov[k] = cov;
+        f.band50[k] = (CHI2_50[d - 1] * var).sqrt();
+        f.band90[k] = (CHI2_90[d - 1] * var).sqrt();
+    }
+    f.window_s = last.t - samples.first().map_or(last.t, |s| s.t);
+    f.window_samples = samples.len();
+    f
+}
+
+/// The forecast of a filter with fewer than two updates (or none): hold the last sample with
+/// status [`Status::InsufficientData`].
+pub(crate) fn early_forecast(hist: &History, req: &ForecastRequest) -> Forecast {
+    match hist.last() {
+        None => hold_forecast(0.0, [0.0; 3], req, Status::InsufficientData),
+        Some(last) => {
+            let mut f = hold_forecast(last.t, last.p, req, Status::InsufficientData);
+            f.window_samples = hist.len();
+            f
+        }
+    }
 }
 
 /// A forecast holding `p` at the lead times of `req` from `t_last`, with zero spread.
@@ -200,8 +266,10 @@ impl Predictor for Hold {
 pub struct KalmanConfig {
     /// Process-noise power spectral density: of acceleration (CV, m²/s³) or of jerk (CA, m²/s⁵).
     pub q: f64,
-    /// Position measurement variance, m².
+    /// Position measurement variance, m² (the prior of an estimated one).
     pub r: f64,
+    /// Whether `r` is used as given or estimated from the data.
+    pub noise: MeasNoise,
     /// Initial velocity standard deviation, m/s.
     pub init_speed_sd: f64,
     /// Initial acceleration standard deviation, m/s² (CA only).
@@ -211,21 +279,23 @@ pub struct KalmanConfig {
 }
 
 impl KalmanConfig {
-    /// Default CV settings: `q = 1 m²/s³`, `r = (0.05 m)²`.
+    /// Default CV settings: `q = 1 m²/s³`, `r` estimated (prior `(0.05 m)²`).
     pub fn cv() -> Self {
         Self {
             q: 1.0,
             r: 0.05 * 0.05,
+            noise: MeasNoise::Estimated { scale: 1.0 },
             init_speed_sd: 10.0,
             init_accel_sd: 10.0,
             gap_s: 1.0,
         }
     }
-    /// Default CA settings: `q = 10 m²/s⁵`, `r = (0.05 m)²`.
+    /// Default CA settings: `q = 10 m²/s⁵`, `r` estimated (prior `(0.05 m)²`).
     pub fn ca() -> Self {
         Self {
             q: 10.0,
             r: 0.05 * 0.05,
+            noise: MeasNoise::Estimated { scale: 1.0 },
             init_speed_sd: 10.0,
             init_accel_sd: 10.0,
             gap_s: 1.0,
@@ -286,13 +356,13 @@ impl<const N: usize> AxisFilter<N> {
         q
     }
 
-    fn start(&mut self, s: &Sample) {
+    fn start(&mut self, s: &Sample, r: f64) {
         self.x = SMatrix::zeros();
         for a in 0..3 {
             self.x[(0, a)] = s.p[a];
         }
         self.p = SMatrix::zeros();
-        self.p[(0, 0)] = self.cfg.r;
+        self.p[(0, 0)] = r;
         if N > 1 {
             self.p[(1, 1)] = self.cfg.init_speed_sd.powi(2);
         }
@@ -303,12 +373,12 @@ impl<const N: usize> AxisFilter<N> {
         self.updates = 1;
     }
 
-    fn update(&mut self, s: &Sample) {
+    fn update(&mut self, s: &Sample, r: f64) {
         let dt = s.t - self.t;
         let f = Self::transition(dt);
         let x = f * self.x;
         let p = f * self.p * f.transpose() + self.process(dt);
-        let innov_var = p[(0, 0)] + self.cfg.r;
+        let innov_var = p[(0, 0)] + r;
         let k: SVector<f64, N> = p.column(0) / innov_var;
         let mut xn = x;
         for a in 0..3 {
@@ -322,7 +392,7 @@ impl<const N: usize> AxisFilter<N> {
         for i in 0..N {
             ikh[(i, 0)] -= k[i];
         }
-        let pn = ikh * p * ikh.transpose() + k * k.transpose() * self.cfg.r;
+        let pn = ikh * p * ikh.transpose() + k * k.transpose() * r;
         if xn.iter().all(|v| v.is_finite()) && pn.iter().all(|v| v.is_finite()) {
             self.x = xn;
             self.p = (pn + pn.transpose()) * 0.5;
@@ -330,16 +400,16 @@ impl<const N: usize> AxisFilter<N> {
             self.updates += 1;
         } else {
             // Numerically hopeless step (e.g. absurd magnitudes): restart from this sample.
-            self.start(s);
+            self.start(s, r);
         }
     }
 
     /// Position mean and per-axis position variance (plus `r`) at lead time `tau`.
-    fn predict(&self, tau: f64) -> ([f64; 3], f64) {
+    fn predict(&self, tau: f64, r: f64) -> ([f64; 3], f64) {
         let f = Self::transition(tau);
         let x = f * self.x;
         let p = f * self.p * f.transpose() + self.process(tau);
-        ([x[(0, 0)], x[(0, 1)], x[(0, 2)]], p[(0, 0)] + self.cfg.r)
+        ([x[(0, 0)], x[(0, 1)], x[(0, 2)]], p[(0, 0)] + r)
     }
 }
 
@@ -349,6 +419,7 @@ pub struct KalmanPredictor<const N: usize> {
     name: &'static str,
     hist: History,
     filter: AxisFilter<N>,
+    noise: NoiseEstimator,
 }
 
 /// Constant-velocity Kalman filter (`cv-kf`).
@@ -370,24 +441,35 @@ impl CaKalman {
     }
 }
 
+/// The history a filter baseline keeps: it only serves cleaning, gaps, the moving-axes test and
+/// reporting the span used.
+pub(crate) fn filter_history(gap_s: f64) -> History {
+    History::new(HistoryLimits {
+        max_age_s: 5.0,
+        max_samples: 2048,
+        gap_s,
+    })
+}
+
 impl<const N: usize> KalmanPredictor<N> {
     fn build(name: &'static str, cfg: KalmanConfig) -> Self {
-        // The history only serves cleaning, the moving-axes test and reporting the span used.
-        let limits = HistoryLimits {
-            max_age_s: 5.0,
-            max_samples: 2048,
-            gap_s: cfg.gap_s,
-        };
         Self {
             name,
-            hist: History::new(limits),
+            hist: filter_history(cfg.gap_s),
             filter: AxisFilter::new(cfg),
+            noise: NoiseEstimator::new(),
         }
     }
 
     /// The settings in force.
     pub fn config(&self) -> KalmanConfig {
         self.filter.cfg
+    }
+
+    /// The measurement variance in force, m² (estimated or fixed, see [`KalmanConfig::noise`]).
+    pub fn measurement_variance(&self) -> f64 {
+        let cfg = &self.filter.cfg;
+        cfg.noise.variance(&self.noise, cfg.r)
     }
 }
 
@@ -397,51 +479,32 @@ impl<const N: usize> Predictor for KalmanPredictor<N> {
     }
     fn push(&mut self, s: Sample) -> PushOutcome {
         let out = self.hist.push(s);
+        if !matches!(out, PushOutcome::Rejected(_)) {
+            self.noise
+                .push(&s, out == PushOutcome::AcceptedAfterGap);
+        }
+        let r = self.measurement_variance();
         match out {
-            PushOutcome::Accepted if self.filter.updates > 0 => self.filter.update(&s),
-            PushOutcome::Accepted | PushOutcome::AcceptedAfterGap => self.filter.start(&s),
+            PushOutcome::Accepted if self.filter.updates > 0 => self.filter.update(&s, r),
+            PushOutcome::Accepted | PushOutcome::AcceptedAfterGap => self.filter.start(&s, r),
             PushOutcome::Rejected(_) => {}
         }
         out
     }
     fn forecast(&mut self, req: &ForecastRequest) -> Forecast {
-        let Some(last) = self.hist.last().copied() else {
-            return hold_forecast(0.0, [0.0; 3], req, Status::InsufficientData);
+        let (Some(last), true) = (self.hist.last().copied(), self.filter.updates >= 2) else {
+            return early_forecast(&self.hist, req);
         };
-        if self.filter.updates < 2 {
-            let mut f = hold_forecast(last.t, last.p, req, Status::InsufficientData);
-            f.window_samples = self.hist.len();
-            return f;
-        }
-        let d = moving_axes(self.hist.as_slice());
-        let n = steps_of(req);
-        let mut f = hold_forecast(last.t, last.p, req, Status::Ok);
-        for k in 0..n {
-            let tau = (k + 1) as f64 * req.dt_s;
-            let (p, var) = self.filter.predict(tau);
-            if !(p.iter().all(|v| v.is_finite()) && var.is_finite() && var >= 0.0) {
-                // Keep the contract (all finite): hold from here on.
-                let prev = if k == 0 { last.p } else { f.median[k - 1] };
-                for j in k..n {
-                    f.median[j] = prev;
-                    f.mean[j] = prev;
-                }
-                f.status = Status::Diverged;
-                break;
-            }
-            f.median[k] = p;
-            f.mean[k] = p;
-            f.cov[k] = [[var, 0.0, 0.0], [0.0, var, 0.0], [0.0, 0.0, var]];
-            f.band50[k] = (CHI2_50[d - 1] * var).sqrt();
-            f.band90[k] = (CHI2_90[d - 1] * var).sqrt();
-        }
-        let slice = self.hist.as_slice();
-        f.window_s = last.t - slice[0].t;
-        f.window_samples = slice.len();
-        f
+        let r = self.measurement_variance();
+        let filter = &self.filter;
+        gaussian_forecast(last, self.hist.as_slice(), req, |tau| {
+            let (p, var) = filter.predict(tau, r);
+            Some((p, [[var, 0.0, 0.0], [0.0, var, 0.0], [0.0, 0.0, var]]))
+        })
     }
     fn reset(&mut self) {
         self.hist.clear();
+        self.noise.reset();
         self.filter.updates = 0;
     }
     fn stats(&self) -> HistoryStats {

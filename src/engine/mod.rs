@@ -16,7 +16,9 @@ pub mod fd;
 pub mod forecaster;
 pub mod history;
 pub mod integrate;
+pub mod imm;
 pub mod library;
+pub mod meas_noise;
 pub mod motion;
 pub mod outliers;
 pub mod regress;
@@ -283,6 +285,12 @@ pub fn make_predictor(
                     ..baselines::KalmanConfig::cv()
                 },
             )))
+        }
+        "imm" => {
+            return Ok(Box::new(imm::Imm::new(imm::ImmConfig {
+                gap_s: cfg.gap_s,
+                ..Default::default()
+            })))
         }
         "ca-kf" => {
             return Ok(Box::new(baselines::CaKalman::new(

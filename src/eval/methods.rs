@@ -17,19 +17,54 @@ pub enum Method {
     CvKf,
     /// Constant-acceleration Kalman filter.
     CaKf,
+    /// Interacting multiple models (CV, CA, coordinated turn).
+    Imm,
     /// Hold the last position.
     Hold,
+    /// Oracle: `cv-kf` with the process and measurement noise of [`grid`] best on the file.
+    CvKfTuned,
+    /// Oracle: `ca-kf` with the noise of [`grid`] best on the file.
+    CaKfTuned,
+    /// Oracle: `imm` with the noise of [`grid`] best on the file.
+    ImmTuned,
+}
+
+/// One point of the oracles' noise grid: factors on the untuned method's process-noise PSDs
+/// and on its estimated measurement variance.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct GridPoint {
+    /// Factor on every process-noise PSD.
+    pub q_scale: f64,
+    /// Factor on the online measurement-variance estimate.
+    pub r_scale: f64,
+}
+
+/// Process-noise factors of the oracle grid (log-spaced, 1 = the untuned method).
+pub const Q_SCALES: [f64; 7] = [1e-3, 1e-2, 1e-1, 1.0, 1e1, 1e2, 1e3];
+/// Measurement-variance factors of the oracle grid (σ × 1/4 … 4; 1 = the untuned method).
+pub const R_SCALES: [f64; 5] = [1.0 / 16.0, 0.25, 1.0, 4.0, 16.0];
+
+/// The oracle grid: every pair of [`Q_SCALES`] × [`R_SCALES`] (35 points, the untuned method's
+/// point among them).
+pub fn grid() -> impl Iterator<Item = GridPoint> {
+    Q_SCALES.into_iter().flat_map(|q_scale| {
+        R_SCALES.into_iter().map(move |r_scale| GridPoint { q_scale, r_scale })
+    })
 }
 
 impl Method {
     /// Every method, in table order.
-    pub const ALL: [Method; 6] = [
+    pub const ALL: [Method; 10] = [
         Method::Wsindy,
         Method::Sindy,
         Method::Esindy,
         Method::CvKf,
         Method::CaKf,
+        Method::Imm,
         Method::Hold,
+        Method::CvKfTuned,
+        Method::CaKfTuned,
+        Method::ImmTuned,
     ];
 
     /// The `--method` name.
@@ -40,13 +75,22 @@ impl Method {
             Method::Esindy => "esindy",
             Method::CvKf => "cv-kf",
             Method::CaKf => "ca-kf",
+            Method::Imm => "imm",
             Method::Hold => "hold",
+            Method::CvKfTuned => "cv-kf-tuned",
+            Method::CaKfTuned => "ca-kf-tuned",
+            Method::ImmTuned => "imm-tuned",
         }
     }
 
-    /// True for the three baselines.
+    /// True for the classical baselines (the filters, their oracles and hold).
     pub fn is_baseline(self) -> bool {
-        matches!(self, Method::CvKf | Method::CaKf | Method::Hold)
+        !matches!(self, Method::Wsindy | Method::Sindy | Method::Esindy)
+    }
+
+    /// True for the oracles, which pick their noise per file by their own score on it.
+    pub fn is_oracle(self) -> bool {
+        matches!(self, Method::CvKfTuned | Method::CaKfTuned | Method::ImmTuned)
     }
 }
 
@@ -65,6 +109,7 @@ pub struct Setup {
 /// A fresh predictor for `method` (through [`crate::engine::make_predictor`], as the node builds
 /// them): the engine settings with the protocol's window bounds; the baselines take the settings'
 /// gap limit and their own documented noise defaults.
+/// An oracle is built by [`make_tuned`] instead (this returns [`EvalError::Method`] for it).
 pub fn make(method: Method, setup: &Setup) -> Result<Box<dyn Predictor>, EvalError> {
     let mut cfg = setup.engine.clone();
     if let Some((lo, hi)) = setup.window_s {
@@ -74,5 +119,30 @@ pub fn make(method: Method, setup: &Setup) -> Result<Box<dyn Predictor>, EvalErr
     crate::engine::make_predictor(method.name(), &cfg).map_err(|e| EvalError::Method {
         method: method.name().to_string(),
         msg: e.to_string(),
+    })
+}
+
+/// The predictor of oracle `method` at grid point `g`: the untuned method's settings (and the
+/// setup's gap limit) with its process-noise PSDs times `g.q_scale` and its estimated
+/// measurement variance times `g.r_scale`. `None` for a method that is not an oracle.
+pub fn make_tuned(method: Method, setup: &Setup, g: GridPoint) -> Option<Box<dyn Predictor>> {
+    use crate::engine::baselines::{CaKalman, CvKalman, KalmanConfig, MeasNoise};
+    use crate::engine::imm::{Imm, ImmConfig};
+    let noise = MeasNoise::Estimated { scale: g.r_scale };
+    let kf = |base: KalmanConfig| KalmanConfig {
+        q: base.q * g.q_scale,
+        noise,
+        gap_s: setup.gap_s,
+        ..base
+    };
+    Some(match method {
+        Method::CvKfTuned => Box::new(CvKalman::new(kf(KalmanConfig::cv()))),
+        Method::CaKfTuned => Box::new(CaKalman::new(kf(KalmanConfig::ca()))),
+        Method::ImmTuned => Box::new(Imm::new(ImmConfig {
+            noise,
+            gap_s: setup.gap_s,
+            ..ImmConfig::default().with_q_scale(g.q_scale)
+        })),
+        _ => return None,
     })
 }

@@ -17,7 +17,7 @@ pub mod protocol;
 pub mod table;
 
 use crate::engine::Sample;
-use methods::{Method, Setup};
+use methods::{GridPoint, Method, Setup};
 use metrics::{error_by_lead, summarize, Summary};
 use protocol::{KeptForecast, Options, Protocol};
 
@@ -89,6 +89,8 @@ pub struct MethodResult {
     pub by_lead: Vec<(f64, f64)>,
     /// The forecasts on the plotted track (the longest).
     pub kept: Vec<KeptForecast>,
+    /// For an oracle, the grid point it picked on this file.
+    pub oracle: Option<GridPoint>,
 }
 
 /// A whole evaluation: every method on the same file and forecast times.
@@ -150,21 +152,25 @@ pub fn evaluate(
                 .then(b.cmp(&a))
         })
         .unwrap_or(0);
-    let mut results = Vec::new();
-    for &m in methods {
-        let mut cycles = Vec::new();
-        let mut kept = Vec::new();
-        let mut used = 0;
+    let bin = match protocol.preset() {
+        Some(p) => p.pred / 10.0,
+        None => (0.05f64).min(opts.horizon_s / 10.0),
+    };
+    let run_all = |make: &dyn Fn() -> Result<Box<dyn crate::engine::Predictor>, EvalError>,
+                   keep: bool|
+     -> Result<(Vec<metrics::Cycle>, Vec<KeptForecast>, usize), EvalError> {
+        let (mut cycles, mut kept, mut used) = (Vec::new(), Vec::new(), 0);
         for (i, (input, truth)) in prepared.iter().enumerate() {
-            let run = protocol::run_track(
-                m,
+            let mut pred = make()?;
+            let run = protocol::run_predictor(
+                pred.as_mut(),
                 setup,
                 protocol,
                 opts,
                 input,
                 truth,
-                keep_first && i == shown,
-            )?;
+                keep && i == shown,
+            );
             if run.cycles.iter().any(|c| !c.steps.is_empty()) {
                 used += 1;
             }
@@ -173,9 +179,40 @@ pub fn evaluate(
             }
             cycles.extend(run.cycles);
         }
-        let bin = match protocol.preset() {
-            Some(p) => p.pred / 10.0,
-            None => (0.05f64).min(opts.horizon_s / 10.0),
+        Ok((cycles, kept, used))
+    };
+    let mut results = Vec::new();
+    for &m in methods {
+        let (cycles, kept, used, oracle) = if m.is_oracle() {
+            // Every grid point on the whole file; the best ADE@1 s wins (the first among equals,
+            // a point without any 1-s score only when no point has one).
+            let mut best: Option<(f64, GridPoint, Vec<metrics::Cycle>, usize)> = None;
+            for g in methods::grid() {
+                let mk = || {
+                    methods::make_tuned(m, setup, g).ok_or_else(|| EvalError::Method {
+                        method: m.name().to_string(),
+                        msg: "not an oracle".into(),
+                    })
+                };
+                let (cycles, _, used) = run_all(&mk, false)?;
+                let score = summarize(&cycles, horizon, false)
+                    .ade_1
+                    .unwrap_or(f64::INFINITY);
+                if best.as_ref().is_none_or(|b| score < b.0) {
+                    best = Some((score, g, cycles, used));
+                }
+            }
+            let (_, g, cycles, used) = best.expect("the grid is not empty");
+            let kept = if keep_first {
+                let mk = || Ok(methods::make_tuned(m, setup, g).expect("an oracle"));
+                run_all(&mk, true)?.1
+            } else {
+                Vec::new()
+            };
+            (cycles, kept, used, Some(g))
+        } else {
+            let (c, k, u) = run_all(&|| methods::make(m, setup), keep_first)?;
+            (c, k, u, None)
         };
         results.push(MethodResult {
             file: file.to_string(),
@@ -186,6 +223,7 @@ pub fn evaluate(
             summary: summarize(&cycles, horizon, m == Method::Hold),
             by_lead: error_by_lead(&cycles, bin),
             kept,
+            oracle,
         });
     }
     Ok(Report {

@@ -316,7 +316,7 @@ fn drive(
     run
 }
 
-/// Runs `method` on one prepared track under `protocol`.
+/// Runs `method` (a fresh predictor of it) on one prepared track under `protocol`.
 pub fn run_track(
     method: Method,
     setup: &Setup,
@@ -327,11 +327,32 @@ pub fn run_track(
     keep: bool,
 ) -> Result<TrackRun, EvalError> {
     let mut pred = make(method, setup)?;
+    Ok(run_predictor(
+        pred.as_mut(),
+        setup,
+        protocol,
+        opts,
+        input,
+        truth,
+        keep,
+    ))
+}
+
+/// Runs `pred` (fresh) on one prepared track under `protocol`.
+pub fn run_predictor(
+    pred: &mut dyn Predictor,
+    setup: &Setup,
+    protocol: Protocol,
+    opts: &Options,
+    input: &[Sample],
+    truth: &[Sample],
+    keep: bool,
+) -> TrackRun {
     let (Some(first), Some(last)) = (truth.first(), truth.last()) else {
-        return Ok(TrackRun::default());
+        return TrackRun::default();
     };
     let (t0, t_end) = (first.t, last.t);
-    Ok(match protocol.preset() {
+    match protocol.preset() {
         Some(p) => {
             let n = if t_end - p.freq >= t0 + p.wmin {
                 ((t_end - p.freq - t0 - p.wmin) / p.freq + 1e-9).floor() as usize + 1
@@ -351,7 +372,7 @@ pub fn run_track(
                 (req, truth[i0..i1].iter().map(|s| s.t).collect())
             };
             drive(
-                pred.as_mut(),
+                pred,
                 input,
                 truth,
                 origins,
@@ -383,7 +404,7 @@ pub fn run_track(
                 )
             };
             drive(
-                pred.as_mut(),
+                pred,
                 input,
                 truth,
                 origins,
@@ -393,7 +414,7 @@ pub fn run_track(
                 keep,
             )
         }
-    })
+    }
 }
 
 /// Median step between samples, s (1 for fewer than two samples).

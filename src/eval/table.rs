@@ -10,11 +10,15 @@ struct Line<'a> {
     protocol: &'a str,
     noise: f64,
     tracks: usize,
+    /// The oracle's grid point (oracles only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    oracle: Option<super::methods::GridPoint>,
     #[serde(flatten)]
     summary: &'a super::metrics::Summary,
 }
 
-/// The JSON line of one result (keys: file, method, protocol, noise, tracks, then every
+/// The JSON line of one result (keys: file, method, protocol, noise, tracks, for an oracle
+/// `oracle: {q_scale, r_scale}`, then every
 /// [`super::metrics::Summary`] field; undefined figures are `null`).
 pub fn json_line(r: &MethodResult) -> String {
     let line = Line {
@@ -23,6 +27,7 @@ pub fn json_line(r: &MethodResult) -> String {
         protocol: r.protocol.name(),
         noise: r.noise,
         tracks: r.tracks,
+        oracle: r.oracle,
         summary: &r.summary,
     };
     serde_json::to_string(&line).unwrap_or_else(|e| format!("{{\"error\":\"{e}\"}}"))

@@ -1,0 +1,173 @@
+//! Online, robust estimate of the position measurement noise, for the Kalman baselines and the IMM.
+//!
+//! For every accepted sample `i` with a neighbour on each side (`i − 1`, `i + 1`, no gap between
+//! them), the residual of linear interpolation
+//! `e_i = x_i − (w₋ x_{i−1} + w₊ x_{i+1})`, `w₋ = (t_{i+1} − t_i) / (t_{i+1} − t_{i−1})`,
+//! `w₊ = 1 − w₋`, is taken per axis. For white noise of standard deviation `σ` (m) and a motion
+//! smooth on the scale of one step, `Var e_i = σ² (1 + w₋² + w₊²)`, so
+//! `e_i / sqrt(1 + w₋² + w₊²)` has standard deviation `σ` whatever the (irregular) steps.
+//! The estimate is the MAD-based `σ̂ = median |e| / 0.6745` over the last [`RESIDUALS_KEPT`]
+//! normalised residuals of every axis that moved (an axis whose residuals are all exactly zero —
+//! a constant coordinate, e.g. z of planar data — is left out), floored at [`SD_FLOOR_M`].
+//! Until [`MIN_RESIDUALS`] residuals exist, the caller's prior variance is returned.
+//!
+//! The residuals survive a gap (the sensor's noise does not change with it); only the pairing of
+//! neighbours restarts. [`NoiseEstimator::reset`] forgets everything.
+
+use super::Sample;
+use std::collections::VecDeque;
+
+/// Normalised residuals kept per axis.
+pub const RESIDUALS_KEPT: usize = 200;
+/// Residuals needed (over the moving axes) before the estimate replaces the prior.
+pub const MIN_RESIDUALS: usize = 5;
+/// Smallest standard deviation reported, m.
+pub const SD_FLOOR_M: f64 = 1e-4;
+/// `Φ⁻¹(0.75)`: median of `|N(0, 1)|`.
+const MAD_TO_SD: f64 = 0.674_489_75;
+
+/// Robust online estimate of the measurement variance (see the module doc).
+#[derive(Clone, Debug)]
+pub struct NoiseEstimator {
+    /// The two latest accepted samples since the last gap, oldest first.
+    prev: Vec<Sample>,
+    /// Normalised residuals per axis, oldest first.
+    res: [VecDeque<f64>; 3],
+    /// Current estimate (variance, m²), `None` before [`MIN_RESIDUALS`].
+    var: Option<f64>,
+    /// Scratch for the median.
+    scratch: Vec<f64>,
+}
+
+impl Default for NoiseEstimator {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl NoiseEstimator {
+    /// An estimator with no data.
+    pub fn new() -> Self {
+        Self {
+            prev: Vec::with_capacity(2),
+            res: std::array::from_fn(|_| VecDeque::with_capacity(RESIDUALS_KEPT)),
+            var: None,
+            scratch: Vec::with_capacity(3 * RESIDUALS_KEPT),
+        }
+    }
+
+    /// Takes one accepted sample; `after_gap` when it starts a new history (no residual spans it).
+    pub fn push(&mut self, s: &Sample, after_gap: bool) {
+        if after_gap {
+            self.prev.clear();
+        }
+        if let [a, b] = self.prev[..] {
+            let span = s.t - a.t;
+            if span > 0.0 {
+                let wm = (s.t - b.t) / span;
+                let wp = 1.0 - wm;
+                let norm = (1.0 + wm * wm + wp * wp).sqrt();
+                for ax in 0..3 {
+                    let e = (b.p[ax] - (wm * a.p[ax] + wp * s.p[ax])) / norm;
+                    if e.is_finite() {
+                        let q = &mut self.res[ax];
+                        if q.len() == RESIDUALS_KEPT {
+                            q.pop_front();
+                        }
+                        q.push_back(e.abs());
+                    }
+                }
+                self.refresh();
+            }
+            self.prev.remove(0);
+        }
+        self.prev.push(*s);
+    }
+
+    fn refresh(&mut self) {
+        self.scratch.clear();
+        for q in &self.res {
+            if q.iter().any(|&e| e != 0.0) {
+                self.scratch.extend(q.iter().copied());
+            }
+        }
+        if self.scratch.len() < MIN_RESIDUALS {
+            // Too few residuals, or none on a moving axis (e.g. a still object): keep no estimate
+            // unless every axis is exactly still, which is then the floor.
+            self.var = (self.res.iter().map(|q| q.len()).sum::<usize>() >= MIN_RESIDUALS
+                && self.scratch.is_empty())
+            .then_some(SD_FLOOR_M * SD_FLOOR_M);
+            return;
+        }
+        let mid = self.scratch.len() / 2;
+        let (_, m, _) = self.scratch.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
+        let sd = (*m / MAD_TO_SD).max(SD_FLOOR_M);
+        self.var = Some(sd * sd);
+    }
+
+    /// The estimated variance, m², or `prior` while too few residuals exist.
+    pub fn variance_or(&self, prior: f64) -> f64 {
+        self.var.unwrap_or(prior)
+    }
+
+    /// The estimated variance, m², once enough residuals exist.
+    pub fn variance(&self) -> Option<f64> {
+        self.var
+    }
+
+    /// Forgets every sample and residual.
+    pub fn reset(&mut self) {
+        self.prev.clear();
+        self.res.iter_mut().for_each(|q| q.clear());
+        self.var = None;
+    }
+}
+
+/// How a filter sets its measurement variance.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum MeasNoise {
+    /// The configured `r`, always.
+    Fixed,
+    /// [`NoiseEstimator`]'s estimate times `scale` (the configured `r` until it has one).
+    Estimated {
+        /// Factor on the estimated variance (1 for the plain estimate).
+        scale: f64,
+    },
+}
+
+impl MeasNoise {
+    /// The variance in force: `r` or the scaled estimate.
+    pub fn variance(self, est: &NoiseEstimator, r: f64) -> f64 {
+        match self {
+            MeasNoise::Fixed => r,
+            MeasNoise::Estimated { scale } => est.variance().map_or(r, |v| v * scale),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn exact_on_lines_and_floor_on_still_data() {
+        let mut e = NoiseEstimator::new();
+        for i in 0..50 {
+            let t = i as f64 * 0.1 + 0.003 * (i % 3) as f64;
+            e.push(&Sample::new(t, [2.0 * t, -t, 5.0]), false);
+        }
+        // A straight line is interpolated exactly: the floor.
+        let v = e.variance().unwrap();
+        assert!((v.sqrt() - SD_FLOOR_M).abs() < 1e-12, "{v}");
+        assert_eq!(NoiseEstimator::new().variance_or(0.25), 0.25);
+    }
+
+    #[test]
+    fn gap_breaks_the_pairing() {
+        let mut e = NoiseEstimator::new();
+        e.push(&Sample::new(0.0, [0.0; 3]), false);
+        e.push(&Sample::new(0.1, [1.0, 0.0, 0.0]), false);
+        e.push(&Sample::new(5.0, [0.0; 3]), true);
+        assert!(e.res.iter().all(|q| q.is_empty()));
+    }
+}

@@ -99,7 +99,18 @@ fn all_methods_share_the_cycles_and_wsindy_is_exact_on_the_projectile() {
     let names: Vec<&str> = res.iter().map(|v| v["method"].as_str().unwrap()).collect();
     assert_eq!(
         names,
-        ["wsindy", "sindy", "esindy", "cv-kf", "ca-kf", "hold"]
+        [
+            "wsindy",
+            "sindy",
+            "esindy",
+            "cv-kf",
+            "ca-kf",
+            "imm",
+            "hold",
+            "cv-kf-tuned",
+            "ca-kf-tuned",
+            "imm-tuned"
+        ]
     );
     assert!(res.iter().all(|v| v["cycles"] == res[0]["cycles"]));
     // Noise-free ballistic motion: the identified model (or its CA fallback) is exact.

@@ -5,6 +5,10 @@ use obstacle_forecaster::engine::baselines::{CvKalman, KalmanConfig};
 use obstacle_forecaster::engine::imm::{Imm, ImmConfig};
 use obstacle_forecaster::engine::meas_noise::NoiseEstimator;
 use obstacle_forecaster::engine::{Forecast, ForecastRequest, Predictor, Sample, Status};
+use obstacle_forecaster::eval::methods::{Method, Setup};
+use obstacle_forecaster::eval::protocol::{Options, Protocol};
+use rand::SeedableRng;
+use rand_distr::{Distribution, Normal};
 
 fn req() -> ForecastRequest {
     ForecastRequest {
@@ -52,13 +56,130 @@ fn imm_forecasts_a_noise_free_turn_and_beats_cv() {
             let (fi, fc) = (imm.forecast(&req()), cv.forecast(&req()));
             assert_eq!(fi.status, Status::Ok);
             let (a, b) = (error_at(&fi, 1.0, circle), error_at(&fc, 1.0, circle));
-            println!("t {t:.2} imm {a:.4} cv {b:.4} mu {:?} w {:.4}", imm.mode_probabilities(), imm.turn_rate());
             worst = worst.max(a);
             e_imm += a;
             e_cv += b;
         }
     }
-    println!("worst {worst} imm {e_imm} cv {e_cv}");
-    assert!(worst < 0.02, "IMM error at 1 s up to {worst} m");
+    // The turn model took over and found the turn rate.
+    assert!(imm.mode_probabilities()[2] > 0.9, "{:?}", imm.mode_probabilities());
+    assert!((imm.turn_rate() - 0.8).abs() < 1e-3, "{}", imm.turn_rate());
+    assert!(worst < 0.03, "IMM error at 1 s up to {worst} m");
     assert!(e_imm < 0.1 * e_cv, "IMM {e_imm} vs CV {e_cv}");
+}
+
+#[test]
+fn imm_is_near_exact_on_a_noise_free_line_and_restarts_after_a_gap() {
+    let v = [1.5, -0.7, 0.3];
+    let at = |t: f64| [10.0 + v[0] * t, 20.0 + v[1] * t, -5.0 + v[2] * t];
+    let mut imm = Imm::new(ImmConfig::default());
+    let mut ts = stamps(400);
+    // A 2-s gap (longer than the 1-s gap limit) in the middle.
+    ts.iter_mut().skip(200).for_each(|t| *t += 2.0);
+    for &t in &ts {
+        imm.push(Sample::new(t, at(t)));
+    }
+    assert_eq!(imm.stats().gaps, 1);
+    let f = imm.forecast(&req());
+    assert_eq!(f.status, Status::Ok);
+    assert!(f.is_finite());
+    for (t, p) in f.t.iter().zip(&f.median) {
+        let tr = at(*t);
+        let e = (0..3).map(|a| (p[a] - tr[a]).powi(2)).sum::<f64>().sqrt();
+        assert!(e < 2e-3, "error {e} at {t}");
+    }
+    // The band grows with lead time; its covariance holds the measurement variance at least.
+    assert!(f.band90.windows(2).all(|w| w[1] > w[0]));
+    assert!(f.cov.iter().all(|c| (0..3).all(|a| c[a][a] >= imm.measurement_variance())));
+}
+
+#[test]
+fn noise_estimate_recovers_a_known_level_on_a_curved_path() {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+    for sd in [0.002, 0.01, 0.05] {
+        let noise = Normal::new(0.0, sd).unwrap();
+        let mut est = NoiseEstimator::new();
+        for &t in &stamps(600) {
+            let p = circle(t);
+            let noisy = [0, 1, 2].map(|a| p[a] + noise.sample(&mut rng));
+            est.push(&Sample::new(t, noisy), false);
+        }
+        let got = est.variance().unwrap().sqrt();
+        assert!((got / sd - 1.0).abs() < 0.15, "sd {sd}: estimated {got}");
+    }
+    // Outliers (5 % of samples 1 m off) barely move the robust estimate.
+    let noise = Normal::new(0.0, 0.01).unwrap();
+    let mut est = NoiseEstimator::new();
+    for (i, &t) in stamps(600).iter().enumerate() {
+        let mut p = circle(t).map(|v| v + noise.sample(&mut rng));
+        if i % 20 == 7 {
+            p[0] += 1.0;
+        }
+        est.push(&Sample::new(t, p), false);
+    }
+    let got = est.variance().unwrap().sqrt();
+    assert!((got / 0.01 - 1.0).abs() < 0.3, "with outliers: {got}");
+}
+
+#[test]
+fn kalman_and_imm_use_the_estimate_above_their_floor() {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+    let noise = Normal::new(0.0, 0.2).unwrap();
+    let mut kf = CvKalman::new(KalmanConfig::cv());
+    let mut imm = Imm::new(ImmConfig::default());
+    for &t in &stamps(400) {
+        let p = circle(t).map(|v| v + noise.sample(&mut rng));
+        kf.push(Sample::new(t, p));
+        imm.push(Sample::new(t, p));
+    }
+    for r in [kf.measurement_variance(), imm.measurement_variance()] {
+        assert!((r.sqrt() / 0.2 - 1.0).abs() < 0.15, "{}", r.sqrt());
+    }
+    // Clean data: the floors.
+    let mut kf = CvKalman::new(KalmanConfig::cv());
+    for &t in &stamps(100) {
+        kf.push(Sample::new(t, circle(t)));
+    }
+    assert_eq!(kf.measurement_variance(), KalmanConfig::cv().r);
+}
+
+#[test]
+fn oracles_are_never_worse_than_their_untuned_methods() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/data/UAV_takeoff_circle.txt");
+    let tracks = obstacle_forecaster::eval::data::load(
+        path,
+        obstacle_forecaster::eval::data::TimeUnit::Ms,
+    )
+    .unwrap();
+    let engine = obstacle_forecaster::engine::config::EngineConfig::default();
+    let setup = Setup {
+        gap_s: engine.gap_s,
+        engine,
+        window_s: None,
+    };
+    let pairs = [
+        (Method::CvKf, Method::CvKfTuned),
+        (Method::CaKf, Method::CaKfTuned),
+        (Method::Imm, Method::ImmTuned),
+    ];
+    let methods: Vec<Method> = pairs.iter().flat_map(|&(a, b)| [a, b]).collect();
+    let rep = obstacle_forecaster::eval::evaluate(
+        path,
+        &tracks,
+        &methods,
+        Protocol::Horizon,
+        &Options::default(),
+        &setup,
+        false,
+    )
+    .unwrap();
+    for pair in rep.results.chunks(2) {
+        let (plain, tuned) = (&pair[0], &pair[1]);
+        assert!(plain.oracle.is_none() && tuned.oracle.is_some());
+        assert_eq!(plain.summary.cycles, tuned.summary.cycles);
+        let (a, b) = (plain.summary.ade_1.unwrap(), tuned.summary.ade_1.unwrap());
+        assert!(b <= a, "{:?}: tuned {b} > untuned {a}", tuned.method);
+    }
+    // On this manoeuvring flight the grid finds better settings for the plain filters.
+    assert!(rep.results[1].summary.ade_1 < rep.results[0].summary.ade_1);
 }

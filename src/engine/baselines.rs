@@ -12,14 +12,15 @@
 //!   `Q = q [[dt³/3, dt²/2], [dt²/2, dt]]`.
 //! - **CA** (`ca-kf`): state `[p, v, a]`; white-noise jerk of PSD `q` (m²/s⁵):
 //!   `Q = q [[dt⁵/20, dt⁴/8, dt³/6], [dt⁴/8, dt³/3, dt²/2], [dt³/6, dt²/2, dt]]`.
-//! - Measurement: position with variance `r` (m²). By default ([`MeasNoise::Estimated`]) `r` is
-//!   estimated online from the data by [`NoiseEstimator`] (MAD of the interpolation residuals of
-//!   the positions, see [`super::meas_noise`]) and updated at every sample; the configured `r`
-//!   is the prior used until enough residuals exist (and always, with [`MeasNoise::Fixed`]).
+//! - Measurement: position with variance `r` (m²). By default ([`MeasNoise::AtLeast`]) the
+//!   variance in force is `max(σ̂², r)`, with `σ̂` estimated online from the data by
+//!   [`NoiseEstimator`] (MAD of the interpolation residuals of the positions, see
+//!   [`super::meas_noise`]) and updated at every sample: the configured `r` is a floor, and the
+//!   estimate raises it on data noisier than that. With [`MeasNoise::Fixed`], `r` as given.
 //! - Start: `p` = first sample, `v` = 0, `a` = 0, with standard deviations
 //!   `sqrt(r)`, `init_speed_sd` (m/s) and `init_accel_sd` (m/s²).
 //!
-//! Defaults ([`KalmanConfig::cv`], [`KalmanConfig::ca`]): `r` estimated (prior `(0.05 m)²`),
+//! Defaults ([`KalmanConfig::cv`], [`KalmanConfig::ca`]): `r = max(σ̂², (0.05 m)²)`,
 //! `q = 1 m²/s³` (CV) and `q = 10 m²/s⁵` (CA), fixed (not scaled with the data),
 //! `init_speed_sd = 10 m/s`, `init_accel_sd = 10 m/s²` — a generic "manoeuvring object" process
 //! noise, chosen once and not per data set.
@@ -266,7 +267,7 @@ impl Predictor for Hold {
 pub struct KalmanConfig {
     /// Process-noise power spectral density: of acceleration (CV, m²/s³) or of jerk (CA, m²/s⁵).
     pub q: f64,
-    /// Position measurement variance, m² (the prior of an estimated one).
+    /// Position measurement variance, m² (the floor of an estimated one).
     pub r: f64,
     /// Whether `r` is used as given or estimated from the data.
     pub noise: MeasNoise,
@@ -279,23 +280,23 @@ pub struct KalmanConfig {
 }
 
 impl KalmanConfig {
-    /// Default CV settings: `q = 1 m²/s³`, `r` estimated (prior `(0.05 m)²`).
+    /// Default CV settings: `q = 1 m²/s³`, `r = max(σ̂², (0.05 m)²)`.
     pub fn cv() -> Self {
         Self {
             q: 1.0,
             r: 0.05 * 0.05,
-            noise: MeasNoise::Estimated { scale: 1.0 },
+            noise: MeasNoise::AtLeast,
             init_speed_sd: 10.0,
             init_accel_sd: 10.0,
             gap_s: 1.0,
         }
     }
-    /// Default CA settings: `q = 10 m²/s⁵`, `r` estimated (prior `(0.05 m)²`).
+    /// Default CA settings: `q = 10 m²/s⁵`, `r = max(σ̂², (0.05 m)²)`.
     pub fn ca() -> Self {
         Self {
             q: 10.0,
             r: 0.05 * 0.05,
-            noise: MeasNoise::Estimated { scale: 1.0 },
+            noise: MeasNoise::AtLeast,
             init_speed_sd: 10.0,
             init_accel_sd: 10.0,
             gap_s: 1.0,

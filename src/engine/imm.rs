@@ -16,8 +16,8 @@
 //!   white acceleration of PSD `q_ct` (m²/s³) on x, y, z and white turn-rate acceleration of PSD
 //!   `q_turn` (rad²/s³) on `ω`; then `(ax, ay) = ω (−vy, vx)`, the centripetal acceleration (so a
 //!   mix into CA starts from the acceleration of the turn), `az` carried.
-//! - Measurement: position with variance `r` (m²) on each axis, estimated online from the data by
-//!   [`NoiseEstimator`] (the configured `r` is the prior until it has an estimate).
+//! - Measurement: position with variance `r` (m²) on each axis: by default `max(σ̂², r)` with
+//!   `σ̂` estimated online from the data by [`NoiseEstimator`] ([`MeasNoise::AtLeast`]).
 //! - Mode switching: a continuous-time Markov chain with mean sojourn `sojourn_s` in each mode,
 //!   leaving it equally to either other mode: over a step `dt`, `π_ii = exp(−dt / sojourn_s)`,
 //!   `π_ij = (1 − π_ii) / 2` — so irregular steps switch as much per second as regular ones.
@@ -27,7 +27,8 @@
 //!
 //! The fixed parameter set ([`ImmConfig::default`]): `q_cv = 0.1 m²/s³`, `q_ca = 2 m²/s⁵`,
 //! `q_ct = 0.1 m²/s³`, `q_turn = 0.1 rad²/s³`, `sojourn_s = 2 s`, `init_speed_sd = 10 m/s`,
-//! `init_accel_sd = 10 m/s²`, `init_turn_sd = 1 rad/s`, `r` estimated (prior `(0.05 m)²`).
+//! `init_accel_sd = 10 m/s²`, `init_turn_sd = 1 rad/s`, `r = max(σ̂², (0.01 m)²)` (see
+//! [`MeasNoise::AtLeast`]).
 //!
 //! # Forecast
 //! Each mode's posterior is predicted to the lead time `τ` in one step of its own model; the mode
@@ -81,7 +82,7 @@ pub struct ImmConfig {
     pub q_turn: f64,
     /// Mean time spent in a mode, s.
     pub sojourn_s: f64,
-    /// Position measurement variance, m² (the prior of an estimated one).
+    /// Position measurement variance, m² (the floor of an estimated one).
     pub r: f64,
     /// Whether `r` is used as given or estimated from the data.
     pub noise: MeasNoise,
@@ -103,8 +104,8 @@ impl Default for ImmConfig {
             q_ct: 0.01,
             q_turn: 0.01,
             sojourn_s: 2.0,
-            r: 0.05 * 0.05,
-            noise: MeasNoise::Estimated { scale: 1.0 },
+            r: 1e-4,
+            noise: MeasNoise::AtLeast,
             init_speed_sd: 10.0,
             init_accel_sd: 10.0,
             init_turn_sd: 1.0,

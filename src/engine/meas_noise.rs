@@ -123,24 +123,23 @@ impl NoiseEstimator {
     }
 }
 
-/// How a filter sets its measurement variance.
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// How a filter sets its measurement variance from its configured `r` (m²).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum MeasNoise {
-    /// The configured `r`, always.
+    /// `r`, always.
     Fixed,
-    /// [`NoiseEstimator`]'s estimate times `scale` (the configured `r` until it has one).
-    Estimated {
-        /// Factor on the estimated variance (1 for the plain estimate).
-        scale: f64,
-    },
+    /// `max(estimate, r)`: [`NoiseEstimator`]'s estimate, never below `r` (`r` until an estimate
+    /// exists). The estimate raises the variance on data noisier than `r`; on cleaner data `r`
+    /// stays, as the forecast error at leads of a second is then the motion's, not the sensor's.
+    AtLeast,
 }
 
 impl MeasNoise {
-    /// The variance in force: `r` or the scaled estimate.
+    /// The variance in force, m².
     pub fn variance(self, est: &NoiseEstimator, r: f64) -> f64 {
         match self {
             MeasNoise::Fixed => r,
-            MeasNoise::Estimated { scale } => est.variance().map_or(r, |v| v * scale),
+            MeasNoise::AtLeast => est.variance().map_or(r, |v| v.max(r)),
         }
     }
 }

@@ -29,27 +29,37 @@ pub enum Method {
     ImmTuned,
 }
 
-/// One point of the oracles' noise grid: factors on the untuned method's process-noise PSDs
-/// and on its estimated measurement variance.
+/// One point of the oracles' noise grid: a factor on the untuned method's process-noise PSDs
+/// and a fixed measurement variance (`None`: the untuned method's rule, see
+/// [`crate::engine::meas_noise::MeasNoise::AtLeast`]).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct GridPoint {
     /// Factor on every process-noise PSD.
     pub q_scale: f64,
-    /// Factor on the online measurement-variance estimate.
-    pub r_scale: f64,
+    /// Measurement variance, m² (`None`: the untuned method's).
+    pub r: Option<f64>,
 }
 
 /// Process-noise factors of the oracle grid (log-spaced, 1 = the untuned method).
 pub const Q_SCALES: [f64; 7] = [1e-3, 1e-2, 1e-1, 1.0, 1e1, 1e2, 1e3];
-/// Measurement-variance factors of the oracle grid (σ × 1/4 … 4; 1 = the untuned method).
-pub const R_SCALES: [f64; 5] = [1.0 / 16.0, 0.25, 1.0, 4.0, 16.0];
+/// Measurement variances of the oracle grid, m² (σ = 1 mm … 32 cm, √10 apart; `None` = the
+/// untuned method's rule).
+pub const R_GRID: [Option<f64>; 7] = [
+    None,
+    Some(1e-6),
+    Some(1e-5),
+    Some(1e-4),
+    Some(1e-3),
+    Some(1e-2),
+    Some(1e-1),
+];
 
-/// The oracle grid: every pair of [`Q_SCALES`] × [`R_SCALES`] (35 points, the untuned method's
+/// The oracle grid: every pair of [`Q_SCALES`] × [`R_GRID`] (49 points, the untuned method's
 /// point among them).
 pub fn grid() -> impl Iterator<Item = GridPoint> {
-    Q_SCALES.into_iter().flat_map(|q_scale| {
-        R_SCALES.into_iter().map(move |r_scale| GridPoint { q_scale, r_scale })
-    })
+    Q_SCALES
+        .into_iter()
+        .flat_map(|q_scale| R_GRID.into_iter().map(move |r| GridPoint { q_scale, r }))
 }
 
 impl Method {
@@ -123,26 +133,38 @@ pub fn make(method: Method, setup: &Setup) -> Result<Box<dyn Predictor>, EvalErr
 }
 
 /// The predictor of oracle `method` at grid point `g`: the untuned method's settings (and the
-/// setup's gap limit) with its process-noise PSDs times `g.q_scale` and its estimated
-/// measurement variance times `g.r_scale`. `None` for a method that is not an oracle.
+/// setup's gap limit) with its process-noise PSDs times `g.q_scale` and, when `g.r` is set, that
+/// fixed measurement variance. `None` for a method that is not an oracle.
 pub fn make_tuned(method: Method, setup: &Setup, g: GridPoint) -> Option<Box<dyn Predictor>> {
     use crate::engine::baselines::{CaKalman, CvKalman, KalmanConfig, MeasNoise};
     use crate::engine::imm::{Imm, ImmConfig};
-    let noise = MeasNoise::Estimated { scale: g.r_scale };
-    let kf = |base: KalmanConfig| KalmanConfig {
-        q: base.q * g.q_scale,
-        noise,
-        gap_s: setup.gap_s,
-        ..base
+    let noise = |base_r: f64| match g.r {
+        Some(r) => (MeasNoise::Fixed, r),
+        None => (MeasNoise::AtLeast, base_r),
+    };
+    let kf = |base: KalmanConfig| {
+        let (noise, r) = noise(base.r);
+        KalmanConfig {
+            q: base.q * g.q_scale,
+            noise,
+            r,
+            gap_s: setup.gap_s,
+            ..base
+        }
     };
     Some(match method {
         Method::CvKfTuned => Box::new(CvKalman::new(kf(KalmanConfig::cv()))),
         Method::CaKfTuned => Box::new(CaKalman::new(kf(KalmanConfig::ca()))),
-        Method::ImmTuned => Box::new(Imm::new(ImmConfig {
-            noise,
-            gap_s: setup.gap_s,
-            ..ImmConfig::default().with_q_scale(g.q_scale)
-        })),
+        Method::ImmTuned => {
+            let base = ImmConfig::default().with_q_scale(g.q_scale);
+            let (noise, r) = noise(base.r);
+            Box::new(Imm::new(ImmConfig {
+                noise,
+                r,
+                gap_s: setup.gap_s,
+                ..base
+            }))
+        }
         _ => return None,
     })
 }

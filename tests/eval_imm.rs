@@ -37,9 +37,15 @@ fn circle(t: f64) -> [f64; 3] {
 
 /// Euclidean error of forecast `f` at lead `lead` s against `truth`.
 fn error_at(f: &Forecast, lead: f64, truth: impl Fn(f64) -> [f64; 3]) -> f64 {
-    let k = f.t.iter().position(|&t| (t - f.t[0] + 0.05 - lead).abs() < 1e-9).unwrap();
+    let k =
+        f.t.iter()
+            .position(|&t| (t - f.t[0] + 0.05 - lead).abs() < 1e-9)
+            .unwrap();
     let tr = truth(f.t[k]);
-    (0..3).map(|a| (f.median[k][a] - tr[a]).powi(2)).sum::<f64>().sqrt()
+    (0..3)
+        .map(|a| (f.median[k][a] - tr[a]).powi(2))
+        .sum::<f64>()
+        .sqrt()
 }
 
 #[test]
@@ -62,7 +68,11 @@ fn imm_forecasts_a_noise_free_turn_and_beats_cv() {
         }
     }
     // The turn model took over and found the turn rate.
-    assert!(imm.mode_probabilities()[2] > 0.9, "{:?}", imm.mode_probabilities());
+    assert!(
+        imm.mode_probabilities()[2] > 0.9,
+        "{:?}",
+        imm.mode_probabilities()
+    );
     assert!((imm.turn_rate() - 0.8).abs() < 1e-3, "{}", imm.turn_rate());
     assert!(worst < 0.03, "IMM error at 1 s up to {worst} m");
     assert!(e_imm < 0.1 * e_cv, "IMM {e_imm} vs CV {e_cv}");
@@ -90,7 +100,10 @@ fn imm_is_near_exact_on_a_noise_free_line_and_restarts_after_a_gap() {
     }
     // The band grows with lead time; its covariance holds the measurement variance at least.
     assert!(f.band90.windows(2).all(|w| w[1] > w[0]));
-    assert!(f.cov.iter().all(|c| (0..3).all(|a| c[a][a] >= imm.measurement_variance())));
+    assert!(f
+        .cov
+        .iter()
+        .all(|c| (0..3).all(|a| c[a][a] >= imm.measurement_variance())));
 }
 
 #[test]
@@ -145,12 +158,13 @@ fn kalman_and_imm_use_the_estimate_above_their_floor() {
 
 #[test]
 fn oracles_are_never_worse_than_their_untuned_methods() {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/data/UAV_takeoff_circle.txt");
-    let tracks = obstacle_forecaster::eval::data::load(
-        path,
-        obstacle_forecaster::eval::data::TimeUnit::Ms,
-    )
-    .unwrap();
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/fixtures/data/UAV_takeoff_circle.txt"
+    );
+    let tracks =
+        obstacle_forecaster::eval::data::load(path, obstacle_forecaster::eval::data::TimeUnit::Ms)
+            .unwrap();
     let engine = obstacle_forecaster::engine::config::EngineConfig::default();
     let setup = Setup {
         gap_s: engine.gap_s,

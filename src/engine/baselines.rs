@@ -481,8 +481,7 @@ impl<const N: usize> Predictor for KalmanPredictor<N> {
     fn push(&mut self, s: Sample) -> PushOutcome {
         let out = self.hist.push(s);
         if !matches!(out, PushOutcome::Rejected(_)) {
-            self.noise
-                .push(&s, out == PushOutcome::AcceptedAfterGap);
+            self.noise.push(&s, out == PushOutcome::AcceptedAfterGap);
         }
         let r = self.measurement_variance();
         match out {

@@ -151,11 +151,13 @@ fn turn_terms(w: f64, t: f64) -> [f64; 4] {
         ];
     }
     let (s, c) = wt.sin_cos();
+    // 1 − cos ωT without cancellation.
+    let omc = 2.0 * (0.5 * wt).sin().powi(2);
     [
         s / w,
-        (1.0 - c) / w,
+        omc / w,
         (t * c * w - s) / (w * w),
-        (t * s * w - (1.0 - c)) / (w * w),
+        (t * s * w - omc) / (w * w),
     ]
 }
 
@@ -250,7 +252,13 @@ fn predict(mode: Mode, cfg: &ImmConfig, x: &X, p: &M, dt: f64) -> (X, M) {
 }
 
 /// One mode's position mean and 3×3 position covariance at lead `tau` (the position rows only).
-fn predict_position(mode: Mode, cfg: &ImmConfig, x: &X, p: &M, tau: f64) -> ([f64; 3], [[f64; 3]; 3]) {
+fn predict_position(
+    mode: Mode,
+    cfg: &ImmConfig,
+    x: &X,
+    p: &M,
+    tau: f64,
+) -> ([f64; 3], [[f64; 3]; 3]) {
     let (xn, f, q) = stage(mode, cfg, x, tau);
     let fp = f.fixed_rows::<3>(0);
     let pp = fp * p * fp.transpose() + q.fixed_view::<3, 3>(0, 0);
@@ -470,11 +478,11 @@ mod tests {
             let [a, b, da, db] = turn_terms(w, t);
             let (s, c) = (w * t).sin_cos();
             assert!((a - s / w).abs() < 1e-12 && (b - (1.0 - c) / w).abs() < 1e-12);
-            let h = 1e-6;
+            let h = 1e-5;
             let [ap, bp, ..] = turn_terms(w + h, t);
             let [am, bm, ..] = turn_terms(w - h, t);
-            assert!((da - (ap - am) / (2.0 * h)).abs() < 1e-8, "{da}");
-            assert!((db - (bp - bm) / (2.0 * h)).abs() < 1e-8, "{db}");
+            assert!((da - (ap - am) / (2.0 * h)).abs() < 1e-9, "{da}");
+            assert!((db - (bp - bm) / (2.0 * h)).abs() < 1e-6 * db.abs(), "{db}");
         }
     }
 
@@ -488,9 +496,15 @@ mod tests {
             let (mut xp, mut xm) = (x, x);
             xp[k] += h;
             xm[k] -= h;
-            let d = (stage(Mode::Ct, &cfg, &xp, 0.3).0 - stage(Mode::Ct, &cfg, &xm, 0.3).0) / (2.0 * h);
+            let d =
+                (stage(Mode::Ct, &cfg, &xp, 0.3).0 - stage(Mode::Ct, &cfg, &xm, 0.3).0) / (2.0 * h);
             for i in 0..10 {
-                assert!((f[(i, k)] - d[i]).abs() < 1e-6, "F[{i},{k}] {} vs {}", f[(i, k)], d[i]);
+                assert!(
+                    (f[(i, k)] - d[i]).abs() < 1e-6,
+                    "F[{i},{k}] {} vs {}",
+                    f[(i, k)],
+                    d[i]
+                );
             }
         }
     }

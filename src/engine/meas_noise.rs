@@ -100,7 +100,9 @@ impl NoiseEstimator {
             return;
         }
         let mid = self.scratch.len() / 2;
-        let (_, m, _) = self.scratch.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
+        let (_, m, _) = self
+            .scratch
+            .select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
         let sd = (*m / MAD_TO_SD).max(SD_FLOOR_M);
         self.var = Some(sd * sd);
     }

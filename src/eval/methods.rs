@@ -100,7 +100,10 @@ impl Method {
 
     /// True for the oracles, which pick their noise per file by their own score on it.
     pub fn is_oracle(self) -> bool {
-        matches!(self, Method::CvKfTuned | Method::CaKfTuned | Method::ImmTuned)
+        matches!(
+            self,
+            Method::CvKfTuned | Method::CaKfTuned | Method::ImmTuned
+        )
     }
 }
 

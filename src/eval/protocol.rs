@@ -371,16 +371,7 @@ pub fn run_predictor(
                 let i1 = truth.partition_point(|s| s.t <= origin + p.pred);
                 (req, truth[i0..i1].iter().map(|s| s.t).collect())
             };
-            drive(
-                pred,
-                input,
-                truth,
-                origins,
-                &plan,
-                setup.gap_s,
-                false,
-                keep,
-            )
+            drive(pred, input, truth, origins, &plan, setup.gap_s, false, keep)
         }
         None => {
             let every = opts.every_s;
@@ -403,16 +394,7 @@ pub fn run_predictor(
                     (0..steps).map(|k| t_last + (k + 1) as f64 * dt).collect(),
                 )
             };
-            drive(
-                pred,
-                input,
-                truth,
-                origins,
-                &plan,
-                setup.gap_s,
-                true,
-                keep,
-            )
+            drive(pred, input, truth, origins, &plan, setup.gap_s, true, keep)
         }
     }
 }

@@ -2,7 +2,9 @@
 //!
 //! - [`data`]: reading trajectory files (CSV, Gazebo `.txt`, multi-track CSV, the projectile).
 //! - [`noise`]: the thesis' noise model and moving average.
-//! - [`methods`]: the methods by `--method` name.
+//! - [`methods`]: the methods by `--method` name, and the oracles' noise grid (an oracle —
+//!   `cv-kf-tuned`, `ca-kf-tuned`, `imm-tuned` — runs every grid point on the whole file and
+//!   reports the one with the best ADE@1 s there, see [`evaluate`]).
 //! - [`protocol`]: thesis and horizon protocols (how samples are fed, when forecasts are made).
 //! - [`metrics`]: ADE / FDE / RMSE / coverage / counts / refit-time percentiles.
 //! - [`table`]: the readable table and the JSON lines.

@@ -197,3 +197,25 @@ fn oracles_are_never_worse_than_their_untuned_methods() {
     // On this manoeuvring flight the grid finds better settings for the plain filters.
     assert!(rep.results[1].summary.ade_1 < rep.results[0].summary.ade_1);
 }
+
+#[test]
+fn imm_keeps_its_output_finite_on_bad_and_absurd_input() {
+    let mut imm = Imm::new(ImmConfig::default());
+    assert_eq!(imm.forecast(&req()).status, Status::InsufficientData);
+    imm.push(Sample::new(0.0, [0.0; 3]));
+    assert!(matches!(
+        imm.push(Sample::new(f64::NAN, [0.0; 3])),
+        obstacle_forecaster::engine::PushOutcome::Rejected(_)
+    ));
+    assert!(matches!(
+        imm.push(Sample::new(0.01, [f64::INFINITY, 0.0, 0.0])),
+        obstacle_forecaster::engine::PushOutcome::Rejected(_)
+    ));
+    for i in 1..60 {
+        let t = i as f64 * 0.01;
+        let big = if i % 2 == 0 { 1e150 } else { -1e150 };
+        imm.push(Sample::new(t, [big, 1e-300, big * t]));
+        let f = imm.forecast(&req());
+        assert!(f.is_finite(), "step {i}: {:?}", f.status);
+    }
+}

@@ -15,9 +15,11 @@ pub mod ensemble;
 pub mod fd;
 pub mod forecaster;
 pub mod history;
+pub mod imm;
 pub mod integrate;
 pub mod ladder;
 pub mod library;
+pub mod meas_noise;
 pub mod motion;
 pub mod outliers;
 pub mod regress;
@@ -324,6 +326,12 @@ pub fn make_predictor(
                     ..baselines::KalmanConfig::cv()
                 },
             )))
+        }
+        "imm" => {
+            return Ok(Box::new(imm::Imm::new(imm::ImmConfig {
+                gap_s: cfg.gap_s,
+                ..Default::default()
+            })))
         }
         "ca-kf" => {
             return Ok(Box::new(baselines::CaKalman::new(

@@ -2,13 +2,18 @@
 //! 20-member bragging ensemble and a 2 s forecast (0.1 s steps) of every member, on a 300-sample
 //! 3-D window (a noisy helix with non-uniform stamps, ~20 ms median step, 6 s long).
 //!
-//! Run: `cargo bench --bench refit`.
+//! `ladder_refit_300_samples`: one `Forecaster::forecast` with the default window ladder on the
+//! same window (every rung the 6 s history spans fitted, the best-scored one with the ensemble), in
+//! steady state (rung scores exist).
+//!
+//! Run: `cargo bench --bench refit`; `OBSTACLE_FORECASTER_SIMD=avx2 cargo bench --bench refit` takes
+//! the AVX2 path on an AVX-512 CPU (`engine::simd`).
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use obstacle_forecaster::engine::config::EngineConfig;
 use obstacle_forecaster::engine::forecaster::{candidates, Method};
 use obstacle_forecaster::engine::library::Library;
-use obstacle_forecaster::engine::{ForecastRequest, Sample};
+use obstacle_forecaster::engine::{ForecastRequest, Predictor, Sample};
 
 include!("common/refit_window.rs");
 
@@ -35,5 +40,30 @@ fn refit(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, refit);
+fn ladder_refit(c: &mut Criterion) {
+    let s = window();
+    let req = ForecastRequest {
+        horizon_s: 2.0,
+        dt_s: 0.1,
+    };
+    let mut f = obstacle_forecaster::engine::forecaster::Forecaster::new(
+        EngineConfig::default(),
+        Method::Weak,
+    )
+    .expect("default config");
+    // feed the window with a forecast every 0.1 s, so that every rung has a score
+    let mut next = s[0].t + 1.0;
+    for x in &s {
+        f.push(*x);
+        if x.t >= next {
+            f.forecast(&req);
+            next += 0.1;
+        }
+    }
+    c.bench_function("ladder_refit_300_samples", |b| {
+        b.iter(|| f.forecast(black_box(&req)))
+    });
+}
+
+criterion_group!(benches, refit, ladder_refit);
 criterion_main!(benches);

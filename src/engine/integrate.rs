@@ -763,11 +763,11 @@ fn step_lanes_dispatch(
 ) -> Option<()> {
     #[cfg(target_arch = "x86_64")]
     {
-        if std::arch::is_x86_feature_detected!("avx512f") {
+        if super::simd::avx512() {
             // SAFETY: the CPU supports AVX-512F (checked just above).
             return unsafe { step_lanes_avx512(r, m, span) };
         }
-        if std::arch::is_x86_feature_detected!("avx2") {
+        if super::simd::avx2() {
             // SAFETY: the CPU supports AVX2 (checked just above).
             return unsafe { step_lanes_avx2(r, m, span) };
         }
@@ -814,11 +814,11 @@ pub(crate) fn axis_rows_many(
 ) -> Option<()> {
     #[cfg(target_arch = "x86_64")]
     {
-        if axes.len() > 4 && std::arch::is_x86_feature_detected!("avx512f") {
+        if axes.len() > 4 && super::simd::avx512() {
             // SAFETY: the CPU supports AVX-512F (checked just above).
             return unsafe { rows_lanes_avx512::<MANY>(axes, t, t0, out) };
         }
-        if std::arch::is_x86_feature_detected!("avx2") {
+        if super::simd::avx2() {
             // SAFETY: the CPU supports AVX2 (checked just above).
             return unsafe {
                 if axes.len() <= 4 {

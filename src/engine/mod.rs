@@ -24,6 +24,7 @@ pub mod motion;
 pub mod outliers;
 pub mod regress;
 pub mod select;
+pub mod simd;
 pub mod weak;
 pub mod window;
 

@@ -406,11 +406,11 @@ fn phi_r(t: f64, c: f64, r: f64, q: i32) -> (f64, f64, f64) {
 fn fast_sums(nodes: Nodes, c: f64, r: f64, q: i32) -> [f64; 13] {
     #[cfg(target_arch = "x86_64")]
     {
-        if std::arch::is_x86_feature_detected!("avx512f") {
+        if super::simd::avx512() {
             // SAFETY: the CPU supports AVX-512F (checked just above).
             return unsafe { fast_sums_avx512(nodes, c, r, q) };
         }
-        if std::arch::is_x86_feature_detected!("avx2") {
+        if super::simd::avx2() {
             // SAFETY: the CPU supports AVX2 (checked just above).
             return unsafe { fast_sums_avx2(nodes, c, r, q) };
         }
@@ -631,11 +631,11 @@ struct NodeOutputs<'a> {
 fn fill_nodes(inp: NodeInputs, out: NodeOutputs) {
     #[cfg(target_arch = "x86_64")]
     {
-        if std::arch::is_x86_feature_detected!("avx512f") {
+        if super::simd::avx512() {
             // SAFETY: the CPU supports AVX-512F (checked just above).
             return unsafe { fill_nodes_avx512(inp, out) };
         }
-        if std::arch::is_x86_feature_detected!("avx2") {
+        if super::simd::avx2() {
             // SAFETY: the CPU supports AVX2 (checked just above).
             return unsafe { fill_nodes_avx2(inp, out) };
         }

@@ -14,3 +14,4 @@ pub mod node;
 pub mod pipeline;
 pub mod replay;
 pub mod sim;
+pub mod yaml;

@@ -351,10 +351,13 @@ fn check(opts: WriterOptions, expect_chunk: &str) {
     let recs = got["metadata_records"].as_array().unwrap();
     assert_eq!(recs.len(), 1);
     assert_eq!(recs[0]["name"], "rosbag2");
-    let body: serde_yaml::Value =
-        serde_yaml::from_str(recs[0]["metadata"]["serialized_metadata"].as_str().unwrap()).unwrap();
-    let file: serde_yaml::Value =
-        serde_yaml::from_str(&std::fs::read_to_string(dir.join("metadata.yaml")).unwrap()).unwrap();
+    let body =
+        obstacle_forecaster::yaml::parse(recs[0]["metadata"]["serialized_metadata"].as_str().unwrap())
+            .unwrap();
+    let file = obstacle_forecaster::yaml::parse(
+        &std::fs::read_to_string(dir.join("metadata.yaml")).unwrap(),
+    )
+    .unwrap();
     assert_eq!(body, file["rosbag2_bagfile_information"]);
     // Chunked with the requested compression, with message indexes.
     let chunks = got["stream"]["chunks"].as_array().unwrap();

@@ -119,24 +119,29 @@ impl BagMetadata {
     }
 }
 
+/// Largest `metadata.yaml` read, bytes (a bag of a thousand topics writes about 1 MB).
+pub const MAX_METADATA_BYTES: u64 = 16 << 20;
+
 /// The `relative_file_paths` listed in a `metadata.yaml` file (file names only, as rosbag2
 /// resolves them against the bag directory).
 pub fn relative_file_paths(path: &Path) -> Result<Vec<String>, BagError> {
-    let text = std::fs::read_to_string(path).map_err(|source| BagError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
     let bad = |reason: String| BagError::Metadata {
         path: path.to_path_buf(),
         reason,
     };
-    let v: serde_yaml::Value = serde_yaml::from_str(&text).map_err(|e| bad(e.to_string()))?;
+    let v = crate::yaml::read_file(path, MAX_METADATA_BYTES).map_err(|e| match e {
+        crate::yaml::YamlError::Io(source) => BagError::Io {
+            path: path.to_path_buf(),
+            source,
+        },
+        other => bad(other.to_string()),
+    })?;
     let info = v
         .get("rosbag2_bagfile_information")
         .ok_or_else(|| bad("no rosbag2_bagfile_information key".into()))?;
     let files = info
         .get("relative_file_paths")
-        .and_then(|f| f.as_sequence())
+        .and_then(|f| f.as_seq())
         .ok_or_else(|| bad("no relative_file_paths list".into()))?;
     files
         .iter()
@@ -168,7 +173,7 @@ mod tests {
             }],
             ros_distro: "jazzy".into(),
         };
-        let v: serde_yaml::Value = serde_yaml::from_str(&m.file_yaml()).unwrap();
+        let v = crate::yaml::parse(&m.file_yaml()).unwrap();
         let i = &v["rosbag2_bagfile_information"];
         assert_eq!(i["version"].as_u64(), Some(8));
         assert_eq!(
@@ -182,7 +187,7 @@ mod tests {
         );
         assert_eq!(t["message_count"].as_u64(), Some(3));
         assert_eq!(i["relative_file_paths"][0].as_str(), Some("my bag_0.mcap"));
-        let body: serde_yaml::Value = serde_yaml::from_str(&m.body_yaml()).unwrap();
+        let body = crate::yaml::parse(&m.body_yaml()).unwrap();
         assert_eq!(&body, i);
     }
 }

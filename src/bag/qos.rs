@@ -122,8 +122,8 @@ mod tests {
     #[test]
     fn yaml_parses_to_the_profile() {
         let s = qos_profiles_yaml(&[Qos::transient_local(1), Qos::best_effort(5)]);
-        let v: serde_yaml::Value = serde_yaml::from_str(&s).unwrap();
-        let list = v.as_sequence().unwrap();
+        let v = crate::yaml::parse(&s).unwrap();
+        let list = v.as_seq().unwrap();
         assert_eq!(list.len(), 2);
         assert_eq!(list[0]["durability"].as_u64(), Some(1));
         assert_eq!(list[0]["depth"].as_u64(), Some(1));

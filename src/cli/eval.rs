@@ -87,19 +87,16 @@ pub struct Args {
 /// are taken flat, as the node declares them, or under an `engine:` mapping, or as `engine.KEY`;
 /// the node's own parameters (topics, QoS, ...) are skipped; any other key is an error naming it.
 pub fn load_config(path: &std::path::Path) -> anyhow::Result<EngineConfig> {
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("{}: cannot read", path.display()))?;
-    let doc: serde_yaml::Value = serde_yaml::from_str(&text)
-        .with_context(|| format!("{}: not valid YAML", path.display()))?;
-    let Some(map) = doc.as_mapping() else {
+    let doc = crate::yaml::read_file(path, crate::node::params_file::MAX_PARAMS_FILE_BYTES)
+        .with_context(|| format!("{}", path.display()))?;
+    let Some(map) = doc.as_map() else {
         bail!("{}: expected a YAML mapping", path.display())
     };
     let params = map
-        .values()
-        .find_map(|v| v.as_mapping().and_then(|m| m.get("ros__parameters")))
-        .cloned()
-        .unwrap_or_else(|| doc.clone());
-    let Some(pm) = params.as_mapping() else {
+        .iter()
+        .find_map(|(_, v)| v.get("ros__parameters"))
+        .unwrap_or(&doc);
+    let Some(pm) = params.as_map() else {
         bail!("{}: ros__parameters is not a mapping", path.display())
     };
     let engine_keys: Vec<String> = match serde_json::to_value(EngineConfig::default()) {
@@ -110,20 +107,18 @@ pub fn load_config(path: &std::path::Path) -> anyhow::Result<EngineConfig> {
         .into_iter()
         .map(|d| d.0)
         .collect();
-    let mut engine = serde_yaml::Mapping::new();
+    let mut engine = serde_json::Map::new();
     for (k, v) in pm {
-        let Some(k) = k.as_str() else {
-            bail!("{}: a parameter name is not a string", path.display())
-        };
+        let k = k.as_str();
         if k == "engine" {
-            let Some(e) = v.as_mapping() else {
+            let Some(e) = v.as_map() else {
                 bail!("{}: `engine` is not a mapping", path.display())
             };
-            engine.extend(e.clone());
+            engine.extend(e.iter().map(|(k, v)| (k.clone(), v.to_json())));
         } else if let Some(rest) = k.strip_prefix("engine.") {
-            engine.insert(rest.into(), v.clone());
+            engine.insert(rest.into(), v.to_json());
         } else if engine_keys.iter().any(|e| e == k) {
-            engine.insert(k.into(), v.clone());
+            engine.insert(k.into(), v.to_json());
         } else if !node_keys.iter().any(|n| n == k) && k != "use_sim_time" {
             bail!(
                 "{}: unknown parameter `{k}` (neither an engine key nor a node parameter)",
@@ -131,7 +126,7 @@ pub fn load_config(path: &std::path::Path) -> anyhow::Result<EngineConfig> {
             );
         }
     }
-    let cfg: EngineConfig = serde_yaml::from_value(serde_yaml::Value::Mapping(engine))
+    let cfg: EngineConfig = serde_json::from_value(serde_json::Value::Object(engine))
         .with_context(|| format!("{}: engine settings", path.display()))?;
     cfg.validate()
         .with_context(|| format!("{}", path.display()))?;

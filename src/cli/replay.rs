@@ -75,10 +75,10 @@ pub fn settings_for(
                 "{}: no pose topic to replay",
                 bag.display()
             );
-            let list: Vec<String> = topics.iter().map(|t| format!("'{}'", t.topic)).collect();
+            let list: Vec<String> = topics.iter().map(|t| t.topic.clone()).collect();
             let types: Vec<String> = topics
                 .iter()
-                .map(|t| format!("'{}'", t.input_type.ros_name()))
+                .map(|t| t.input_type.ros_name().to_string())
                 .collect();
             let mut ros = ros.clone();
             for (k, v) in [("obstacle_topics", list), ("obstacle_types", types)] {
@@ -87,7 +87,9 @@ pub fn settings_for(
                     crate::node::ros_args::ParamAssignment {
                         node: None,
                         name: k.into(),
-                        value: serde_yaml::from_str(&format!("[{}]", v.join(", ")))?,
+                        value: crate::yaml::Value::Seq(
+                            v.into_iter().map(crate::yaml::Value::String).collect(),
+                        ),
                     },
                 );
             }

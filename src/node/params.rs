@@ -10,7 +10,7 @@
 //! The engine's tuning parameters appear under `engine.` (see [`super::engine_params`]).
 
 use ros2_client::parameters::ParameterValue;
-use serde_yaml::Value;
+use crate::yaml::Value;
 use std::collections::BTreeMap;
 use thiserror::Error;
 
@@ -190,21 +190,13 @@ pub fn yaml_to_param(
     like: &ParameterValue,
 ) -> Result<ParameterValue, ParamError> {
     use ParameterValue as P;
-    let got = || match v {
-        Value::Null => "null".to_string(),
-        Value::Bool(b) => format!("bool {b}"),
-        Value::Number(n) => format!("number {n}"),
-        Value::String(s) => format!("string {s:?}"),
-        Value::Sequence(_) => "a list".to_string(),
-        Value::Mapping(_) => "a map".to_string(),
-        Value::Tagged(_) => "a tagged value".to_string(),
-    };
+    let got = || v.describe();
     let ty = |expected| ParamError::Type {
         key: key.to_string(),
         expected,
         got: got(),
     };
-    let seq = |expected| v.as_sequence().ok_or_else(|| ty(expected));
+    let seq = |expected| v.as_seq().ok_or_else(|| ty(expected));
     Ok(match like {
         P::Boolean(_) => P::Boolean(v.as_bool().ok_or_else(|| ty("a bool"))?),
         P::Integer(_) => P::Integer(v.as_i64().ok_or_else(|| ty("an integer"))?),
@@ -298,6 +290,45 @@ pub fn type_name(v: &ParameterValue) -> &'static str {
 /// Parameter values by name.
 pub type Values = BTreeMap<String, ParameterValue>;
 
+/// Most obstacles one node serves (`obstacle_topics` entries); each has its own subscription,
+/// publishers and refit task.
+pub const MAX_OBSTACLES: usize = 256;
+
+/// Longest string parameter and string-array entry, bytes (topic names, ids, types and
+/// `path_frame_override`, which is copied into every published pose).
+pub const MAX_STRING_PARAM_BYTES: usize = 256;
+
+/// Refuses oversized strings and arrays before any per-entry work, naming the key.
+fn check_sizes(v: &Values) -> Result<(), ParamError> {
+    let too_long = |key: &str, len: usize| ParamError::Invalid {
+        key: key.into(),
+        why: format!("a string of {len} bytes; at most {MAX_STRING_PARAM_BYTES} are accepted"),
+    };
+    for (key, value) in v {
+        match value {
+            ParameterValue::String(s) if s.len() > MAX_STRING_PARAM_BYTES => {
+                return Err(too_long(key, s.len()))
+            }
+            ParameterValue::StringArray(a) => {
+                if key.starts_with("obstacle_") && a.len() > MAX_OBSTACLES {
+                    return Err(ParamError::Invalid {
+                        key: key.clone(),
+                        why: format!(
+                            "{} entries; one node serves at most {MAX_OBSTACLES} obstacles",
+                            a.len()
+                        ),
+                    });
+                }
+                if let Some(s) = a.iter().find(|s| s.len() > MAX_STRING_PARAM_BYTES) {
+                    return Err(too_long(key, s.len()));
+                }
+            }
+            _ => {}
+        }
+    }
+    Ok(())
+}
+
 fn get<'a>(v: &'a Values, key: &str) -> &'a ParameterValue {
     v.get(key).unwrap_or(&ParameterValue::NotSet)
 }
@@ -387,8 +418,10 @@ fn check_topic_syntax(key: &str, t: &str) -> Result<(), ParamError> {
 }
 
 impl NodeParams {
-    /// Validates a full set of node-level values (defaults merged in beforehand).
+    /// Validates a full set of node-level values (defaults merged in beforehand). Sizes are
+    /// checked first ([`MAX_OBSTACLES`], [`MAX_STRING_PARAM_BYTES`]).
     pub fn from_values(v: &Values) -> Result<Self, ParamError> {
+        check_sizes(v)?;
         let topics = sa(v, "obstacle_topics")?;
         if topics.is_empty() {
             return Err(ParamError::Invalid {
@@ -579,6 +612,17 @@ mod tests {
         );
         check("input_depth", ParameterValue::Integer(0));
         check("prediction_period", ParameterValue::String("fast".into()));
+        let long = "x".repeat(MAX_STRING_PARAM_BYTES + 1);
+        check("path_frame_override", ParameterValue::String(long.clone()));
+        check("obstacle_ids", ParameterValue::StringArray(vec![long]));
+        let many: Vec<String> = (0..=MAX_OBSTACLES).map(|i| format!("/o{i}/pose")).collect();
+        check("obstacle_topics", ParameterValue::StringArray(many.clone()));
+        let mut v = base.clone();
+        v.insert(
+            "obstacle_topics".into(),
+            ParameterValue::StringArray(many[..MAX_OBSTACLES].to_vec()),
+        );
+        assert_eq!(NodeParams::from_values(&v).unwrap().obstacles.len(), MAX_OBSTACLES);
         let mut v = base.clone();
         v.insert(
             "obstacle_topics".into(),
@@ -594,12 +638,12 @@ mod tests {
     fn yaml_values_convert_by_declared_type() {
         let like = ParameterValue::Double(0.0);
         assert_eq!(
-            yaml_to_param("horizon", &Value::from(2), &like).unwrap(),
+            yaml_to_param("horizon", &Value::Int(2), &like).unwrap(),
             ParameterValue::Double(2.0)
         );
-        let e = yaml_to_param("horizon", &Value::from("x"), &like).unwrap_err();
+        let e = yaml_to_param("horizon", &Value::String("x".into()), &like).unwrap_err();
         assert!(e.to_string().contains("`horizon`"));
-        let seq: Value = serde_yaml::from_str("['/a/pose', '/b/pose']").unwrap();
+        let seq = crate::yaml::parse("['/a/pose', '/b/pose']").unwrap();
         assert_eq!(
             yaml_to_param(
                 "obstacle_topics",

@@ -13,105 +13,96 @@
 //! with `/`. `*` matches one name token, `**` any number. Every matching section applies, in
 //! file order.
 
-use serde_yaml::Value;
+use crate::yaml::{self, Value, YamlError};
 use std::path::Path;
 use thiserror::Error;
+
+/// Largest parameter file read, bytes (checked before parsing; ROS 2 parameter files are
+/// kilobytes).
+pub const MAX_PARAMS_FILE_BYTES: u64 = 1 << 20;
 
 /// A problem with a parameter file.
 #[derive(Debug, Error)]
 pub enum ParamsFileError {
-    /// The file could not be read.
-    #[error("cannot read parameter file {path}: {source}")]
-    Io {
-        path: String,
-        source: std::io::Error,
-    },
-    /// The file is not YAML.
-    #[error("parameter file {path} is not valid YAML: {source}")]
+    /// The file cannot be read, is too large or too deeply nested, or is not YAML.
+    #[error("parameter file {path}: {source}")]
     Yaml {
+        /// The file.
         path: String,
-        source: serde_yaml::Error,
+        /// What is wrong with it.
+        source: YamlError,
     },
     /// The YAML does not have the ROS 2 layout.
     #[error("parameter file {path}: {what}")]
-    Layout { path: String, what: String },
+    Layout {
+        /// The file.
+        path: String,
+        /// What is wrong with it.
+        what: String,
+    },
 }
 
 /// The parameters a file gives the node `fq_name` (e.g. `/obstacle_forecaster`), as
-/// (dotted name, value) pairs in file order.
+/// (dotted name, value) pairs in file order. Files over [`MAX_PARAMS_FILE_BYTES`] or nested
+/// deeper than [`yaml::MAX_DEPTH`] are refused before they are parsed further.
 pub fn load(path: &Path, fq_name: &str) -> Result<Vec<(String, Value)>, ParamsFileError> {
     let p = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|source| ParamsFileError::Io {
-        path: p.clone(),
-        source,
-    })?;
-    parse(&text, fq_name).map_err(|e| match e {
-        ParamsFileError::Yaml { source, .. } => ParamsFileError::Yaml {
+    let doc = yaml::read_file(path, MAX_PARAMS_FILE_BYTES).map_err(|source| {
+        ParamsFileError::Yaml {
             path: p.clone(),
             source,
-        },
-        ParamsFileError::Layout { what, .. } => ParamsFileError::Layout {
-            path: p.clone(),
-            what,
-        },
-        other => other,
-    })
+        }
+    })?;
+    sections_for(doc, fq_name).map_err(|what| ParamsFileError::Layout { path: p, what })
 }
 
 /// Like [`load`], from the file's text.
 pub fn parse(text: &str, fq_name: &str) -> Result<Vec<(String, Value)>, ParamsFileError> {
-    let doc: Value = serde_yaml::from_str(text).map_err(|source| ParamsFileError::Yaml {
+    let doc = yaml::parse(text).map_err(|source| ParamsFileError::Yaml {
         path: String::new(),
         source,
     })?;
-    let layout = |what: String| ParamsFileError::Layout {
+    sections_for(doc, fq_name).map_err(|what| ParamsFileError::Layout {
         path: String::new(),
         what,
-    };
-    let mut out = Vec::new();
-    match doc {
-        Value::Null => return Ok(out),
-        Value::Mapping(m) => {
-            let mut sections = Vec::new();
-            collect_sections(&m, String::new(), &mut sections).map_err(layout)?;
-            for (pattern, params) in sections {
-                if matches_node(&pattern, fq_name) {
-                    flatten(&params, String::new(), &mut out).map_err(layout)?;
-                }
-            }
-        }
-        _ => return Err(layout("the top level must be a map of node names".into())),
-    }
-    Ok(out)
+    })
 }
 
-fn key_str(k: &Value) -> Result<String, String> {
-    match k {
-        Value::String(s) => Ok(s.clone()),
-        other => Err(format!("key {other:?} is not a string")),
+/// The flattened parameters of every section of `doc` that matches `fq_name`.
+fn sections_for(doc: Value, fq_name: &str) -> Result<Vec<(String, Value)>, String> {
+    let mut out = Vec::new();
+    match doc {
+        Value::Null => Ok(out),
+        Value::Map(m) => {
+            let mut sections = Vec::new();
+            collect_sections(&m, String::new(), &mut sections)?;
+            for (pattern, params) in sections {
+                if matches_node(&pattern, fq_name) {
+                    flatten(&params, String::new(), &mut out);
+                }
+            }
+            Ok(out)
+        }
+        _ => Err("the top level must be a map of node names".into()),
     }
 }
 
 /// Finds every `ros__parameters` map and the node path leading to it.
 fn collect_sections(
-    m: &serde_yaml::Mapping,
+    m: &[(String, Value)],
     prefix: String,
     out: &mut Vec<(String, Value)>,
 ) -> Result<(), String> {
     for (k, v) in m {
-        let k = key_str(k)?;
         if k == "ros__parameters" {
             if prefix.is_empty() {
                 return Err("`ros__parameters` must sit under a node name".into());
             }
-            let v = if v.is_null() {
-                Value::Mapping(Default::default())
-            } else {
-                v.clone()
+            let v = match v {
+                Value::Null => Value::Map(Vec::new()),
+                Value::Map(_) => v.clone(),
+                _ => return Err(format!("`{prefix}: ros__parameters` must be a map")),
             };
-            if !v.is_mapping() {
-                return Err(format!("`{prefix}: ros__parameters` must be a map"));
-            }
             out.push((prefix.clone(), v));
             continue;
         }
@@ -125,7 +116,7 @@ fn collect_sections(
             format!("{}/{}", prefix, k.trim_start_matches('/'))
         };
         match v {
-            Value::Mapping(inner) => collect_sections(inner, path, out)?,
+            Value::Map(inner) => collect_sections(inner, path, out)?,
             _ => {
                 return Err(format!(
                     "`{path}` must hold `ros__parameters:` (a map), found a value"
@@ -136,24 +127,19 @@ fn collect_sections(
     Ok(())
 }
 
-fn flatten(v: &Value, prefix: String, out: &mut Vec<(String, Value)>) -> Result<(), String> {
+fn flatten(v: &Value, prefix: String, out: &mut Vec<(String, Value)>) {
     match v {
-        Value::Mapping(m) => {
+        Value::Map(m) => {
             for (k, v) in m {
-                let k = key_str(k)?;
                 let name = if prefix.is_empty() {
-                    k
+                    k.clone()
                 } else {
                     format!("{prefix}.{k}")
                 };
-                flatten(v, name, out)?;
+                flatten(v, name, out);
             }
-            Ok(())
         }
-        _ => {
-            out.push((prefix, v.clone()));
-            Ok(())
-        }
+        _ => out.push((prefix, v.clone())),
     }
 }
 
@@ -205,14 +191,14 @@ other_node:
                 "engine.ensemble_members"
             ]
         );
-        assert_eq!(got[2].1, Value::from(2.5));
+        assert_eq!(got[2].1, Value::Float(2.5));
         // In a namespace, the bare key (root namespace) no longer matches; the wildcard does.
         let got = parse(text, "/robot/obstacle_forecaster").unwrap();
         assert_eq!(got.len(), 2);
         let nested = "robot:\n  obstacle_forecaster:\n    ros__parameters:\n      horizon: 3.0\n";
         assert_eq!(
             parse(nested, "/robot/obstacle_forecaster").unwrap()[0].1,
-            Value::from(3.0)
+            Value::Float(3.0)
         );
         assert!(matches_node(
             "/**/obstacle_forecaster",

@@ -6,11 +6,12 @@
 //! prefixed with a node name (`-p obstacle_forecaster:horizon:=2.0`); such rules apply only when
 //! that name is the node's name. `-r __ns:=/NS` and `-r __node:=NAME` rename the node.
 
+use crate::yaml::{Value, YamlError};
 use std::path::PathBuf;
 use thiserror::Error;
 
 /// A problem in the `--ros-args` part of the command line.
-#[derive(Debug, Error, PartialEq)]
+#[derive(Debug, Error)]
 pub enum RosArgsError {
     /// A flag that needs a value was last on the line.
     #[error("`{0}` needs a value after it")]
@@ -19,11 +20,12 @@ pub enum RosArgsError {
     #[error("`{flag} {arg}`: expected NAME:=VALUE")]
     NoAssignment { flag: String, arg: String },
     /// A `-p` value that is not valid YAML.
-    #[error("`-p {name}:={value}`: the value is not valid YAML: {reason}")]
+    #[error("`-p {name}:=…`: the value is not valid YAML: {source}")]
     BadYaml {
+        /// Parameter name.
         name: String,
-        value: String,
-        reason: String,
+        /// Why the value was refused.
+        source: YamlError,
     },
     /// A flag this node does not implement.
     #[error("`{0}` is not supported by obstacle_forecaster (see launch_notes.md)")]
@@ -41,7 +43,7 @@ pub struct ParamAssignment {
     /// Parameter name (dots for nesting, as in ROS 2).
     pub name: String,
     /// The value, parsed as YAML.
-    pub value: serde_yaml::Value,
+    pub value: Value,
 }
 
 /// One `-r` remapping rule.
@@ -148,26 +150,25 @@ fn split_rule(flag: &str, arg: &str) -> Result<(Option<String>, String, String),
 
 fn parse_param(flag: &str, arg: &str) -> Result<ParamAssignment, RosArgsError> {
     let (node, name, raw) = split_rule(flag, arg)?;
-    let value = parse_yaml_value(&raw).map_err(|reason| RosArgsError::BadYaml {
+    let value = parse_yaml_value(&raw).map_err(|source| RosArgsError::BadYaml {
         name: name.clone(),
-        value: raw.clone(),
-        reason,
+        source,
     })?;
     Ok(ParamAssignment { node, name, value })
 }
 
-/// Parses one command-line value as YAML, as rcl does (an empty value is an empty string).
-pub fn parse_yaml_value(raw: &str) -> Result<serde_yaml::Value, String> {
+/// Parses one command-line value as YAML with rcl's typing (see [`crate::yaml`]; an empty
+/// value is an empty string).
+pub fn parse_yaml_value(raw: &str) -> Result<Value, YamlError> {
     if raw.trim().is_empty() {
-        return Ok(serde_yaml::Value::String(String::new()));
+        return Ok(Value::String(String::new()));
     }
-    serde_yaml::from_str::<serde_yaml::Value>(raw).map_err(|e| e.to_string())
+    crate::yaml::parse(raw)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use serde_yaml::Value;
 
     #[test]
     fn parses_params_remaps_and_files() {
@@ -191,9 +192,12 @@ mod tests {
         assert_eq!(a.params.len(), 3);
         assert_eq!(
             a.params[0].value,
-            serde_yaml::from_str::<Value>("['/a/pose', '/b/pose']").unwrap()
+            Value::Seq(vec![
+                Value::String("/a/pose".into()),
+                Value::String("/b/pose".into())
+            ])
         );
-        assert_eq!(a.params[1].value, Value::from(2.5));
+        assert_eq!(a.params[1].value, Value::Float(2.5));
         assert_eq!(a.params[2].node.as_deref(), Some("obstacle_forecaster"));
         assert_eq!(a.params[2].value, Value::Bool(false));
         assert_eq!(
@@ -210,10 +214,10 @@ mod tests {
 
     #[test]
     fn rejects_malformed() {
-        assert_eq!(
+        assert!(matches!(
             RosArgs::parse(&["--ros-args", "-p"]),
-            Err(RosArgsError::MissingValue("-p".into()))
-        );
+            Err(RosArgsError::MissingValue(f)) if f == "-p"
+        ));
         assert!(matches!(
             RosArgs::parse(&["--ros-args", "-p", "horizon=2"]),
             Err(RosArgsError::NoAssignment { .. })
@@ -222,10 +226,10 @@ mod tests {
             RosArgs::parse(&["--ros-args", "-p", "x:=[1, 2"]),
             Err(RosArgsError::BadYaml { .. })
         ));
-        assert_eq!(
+        assert!(matches!(
             RosArgs::parse(&["-p", "x:=1"]),
-            Err(RosArgsError::Unexpected("-p".into()))
-        );
+            Err(RosArgsError::Unexpected(a)) if a == "-p"
+        ));
         assert!(matches!(
             RosArgs::parse(&["--ros-args", "--enclave", "/e"]),
             Err(RosArgsError::Unsupported(_))

@@ -80,7 +80,7 @@ impl Settings {
             .map(|(k, v, _)| (k.clone(), v.clone()))
             .collect();
         values.insert(USE_SIM_TIME.into(), ParameterValue::Boolean(false));
-        let mut set = |key: &str, v: &serde_yaml::Value| -> Result<(), ParamError> {
+        let mut set = |key: &str, v: &crate::yaml::Value| -> Result<(), ParamError> {
             let like = values
                 .get(key)
                 .ok_or_else(|| ParamError::Unknown(key.to_string()))?;
@@ -189,6 +189,40 @@ mod tests {
             s.with_change("nope", &ParameterValue::Double(1.0)),
             Err(ParamError::Unknown(_))
         ));
+    }
+
+    #[test]
+    fn values_are_typed_as_rcl_types_them() {
+        let dir = tempfile::tempdir().unwrap();
+        let f = write(
+            dir.path(),
+            "obstacle_forecaster:\n  ros__parameters:\n    obstacle_topics: ['/uav/pose']\n    publish_markers: no\n    publish_diagnostics: on\n    path_frame_override: ~\n",
+        );
+        let load = |args: &[&str]| {
+            let mut all = vec!["--ros-args"];
+            all.extend_from_slice(args);
+            let args = RosArgs::parse(&all).unwrap();
+            Settings::load(
+                std::slice::from_ref(&f),
+                &args,
+                "/obstacle_forecaster",
+                "obstacle_forecaster",
+            )
+        };
+        let s = load(&[]).unwrap();
+        assert!(!s.node.publish_markers);
+        assert!(s.node.publish_diagnostics);
+        // `~` is the string "~" for rcl, not a null.
+        assert_eq!(s.node.path_frame_override, "~");
+        let s = load(&["-p", "publish_markers:=yes", "-p", "publish_diagnostics:=False"]).unwrap();
+        assert!(s.node.publish_markers);
+        assert!(!s.node.publish_diagnostics);
+        assert!(load(&["-p", "publish_markers:=True"]).unwrap().node.publish_markers);
+        // Quoted, or `~` where a bool is declared: a type error naming the key.
+        for bad in ["publish_markers:='yes'", "publish_markers:=~"] {
+            let e = load(&["-p", bad]).unwrap_err().to_string();
+            assert!(e.contains("`publish_markers`") && e.contains("string"), "{e}");
+        }
     }
 
     #[test]

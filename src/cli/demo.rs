@@ -49,7 +49,7 @@ pub fn main(args: Args) -> anyhow::Result<()> {
         seed: args.seed,
         ..Default::default()
     };
-    let run = crate::sim::scenario(&args.scenario, &opts).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let run = crate::sim::scenario(&args.scenario, &opts)?;
     crate::cli::simulate::write_bag(&run, &input)?;
     let n: usize = run.tracks.iter().map(|t| t.measured.len()).sum();
     println!(
@@ -106,7 +106,7 @@ pub fn main(args: Args) -> anyhow::Result<()> {
         tracks_in_file: 1,
         results,
     };
-    crate::eval::plot::plot(&report, &svg.to_string_lossy()).map_err(|e| anyhow::anyhow!("{e}"))?;
+    crate::eval::plot::plot(&report, &svg.to_string_lossy())?;
     println!(
         "output bag (inputs, /uav/predicted_path, /uav/forecast, markers, diagnostics): {}",
         output.display()

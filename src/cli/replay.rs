@@ -151,7 +151,7 @@ pub fn main(args: Args) -> anyhow::Result<()> {
         window_s: None,
         gap_s: settings.engine.gap_s,
     };
-    make(args.method, &setup).map_err(|e| anyhow::anyhow!("{e}"))?;
+    make(args.method, &setup)?;
     anyhow::ensure!(
         args.rate.is_finite() && args.rate > 0.0,
         "--rate {}: must be > 0",

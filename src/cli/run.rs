@@ -93,8 +93,7 @@ pub fn main(args: Args) -> anyhow::Result<()> {
             window_s: None,
             gap_s: settings.engine.gap_s,
         },
-    )
-    .map_err(|e| anyhow::anyhow!("{e}"))?;
+    )?;
     if args.check {
         print!("{}", params_yaml(&settings));
         return Ok(());

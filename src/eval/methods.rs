@@ -71,8 +71,29 @@ pub fn make(method: Method, setup: &Setup) -> Result<Box<dyn Predictor>, EvalErr
         cfg.window_min_s = lo;
         cfg.window_max_s = hi;
     }
-    crate::engine::make_predictor(method.name(), &cfg).map_err(|e| EvalError::Method {
+    crate::engine::make_predictor(method.name(), &cfg).map_err(|source| EvalError::Method {
         method: method.name().to_string(),
-        msg: e.to_string(),
+        source,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::error::Error;
+
+    #[test]
+    fn a_method_that_cannot_be_built_keeps_the_engine_error_as_its_source() {
+        let setup = Setup {
+            engine: crate::engine::config::EngineConfig::default(),
+            window_s: Some((5.0, 1.0)),
+            gap_s: 1.0,
+        };
+        let e = make(Method::Wsindy, &setup).err().expect("inverted window accepted");
+        let source = e.source().expect("no source");
+        assert!(source
+            .downcast_ref::<crate::engine::MakePredictorError>()
+            .is_some());
+        assert!(e.to_string().contains(&source.to_string()), "{e}");
+    }
 }

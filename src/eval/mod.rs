@@ -50,23 +50,23 @@ pub enum EvalError {
         path: String,
     },
     /// A method cannot be built.
-    #[error("method {method}: {msg}")]
+    #[error("method {method}: {source}")]
     Method {
         /// Method name.
         method: String,
         /// Why.
-        msg: String,
+        source: crate::engine::MakePredictorError,
     },
     /// An option is out of range.
     #[error("{0}")]
     Options(String),
     /// The plot cannot be drawn or written.
-    #[error("plot {path}: {msg}")]
+    #[error("plot {path}: {source}")]
     Plot {
         /// Output file.
         path: String,
-        /// Why.
-        msg: String,
+        /// Why (the plotting library's or the file system's error).
+        source: Box<dyn std::error::Error + Send + Sync>,
     },
 }
 

@@ -32,13 +32,13 @@ fn range(v: impl Iterator<Item = f64>) -> (f64, f64) {
 
 /// Draws `report` to `path` as SVG.
 pub fn plot(report: &Report, path: &str) -> Result<(), EvalError> {
-    draw(report, path).map_err(|e| EvalError::Plot {
+    draw(report, path).map_err(|source| EvalError::Plot {
         path: path.to_string(),
-        msg: e.to_string(),
+        source,
     })
 }
 
-fn draw(report: &Report, path: &str) -> Result<(), Box<dyn std::error::Error>> {
+fn draw(report: &Report, path: &str) -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
     let root = SVGBackend::new(path, (1400, 620)).into_drawing_area();
     root.fill(&WHITE)?;
     let (left, right) = root.split_horizontally(760);

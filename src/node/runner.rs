@@ -49,17 +49,25 @@ use tracing::{error, info, warn};
 #[derive(Debug, Error)]
 pub enum NodeError {
     /// DDS / ros2-client refused to create something.
-    #[error("cannot create {what}: {why}")]
-    Create { what: String, why: String },
+    #[error("cannot create {what}: {source}")]
+    Create {
+        /// What was being created.
+        what: String,
+        /// The library's error.
+        source: Box<dyn std::error::Error + Send + Sync>,
+    },
     /// A topic name is invalid.
     #[error(transparent)]
     Name(#[from] super::names::NameError),
 }
 
-fn create_err(what: impl Into<String>, why: impl std::fmt::Debug) -> NodeError {
+fn create_err(
+    what: impl Into<String>,
+    why: impl std::error::Error + Send + Sync + 'static,
+) -> NodeError {
     NodeError::Create {
         what: what.into(),
-        why: format!("{why:?}"),
+        source: Box::new(why),
     }
 }
 

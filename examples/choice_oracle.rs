@@ -7,7 +7,7 @@
 //! per-forecast best candidate (an oracle: no causal choice of one candidate can beat it).
 //!
 //! Run: `cargo run --release --example choice_oracle -- FILE [s|ms]`
-//! (e.g. `../shared/data/seed/UAV_Gazebo_data/UAV_takeoff.txt ms`).
+//! (e.g. `tests/fixtures/data/UAV_takeoff.txt ms`).
 
 use obstacle_forecaster::engine::config::EngineConfig;
 use obstacle_forecaster::engine::forecaster::{ChoiceStats, Forecaster, Method};

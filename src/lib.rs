@@ -1,5 +1,6 @@
 //! obstacle_forecaster: forecasts where moving obstacles will be, from their past positions,
-//! with weak-form SINDy (see README.md and `../shared/reference`).
+//! with weak-form SINDy (see README.md; the method follows the thesis *Moving Obstacle Trajectory
+//! Forecasting*, docs/data_sources.md).
 //!
 //! Module directions: [`engine`] is pure math and imports nothing of the project; [`sim`] knows only
 //! [`engine::Sample`]; [`bag`] knows [`msgs`]; [`node`] and [`replay`] are the only places where the

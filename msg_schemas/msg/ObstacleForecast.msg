@@ -27,7 +27,9 @@ builtin_interfaces/Time[] stamps
 geometry_msgs/Pose[] poses
 # Per-step 3x3 position covariance of the ensemble members, row-major, 9 values per pose, m^2.
 float64[] position_covariance
-# Per-step radius around the median holding 50 % / 90 % of the members, m.
+# Per-step radius around the median of the 50 % / 90 % band, m: the larger of the members' radius
+# and the 50 % / 90 % quantile of the recent errors observed at that lead (a prior from the members
+# or the fit's noise level until 5 errors are known).
 float64[] band50_radius
 float64[] band90_radius
 # Number of ensemble members behind the spread (1 for single-model fallbacks).

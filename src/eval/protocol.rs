@@ -7,7 +7,7 @@
 //! fresh predictor per track, and all methods are run on the same forecast times.
 //!
 //! # Thesis protocols (`thesis-gazebo`, `thesis-frisbee`, `thesis-projectile`)
-//! The seed's scoring (../shared/data/seed/PROVENANCE.md): input = clean data + noise
+//! The seed's scoring (the thesis' code, docs/data_sources.md): input = clean data + noise
 //! (`--noise`, seed `--noise-seed`, see [`super::noise`]), smoothed by the 15-sample moving
 //! average for CSV/Gazebo data (not for the projectile, as the seed); a forecast every `FREQ`; the
 //! samples in `(T, T + PRED]` are predicted and scored against the **clean** data, RMSE over those

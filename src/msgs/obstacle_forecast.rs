@@ -30,9 +30,10 @@ pub struct ObstacleForecast {
     pub poses: Vec<Pose>,
     /// 9 values per pose: row-major 3×3 position covariance, m².
     pub position_covariance: Vec<f64>,
-    /// Radius holding 50 % of the members per pose, m.
+    /// 50 % band radius per pose, m: the larger of the members' radius and the recent errors'
+    /// 50 % quantile at that lead (see `engine::band`).
     pub band50_radius: Vec<f64>,
-    /// Radius holding 90 % of the members per pose, m.
+    /// 90 % band radius per pose, m (as `band50_radius`, with the 90 % quantile).
     pub band90_radius: Vec<f64>,
     /// Ensemble members behind the spread.
     pub member_count: u32,

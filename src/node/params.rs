@@ -7,7 +7,8 @@
 //!
 //! Parameters marked *runtime* may be set while the node runs; the change takes effect at the
 //! next refit. The others (topics, QoS) are fixed at start and a set request is refused.
-//! The engine's tuning parameters appear under `engine.` (see [`super::engine_params`]).
+//! The engine's tuning parameters sit beside these under their own flat names (`window_min_s`,
+//! `ensemble_members`, …; see [`super::engine_params`]); a nested `engine:` map is refused.
 
 use ros2_client::parameters::ParameterValue;
 use crate::yaml::Value;
@@ -113,7 +114,7 @@ fn s(v: &str) -> ParameterValue {
     ParameterValue::String(v.to_string())
 }
 
-/// The node-level parameters (the engine's follow under `engine.`).
+/// The node-level parameters (the engine's are declared by [`super::engine_params`]).
 pub fn node_specs() -> Vec<ParamSpec> {
     use ParameterValue as P;
     let spec = |name, default, unit, runtime, doc| ParamSpec {

@@ -4,9 +4,11 @@
 //! obstacle_forecaster:          # or /ns/obstacle_forecaster, /**, /**/obstacle_forecaster
 //!   ros__parameters:
 //!     horizon: 2.0
-//!     engine:
-//!       ensemble_members: 20    # nested maps become dotted names: engine.ensemble_members
+//!     ensemble_members: 20      # engine keys are flat, like the node's
 //! ```
+//!
+//! Nested maps become dotted names (`a: {b: 1}` is `a.b`), as in rcl; the node declares no dotted
+//! name, so a nested `engine:` map is refused as unknown (`eval --config` accepts one).
 //!
 //! A node key without a leading `/` is taken from the root namespace (rcl prepends `/`).
 //! Nested namespace keys (`robot: { obstacle_forecaster: { ros__parameters: … } }`) are joined

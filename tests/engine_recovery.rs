@@ -226,9 +226,9 @@ fn noisy_recovery() {
 fn aicc_picks_the_true_sparsity() {
     // With 1 % noise, over 20 noise draws, how often the selected (median) model keeps exactly the
     // true terms: ballistic: gravity on y and z (2 terms); circle in a plane: 1 and the own
-    // coordinate on x, y (4); damped oscillator: 1, x and vx on x (3). Measured on 2026-12-13 with
+    // coordinate on x, y (4); damped oscillator: 1, x and vx on x (3). Measured with
     // the default configuration: 14, 9 and 14 of 20; with the whole-window selection fits
-    // (`selection_fit_window`, 2026-12-13, fifth session): 11, 12 and 14. The misses keep a spurious ẋ term on a
+    // (`selection_fit_window`): 11, 12 and 14. The misses keep a spurious ẋ term on a
     // circle axis, or fit a fast oscillation about the mean to an axis at rest (its forecast
     // stays within the noise). The bounds are a little below the measured rates: this is a
     // regression test of the selection, not a claim of perfect recovery.

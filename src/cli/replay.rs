@@ -22,7 +22,7 @@ pub struct Args {
     /// bag is replayed.
     #[arg(long = "params-file", value_name = "FILE")]
     pub params_file: Vec<PathBuf>,
-    /// Output bag directory (inputs plus /<id>/predicted_path, /<id>/forecast, markers, diagnostics).
+    /// Output bag directory (inputs plus `/<id>/predicted_path`, `/<id>/forecast`, markers, diagnostics).
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
     /// Playback rate on the bag's clock (1 = real time).

@@ -22,7 +22,7 @@ pub struct Args {
     /// bag is replayed.
     #[arg(long = "params-file", value_name = "FILE")]
     pub params_file: Vec<PathBuf>,
-    /// Output bag directory (inputs plus /<id>/predicted_path, /<id>/forecast, markers, diagnostics).
+    /// Output bag directory (inputs plus `/<id>/predicted_path`, `/<id>/forecast`, markers, diagnostics).
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
     /// Playback rate on the bag's clock (1 = real time).
@@ -75,10 +75,10 @@ pub fn settings_for(
                 "{}: no pose topic to replay",
                 bag.display()
             );
-            let list: Vec<String> = topics.iter().map(|t| format!("'{}'", t.topic)).collect();
+            let list: Vec<String> = topics.iter().map(|t| t.topic.clone()).collect();
             let types: Vec<String> = topics
                 .iter()
-                .map(|t| format!("'{}'", t.input_type.ros_name()))
+                .map(|t| t.input_type.ros_name().to_string())
                 .collect();
             let mut ros = ros.clone();
             for (k, v) in [("obstacle_topics", list), ("obstacle_types", types)] {
@@ -87,7 +87,9 @@ pub fn settings_for(
                     crate::node::ros_args::ParamAssignment {
                         node: None,
                         name: k.into(),
-                        value: serde_yaml::from_str(&format!("[{}]", v.join(", ")))?,
+                        value: crate::yaml::Value::Seq(
+                            v.into_iter().map(crate::yaml::Value::String).collect(),
+                        ),
                     },
                 );
             }
@@ -150,7 +152,7 @@ pub fn main(args: Args) -> anyhow::Result<()> {
         window_s: None,
         gap_s: settings.engine.gap_s,
     };
-    make(args.method, &setup).map_err(|e| anyhow::anyhow!("{e}"))?;
+    make(args.method, &setup)?;
     anyhow::ensure!(
         args.rate.is_finite() && args.rate > 0.0,
         "--rate {}: must be > 0",

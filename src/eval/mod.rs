@@ -193,7 +193,10 @@ pub fn evaluate(
                 let mk = || {
                     methods::make_tuned(m, setup, g).ok_or_else(|| EvalError::Method {
                         method: m.name().to_string(),
-                        msg: "not an oracle".into(),
+                        source: crate::engine::MakePredictorError::UnknownMethod(format!(
+                            "{} (not an oracle)",
+                            m.name()
+                        )),
                     })
                 };
                 let (cycles, _, used) = run_all(&mk, false)?;

@@ -14,8 +14,8 @@
 mod common;
 
 use serde_json::Value;
-use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
+use std::process::Command;
+use std::time::Duration;
 
 const PEERS: &[&str] = &[
     "ros-jazzy-rclpy==7.1.6",
@@ -28,16 +28,7 @@ const PEERS: &[&str] = &[
 
 #[test]
 fn node_interoperates_with_rclpy_and_cyclonedds_on_loopback() {
-    for tool in ["unshare", "ip"] {
-        let ok = Command::new("sh")
-            .args(["-c", &format!("command -v {tool}")])
-            .status()
-            .is_ok_and(|s| s.success());
-        assert!(
-            ok,
-            "`{tool}` is needed for this test (run as root with util-linux and iproute2)"
-        );
-    }
+    common::require_netns_tools();
     let python = common::venv("ros-jazzy-peers", PEERS);
     let work = common::tempdir();
     let w = work.path();
@@ -66,28 +57,7 @@ fn node_interoperates_with_rclpy_and_cyclonedds_on_loopback() {
         w = w.display(),
         out = out.display(),
     );
-    let mut child = Command::new("unshare")
-        .args(["-n", "bash", "-c", &script])
-        .stdin(Stdio::null())
-        .spawn()
-        .expect("start unshare");
-    let deadline = Instant::now() + Duration::from_secs(180);
-    let status = loop {
-        if let Some(s) = child.try_wait().unwrap() {
-            break Some(s);
-        }
-        if Instant::now() > deadline {
-            // Stop the namespace's process (and so its children's session) by PID.
-            let _ = Command::new("kill")
-                .args(["-TERM", &child.id().to_string()])
-                .status();
-            std::thread::sleep(Duration::from_secs(3));
-            let _ = child.kill();
-            let _ = child.wait();
-            break None;
-        }
-        std::thread::sleep(Duration::from_millis(200));
-    };
+    let status = common::run_in_netns(&script, Duration::from_secs(180));
     assert!(
         status.is_some_and(|s| s.success()),
         "interop run failed or timed out: {status:?}"

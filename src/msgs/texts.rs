@@ -268,6 +268,12 @@ pub const VISUALIZATION_MSGS__UVCOORDINATE: &str =
 float64 u
 float64 v
 ";
+/// `rosgraph_msgs/Clock.msg`.
+pub const ROSGRAPH_MSGS__CLOCK: &str = "# This message communicates the current time.
+#
+# For more information, see https://design.ros2.org/articles/clock_and_time.html.
+builtin_interfaces/Time clock
+";
 /// `sensor_msgs/CompressedImage.msg`.
 pub const SENSOR_MSGS__COMPRESSED_IMAGE: &str = r#"# This message contains a compressed image.
 

@@ -4,6 +4,7 @@
 //! files into validated settings; [`discovery`] builds the DDS participant from the ROS_*
 //! environment; the node itself feeds each obstacle's samples through [`crate::pipeline`].
 
+pub mod clock;
 pub mod discovery;
 pub mod engine_params;
 pub mod names;

@@ -130,7 +130,7 @@ pub fn node_specs() -> Vec<ParamSpec> {
         spec("prediction_period", P::Double(0.1), "s", true, "Time between refits of one obstacle (a refit runs on the first sample after the period)."),
         spec("horizon", P::Double(2.0), "s", true, "How far ahead each forecast reaches."),
         spec("time_step", P::Double(0.1), "s", true, "Step between forecast poses."),
-        spec("stale_timeout", P::Double(1.0), "s", true, "An obstacle silent this long (wall time) publishes one `stale` forecast, then nothing until it reappears."),
+        spec("stale_timeout", P::Double(1.0), "s", true, "An obstacle silent this long (on the node's clock: `/clock` with `use_sim_time`) publishes one `stale` forecast, then nothing until it reappears."),
         spec("max_sample_rate", P::Double(200.0), "Hz", true, "Samples closer than 1/rate to the previous kept one are skipped (bounds the buffer and fit cost)."),
         spec("input_reliability", s("best_effort"), "-", false, "`best_effort` (matches reliable and best-effort publishers) or `reliable`."),
         spec("input_depth", P::Integer(10), "messages", false, "KeepLast depth of the input subscriptions."),

@@ -13,6 +13,9 @@
 //! - a markers task publishing one MarkerArray per `prediction_period` with what changed;
 //! - a diagnostics task publishing a DiagnosticArray every `diagnostics_period`.
 //!
+//! Every timer and timeout runs on the node's [`Clock`]: the host clock, or `/clock` with
+//! `use_sim_time` (a task feeding it from the `/clock` subscription).
+//!
 //! Parameter changes arrive through ros2-client's parameter services, are validated as a whole
 //! ([`Settings::with_change`]) and reach the obstacle tasks through a watch channel: they apply
 //! at the next refit. SIGINT / SIGTERM (or `run_for`) stop every task, then the node.
@@ -22,6 +25,7 @@
 //! when the writer sent a source timestamp, from that timestamp ("pose-to-publish", same host
 //! clock).
 
+use super::clock::{elapsed_at_least, elapsed_more_than, system_ns, Clock};
 use super::discovery::Discovery;
 use super::names::NameContext;
 use super::params::{InputType, Reliability};
@@ -30,6 +34,7 @@ use crate::msgs::diagnostic_msgs::{DiagnosticArray, KeyValue};
 use crate::msgs::geometry_msgs::{PointStamped, PoseStamped, PoseWithCovarianceStamped};
 use crate::msgs::nav_msgs::{Odometry, Path};
 use crate::msgs::obstacle_forecast::ObstacleForecast;
+use crate::msgs::rosgraph_msgs::Clock as ClockMsg;
 use crate::msgs::std_msgs::Header;
 use crate::msgs::visualization_msgs::{Marker, MarkerArray};
 use crate::msgs::RosMsg;
@@ -40,7 +45,7 @@ use ros2_client::qos::{Durability, History, QosProfile, Reliability as QosReliab
 use ros2_client::{Context, MessageTypeName, Name, Node, NodeName, NodeOptions, Publisher};
 use std::collections::{BTreeMap, HashMap};
 use std::sync::{Arc, Mutex};
-use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+use std::time::{Duration, Instant};
 use thiserror::Error;
 use tokio::sync::{mpsc, watch};
 use tracing::{error, info, warn};
@@ -139,15 +144,10 @@ struct Stats {
 struct Incoming {
     sample: InputSample,
     arrived: Instant,
+    /// Arrival on the node's clock, ns (`None` while simulation time is unknown).
+    arrived_ns: Option<i64>,
     /// Writer's source timestamp, ns since the epoch.
     source_ns: Option<i64>,
-}
-
-fn wall_ns() -> i64 {
-    SystemTime::now()
-        .duration_since(UNIX_EPOCH)
-        .map(|d| d.as_nanos() as i64)
-        .unwrap_or(0)
 }
 
 /// Warns at most once per `every` per key; counts what it suppressed.
@@ -234,6 +234,7 @@ fn spawn_subscription<M>(
     stats: Arc<Mutex<Stats>>,
     mut shutdown: watch::Receiver<bool>,
     id: String,
+    clock: Clock,
 ) -> Result<tokio::task::JoinHandle<()>, NodeError>
 where
     M: RosMsg + Send + 'static,
@@ -256,9 +257,10 @@ where
                 item = stream.next() => match item {
                     Some(Ok((msg, info))) => {
                         let arrived = Instant::now();
+                        let arrived_ns = clock.now_ns();
                         let source_ns = info.source_timestamp().map(|t| t.to_nanos());
                         let sample: InputSample = (&msg).into();
-                        let full = tx.try_send(Incoming { sample, arrived, source_ns }).is_err();
+                        let full = tx.try_send(Incoming { sample, arrived, arrived_ns, source_ns }).is_err();
                         let mut st = stats.lock().unwrap();
                         st.received += 1;
                         if full {
@@ -291,6 +293,7 @@ struct ObstacleTask {
     factory_of: FactoryFromSettings,
     stats: Arc<Mutex<Stats>>,
     shutdown: watch::Receiver<bool>,
+    clock: Clock,
 }
 
 impl ObstacleTask {
@@ -298,13 +301,16 @@ impl ObstacleTask {
         let id = self.pipeline.id().to_string();
         let mut log = RateLimited::new(Duration::from_secs(5));
         let mut cur = self.settings.borrow().clone();
-        let mut period = Duration::from_secs_f64(cur.node.prediction_period_s);
-        let mut tick = tokio::time::interval(
-            period.min(Duration::from_secs_f64(cur.node.stale_timeout_s / 4.0)),
-        );
-        tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
-        let mut last_fit: Option<Instant> = None;
-        let mut last_accept: Option<Instant> = None;
+        let secs_ns = |s: f64| (s * 1e9) as i64;
+        let mut period_ns = secs_ns(cur.node.prediction_period_s);
+        let mut tick = self.clock.interval(Duration::from_secs_f64(
+            cur.node
+                .prediction_period_s
+                .min(cur.node.stale_timeout_s / 4.0),
+        ));
+        // Times on the node's clock, ns.
+        let mut last_fit: Option<i64> = None;
+        let mut last_accept: Option<i64> = None;
         // Newest accepted sample's arrival and source time (for latency).
         let mut newest: Option<(Instant, Option<i64>)> = None;
         let mut stale = false;
@@ -320,7 +326,7 @@ impl ObstacleTask {
                         self.pipeline.set_factory((self.factory_of)(&new));
                     }
                     self.pipeline.set_settings(new.pipeline());
-                    period = Duration::from_secs_f64(new.node.prediction_period_s);
+                    period_ns = secs_ns(new.node.prediction_period_s);
                     cur = new;
                 }
                 msg = self.rx.recv() => {
@@ -333,14 +339,15 @@ impl ObstacleTask {
                     for inc in batch {
                         take(&mut self.pipeline, inc, &mut log, &mut last_accept, &mut newest, &mut stale, &id);
                     }
-                    fit_now = last_fit.is_none_or(|t| t.elapsed() >= period);
+                    fit_now = elapsed_at_least(last_fit, self.clock.now_ns(), period_ns);
                 }
                 _ = tick.tick() => {
                     while let Ok(inc) = self.rx.try_recv() {
                         take(&mut self.pipeline, inc, &mut log, &mut last_accept, &mut newest, &mut stale, &id);
                     }
-                    fit_now = self.pipeline.has_new_samples() && last_fit.is_none_or(|t| t.elapsed() >= period);
-                    let silent = last_accept.is_some_and(|t| t.elapsed().as_secs_f64() > cur.node.stale_timeout_s);
+                    let now = self.clock.now_ns();
+                    fit_now = self.pipeline.has_new_samples() && elapsed_at_least(last_fit, now, period_ns);
+                    let silent = elapsed_more_than(last_accept, now, secs_ns(cur.node.stale_timeout_s));
                     if silent && !stale {
                         stale = true;
                         if let Some((msg, deletes)) = self.pipeline.stale() {
@@ -358,7 +365,8 @@ impl ObstacleTask {
             if !fit_now || !self.pipeline.has_new_samples() {
                 continue;
             }
-            last_fit = Some(Instant::now());
+            // Before simulation time is known, one fit, then none until the first /clock.
+            last_fit = Some(self.clock.now_ns().unwrap_or(0));
             // At most one fit per core at a time: more would only time-slice (longer fits, more
             // threads and memory) without finishing sooner.
             let Ok(permit) = self.fit_permits.clone().acquire_owned().await else {
@@ -401,7 +409,7 @@ impl ObstacleTask {
                 st.in_node.push(ms);
                 lat_recent.push(ms);
                 if let Some(src) = src {
-                    st.e2e.push((wall_ns() - src) as f64 * 1e-6);
+                    st.e2e.push((system_ns() - src) as f64 * 1e-6);
                 }
             }
             st.counters.insert(id.clone(), self.pipeline.counters());
@@ -434,7 +442,7 @@ fn take(
     pipeline: &mut Pipeline,
     inc: Incoming,
     log: &mut RateLimited,
-    last_accept: &mut Option<Instant>,
+    last_accept: &mut Option<i64>,
     newest: &mut Option<(Instant, Option<i64>)>,
     stale: &mut bool,
     id: &str,
@@ -452,12 +460,54 @@ fn take(
             return;
         }
     }
-    *last_accept = Some(inc.arrived);
+    *last_accept = inc.arrived_ns;
     *newest = Some((inc.arrived, inc.source_ns));
     if *stale {
         info!("{id}: receiving again");
         *stale = false;
     }
+}
+
+/// Subscribes to `/clock` (rosgraph_msgs/Clock, best effort, depth 1 as ROS 2's clock QoS) and
+/// returns the simulation clock it feeds, with the subscription's task.
+fn spawn_sim_clock(
+    node: &mut Node,
+    mut shutdown: watch::Receiver<bool>,
+) -> Result<(Clock, tokio::task::JoinHandle<()>), NodeError> {
+    let qos = QosProfile::subscription_default()
+        .reliability(QosReliability::BestEffort)
+        .durability(Durability::Volatile)
+        .history(History::KeepLast { depth: 1 });
+    let name = Name::parse("/clock").map_err(|e| create_err("topic /clock", e))?;
+    let t = node
+        .create_topic(&name, type_name::<ClockMsg>(), &qos)
+        .map_err(|e| create_err("topic /clock", e))?;
+    let sub = node
+        .create_subscription::<ClockMsg>(&t, Some(qos))
+        .map_err(|e| create_err("subscription /clock", e))?;
+    let (tx, rx) = watch::channel(None);
+    let task = tokio::task::spawn_local(async move {
+        let stream = sub.async_stream();
+        futures::pin_mut!(stream);
+        let mut log = RateLimited::new(Duration::from_secs(5));
+        loop {
+            tokio::select! {
+                _ = shutdown.changed() => break,
+                item = stream.next() => match item {
+                    Some(Ok((msg, _))) => {
+                        let ns = msg.clock.to_nanos();
+                        if tx.borrow().is_none() {
+                            info!("first /clock message: {:.3} s", ns as f64 * 1e-9);
+                        }
+                        tx.send_replace(Some(ns));
+                    }
+                    Some(Err(e)) => log.warn("recv", "/clock", || format!("cannot read a message: {e:?}")),
+                    None => break,
+                },
+            }
+        }
+    });
+    Ok((Clock::sim(rx), task))
 }
 
 /// Runs the node until SIGINT / SIGTERM or `run_for`; returns the run's summary.
@@ -526,6 +576,14 @@ pub async fn run(
     let in_qos = input_qos(&settings);
     let out_qos = output_qos(&settings);
     let mut tasks = Vec::new();
+    let clock = if settings.use_sim_time {
+        let (clock, task) = spawn_sim_clock(&mut node, shutdown_rx.clone())?;
+        tasks.push(task);
+        info!("use_sim_time: timers, timeouts and stamps follow /clock");
+        clock
+    } else {
+        Clock::wall()
+    };
 
     let markers_tx = if settings.node.publish_markers {
         let topic = names.topic(&settings.node.markers_topic)?;
@@ -534,9 +592,10 @@ pub async fn run(
         let mut shutdown = shutdown_rx.clone();
         let period = Duration::from_secs_f64(settings.node.prediction_period_s);
         let st = stats.clone();
+        let clock = clock.clone();
         info!("markers on {topic}");
         tasks.push(tokio::task::spawn_local(async move {
-            let mut tick = tokio::time::interval(period);
+            let mut tick = clock.interval(period);
             // The newest marker per (namespace, id): bounded by obstacles × markers per obstacle.
             let mut pending: BTreeMap<(String, i32), Marker> = BTreeMap::new();
             loop {
@@ -583,6 +642,7 @@ pub async fn run(
                     stats.clone(),
                     shutdown_rx.clone(),
                     ob.id.clone(),
+                    clock.clone(),
                 )?
             };
         }
@@ -616,6 +676,7 @@ pub async fn run(
             factory_of: factory_of.clone(),
             stats: stats.clone(),
             shutdown: shutdown_rx.clone(),
+            clock: clock.clone(),
         };
         tasks.push(tokio::task::spawn_local(task.run()));
     }
@@ -626,14 +687,15 @@ pub async fn run(
         let pubr: Publisher<DiagnosticArray> = publisher(&mut node, &topic, &out_qos)?;
         let mut shutdown = shutdown_rx.clone();
         let period = Duration::from_secs_f64(settings.node.diagnostics_period_s);
+        let clock = clock.clone();
         tasks.push(tokio::task::spawn_local(async move {
-            let mut tick = tokio::time::interval(period);
+            let mut tick = clock.interval(period);
             loop {
                 tokio::select! {
                     _ = shutdown.changed() => break,
                     _ = tick.tick() => {
                         let status = diag_slots.iter().map(|d| d.lock().unwrap().clone()).collect();
-                        let stamp = crate::msgs::builtin_interfaces::Time::from_nanos(wall_ns());
+                        let stamp = crate::msgs::builtin_interfaces::Time::from_nanos(clock.stamp_ns());
                         let _ = pubr.async_publish(DiagnosticArray { header: Header::new(stamp, ""), status }).await;
                     }
                 }

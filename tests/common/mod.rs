@@ -2,7 +2,8 @@
 #![allow(dead_code)]
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::process::{Command, ExitStatus, Stdio};
+use std::time::{Duration, Instant};
 
 /// The repository root.
 pub fn repo() -> PathBuf {
@@ -81,4 +82,47 @@ pub fn tempdir() -> tempfile::TempDir {
 /// True when `p` exists.
 pub fn exists(p: &Path) -> bool {
     p.exists()
+}
+
+/// Panics unless `unshare` and `ip` are on PATH (the live DDS tests run in a loopback-only
+/// network namespace: root, util-linux and iproute2).
+pub fn require_netns_tools() {
+    for tool in ["unshare", "ip"] {
+        let ok = Command::new("sh")
+            .args(["-c", &format!("command -v {tool}")])
+            .stdout(Stdio::null())
+            .status()
+            .is_ok_and(|s| s.success());
+        assert!(
+            ok,
+            "`{tool}` is needed for this test (run as root with util-linux and iproute2)"
+        );
+    }
+}
+
+/// Runs `script` with bash in a new network namespace (`unshare -n`; the script brings up
+/// `lo`) and waits at most `timeout`; then stops the namespace's process by PID (SIGTERM, and
+/// SIGKILL 3 s later). Returns its exit status, `None` on timeout.
+pub fn run_in_netns(script: &str, timeout: Duration) -> Option<ExitStatus> {
+    let mut child = Command::new("unshare")
+        .args(["-n", "bash", "-c", script])
+        .stdin(Stdio::null())
+        .spawn()
+        .expect("start unshare");
+    let deadline = Instant::now() + timeout;
+    loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            return Some(s);
+        }
+        if Instant::now() > deadline {
+            let _ = Command::new("kill")
+                .args(["-TERM", &child.id().to_string()])
+                .status();
+            std::thread::sleep(Duration::from_secs(3));
+            let _ = child.kill();
+            let _ = child.wait();
+            return None;
+        }
+        std::thread::sleep(Duration::from_millis(200));
+    }
 }

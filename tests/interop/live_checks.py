@@ -1,0 +1,229 @@
+"""Live checks of the node's runtime against rclpy (ROS 2 Jazzy wheels), one case per run, inside a
+loopback-only network namespace (started by tests/node_live.rs as
+`unshare -n bash -c 'ip link set lo up; exec python live_checks.py --case CASE ...'`).
+
+Cases:
+- `sim_time`: the node runs with use_sim_time; this peer publishes /clock (rosgraph_msgs/Clock) at
+  0.25x real time from 100 s, with a circling PoseStamped stamped in simulation time at 50 Hz (sim),
+  then pauses the clock (still publishing the same time, no poses, as a paused `ros2 bag play
+  --clock`) for 3 s of wall time, then resumes. Records every predicted path and diagnostics stamp.
+- `rosout`: the node runs as /live/fc_rosout; the peer's poses switch frame_id from `map` to `odom`
+  half-way; records every rcl_interfaces/Log on /rosout.
+- `two_names`: two nodes (/fc_a and /fc_b) forecast the same /uav/pose; records the
+  DiagnosticArray statuses on /diagnostics.
+
+Every process this script starts it stops by its PID (`run_interop.stop`: SIGTERM, then SIGKILL).
+Writes one JSON object to --out: the peer's observations, each node's exit code, summary and log tail.
+"""
+import argparse
+import json
+import math
+import os
+import subprocess
+import time
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import PoseStamped
+from nav_msgs.msg import Path
+from rcl_interfaces.msg import Log
+from rclpy.qos import QoSProfile
+from rosgraph_msgs.msg import Clock
+from run_interop import stop
+
+NS = 1_000_000_000
+
+
+def stamp_ns(st):
+    return st.sec * NS + st.nanosec
+
+
+def level(v):
+    """DiagnosticStatus.level (a `byte`: bytes of length 1 in rclpy) as an int."""
+    return v[0] if isinstance(v, (bytes, bytearray)) else int(v)
+
+
+def set_stamp(st, ns):
+    st.sec, st.nanosec = ns // NS, ns % NS
+
+
+def pose_at(t_s, frame, ns):
+    msg = PoseStamped()
+    set_stamp(msg.header.stamp, ns)
+    msg.header.frame_id = frame
+    msg.pose.position.x = 2.0 * math.cos(0.8 * t_s)
+    msg.pose.position.y = 2.0 * math.sin(0.8 * t_s)
+    msg.pose.position.z = 1.0 + 0.1 * t_s
+    msg.pose.orientation.w = 1.0
+    return msg
+
+
+def wait_matched(node, pubs, timeout):
+    """Spins until every publisher has a subscriber (or timeout); returns True when matched."""
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if all(p.get_subscription_count() > 0 for p in pubs):
+            return True
+        rclpy.spin_once(node, timeout_sec=0.05)
+    return False
+
+
+def spin_for(node, seconds):
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        rclpy.spin_once(node, timeout_sec=0.01)
+
+
+def record(node, msg_type, topic, convert):
+    """Subscribes to `topic` (reliable, depth 1000); returns the list that collects `convert(msg)`."""
+    out = []
+    node.create_subscription(msg_type, topic, lambda m: out.append(convert(m)), QoSProfile(depth=1000))
+    return out
+
+
+def publish_poses(node, pub, seconds, frame_of):
+    """Publishes the circling pose at 50 Hz, stamped on the host clock, for `seconds`, spinning in
+    between; `frame_of(t)` gives the frame_id at t s. Returns the set of frames sent."""
+    t0 = time.monotonic()
+    k = 0
+    frames = set()
+    while time.monotonic() - t0 < seconds:
+        t = time.monotonic() - t0
+        frames.add(frame_of(t))
+        pub.publish(pose_at(t, frame_of(t), time.time_ns()))
+        k += 1
+        end = t0 + k * 0.02
+        while time.monotonic() < end:
+            rclpy.spin_once(node, timeout_sec=max(0.0, end - time.monotonic()))
+    return frames
+
+
+def case_sim_time(node, obs):
+    clock_pub = node.create_publisher(Clock, "/clock", QoSProfile(depth=10))
+    pose_pub = node.create_publisher(PoseStamped, "/sim/pose", QoSProfile(depth=10))
+    phase = ["run"]
+    paths = record(node, Path, "/sim/predicted_path",
+                   lambda m: {"stamp": stamp_ns(m.header.stamp), "wall": time.monotonic(), "phase": phase[0],
+                              "n": len(m.poses)})
+    diags = record(node, DiagnosticArray, "/diagnostics",
+                   lambda m: {"stamp": stamp_ns(m.header.stamp), "phase": phase[0],
+                              "levels": [level(s.level) for s in m.status], "names": [s.name for s in m.status]})
+    obs["matched"] = wait_matched(node, [pose_pub], 20)
+    obs["clock_matched"] = wait_matched(node, [clock_pub], 2)
+    speed, start_ns = 0.25, 100 * NS
+    sim_ns = start_ns
+    next_pose = sim_ns
+    pose_every = NS // 50
+
+    def run(wall_s, publish_poses):
+        nonlocal sim_ns, next_pose
+        t0, sim0 = time.monotonic(), sim_ns
+        while time.monotonic() - t0 < wall_s:
+            if publish_poses:
+                sim_ns = sim0 + int((time.monotonic() - t0) * speed * NS)
+            c = Clock()
+            set_stamp(c.clock, sim_ns)
+            clock_pub.publish(c)
+            while publish_poses and next_pose <= sim_ns:
+                pose_pub.publish(pose_at((next_pose - start_ns) / NS, "map", next_pose))
+                next_pose += pose_every
+            rclpy.spin_once(node, timeout_sec=0.01)
+
+    run(10.0, True)
+    obs["pause_start_sim_ns"] = sim_ns
+    phase[0] = "pause"
+    run(3.0, False)
+    phase[0] = "resumed"
+    obs["resume_sim_ns"] = sim_ns
+    run(8.0, True)
+    obs["end_sim_ns"] = sim_ns
+    phase[0] = "after"
+    spin_for(node, 0.5)
+    obs["paths"] = paths
+    obs["diagnostics"] = diags
+
+
+def case_rosout(node, obs):
+    pose_pub = node.create_publisher(PoseStamped, "/fr/pose", QoSProfile(depth=10))
+    logs = record(node, Log, "/rosout",
+                  lambda m: {"level": m.level, "name": m.name, "msg": m.msg, "file": m.file,
+                             "function": m.function, "line": m.line, "stamp": stamp_ns(m.stamp)})
+    obs["matched"] = wait_matched(node, [pose_pub], 20)
+    frames = publish_poses(node, pose_pub, 8.0, lambda t: "map" if t < 4.0 else "odom")
+    spin_for(node, 1.0)
+    obs["switched"] = frames == {"map", "odom"}
+    obs["logs"] = logs
+
+
+def case_two_names(node, obs):
+    pose_pub = node.create_publisher(PoseStamped, "/uav/pose", QoSProfile(depth=10))
+    arrays = record(node, DiagnosticArray, "/diagnostics",
+                    lambda m: [{"name": s.name, "level": level(s.level), "message": s.message,
+                                "hardware_id": s.hardware_id} for s in m.status])
+    obs["matched"] = wait_matched(node, [pose_pub], 20)
+    publish_poses(node, pose_pub, 8.0, lambda t: "map")
+    spin_for(node, 1.5)
+    obs["arrays"] = arrays
+
+
+CASES = {
+    "sim_time": (case_sim_time, [
+        ("sim", ["-p", "obstacle_topics:=['/sim/pose']", "-p", "use_sim_time:=true", "-p", "stale_timeout:=1.0",
+                 "-p", "prediction_period:=0.1", "-p", "diagnostics_period:=0.5", "-p", "horizon:=1.0"])]),
+    "rosout": (case_rosout, [
+        ("rosout", ["-p", "obstacle_topics:=['/fr/pose']", "-r", "__node:=fc_rosout", "-r", "__ns:=/live"])]),
+    "two_names": (case_two_names, [
+        ("a", ["-p", "obstacle_topics:=['/uav/pose']", "-p", "diagnostics_period:=0.5", "-r", "__node:=fc_a"]),
+        ("b", ["-p", "obstacle_topics:=['/uav/pose']", "-p", "diagnostics_period:=0.5", "-r", "__node:=fc_b"])]),
+}
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--case", required=True, choices=sorted(CASES))
+    ap.add_argument("--node", required=True)
+    ap.add_argument("--work", required=True)
+    ap.add_argument("--out", required=True)
+    ap.add_argument("--timeout", type=float, default=90)
+    a = ap.parse_args()
+    os.environ.update(ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", ROS_DOMAIN_ID="19")
+    case, nodes = CASES[a.case]
+    procs, logs = {}, {}
+    result = {"case": a.case}
+    try:
+        for name, ros_args in nodes:
+            logs[name] = open(os.path.join(a.work, f"node_{name}.log"), "w")
+            procs[name] = subprocess.Popen(
+                [a.node, "run", "--summary", os.path.join(a.work, f"summary_{name}.json"), "--run-for",
+                 str(a.timeout), "--ros-args"] + ros_args,
+                stdout=logs[name], stderr=subprocess.STDOUT)
+        rclpy.init()
+        peer = rclpy.create_node("live_peer")
+        obs = {}
+        try:
+            case(peer, obs)
+        finally:
+            result["peer"] = obs
+            peer.destroy_node()
+            rclpy.shutdown()
+        for name, p in procs.items():
+            result[f"exit_{name}"] = stop(p)
+    finally:
+        for p in procs.values():
+            stop(p, grace=3)
+        for f in logs.values():
+            f.close()
+    for name in procs:
+        try:
+            with open(os.path.join(a.work, f"summary_{name}.json")) as f:
+                result[f"summary_{name}"] = json.load(f)
+        except (OSError, ValueError) as e:
+            result[f"summary_{name}"] = {"error": str(e)}
+        with open(os.path.join(a.work, f"node_{name}.log")) as f:
+            result[f"log_{name}"] = f.read()[-4000:]
+    with open(a.out, "w") as f:
+        json.dump(result, f, indent=1)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,202 @@
+//! Live checks of the node's runtime against rclpy (PyPI wheels ros-jazzy-*, Fast DDS), each in
+//! its own network namespace that has only loopback (`unshare -n`, `ip link set lo up`):
+//!
+//! - simulation time: `/clock` at 0.25x real time, then paused for 3 s: nothing goes stale, and
+//!   refits follow `prediction_period` in simulation time;
+//! - `/rosout`: a frame switch is a warning there, with the node's name, file, function and line;
+//! - two instances with different names publish distinct diagnostics.
+//!
+//! The peer script (tests/interop/live_checks.py) stops every process it starts by PID; this test
+//! stops the namespace's process by PID on timeout. Needs root (`unshare -n`), `ip`, python3 with
+//! venv and PyPI access: fails loudly otherwise.
+
+mod common;
+
+use serde_json::Value;
+use std::time::Duration;
+
+const PEERS: &[&str] = &[
+    "ros-jazzy-rclpy==7.1.6",
+    "ros-jazzy-geometry-msgs==5.3.6",
+    "ros-jazzy-nav-msgs==5.3.6",
+    "ros-jazzy-diagnostic-msgs==5.3.6",
+    "ros-jazzy-rosgraph-msgs==2.0.3",
+    "ros-jazzy-rmw-fastrtps-cpp==8.4.3",
+];
+
+const NS: i64 = 1_000_000_000;
+
+/// Runs one case of live_checks.py in a loopback-only namespace; returns its JSON result.
+fn run_case(case: &str) -> Value {
+    common::require_netns_tools();
+    let python = common::venv("ros-jazzy-live", PEERS);
+    let work = common::tempdir();
+    let w = work.path();
+    let out = w.join("result.json");
+    let script = format!(
+        "ip link set lo up; exec {py} {dir}/live_checks.py --case {case} --node {bin} --work {w} --out {out} --timeout 60",
+        py = python.display(),
+        dir = common::repo().join("tests/interop").display(),
+        bin = common::bin().display(),
+        w = w.display(),
+        out = out.display(),
+    );
+    let status = common::run_in_netns(&script, Duration::from_secs(120));
+    assert!(
+        status.is_some_and(|s| s.success()),
+        "{case}: live run failed or timed out: {status:?}"
+    );
+    serde_json::from_str(&std::fs::read_to_string(&out).expect("result.json")).unwrap()
+}
+
+fn short(r: &Value) -> String {
+    let mut r = r.clone();
+    if let Some(p) = r.get_mut("peer").and_then(|p| p.as_object_mut()) {
+        for k in ["paths", "diagnostics", "logs", "arrays"] {
+            if let Some(v) = p.get_mut(k).and_then(|v| v.as_array_mut()) {
+                let n = v.len();
+                v.truncate(8);
+                v.push(Value::from(format!("… {n} in all")));
+            }
+        }
+    }
+    serde_json::to_string_pretty(&r).unwrap()
+}
+
+#[test]
+fn sim_time_paused_clock_stops_staleness_and_refits_follow_sim_time() {
+    let r = run_case("sim_time");
+    let ctx = short(&r);
+    let p = &r["peer"];
+    assert_eq!(p["matched"], true, "{ctx}");
+    assert_eq!(r["exit_sim"], 0, "{ctx}");
+    // The 3 s pause (no pose, clock frozen) exceeds stale_timeout 1 s of wall time: on the wall
+    // clock the obstacle would go stale; on simulation time no time passed.
+    assert_eq!(r["summary_sim"]["stale"], 0, "{ctx}");
+    assert_eq!(r["summary_sim"]["obstacles"]["sim"]["gaps"], 0, "{ctx}");
+    let paths = p["paths"].as_array().unwrap();
+    let stamps = |phase: &str| -> Vec<i64> {
+        paths
+            .iter()
+            .filter(|x| x["phase"] == phase)
+            .map(|x| x["stamp"].as_i64().unwrap())
+            .collect()
+    };
+    let (run, pause, resumed) = (stamps("run"), stamps("pause"), stamps("resumed"));
+    // Paths carry simulation-time stamps (the clock started at 100 s).
+    for s in run.iter().chain(&resumed) {
+        assert!((100 * NS..200 * NS).contains(s), "stamp {s}: {ctx}");
+    }
+    // Nothing new during the pause (at most a fit that was running when it began).
+    assert!(pause.len() <= 1, "{ctx}");
+    // Forecasts continue after the pause, from newer samples.
+    let resume = p["resume_sim_ns"].as_i64().unwrap();
+    assert!(resumed.len() >= 10, "{ctx}");
+    assert!(resumed.iter().all(|&s| s >= resume - NS / 10), "{ctx}");
+    // Refits follow prediction_period 0.1 s of simulation time: about 10 per simulated second
+    // (on the wall clock, with samples every 0.08 s of wall time, about 10 per wall second, i.e.
+    // 40 per simulated second).
+    for (name, s) in [("run", &run), ("resumed", &resumed)] {
+        let span = (s.last().unwrap() - s.first().unwrap()) as f64 / NS as f64;
+        let per_sim_s = (s.len() - 1) as f64 / span;
+        assert!(
+            (7.0..=11.0).contains(&per_sim_s),
+            "{name}: {per_sim_s} paths per simulated second: {ctx}"
+        );
+    }
+    // The diagnostics stamp follows /clock too, and its period runs on it: none during the pause.
+    let diags = p["diagnostics"].as_array().unwrap();
+    assert!(diags.len() >= 5, "{ctx}");
+    for d in diags {
+        let s = d["stamp"].as_i64().unwrap();
+        assert!(s == 0 || (100 * NS..200 * NS).contains(&s), "{ctx}");
+    }
+    assert!(
+        diags.iter().filter(|d| d["phase"] == "pause").count() <= 1,
+        "{ctx}"
+    );
+}
+
+#[test]
+fn frame_switch_is_a_warning_on_rosout() {
+    let r = run_case("rosout");
+    let ctx = short(&r);
+    assert_eq!(r["peer"]["matched"], true, "{ctx}");
+    assert_eq!(r["peer"]["switched"], true, "{ctx}");
+    assert_eq!(r["exit_rosout"], 0, "{ctx}");
+    let logs = r["peer"]["logs"].as_array().unwrap();
+    let warn = logs
+        .iter()
+        .find(|l| {
+            l["msg"]
+                .as_str()
+                .unwrap()
+                .contains("frame_id changed from `map` to `odom`")
+        })
+        .unwrap_or_else(|| panic!("no frame switch on /rosout: {ctx}"));
+    assert_eq!(warn["level"], 30, "WARN: {ctx}");
+    // rcl's logger name of the node /live/fc_rosout.
+    assert_eq!(warn["name"], "live.fc_rosout", "{ctx}");
+    assert!(
+        warn["file"].as_str().unwrap().ends_with("runner.rs"),
+        "{ctx}"
+    );
+    assert!(
+        warn["function"].as_str().unwrap().contains("runner"),
+        "{ctx}"
+    );
+    assert!(warn["line"].as_u64().unwrap() > 0, "{ctx}");
+    // Stamped on the host clock (no use_sim_time here).
+    let now = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .unwrap()
+        .as_nanos() as i64;
+    let s = warn["stamp"].as_i64().unwrap();
+    assert!((now - 300 * NS..=now).contains(&s), "{ctx}");
+    // Nothing below the default level (info) is published.
+    assert!(logs.iter().all(|l| l["level"].as_u64().unwrap() >= 20), "{ctx}");
+}
+
+#[test]
+fn two_instances_publish_distinct_diagnostics() {
+    let r = run_case("two_names");
+    let ctx = short(&r);
+    assert_eq!(r["peer"]["matched"], true, "{ctx}");
+    assert_eq!(r["exit_a"], 0, "{ctx}");
+    assert_eq!(r["exit_b"], 0, "{ctx}");
+    let arrays = r["peer"]["arrays"].as_array().unwrap();
+    let names: std::collections::BTreeSet<String> = arrays
+        .iter()
+        .flat_map(|a| a.as_array().unwrap())
+        .map(|s| s["name"].as_str().unwrap().to_string())
+        .collect();
+    assert_eq!(
+        names,
+        ["/fc_a: uav", "/fc_b: uav"]
+            .into_iter()
+            .map(String::from)
+            .collect(),
+        "{ctx}"
+    );
+    // Each array comes from one instance only.
+    for a in arrays {
+        let n: std::collections::BTreeSet<&str> = a
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|s| s["name"].as_str().unwrap())
+            .collect();
+        assert_eq!(n.len(), 1, "{ctx}");
+    }
+    // A circling target gets the engine's normal output (model, or its blend with the
+    // fallbacks): OK, never WARN once forecasting.
+    for who in ["/fc_a: uav", "/fc_b: uav"] {
+        let last = arrays
+            .iter()
+            .flat_map(|a| a.as_array().unwrap())
+            .filter(|s| s["name"] == who)
+            .last()
+            .unwrap();
+        assert_eq!(last["level"], 0, "{who}: {ctx}");
+    }
+}

@@ -141,7 +141,7 @@ pub fn print_report(report: &ReplayReport, method: Method, json: bool) {
 
 /// Runs `replay`.
 pub fn main(args: Args) -> anyhow::Result<()> {
-    crate::cli::run::init_logging(None);
+    crate::cli::run::init_logging(None, false);
     let ros = RosArgs::parse(&args.ros_args).context("--ros-args")?;
     let (settings, auto) = settings_for(&args.bag, &args.params_file, &ros)?;
     let setup = Setup {

@@ -65,24 +65,34 @@ pub fn factory_of(method: Method) -> FactoryFromSettings {
     })
 }
 
-/// Sets up logging from `--log-level` or `RUST_LOG` (default: info for us, warnings for DDS).
-pub fn init_logging(level: Option<&str>) {
+/// Sets up logging to stderr from `--log-level` or `RUST_LOG` (default: info for us, warnings
+/// for DDS), and to `/rosout` while a node runs at `--log-level` (default info) and above, unless
+/// `rosout` is false.
+pub fn init_logging(level: Option<&str>, rosout: bool) {
+    use tracing_subscriber::layer::SubscriberExt;
+    use tracing_subscriber::util::SubscriberInitExt;
+    use tracing_subscriber::Layer;
     let filter = match level {
         Some(l) => tracing_subscriber::EnvFilter::new(format!("{l},rustdds=warn,ros2_client=warn")),
         None => tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| {
             tracing_subscriber::EnvFilter::new("info,rustdds=warn,ros2_client=warn")
         }),
     };
-    let _ = tracing_subscriber::fmt()
-        .with_env_filter(filter)
-        .with_writer(std::io::stderr)
+    let rosout_level = rosout.then(|| crate::node::rosout::level_from_ros(level));
+    let _ = tracing_subscriber::registry()
+        .with(
+            tracing_subscriber::fmt::layer()
+                .with_writer(std::io::stderr)
+                .with_filter(filter),
+        )
+        .with(crate::node::rosout::RosoutLayer::new(rosout_level))
         .try_init();
 }
 
 /// Runs `run`.
 pub fn main(args: Args) -> anyhow::Result<()> {
     let ros = RosArgs::parse(&args.ros_args).context("--ros-args")?;
-    init_logging(ros.log_level.as_deref());
+    init_logging(ros.log_level.as_deref(), !ros.disable_rosout_logs);
     let names = NameContext::new(NODE_NAME, "/", &ros.remaps).context("node name / namespace")?;
     let settings = Settings::load(&args.params_file, &ros, &names.fq_node_name(), NODE_NAME)?;
     // Fail now, not in the first refit, when the method cannot be built.

@@ -11,5 +11,6 @@ pub mod names;
 pub mod params;
 pub mod params_file;
 pub mod ros_args;
+pub mod rosout;
 pub mod runner;
 pub mod settings;

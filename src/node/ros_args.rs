@@ -66,6 +66,8 @@ pub struct RosArgs {
     pub params_files: Vec<PathBuf>,
     /// `--log-level` value, if given (applied to our tracing filter).
     pub log_level: Option<String>,
+    /// `--disable-rosout-logs` given (and not undone by a later `--enable-rosout-logs`).
+    pub disable_rosout_logs: bool,
 }
 
 impl RosArgs {
@@ -106,9 +108,9 @@ impl RosArgs {
                         // `--log-level NAME:=LEVEL` sets one logger; we keep only the global one.
                         out.log_level = Some(v.rsplit(":=").next().unwrap_or(&v).to_lowercase());
                     }
-                    "--enable-rosout-logs"
-                    | "--disable-rosout-logs"
-                    | "--enable-stdout-logs"
+                    "--enable-rosout-logs" => out.disable_rosout_logs = false,
+                    "--disable-rosout-logs" => out.disable_rosout_logs = true,
+                    "--enable-stdout-logs"
                     | "--disable-stdout-logs"
                     | "--enable-external-lib-logs"
                     | "--disable-external-lib-logs" => {}

@@ -1,7 +1,8 @@
 //! The live node on ros2-client and tokio.
 //!
 //! Tasks:
-//! - the ros2-client spinner (graph events, parameter services, rosout);
+//! - the ros2-client spinner (graph events, parameter services);
+//! - a rosout task publishing the log lines (see [`rosout`]) on `/rosout`;
 //! - per obstacle, a **subscription task** that takes messages off DDS, converts them to
 //!   [`InputSample`]s and hands them over a bounded channel (never blocking DDS);
 //! - per obstacle, an **obstacle task** owning its [`Pipeline`]: it offers the samples, refits on
@@ -28,6 +29,7 @@
 use super::clock::{elapsed_at_least, elapsed_more_than, system_ns, Clock};
 use super::discovery::Discovery;
 use super::names::NameContext;
+use super::rosout;
 use super::params::{InputType, Reliability};
 use super::settings::Settings;
 use crate::msgs::diagnostic_msgs::{DiagnosticArray, KeyValue};
@@ -42,6 +44,7 @@ use crate::pipeline::{InputSample, Offer, Pipeline, PredictorFactory};
 use futures::StreamExt;
 use ros2_client::parameters::ParameterValue;
 use ros2_client::qos::{Durability, History, QosProfile, Reliability as QosReliability, WhenFull};
+use ros2_client::log::Log;
 use ros2_client::{Context, MessageTypeName, Name, Node, NodeName, NodeOptions, Publisher};
 use std::collections::{BTreeMap, HashMap};
 use std::sync::{Arc, Mutex};
@@ -468,6 +471,54 @@ fn take(
     }
 }
 
+/// Publishes the log records of [`rosout`] on `/rosout` (rcl_interfaces/msg/Log as `name`;
+/// reliable, transient local, depth 100, as rcl's rosout publisher but for its depth 1000).
+fn spawn_rosout(
+    node: &mut Node,
+    context: &Context,
+    name: String,
+    mut shutdown: watch::Receiver<bool>,
+) -> Result<tokio::task::JoinHandle<()>, NodeError> {
+    let qos = QosProfile::publisher_default()
+        .reliability(QosReliability::Reliable {
+            when_full: WhenFull::Wait(Duration::from_millis(5)),
+        })
+        .durability(Durability::TransientLocal)
+        .history(History::KeepLast { depth: 100 });
+    let pubr: Publisher<Log> = node
+        .create_publisher(&context.get_rosout_topic(), Some(qos))
+        .map_err(|e| create_err("publisher /rosout", e))?;
+    let mut rx = rosout::attach(1024);
+    Ok(tokio::task::spawn_local(async move {
+        let publish = async |r: rosout::Record| {
+            let _ = pubr
+                .async_publish(Log {
+                    stamp: ros2_client::builtin_interfaces::Time::from_nanos(r.stamp_ns),
+                    level: r.level,
+                    name: name.clone(),
+                    msg: r.msg,
+                    file: r.file,
+                    function: r.function,
+                    line: r.line,
+                })
+                .await;
+        };
+        loop {
+            tokio::select! {
+                _ = shutdown.changed() => break,
+                r = rx.recv() => match r {
+                    Some(r) => publish(r).await,
+                    None => break,
+                },
+            }
+        }
+        rosout::detach();
+        while let Ok(r) = rx.try_recv() {
+            publish(r).await;
+        }
+    }))
+}
+
 /// Subscribes to `/clock` (rosgraph_msgs/Clock, best effort, depth 1 as ROS 2's clock QoS) and
 /// returns the simulation clock it feeds, with the subscription's task.
 fn spawn_sim_clock(
@@ -534,8 +585,10 @@ pub async fn run(
     let shared = Arc::new(Mutex::new(Arc::new(settings.clone())));
     let (settings_tx, settings_rx) = watch::channel(Arc::new(settings.clone()));
     let settings_tx = Arc::new(settings_tx);
+    // /rosout is written by our own publisher (full logger name, source location, deeper
+    // history than ros2-client's; see `spawn_rosout`).
     let mut opts = NodeOptions::new()
-        .enable_rosout(true)
+        .enable_rosout(false)
         .start_parameter_services(true);
     for (k, v) in &settings.values {
         opts = opts.declare_parameter(k, v.clone());
@@ -576,6 +629,12 @@ pub async fn run(
     let in_qos = input_qos(&settings);
     let out_qos = output_qos(&settings);
     let mut tasks = Vec::new();
+    tasks.push(spawn_rosout(
+        &mut node,
+        &context,
+        rosout::logger_name(&names.namespace, &names.node),
+        shutdown_rx.clone(),
+    )?);
     let clock = if settings.use_sim_time {
         let (clock, task) = spawn_sim_clock(&mut node, shutdown_rx.clone())?;
         tasks.push(task);

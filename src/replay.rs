@@ -19,6 +19,7 @@
 
 use crate::bag::{read_bag, BagError, BagWriter, Qos, TopicId, WriterOptions};
 use crate::engine::{Sample, Status};
+use crate::node::diag::obstacle_status;
 use crate::eval::metrics::{summarize, Cycle, Step, Summary};
 use crate::eval::protocol::{
     band_at, is_static, path_at, truth_at, KeptForecast, HORIZON_WARMUP_S,
@@ -36,6 +37,9 @@ use crate::pipeline::{InputSample, Outputs, Pipeline, PredictorFactory};
 use std::collections::BTreeMap;
 use std::path::{Path as FsPath, PathBuf};
 use thiserror::Error;
+
+/// The node name replay writes outputs as (the live node's default).
+const REPLAY_NODE: &str = "/obstacle_forecaster";
 
 /// What can go wrong in a replay.
 #[derive(Debug, Error)]
@@ -369,7 +373,7 @@ pub fn replay(
                 }
             }
             (
-                Some(w.add_topic::<MarkerArray>("/obstacle_forecaster/markers", &q)?),
+                Some(w.add_topic::<MarkerArray>(&format!("{REPLAY_NODE}/markers"), &q)?),
                 Some(w.add_topic::<DiagnosticArray>("/diagnostics", &q)?),
                 truth_ids,
             )
@@ -478,7 +482,13 @@ pub fn replay(
                 last_diag_log = Some(m.log_time);
                 let status = tracks
                     .iter()
-                    .map(|t| t.pipeline.diagnostic(vec![]))
+                    .map(|t| {
+                        obstacle_status(
+                            t.pipeline.diagnostic(vec![]),
+                            REPLAY_NODE,
+                            settings.engine.choice,
+                        )
+                    })
                     .collect();
                 let header = Header::new(
                     crate::msgs::builtin_interfaces::Time::from_nanos(m.log_time as i64),

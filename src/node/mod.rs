@@ -5,6 +5,7 @@
 //! environment; the node itself feeds each obstacle's samples through [`crate::pipeline`].
 
 pub mod clock;
+pub mod diag;
 pub mod discovery;
 pub mod engine_params;
 pub mod names;

@@ -27,12 +27,13 @@
 //! clock).
 
 use super::clock::{elapsed_at_least, elapsed_more_than, system_ns, Clock};
+use super::diag::obstacle_status;
 use super::discovery::Discovery;
 use super::names::NameContext;
 use super::rosout;
 use super::params::{InputType, Reliability};
 use super::settings::Settings;
-use crate::msgs::diagnostic_msgs::{DiagnosticArray, KeyValue};
+use crate::msgs::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};
 use crate::msgs::geometry_msgs::{PointStamped, PoseStamped, PoseWithCovarianceStamped};
 use crate::msgs::nav_msgs::{Odometry, Path};
 use crate::msgs::obstacle_forecast::ObstacleForecast;
@@ -291,15 +292,22 @@ struct ObstacleTask {
     forecast_pub: Publisher<ObstacleForecast>,
     markers_tx: Option<mpsc::Sender<Vec<Marker>>>,
     fit_permits: Arc<tokio::sync::Semaphore>,
-    diag: Arc<Mutex<crate::msgs::diagnostic_msgs::DiagnosticStatus>>,
+    diag: Arc<Mutex<DiagnosticStatus>>,
     settings: watch::Receiver<Arc<Settings>>,
     factory_of: FactoryFromSettings,
     stats: Arc<Mutex<Stats>>,
     shutdown: watch::Receiver<bool>,
     clock: Clock,
+    /// The node's fully qualified name (diagnostics names).
+    node_name: Arc<str>,
 }
 
 impl ObstacleTask {
+    /// This obstacle's diagnostics entry now, with node-level values `extra`.
+    fn status(&self, extra: Vec<KeyValue>, cur: &Settings) -> DiagnosticStatus {
+        obstacle_status(self.pipeline.diagnostic(extra), &self.node_name, cur.engine.choice)
+    }
+
     async fn run(mut self) {
         let id = self.pipeline.id().to_string();
         let mut log = RateLimited::new(Duration::from_secs(5));
@@ -361,7 +369,7 @@ impl ObstacleTask {
                             if let Some(tx) = &self.markers_tx { let _ = tx.try_send(deletes); }
                             self.stats.lock().unwrap().stale += 1;
                         }
-                        *self.diag.lock().unwrap() = self.pipeline.diagnostic(vec![]);
+                        *self.diag.lock().unwrap() = self.status(vec![], &cur);
                     }
                 }
             }
@@ -425,12 +433,12 @@ impl ObstacleTask {
                 key: k.into(),
                 value: v,
             };
-            *self.diag.lock().unwrap() = self.pipeline.diagnostic(vec![
+            *self.diag.lock().unwrap() = self.status(vec![
                 kv("fit_ms", format!("{fit_ms:.3}")),
                 kv("latency_ms_p50", format!("{:.3}", p[0])),
                 kv("latency_ms_p99", format!("{:.3}", p[2])),
                 kv("latency_ms_max", format!("{:.3}", p[3])),
-            ]);
+            ], &cur);
         }
         self.stats
             .lock()
@@ -685,6 +693,7 @@ pub async fn run(
     let fit_permits = Arc::new(tokio::sync::Semaphore::new(cores));
     info!("fits run on up to {cores} thread(s) at a time");
     let mut diag_slots = Vec::new();
+    let node_name: Arc<str> = names.fq_node_name().into();
     for ob in &settings.node.obstacles {
         let in_topic = names.topic(&ob.topic)?;
         let path_topic = names.topic(&format!("{}/predicted_path", ob.id))?;
@@ -715,7 +724,11 @@ pub async fn run(
         let path_pub: Publisher<Path> = publisher(&mut node, &path_topic, &out_qos)?;
         let forecast_pub: Publisher<ObstacleForecast> = publisher(&mut node, &fc_topic, &out_qos)?;
         let pipeline = Pipeline::new(ob.id.clone(), settings.pipeline(), factory_of(&settings));
-        let diag = Arc::new(Mutex::new(pipeline.diagnostic(vec![])));
+        let diag = Arc::new(Mutex::new(obstacle_status(
+            pipeline.diagnostic(vec![]),
+            &node_name,
+            settings.engine.choice,
+        )));
         diag_slots.push(diag.clone());
         info!(
             "obstacle `{}`: {} ({}) -> {path_topic}, {fc_topic}",
@@ -736,6 +749,7 @@ pub async fn run(
             stats: stats.clone(),
             shutdown: shutdown_rx.clone(),
             clock: clock.clone(),
+            node_name: node_name.clone(),
         };
         tasks.push(tokio::task::spawn_local(task.run()));
     }

@@ -173,8 +173,8 @@ CASES = {
     "rosout": (case_rosout, [
         ("rosout", ["-p", "obstacle_topics:=['/fr/pose']", "-r", "__node:=fc_rosout", "-r", "__ns:=/live"])]),
     "two_names": (case_two_names, [
-        ("a", ["-p", "obstacle_topics:=['/uav/pose']", "-p", "diagnostics_period:=0.5", "-r", "__node:=fc_a"]),
-        ("b", ["-p", "obstacle_topics:=['/uav/pose']", "-p", "diagnostics_period:=0.5", "-r", "__node:=fc_b"])]),
+        ("a", ["-p", "obstacle_topics:=['/uav/pose']", "-p", "diagnostics_period:=0.5", "-p", "stale_timeout:=5.0", "-r", "__node:=fc_a"]),
+        ("b", ["-p", "obstacle_topics:=['/uav/pose']", "-p", "diagnostics_period:=0.5", "-p", "stale_timeout:=5.0", "-r", "__node:=fc_b"])]),
 }
 
 

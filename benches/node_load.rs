@@ -9,10 +9,13 @@
 //! frame_id switches) for the soak. It samples the node's RSS and CPU time from /proc every 5 s,
 //! stops it with SIGTERM (by PID) and prints one JSON report: pose-to-publish latency percentiles
 //! (from the generator's DDS source timestamp to the node's publish, both on this host's clock),
-//! in-node latency, fit times, refit rate, dropped samples, CPU share and RSS start / end / peak.
+//! in-node latency, fit times, refit rate, dropped samples, CPU share and RSS start / end / peak;
+//! and, measured by the generator process itself (a receiver thread subscribed to every
+//! `/o<i>/predicted_path`), the sample-to-received-path latency and each obstacle's path rate.
 
 use obstacle_forecaster::msgs::builtin_interfaces::Time;
 use obstacle_forecaster::msgs::geometry_msgs::{Point, Pose, PoseStamped, Quaternion};
+use obstacle_forecaster::msgs::nav_msgs::Path;
 use obstacle_forecaster::msgs::std_msgs::Header;
 use ros2_client::{Context, MessageTypeName, Name, NodeName, NodeOptions};
 use std::io::Write;
@@ -137,8 +140,28 @@ fn inside() {
                 .unwrap()
         })
         .collect();
+    let path_qos = ros2_client::QosProfile::subscription_default()
+        .reliability(ros2_client::qos::Reliability::Reliable {
+            when_full: ros2_client::qos::WhenFull::DEFAULT,
+        })
+        .history(ros2_client::qos::History::KeepLast { depth: 10 });
+    let path_subs: Vec<_> = (0..n)
+        .map(|i| {
+            let t = gen
+                .create_topic(
+                    &Name::parse(&format!("/o{i}/predicted_path")).unwrap(),
+                    MessageTypeName::new("nav_msgs", "Path"),
+                    &path_qos,
+                )
+                .unwrap();
+            gen.create_subscription::<Path>(&t, Some(path_qos.clone()))
+                .unwrap()
+        })
+        .collect();
     // Discovery: give both participants time to match before the measured run.
     std::thread::sleep(Duration::from_secs(6));
+    let warm = 5.0;
+    let receiver = spawn_receiver(path_subs, warm, seconds);
 
     let mut rng: u64 = 0x9E37_79B9_7F4A_7C15;
     let mut next = || {
@@ -155,7 +178,6 @@ fn inside() {
     let mut sent = 0u64;
     let mut samples: Vec<(f64, u64, u64)> = Vec::new();
     let mut cpu0: Option<(Instant, u64)> = None;
-    let warm = 5.0;
     let mut next_sample = 0.0;
     while start.elapsed().as_secs_f64() < seconds {
         let due = start + period * tick as u32;
@@ -216,6 +238,7 @@ fn inside() {
         }
     }
     let (cpu_end, rss_end, hwm) = proc_stats(pid).unwrap_or((0, 0, 0));
+    let received = receiver.join().expect("receiver thread");
     let clk = 100.0; // USER_HZ on Linux
     let cpu_share = cpu0.map(|(t0, c0)| (cpu_end - c0) as f64 / clk / t0.elapsed().as_secs_f64());
     let _ = Command::new("kill")
@@ -249,6 +272,7 @@ fn inside() {
         "rss_kb_first": samples.first().map(|s| s.1), "rss_kb_last": rss_end, "rss_kb_peak": hwm,
         "rss_kb_samples": samples.iter().map(|s| [s.0.round(), s.1 as f64]).collect::<Vec<_>>(),
         "refit_hz_per_obstacle": refits as f64 / run_s / n as f64,
+        "peer": received,
         "node": {
             "pose_to_publish_ms_p50_p90_p99_max": node_summary["pose_to_publish_ms"],
             "in_node_ms_p50_p90_p99_max": node_summary["in_node_ms"],
@@ -267,4 +291,73 @@ fn inside() {
         let _ = std::fs::File::create(p).and_then(|mut f| f.write_all(text.as_bytes()));
     }
     drop(ctx);
+}
+
+/// Receives every obstacle's predicted path on its own thread (same CPU as the generator) from
+/// `warm` s to `seconds` s after its start; returns the sample-to-received-path latency
+/// percentiles (the path's header stamp is its newest input sample's stamp, which the generator
+/// set to its wall clock when publishing) and the slowest and fastest obstacle's path rate.
+fn spawn_receiver(
+    subs: Vec<ros2_client::Subscription<Path>>,
+    warm: f64,
+    seconds: f64,
+) -> std::thread::JoinHandle<serde_json::Value> {
+    use futures::StreamExt;
+    std::thread::spawn(move || {
+        let rt = tokio::runtime::Builder::new_current_thread()
+            .enable_all()
+            .build()
+            .unwrap();
+        rt.block_on(async move {
+            let n = subs.len();
+            let streams = futures::stream::select_all(
+                subs.iter()
+                    .enumerate()
+                    .map(|(i, s)| s.async_stream().map(move |r| (i, r)).boxed_local()),
+            );
+            futures::pin_mut!(streams);
+            let start = Instant::now();
+            let mut lat_ms: Vec<f64> = Vec::new();
+            let mut counts = vec![0u64; n];
+            let end = tokio::time::sleep(Duration::from_secs_f64(seconds));
+            tokio::pin!(end);
+            loop {
+                tokio::select! {
+                    _ = &mut end => break,
+                    item = streams.next() => match item {
+                        Some((i, Ok((p, _)))) => {
+                            if start.elapsed().as_secs_f64() >= warm {
+                                lat_ms.push((wall_ns() - p.header.stamp.to_nanos()) as f64 * 1e-6);
+                                counts[i] += 1;
+                            }
+                        }
+                        Some((_, Err(_))) => {}
+                        None => break,
+                    },
+                }
+            }
+            lat_ms.sort_by(f64::total_cmp);
+            let q = |p: f64| {
+                (!lat_ms.is_empty()).then(|| {
+                    lat_ms[((p / 100.0 * lat_ms.len() as f64).ceil().max(1.0) as usize)
+                        .min(lat_ms.len())
+                        - 1]
+                })
+            };
+            let span = seconds - warm;
+            let rate = |f: fn(&u64, &u64) -> bool| {
+                counts
+                    .iter()
+                    .copied()
+                    .reduce(|a, b| if f(&a, &b) { a } else { b })
+                    .map(|c| c as f64 / span)
+            };
+            serde_json::json!({
+                "paths": lat_ms.len(),
+                "sample_to_received_path_ms_p50_p90_p99_max": [q(50.0), q(90.0), q(99.0), q(100.0)],
+                "paths_per_s_min_obstacle": rate(|a, b| a <= b),
+                "paths_per_s_max_obstacle": rate(|a, b| a >= b),
+            })
+        })
+    })
 }

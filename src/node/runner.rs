@@ -5,11 +5,14 @@
 //! - a rosout task publishing the log lines (see [`rosout`]) on `/rosout`;
 //! - per obstacle, a **subscription task** that takes messages off DDS, converts them to
 //!   [`InputSample`]s and hands them over a bounded channel (never blocking DDS);
-//! - per obstacle, an **obstacle task** owning its [`Pipeline`]: it offers the samples, refits on
-//!   the first sample at least `prediction_period` after the previous refit (and on a timer of the
-//!   same period when samples arrived during a fit), runs the fit on tokio's blocking pool (so one
-//!   slow or failing fit never delays another obstacle), publishes `<id>/predicted_path` and
-//!   `<id>/forecast`, and after `stale_timeout` without an accepted sample publishes one `stale`
+//! - per obstacle, an **obstacle task** owning its [`Pipeline`]: it offers the samples and
+//!   refits on the first sample at or after its next refit slot (its own phase of
+//!   `prediction_period`, a stable hash of its id: [`schedule`]; also on a timer of the same
+//!   period when samples arrived during a fit). The fit runs on tokio's blocking pool, at most
+//!   one per CPU this process may use at a time (`available_parallelism`, i.e. its
+//!   `sched_getaffinity` mask and cgroup quota), and at most one per obstacle (the task waits for
+//!   its fit); the fit's thread publishes `<id>/predicted_path` and `<id>/forecast` as soon as it
+//!   ends. After `stale_timeout` without an accepted sample the task publishes one `stale`
 //!   forecast and resets;
 //! - a markers task publishing one MarkerArray per `prediction_period` with what changed;
 //! - a diagnostics task publishing a DiagnosticArray every `diagnostics_period`.
@@ -26,7 +29,8 @@
 //! when the writer sent a source timestamp, from that timestamp ("pose-to-publish", same host
 //! clock).
 
-use super::clock::{elapsed_at_least, elapsed_more_than, system_ns, Clock};
+use super::clock::{elapsed_more_than, system_ns, Clock};
+use super::schedule;
 use super::diag::obstacle_status;
 use super::discovery::Discovery;
 use super::names::NameContext;
@@ -284,12 +288,25 @@ where
     }))
 }
 
+/// What a refit published (from the fit's thread).
+struct Published {
+    /// Both publishes succeeded.
+    ok: bool,
+    /// When the publishes returned (monotonic, and ns since the epoch).
+    done: Instant,
+    done_ns: i64,
+    /// Fit time, ms.
+    fit_ms: f64,
+    /// Markers, for the markers task.
+    markers: Vec<Marker>,
+}
+
 /// Everything one obstacle task needs.
 struct ObstacleTask {
     pipeline: Pipeline,
     rx: mpsc::Receiver<Incoming>,
-    path_pub: Publisher<Path>,
-    forecast_pub: Publisher<ObstacleForecast>,
+    path_pub: Arc<Publisher<Path>>,
+    forecast_pub: Arc<Publisher<ObstacleForecast>>,
     markers_tx: Option<mpsc::Sender<Vec<Marker>>>,
     fit_permits: Arc<tokio::sync::Semaphore>,
     diag: Arc<Mutex<DiagnosticStatus>>,
@@ -320,7 +337,9 @@ impl ObstacleTask {
                 .min(cur.node.stale_timeout_s / 4.0),
         ));
         // Times on the node's clock, ns.
-        let mut last_fit: Option<i64> = None;
+        // The next refit slot (see `schedule`): this obstacle's phase of the period.
+        let mut slot: Option<i64> = None;
+        let mut phase_ns = schedule::phase_ns(&id, period_ns);
         let mut last_accept: Option<i64> = None;
         // Newest accepted sample's arrival and source time (for latency).
         let mut newest: Option<(Instant, Option<i64>)> = None;
@@ -338,6 +357,7 @@ impl ObstacleTask {
                     }
                     self.pipeline.set_settings(new.pipeline());
                     period_ns = secs_ns(new.node.prediction_period_s);
+                    phase_ns = schedule::phase_ns(&id, period_ns);
                     cur = new;
                 }
                 msg = self.rx.recv() => {
@@ -350,14 +370,21 @@ impl ObstacleTask {
                     for inc in batch {
                         take(&mut self.pipeline, inc, &mut log, &mut last_accept, &mut newest, &mut stale, &id);
                     }
-                    fit_now = elapsed_at_least(last_fit, self.clock.now_ns(), period_ns);
+                    fit_now = schedule::due(slot, self.clock.now_ns(), period_ns);
                 }
                 _ = tick.tick() => {
+                    let mut took = false;
                     while let Ok(inc) = self.rx.try_recv() {
                         take(&mut self.pipeline, inc, &mut log, &mut last_accept, &mut newest, &mut stale, &id);
+                        took = true;
                     }
                     let now = self.clock.now_ns();
-                    fit_now = self.pipeline.has_new_samples() && elapsed_at_least(last_fit, now, period_ns);
+                    // The timer refits only samples just taken, or the last ones of an input that
+                    // paused for a period: while samples flow, the next one triggers the refit,
+                    // so that a forecast never starts from a sample held since before the slot.
+                    fit_now = self.pipeline.has_new_samples()
+                        && schedule::due(slot, now, period_ns)
+                        && (took || elapsed_more_than(last_accept, now, period_ns));
                     let silent = elapsed_more_than(last_accept, now, secs_ns(cur.node.stale_timeout_s));
                     if silent && !stale {
                         stale = true;
@@ -377,16 +404,33 @@ impl ObstacleTask {
                 continue;
             }
             // Before simulation time is known, one fit, then none until the first /clock.
-            last_fit = Some(self.clock.now_ns().unwrap_or(0));
+            slot = Some(schedule::next_slot(
+                self.clock.now_ns().unwrap_or(0),
+                phase_ns,
+                period_ns,
+            ));
             // At most one fit per core at a time: more would only time-slice (longer fits, more
             // threads and memory) without finishing sooner.
             let Ok(permit) = self.fit_permits.clone().acquire_owned().await else {
                 break;
             };
             let mut pl = self.pipeline;
+            let (path_pub, forecast_pub) = (self.path_pub.clone(), self.forecast_pub.clone());
             let joined = tokio::task::spawn_blocking(move || {
                 let _permit = permit;
-                let out = pl.refit();
+                // Published from the fit's thread as soon as it ends (no hop back to the DDS
+                // thread, which may be busy taking a burst of samples off DDS).
+                let out = pl.refit().map(|o| {
+                    let mut ok = path_pub.publish(o.path).is_ok();
+                    ok &= forecast_pub.publish(o.forecast).is_ok();
+                    Published {
+                        ok,
+                        done: Instant::now(),
+                        done_ns: system_ns(),
+                        fit_ms: o.fit_time_s * 1e3,
+                        markers: o.markers,
+                    }
+                });
                 (pl, out)
             })
             .await;
@@ -399,14 +443,19 @@ impl ObstacleTask {
                 }
             };
             self.pipeline = pl;
-            let Some(out) = out else { continue };
-            let fit_ms = out.fit_time_s * 1e3;
-            let mut ok = self.path_pub.async_publish(out.path).await.is_ok();
-            ok &= self.forecast_pub.async_publish(out.forecast).await.is_ok();
-            let done = Instant::now();
+            let Some(Published {
+                ok,
+                done,
+                done_ns,
+                fit_ms,
+                markers,
+            }) = out
+            else {
+                continue;
+            };
             if let Some(tx) = &self.markers_tx {
                 // Markers are best effort: dropped (never queued without bound) when behind.
-                let _ = tx.try_send(out.markers);
+                let _ = tx.try_send(markers);
             }
             let mut st = self.stats.lock().unwrap();
             if ok {
@@ -420,7 +469,7 @@ impl ObstacleTask {
                 st.in_node.push(ms);
                 lat_recent.push(ms);
                 if let Some(src) = src {
-                    st.e2e.push((system_ns() - src) as f64 * 1e-6);
+                    st.e2e.push((done_ns - src) as f64 * 1e-6);
                 }
             }
             st.counters.insert(id.clone(), self.pipeline.counters());
@@ -691,7 +740,7 @@ pub async fn run(
         .map(|n| n.get())
         .unwrap_or(1);
     let fit_permits = Arc::new(tokio::sync::Semaphore::new(cores));
-    info!("fits run on up to {cores} thread(s) at a time");
+    info!("fits run on up to {cores} thread(s) at a time (the CPUs this process may use)");
     let mut diag_slots = Vec::new();
     let node_name: Arc<str> = names.fq_node_name().into();
     for ob in &settings.node.obstacles {
@@ -721,8 +770,9 @@ pub async fn run(
             InputType::PointStamped => subscribe!(PointStamped),
         };
         tasks.push(sub);
-        let path_pub: Publisher<Path> = publisher(&mut node, &path_topic, &out_qos)?;
-        let forecast_pub: Publisher<ObstacleForecast> = publisher(&mut node, &fc_topic, &out_qos)?;
+        let path_pub: Arc<Publisher<Path>> = Arc::new(publisher(&mut node, &path_topic, &out_qos)?);
+        let forecast_pub: Arc<Publisher<ObstacleForecast>> =
+            Arc::new(publisher(&mut node, &fc_topic, &out_qos)?);
         let pipeline = Pipeline::new(ob.id.clone(), settings.pipeline(), factory_of(&settings));
         let diag = Arc::new(Mutex::new(obstacle_status(
             pipeline.diagnostic(vec![]),

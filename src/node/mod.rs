@@ -4,11 +4,15 @@
 //! files into validated settings; [`discovery`] builds the DDS participant from the ROS_*
 //! environment; the node itself feeds each obstacle's samples through [`crate::pipeline`].
 
+pub mod clock;
+pub mod diag;
 pub mod discovery;
 pub mod engine_params;
 pub mod names;
 pub mod params;
 pub mod params_file;
 pub mod ros_args;
+pub mod rosout;
+pub mod schedule;
 pub mod runner;
 pub mod settings;

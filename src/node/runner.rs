@@ -1,17 +1,24 @@
 //! The live node on ros2-client and tokio.
 //!
 //! Tasks:
-//! - the ros2-client spinner (graph events, parameter services, rosout);
+//! - the ros2-client spinner (graph events, parameter services);
+//! - a rosout task publishing the log lines (see [`rosout`]) on `/rosout`;
 //! - per obstacle, a **subscription task** that takes messages off DDS, converts them to
 //!   [`InputSample`]s and hands them over a bounded channel (never blocking DDS);
-//! - per obstacle, an **obstacle task** owning its [`Pipeline`]: it offers the samples, refits on
-//!   the first sample at least `prediction_period` after the previous refit (and on a timer of the
-//!   same period when samples arrived during a fit), runs the fit on tokio's blocking pool (so one
-//!   slow or failing fit never delays another obstacle), publishes `<id>/predicted_path` and
-//!   `<id>/forecast`, and after `stale_timeout` without an accepted sample publishes one `stale`
+//! - per obstacle, an **obstacle task** owning its [`Pipeline`]: it offers the samples and
+//!   refits on the first sample at or after its next refit slot (its own phase of
+//!   `prediction_period`, a stable hash of its id: [`schedule`]; also on a timer of the same
+//!   period when samples arrived during a fit). The fit runs on tokio's blocking pool, at most
+//!   one per CPU this process may use at a time (`available_parallelism`, i.e. its
+//!   `sched_getaffinity` mask and cgroup quota), and at most one per obstacle (the task waits for
+//!   its fit); the fit's thread publishes `<id>/predicted_path` and `<id>/forecast` as soon as it
+//!   ends. After `stale_timeout` without an accepted sample the task publishes one `stale`
 //!   forecast and resets;
 //! - a markers task publishing one MarkerArray per `prediction_period` with what changed;
 //! - a diagnostics task publishing a DiagnosticArray every `diagnostics_period`.
+//!
+//! Every timer and timeout runs on the node's [`Clock`]: the host clock, or `/clock` with
+//! `use_sim_time` (a task feeding it from the `/clock` subscription).
 //!
 //! Parameter changes arrive through ros2-client's parameter services, are validated as a whole
 //! ([`Settings::with_change`]) and reach the obstacle tasks through a watch channel: they apply
@@ -22,14 +29,19 @@
 //! when the writer sent a source timestamp, from that timestamp ("pose-to-publish", same host
 //! clock).
 
+use super::clock::{elapsed_more_than, system_ns, Clock};
+use super::schedule;
+use super::diag::obstacle_status;
 use super::discovery::Discovery;
 use super::names::NameContext;
+use super::rosout;
 use super::params::{InputType, Reliability};
 use super::settings::Settings;
-use crate::msgs::diagnostic_msgs::{DiagnosticArray, KeyValue};
+use crate::msgs::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};
 use crate::msgs::geometry_msgs::{PointStamped, PoseStamped, PoseWithCovarianceStamped};
 use crate::msgs::nav_msgs::{Odometry, Path};
 use crate::msgs::obstacle_forecast::ObstacleForecast;
+use crate::msgs::rosgraph_msgs::Clock as ClockMsg;
 use crate::msgs::std_msgs::Header;
 use crate::msgs::visualization_msgs::{Marker, MarkerArray};
 use crate::msgs::RosMsg;
@@ -37,10 +49,11 @@ use crate::pipeline::{InputSample, Offer, Pipeline, PredictorFactory};
 use futures::StreamExt;
 use ros2_client::parameters::ParameterValue;
 use ros2_client::qos::{Durability, History, QosProfile, Reliability as QosReliability, WhenFull};
+use ros2_client::log::Log;
 use ros2_client::{Context, MessageTypeName, Name, Node, NodeName, NodeOptions, Publisher};
 use std::collections::{BTreeMap, HashMap};
 use std::sync::{Arc, Mutex};
-use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+use std::time::{Duration, Instant};
 use thiserror::Error;
 use tokio::sync::{mpsc, watch};
 use tracing::{error, info, warn};
@@ -147,15 +160,10 @@ struct Stats {
 struct Incoming {
     sample: InputSample,
     arrived: Instant,
+    /// Arrival on the node's clock, ns (`None` while simulation time is unknown).
+    arrived_ns: Option<i64>,
     /// Writer's source timestamp, ns since the epoch.
     source_ns: Option<i64>,
-}
-
-fn wall_ns() -> i64 {
-    SystemTime::now()
-        .duration_since(UNIX_EPOCH)
-        .map(|d| d.as_nanos() as i64)
-        .unwrap_or(0)
 }
 
 /// Warns at most once per `every` per key; counts what it suppressed.
@@ -242,6 +250,7 @@ fn spawn_subscription<M>(
     stats: Arc<Mutex<Stats>>,
     mut shutdown: watch::Receiver<bool>,
     id: String,
+    clock: Clock,
 ) -> Result<tokio::task::JoinHandle<()>, NodeError>
 where
     M: RosMsg + Send + 'static,
@@ -264,9 +273,10 @@ where
                 item = stream.next() => match item {
                     Some(Ok((msg, info))) => {
                         let arrived = Instant::now();
+                        let arrived_ns = clock.now_ns();
                         let source_ns = info.source_timestamp().map(|t| t.to_nanos());
                         let sample: InputSample = (&msg).into();
-                        let full = tx.try_send(Incoming { sample, arrived, source_ns }).is_err();
+                        let full = tx.try_send(Incoming { sample, arrived, arrived_ns, source_ns }).is_err();
                         let mut st = stats.lock().unwrap();
                         st.received += 1;
                         if full {
@@ -286,33 +296,59 @@ where
     }))
 }
 
+/// What a refit published (from the fit's thread).
+struct Published {
+    /// Both publishes succeeded.
+    ok: bool,
+    /// When the publishes returned (monotonic, and ns since the epoch).
+    done: Instant,
+    done_ns: i64,
+    /// Fit time, ms.
+    fit_ms: f64,
+    /// Markers, for the markers task.
+    markers: Vec<Marker>,
+}
+
 /// Everything one obstacle task needs.
 struct ObstacleTask {
     pipeline: Pipeline,
     rx: mpsc::Receiver<Incoming>,
-    path_pub: Publisher<Path>,
-    forecast_pub: Publisher<ObstacleForecast>,
+    path_pub: Arc<Publisher<Path>>,
+    forecast_pub: Arc<Publisher<ObstacleForecast>>,
     markers_tx: Option<mpsc::Sender<Vec<Marker>>>,
     fit_permits: Arc<tokio::sync::Semaphore>,
-    diag: Arc<Mutex<crate::msgs::diagnostic_msgs::DiagnosticStatus>>,
+    diag: Arc<Mutex<DiagnosticStatus>>,
     settings: watch::Receiver<Arc<Settings>>,
     factory_of: FactoryFromSettings,
     stats: Arc<Mutex<Stats>>,
     shutdown: watch::Receiver<bool>,
+    clock: Clock,
+    /// The node's fully qualified name (diagnostics names).
+    node_name: Arc<str>,
 }
 
 impl ObstacleTask {
+    /// This obstacle's diagnostics entry now, with node-level values `extra`.
+    fn status(&self, extra: Vec<KeyValue>, cur: &Settings) -> DiagnosticStatus {
+        obstacle_status(self.pipeline.diagnostic(extra), &self.node_name, cur.engine.choice)
+    }
+
     async fn run(mut self) {
         let id = self.pipeline.id().to_string();
         let mut log = RateLimited::new(Duration::from_secs(5));
         let mut cur = self.settings.borrow().clone();
-        let mut period = Duration::from_secs_f64(cur.node.prediction_period_s);
-        let mut tick = tokio::time::interval(
-            period.min(Duration::from_secs_f64(cur.node.stale_timeout_s / 4.0)),
-        );
-        tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
-        let mut last_fit: Option<Instant> = None;
-        let mut last_accept: Option<Instant> = None;
+        let secs_ns = |s: f64| (s * 1e9) as i64;
+        let mut period_ns = secs_ns(cur.node.prediction_period_s);
+        let mut tick = self.clock.interval(Duration::from_secs_f64(
+            cur.node
+                .prediction_period_s
+                .min(cur.node.stale_timeout_s / 4.0),
+        ));
+        // Times on the node's clock, ns.
+        // The next refit slot (see `schedule`): this obstacle's phase of the period.
+        let mut slot: Option<i64> = None;
+        let mut phase_ns = schedule::phase_ns(&id, period_ns);
+        let mut last_accept: Option<i64> = None;
         // Newest accepted sample's arrival and source time (for latency).
         let mut newest: Option<(Instant, Option<i64>)> = None;
         let mut stale = false;
@@ -328,7 +364,8 @@ impl ObstacleTask {
                         self.pipeline.set_factory((self.factory_of)(&new));
                     }
                     self.pipeline.set_settings(new.pipeline());
-                    period = Duration::from_secs_f64(new.node.prediction_period_s);
+                    period_ns = secs_ns(new.node.prediction_period_s);
+                    phase_ns = schedule::phase_ns(&id, period_ns);
                     cur = new;
                 }
                 msg = self.rx.recv() => {
@@ -341,14 +378,22 @@ impl ObstacleTask {
                     for inc in batch {
                         take(&mut self.pipeline, inc, &mut log, &mut last_accept, &mut newest, &mut stale, &id);
                     }
-                    fit_now = last_fit.is_none_or(|t| t.elapsed() >= period);
+                    fit_now = schedule::due(slot, self.clock.now_ns(), period_ns);
                 }
                 _ = tick.tick() => {
+                    let mut took = false;
                     while let Ok(inc) = self.rx.try_recv() {
                         take(&mut self.pipeline, inc, &mut log, &mut last_accept, &mut newest, &mut stale, &id);
+                        took = true;
                     }
-                    fit_now = self.pipeline.has_new_samples() && last_fit.is_none_or(|t| t.elapsed() >= period);
-                    let silent = last_accept.is_some_and(|t| t.elapsed().as_secs_f64() > cur.node.stale_timeout_s);
+                    let now = self.clock.now_ns();
+                    // The timer refits only samples just taken, or the last ones of an input that
+                    // paused for a period: while samples flow, the next one triggers the refit,
+                    // so that a forecast never starts from a sample held since before the slot.
+                    fit_now = self.pipeline.has_new_samples()
+                        && schedule::due(slot, now, period_ns)
+                        && (took || elapsed_more_than(last_accept, now, period_ns));
+                    let silent = elapsed_more_than(last_accept, now, secs_ns(cur.node.stale_timeout_s));
                     if silent && !stale {
                         stale = true;
                         if let Some((msg, deletes)) = self.pipeline.stale() {
@@ -359,23 +404,41 @@ impl ObstacleTask {
                             if let Some(tx) = &self.markers_tx { let _ = tx.try_send(deletes); }
                             self.stats.lock().unwrap().stale += 1;
                         }
-                        *self.diag.lock().unwrap() = self.pipeline.diagnostic(vec![]);
+                        *self.diag.lock().unwrap() = self.status(vec![], &cur);
                     }
                 }
             }
             if !fit_now || !self.pipeline.has_new_samples() {
                 continue;
             }
-            last_fit = Some(Instant::now());
+            // Before simulation time is known, one fit, then none until the first /clock.
+            slot = Some(schedule::next_slot(
+                self.clock.now_ns().unwrap_or(0),
+                phase_ns,
+                period_ns,
+            ));
             // At most one fit per core at a time: more would only time-slice (longer fits, more
             // threads and memory) without finishing sooner.
             let Ok(permit) = self.fit_permits.clone().acquire_owned().await else {
                 break;
             };
             let mut pl = self.pipeline;
+            let (path_pub, forecast_pub) = (self.path_pub.clone(), self.forecast_pub.clone());
             let joined = tokio::task::spawn_blocking(move || {
                 let _permit = permit;
-                let out = pl.refit();
+                // Published from the fit's thread as soon as it ends (no hop back to the DDS
+                // thread, which may be busy taking a burst of samples off DDS).
+                let out = pl.refit().map(|o| {
+                    let mut ok = path_pub.publish(o.path).is_ok();
+                    ok &= forecast_pub.publish(o.forecast).is_ok();
+                    Published {
+                        ok,
+                        done: Instant::now(),
+                        done_ns: system_ns(),
+                        fit_ms: o.fit_time_s * 1e3,
+                        markers: o.markers,
+                    }
+                });
                 (pl, out)
             })
             .await;
@@ -388,14 +451,19 @@ impl ObstacleTask {
                 }
             };
             self.pipeline = pl;
-            let Some(out) = out else { continue };
-            let fit_ms = out.fit_time_s * 1e3;
-            let mut ok = self.path_pub.async_publish(out.path).await.is_ok();
-            ok &= self.forecast_pub.async_publish(out.forecast).await.is_ok();
-            let done = Instant::now();
+            let Some(Published {
+                ok,
+                done,
+                done_ns,
+                fit_ms,
+                markers,
+            }) = out
+            else {
+                continue;
+            };
             if let Some(tx) = &self.markers_tx {
                 // Markers are best effort: dropped (never queued without bound) when behind.
-                let _ = tx.try_send(out.markers);
+                let _ = tx.try_send(markers);
             }
             let mut st = self.stats.lock().unwrap();
             if ok {
@@ -409,7 +477,7 @@ impl ObstacleTask {
                 st.in_node.push(ms);
                 lat_recent.push(ms);
                 if let Some(src) = src {
-                    st.e2e.push((wall_ns() - src) as f64 * 1e-6);
+                    st.e2e.push((done_ns - src) as f64 * 1e-6);
                 }
             }
             st.counters.insert(id.clone(), self.pipeline.counters());
@@ -422,12 +490,12 @@ impl ObstacleTask {
                 key: k.into(),
                 value: v,
             };
-            *self.diag.lock().unwrap() = self.pipeline.diagnostic(vec![
+            *self.diag.lock().unwrap() = self.status(vec![
                 kv("fit_ms", format!("{fit_ms:.3}")),
                 kv("latency_ms_p50", format!("{:.3}", p[0])),
                 kv("latency_ms_p99", format!("{:.3}", p[2])),
                 kv("latency_ms_max", format!("{:.3}", p[3])),
-            ]);
+            ], &cur);
         }
         self.stats
             .lock()
@@ -442,7 +510,7 @@ fn take(
     pipeline: &mut Pipeline,
     inc: Incoming,
     log: &mut RateLimited,
-    last_accept: &mut Option<Instant>,
+    last_accept: &mut Option<i64>,
     newest: &mut Option<(Instant, Option<i64>)>,
     stale: &mut bool,
     id: &str,
@@ -460,12 +528,102 @@ fn take(
             return;
         }
     }
-    *last_accept = Some(inc.arrived);
+    *last_accept = inc.arrived_ns;
     *newest = Some((inc.arrived, inc.source_ns));
     if *stale {
         info!("{id}: receiving again");
         *stale = false;
     }
+}
+
+/// Publishes the log records of [`rosout`] on `/rosout` (rcl_interfaces/msg/Log as `name`;
+/// reliable, transient local, depth 100, as rcl's rosout publisher but for its depth 1000).
+fn spawn_rosout(
+    node: &mut Node,
+    context: &Context,
+    name: String,
+    mut shutdown: watch::Receiver<bool>,
+) -> Result<tokio::task::JoinHandle<()>, NodeError> {
+    let qos = QosProfile::publisher_default()
+        .reliability(QosReliability::Reliable {
+            when_full: WhenFull::Wait(Duration::from_millis(5)),
+        })
+        .durability(Durability::TransientLocal)
+        .history(History::KeepLast { depth: 100 });
+    let pubr: Publisher<Log> = node
+        .create_publisher(&context.get_rosout_topic(), Some(qos))
+        .map_err(|e| create_err("publisher /rosout", e))?;
+    let mut rx = rosout::attach(1024);
+    Ok(tokio::task::spawn_local(async move {
+        let publish = async |r: rosout::Record| {
+            let _ = pubr
+                .async_publish(Log {
+                    stamp: ros2_client::builtin_interfaces::Time::from_nanos(r.stamp_ns),
+                    level: r.level,
+                    name: name.clone(),
+                    msg: r.msg,
+                    file: r.file,
+                    function: r.function,
+                    line: r.line,
+                })
+                .await;
+        };
+        loop {
+            tokio::select! {
+                _ = shutdown.changed() => break,
+                r = rx.recv() => match r {
+                    Some(r) => publish(r).await,
+                    None => break,
+                },
+            }
+        }
+        rosout::detach();
+        while let Ok(r) = rx.try_recv() {
+            publish(r).await;
+        }
+    }))
+}
+
+/// Subscribes to `/clock` (rosgraph_msgs/Clock, best effort, depth 1 as ROS 2's clock QoS) and
+/// returns the simulation clock it feeds, with the subscription's task.
+fn spawn_sim_clock(
+    node: &mut Node,
+    mut shutdown: watch::Receiver<bool>,
+) -> Result<(Clock, tokio::task::JoinHandle<()>), NodeError> {
+    let qos = QosProfile::subscription_default()
+        .reliability(QosReliability::BestEffort)
+        .durability(Durability::Volatile)
+        .history(History::KeepLast { depth: 1 });
+    let name = Name::parse("/clock").map_err(|e| create_err("topic /clock", e))?;
+    let t = node
+        .create_topic(&name, type_name::<ClockMsg>(), &qos)
+        .map_err(|e| create_err("topic /clock", e))?;
+    let sub = node
+        .create_subscription::<ClockMsg>(&t, Some(qos))
+        .map_err(|e| create_err("subscription /clock", e))?;
+    let (tx, rx) = watch::channel(None);
+    let task = tokio::task::spawn_local(async move {
+        let stream = sub.async_stream();
+        futures::pin_mut!(stream);
+        let mut log = RateLimited::new(Duration::from_secs(5));
+        loop {
+            tokio::select! {
+                _ = shutdown.changed() => break,
+                item = stream.next() => match item {
+                    Some(Ok((msg, _))) => {
+                        let ns = msg.clock.to_nanos();
+                        if tx.borrow().is_none() {
+                            info!("first /clock message: {:.3} s", ns as f64 * 1e-9);
+                        }
+                        tx.send_replace(Some(ns));
+                    }
+                    Some(Err(e)) => log.warn("recv", "/clock", || format!("cannot read a message: {e:?}")),
+                    None => break,
+                },
+            }
+        }
+    });
+    Ok((Clock::sim(rx), task))
 }
 
 /// Runs the node until SIGINT / SIGTERM or `run_for`; returns the run's summary.
@@ -492,8 +650,10 @@ pub async fn run(
     let shared = Arc::new(Mutex::new(Arc::new(settings.clone())));
     let (settings_tx, settings_rx) = watch::channel(Arc::new(settings.clone()));
     let settings_tx = Arc::new(settings_tx);
+    // /rosout is written by our own publisher (full logger name, source location, deeper
+    // history than ros2-client's; see `spawn_rosout`).
     let mut opts = NodeOptions::new()
-        .enable_rosout(true)
+        .enable_rosout(false)
         .start_parameter_services(true);
     for (k, v) in &settings.values {
         opts = opts.declare_parameter(k, v.clone());
@@ -534,6 +694,20 @@ pub async fn run(
     let in_qos = input_qos(&settings);
     let out_qos = output_qos(&settings);
     let mut tasks = Vec::new();
+    tasks.push(spawn_rosout(
+        &mut node,
+        &context,
+        rosout::logger_name(&names.namespace, &names.node),
+        shutdown_rx.clone(),
+    )?);
+    let clock = if settings.use_sim_time {
+        let (clock, task) = spawn_sim_clock(&mut node, shutdown_rx.clone())?;
+        tasks.push(task);
+        info!("use_sim_time: timers, timeouts and stamps follow /clock");
+        clock
+    } else {
+        Clock::wall()
+    };
 
     let markers_tx = if settings.node.publish_markers {
         let topic = names.topic(&settings.node.markers_topic)?;
@@ -542,9 +716,10 @@ pub async fn run(
         let mut shutdown = shutdown_rx.clone();
         let period = Duration::from_secs_f64(settings.node.prediction_period_s);
         let st = stats.clone();
+        let clock = clock.clone();
         info!("markers on {topic}");
         tasks.push(tokio::task::spawn_local(async move {
-            let mut tick = tokio::time::interval(period);
+            let mut tick = clock.interval(period);
             // The newest marker per (namespace, id): bounded by obstacles × markers per obstacle.
             let mut pending: BTreeMap<(String, i32), Marker> = BTreeMap::new();
             loop {
@@ -573,8 +748,9 @@ pub async fn run(
         .map(|n| n.get())
         .unwrap_or(1);
     let fit_permits = Arc::new(tokio::sync::Semaphore::new(cores));
-    info!("fits run on up to {cores} thread(s) at a time");
+    info!("fits run on up to {cores} thread(s) at a time (the CPUs this process may use)");
     let mut diag_slots = Vec::new();
+    let node_name: Arc<str> = names.fq_node_name().into();
     for ob in &settings.node.obstacles {
         let in_topic = names.topic(&ob.topic)?;
         let path_topic = names.topic(&format!("{}/predicted_path", ob.id))?;
@@ -591,6 +767,7 @@ pub async fn run(
                     stats.clone(),
                     shutdown_rx.clone(),
                     ob.id.clone(),
+                    clock.clone(),
                 )?
             };
         }
@@ -601,10 +778,15 @@ pub async fn run(
             InputType::PointStamped => subscribe!(PointStamped),
         };
         tasks.push(sub);
-        let path_pub: Publisher<Path> = publisher(&mut node, &path_topic, &out_qos)?;
-        let forecast_pub: Publisher<ObstacleForecast> = publisher(&mut node, &fc_topic, &out_qos)?;
+        let path_pub: Arc<Publisher<Path>> = Arc::new(publisher(&mut node, &path_topic, &out_qos)?);
+        let forecast_pub: Arc<Publisher<ObstacleForecast>> =
+            Arc::new(publisher(&mut node, &fc_topic, &out_qos)?);
         let pipeline = Pipeline::new(ob.id.clone(), settings.pipeline(), factory_of(&settings));
-        let diag = Arc::new(Mutex::new(pipeline.diagnostic(vec![])));
+        let diag = Arc::new(Mutex::new(obstacle_status(
+            pipeline.diagnostic(vec![]),
+            &node_name,
+            settings.engine.choice,
+        )));
         diag_slots.push(diag.clone());
         info!(
             "obstacle `{}`: {} ({}) -> {path_topic}, {fc_topic}",
@@ -624,6 +806,8 @@ pub async fn run(
             factory_of: factory_of.clone(),
             stats: stats.clone(),
             shutdown: shutdown_rx.clone(),
+            clock: clock.clone(),
+            node_name: node_name.clone(),
         };
         tasks.push(tokio::task::spawn_local(task.run()));
     }
@@ -634,14 +818,15 @@ pub async fn run(
         let pubr: Publisher<DiagnosticArray> = publisher(&mut node, &topic, &out_qos)?;
         let mut shutdown = shutdown_rx.clone();
         let period = Duration::from_secs_f64(settings.node.diagnostics_period_s);
+        let clock = clock.clone();
         tasks.push(tokio::task::spawn_local(async move {
-            let mut tick = tokio::time::interval(period);
+            let mut tick = clock.interval(period);
             loop {
                 tokio::select! {
                     _ = shutdown.changed() => break,
                     _ = tick.tick() => {
                         let status = diag_slots.iter().map(|d| d.lock().unwrap().clone()).collect();
-                        let stamp = crate::msgs::builtin_interfaces::Time::from_nanos(wall_ns());
+                        let stamp = crate::msgs::builtin_interfaces::Time::from_nanos(clock.stamp_ns());
                         let _ = pubr.async_publish(DiagnosticArray { header: Header::new(stamp, ""), status }).await;
                     }
                 }

@@ -24,6 +24,8 @@ obstacle_forecaster:
     publish_markers: true
     markers_topic: '~/markers'       # ~ = the node's private namespace -> /obstacle_forecaster/markers
     marker_lifetime: 0.5             # s (0: forever)
+    max_position: 1000000.0          # m: a sample with a coordinate beyond +-this is dropped
+    max_future: 1.0                  # s: a sample stamped further ahead of the node's clock is dropped
     publish_diagnostics: true
     diagnostics_topic: '/diagnostics'
     diagnostics_period: 1.0          # s

@@ -247,6 +247,29 @@ impl Track {
             t0 + HORIZON_WARMUP_S + (k - warm) as f64 * period
         }
     }
+
+    /// The smallest `k ≥ from` whose instant is at or after `t`, in O(1) whatever the distance.
+    fn first_instant_at_or_after(&self, period: f64, t: f64, from: u64) -> u64 {
+        let t0 = self.t0.unwrap_or(0.0);
+        let warm = (HORIZON_WARMUP_S / period - 1e-9).ceil() as u64;
+        let guess = if t < t0 + HORIZON_WARMUP_S {
+            ((t - t0) / period).floor()
+        } else {
+            warm as f64 + ((t - t0 - HORIZON_WARMUP_S) / period).floor()
+        };
+        let mut k = if guess.is_finite() && guess > 0.0 {
+            (guess as u64).max(from)
+        } else {
+            from
+        };
+        while k > from && self.instant(period, k - 1) >= t {
+            k -= 1;
+        }
+        while self.instant(period, k) < t {
+            k += 1;
+        }
+        k
+    }
 }
 
 /// Replays `bag_path` with `settings` (its `obstacle_topics`, or every pose topic of the bag when
@@ -455,7 +478,9 @@ pub fn replay(
         if tr.t0.is_none() && s.p.iter().all(|v| v.is_finite()) {
             tr.t0 = Some(t);
         }
-        // Refit instants passed before this sample.
+        // Refit instants passed before this sample. Once nothing new is held, the instants
+        // left before it would all be skipped: jump past them (work bounded by the samples,
+        // not by the length of a gap in the stamps).
         while tr.t0.is_some() && tr.instant(period, tr.k) < t {
             let at = tr.instant(period, tr.k);
             tr.k += 1;
@@ -468,6 +493,9 @@ pub fn replay(
                 markers_topic,
                 opts.eval_schedule,
             )?;
+            if !tr.pipeline.has_new_samples() {
+                tr.k = tr.first_instant_at_or_after(period, t, tr.k);
+            }
         }
         tr.pipeline.offer(&s);
         if s.p.iter().all(|v| v.is_finite()) {
@@ -494,7 +522,7 @@ pub fn replay(
         let Some(t_end) = tr.pipeline_last_t() else {
             continue;
         };
-        while tr.instant(period, tr.k) <= t_end + 1e-12 {
+        while tr.pipeline.has_new_samples() && tr.instant(period, tr.k) <= t_end + 1e-12 {
             let at = tr.instant(period, tr.k);
             tr.k += 1;
             refit_track(

@@ -312,6 +312,19 @@ impl EngineConfig {
             ));
         }
         pos("gap_s", self.gap_s)?;
+        for (key, v, max) in [
+            ("gap_s", self.gap_s, 3600.0),
+            ("window_max_s", self.window_max_s, 3600.0),
+            ("score_horizon_s", self.score_horizon_s, 600.0),
+        ] {
+            if v > max {
+                return Err(bad(
+                    key,
+                    v,
+                    "beyond its bound (gap_s, window_max_s <= 3600 s; score_horizon_s <= 600 s)",
+                ));
+            }
+        }
         if self.max_samples < 2 {
             return Err(bad("max_samples", self.max_samples, "must be >= 2"));
         }

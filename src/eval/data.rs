@@ -162,8 +162,9 @@ pub fn parse(text: &str, path: &str, name: &str, unit: TimeUnit) -> Result<Vec<T
             ),
         ));
     }
-    // (track key, rows) in order of first appearance.
+    // (track key, rows) in order of first appearance; `index` finds a key's entry in O(1).
     let mut tracks: Vec<(String, Vec<Sample>, usize)> = Vec::new();
+    let mut index: std::collections::HashMap<String, usize> = std::collections::HashMap::new();
     for (i, line) in lines {
         let lineno = i + 1;
         let fields: Vec<&str> = line.split(',').map(|f| f.trim()).collect();
@@ -191,9 +192,10 @@ pub fn parse(text: &str, path: &str, name: &str, unit: TimeUnit) -> Result<Vec<T
         let t = num(t_col)? / unit.per_second();
         let p = [num(xyz[0])?, num(xyz[1])?, num(xyz[2])?];
         let key = id_col.map(|c| fields[c].to_string()).unwrap_or_default();
-        let idx = match tracks.iter().position(|(k, _, _)| *k == key) {
-            Some(j) => j,
+        let idx = match index.get(&key) {
+            Some(&j) => j,
             None => {
+                index.insert(key.clone(), tracks.len());
                 tracks.push((key, Vec::new(), 0));
                 tracks.len() - 1
             }

@@ -16,7 +16,10 @@
 //! Differences from the seed, all deliberate: the window is chosen by the engine's own elastic
 //! window inside `[window_min, window_max]` (the protocol sets those bounds); so the forecast times
 //! are fixed at `T_k = t₀ + window_min + k·FREQ` while `T_k ≤ t_end − FREQ` (the seed's first
-//! cycle; later seed cycles start where its window happens to end); the forecast starts from the
+//! cycle; later seed cycles start where its window happens to end), skipping a `T_k` inside a gap
+//! (no new sample since the previous `T_k` and the latest one older than the gap limit: there is
+//! nothing to forecast from, and work stays bounded by the samples, not by the gap's length); the
+//! forecast starts from the
 //! engine's own estimate of the latest state (the seed starts it from the *clean* last sample,
 //! which no real forecaster has); and the forecast is requested on a fine grid and linearly
 //! interpolated at the data's (non-uniform) future sample times.
@@ -251,6 +254,42 @@ pub fn is_static(f: &Forecast) -> bool {
         .all(|p| (0..3).all(|a| (p[a] - p0[a]).abs() <= 1e-9 * scale))
 }
 
+/// Evenly spaced forecast times `base + k·step`, `k < n` (s).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Schedule {
+    /// First time, s.
+    pub base: f64,
+    /// Spacing, s (> 0).
+    pub step: f64,
+    /// Number of times.
+    pub n: usize,
+}
+
+impl Schedule {
+    /// The `k`-th time, s.
+    pub fn at(&self, k: usize) -> f64 {
+        self.base + k as f64 * self.step
+    }
+
+    /// The smallest `k ≥ from` with `at(k) ≥ t` (`n` when none): O(1) whatever the distance,
+    /// so a gap in the data costs nothing.
+    pub fn first_at_or_after(&self, t: f64, from: usize) -> usize {
+        let guess = ((t - self.base) / self.step).floor();
+        let mut k = if guess.is_finite() && guess > 0.0 {
+            (guess as usize).max(from).min(self.n)
+        } else {
+            from.min(self.n)
+        };
+        while k > from && self.at(k - 1) >= t {
+            k -= 1;
+        }
+        while k < self.n && self.at(k) < t {
+            k += 1;
+        }
+        k
+    }
+}
+
 /// Runs one predictor over one track: forecasts at `origins`; `plan(origin, t_last)` gives the
 /// request and the times to score; keeps every path when `keep`.
 #[allow(clippy::too_many_arguments)]
@@ -258,7 +297,7 @@ fn drive(
     pred: &mut dyn Predictor,
     input: &[Sample],
     truth: &[Sample],
-    origins: impl Iterator<Item = f64>,
+    origins: Schedule,
     plan: &dyn Fn(f64, f64) -> (ForecastRequest, Vec<f64>),
     gap_s: f64,
     skip_repeats: bool,
@@ -268,17 +307,31 @@ fn drive(
     let mut next = 0usize;
     let mut last_pushed: Option<Sample> = None;
     let mut pushed_since = false;
-    for origin in origins {
+    let mut k = 0usize;
+    while k < origins.n {
+        let origin = origins.at(k);
         while next < input.len() && input[next].t <= origin {
             pred.push(input[next]);
             last_pushed = Some(input[next]);
             pushed_since = true;
             next += 1;
         }
-        let Some(last) = last_pushed else { continue };
-        if skip_repeats && !pushed_since {
+        // A forecast time with no new sample is skipped when repeats are skipped, or when the
+        // latest sample is older than the gap limit (inside a gap). Nothing changes before the
+        // next input sample, so the following forecast times up to it are skipped too: jump.
+        let skip = match last_pushed {
+            None => true,
+            Some(l) => !pushed_since && (skip_repeats || origin - l.t > gap_s),
+        };
+        if skip {
+            k = match input.get(next) {
+                Some(s) => origins.first_at_or_after(s.t, k + 1),
+                None => origins.n,
+            };
             continue;
         }
+        k += 1;
+        let Some(last) = last_pushed else { continue };
         pushed_since = false;
         let (req, times) = plan(origin, last.t);
         let t0 = Instant::now();
@@ -338,7 +391,11 @@ pub fn run_track(
             } else {
                 0
             };
-            let origins = (0..n).map(|k| t0 + p.wmin + k as f64 * p.freq);
+            let origins = Schedule {
+                base: t0 + p.wmin,
+                step: p.freq,
+                n,
+            };
             let median_dt = median_step(truth);
             let plan = move |origin: f64, t_last: f64| {
                 let dt = (p.pred / 50.0).min(median_dt).max(1e-4);
@@ -370,7 +427,11 @@ pub fn run_track(
             } else {
                 0
             };
-            let origins = (0..n).map(|k| t0 + HORIZON_WARMUP_S + k as f64 * every);
+            let origins = Schedule {
+                base: t0 + HORIZON_WARMUP_S,
+                step: every,
+                n,
+            };
             let plan = move |_origin: f64, t_last: f64| {
                 let req = ForecastRequest {
                     horizon_s: h,
@@ -409,6 +470,21 @@ pub fn median_step(s: &[Sample]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn schedule_jumps_to_the_first_time_at_or_after() {
+        let s = Schedule {
+            base: 1.0,
+            step: 0.1,
+            n: 2_000_000_000,
+        };
+        for t in [0.0, 1.0, 1.05, 1.1, 1.3, 7.77, 1e8 + 0.05] {
+            let k = s.first_at_or_after(t, 0);
+            assert!(s.at(k) >= t && (k == 0 || s.at(k - 1) < t), "t {t} k {k}");
+        }
+        assert_eq!(s.first_at_or_after(0.0, 5), 5);
+        assert_eq!(s.first_at_or_after(1e12, 0), s.n);
+    }
 
     #[test]
     fn truth_interpolation_respects_ends_and_gaps() {

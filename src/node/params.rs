@@ -124,14 +124,14 @@ pub fn node_specs() -> Vec<ParamSpec> {
         doc,
     };
     vec![
-        spec("obstacle_topics", P::StringArray(vec![]), "-", false, "Pose topics, one per obstacle (required, at least one)."),
+        spec("obstacle_topics", P::StringArray(vec![]), "-", false, "Pose topics, one per obstacle (required, at least one, at most 256; names of at most 255 bytes)."),
         spec("obstacle_ids", P::StringArray(vec![]), "-", false, "Obstacle ids, one per topic; empty: the topic without a trailing `/pose` and leading `/`."),
         spec("obstacle_types", P::StringArray(vec![]), "-", false, "Message type per topic (PoseStamped, PoseWithCovarianceStamped, Odometry, PointStamped); empty: all PoseStamped; one entry: for all."),
-        spec("prediction_period", P::Double(0.1), "s", true, "Time between refits of one obstacle (a refit runs on the first sample after the period)."),
-        spec("horizon", P::Double(2.0), "s", true, "How far ahead each forecast reaches."),
-        spec("time_step", P::Double(0.1), "s", true, "Step between forecast poses."),
-        spec("stale_timeout", P::Double(1.0), "s", true, "An obstacle silent this long (wall time) publishes one `stale` forecast, then nothing until it reappears."),
-        spec("max_sample_rate", P::Double(200.0), "Hz", true, "Samples closer than 1/rate to the previous kept one are skipped (bounds the buffer and fit cost)."),
+        spec("prediction_period", P::Double(0.1), "s", true, "Time between refits of one obstacle (a refit runs on the first sample after the period); 1 ms to 1 h."),
+        spec("horizon", P::Double(2.0), "s", true, "How far ahead each forecast reaches; 1 ms to 600 s."),
+        spec("time_step", P::Double(0.1), "s", true, "Step between forecast poses; at least 1 ms, at most `horizon`, and at most 200 steps over the horizon."),
+        spec("stale_timeout", P::Double(1.0), "s", true, "An obstacle silent this long (wall time) publishes one `stale` forecast, then nothing until it reappears; 1 ms to 1 day."),
+        spec("max_sample_rate", P::Double(200.0), "Hz", true, "Samples closer than 1/rate to the previous kept one are skipped (bounds the buffer and fit cost); 0.001 Hz to 100 kHz."),
         spec("input_reliability", s("best_effort"), "-", false, "`best_effort` (matches reliable and best-effort publishers) or `reliable`."),
         spec("input_depth", P::Integer(10), "messages", false, "KeepLast depth of the input subscriptions."),
         spec("output_depth", P::Integer(5), "messages", false, "KeepLast depth of the (reliable, volatile) output publishers."),
@@ -139,9 +139,11 @@ pub fn node_specs() -> Vec<ParamSpec> {
         spec("markers_topic", s("~/markers"), "-", false, "MarkerArray topic (`~` is the node's private namespace)."),
         spec("publish_diagnostics", P::Boolean(true), "-", false, "Publish diagnostic_msgs/DiagnosticArray (fit time, latency, counters) on `diagnostics_topic`."),
         spec("diagnostics_topic", s("/diagnostics"), "-", false, "DiagnosticArray topic."),
-        spec("diagnostics_period", P::Double(1.0), "s", true, "Time between diagnostics messages."),
-        spec("path_frame_override", s(""), "-", true, "When not empty, the frame_id written on outputs instead of the input's (no transform is applied)."),
-        spec("marker_lifetime", P::Double(0.5), "s", true, "Lifetime of published markers (0: forever)."),
+        spec("diagnostics_period", P::Double(1.0), "s", true, "Time between diagnostics messages; 1 ms to 1 h."),
+        spec("path_frame_override", s(""), "-", true, "When not empty, the frame_id written on outputs instead of the input's (no transform is applied); at most 256 bytes."),
+        spec("marker_lifetime", P::Double(0.5), "s", true, "Lifetime of published markers (0: forever); at most 1 day."),
+        spec("max_position", P::Double(1e6), "m", true, "Samples with a coordinate beyond ±this are dropped like NaN (counted, rate-limited warning); 1 m to 1e9 m."),
+        spec("max_future", P::Double(1.0), "s", true, "Samples stamped more than this ahead of the node's clock are dropped (counted, rate-limited warning); 1 ms to 1 day."),
     ]
 }
 
@@ -180,7 +182,27 @@ pub struct NodeParams {
     pub path_frame_override: String,
     /// Marker lifetime, s.
     pub marker_lifetime_s: f64,
+    /// Largest admitted |coordinate| of a sample, m.
+    pub max_position_m: f64,
+    /// Largest admitted lead of a sample's stamp over the node's clock, s.
+    pub max_future_s: f64,
 }
+
+/// Most obstacle topics of one node (each has its own pipeline, subscriptions and publishers).
+pub const MAX_OBSTACLES: usize = 256;
+/// Longest topic name or obstacle id, bytes (a DDS topic name must stay below 256 bytes).
+pub const MAX_NAME_BYTES: usize = 255;
+/// Longest frame_id, bytes: a longer `path_frame_override` is refused, and a longer input
+/// frame_id drops the sample (it would be copied into every published pose).
+pub const MAX_FRAME_ID_BYTES: usize = 256;
+/// Shortest period or time step, s (1 ms): finer schedules only burn CPU.
+pub const MIN_PERIOD_S: f64 = 1e-3;
+/// Longest refit / diagnostics period, s (1 h).
+pub const MAX_PERIOD_S: f64 = 3600.0;
+/// Longest forecast horizon, s.
+pub const MAX_HORIZON_S: f64 = 600.0;
+/// Longest timeout or lifetime, s (1 day).
+pub const MAX_TIMEOUT_S: f64 = 86_400.0;
 
 /// Converts a YAML value to a parameter value of the type of `like` (ints are accepted for
 /// doubles, as users write `horizon: 2`).
@@ -315,14 +337,29 @@ fn f(v: &Values, key: &str) -> Result<f64, ParamError> {
         }),
     }
 }
-fn pos(v: &Values, key: &str) -> Result<f64, ParamError> {
+fn invalid(key: &str, why: String) -> ParamError {
+    ParamError::Invalid {
+        key: key.into(),
+        why,
+    }
+}
+/// `x` for a message: scientific notation when plain digits would be long.
+fn short(x: f64) -> String {
+    if x != 0.0 && !(1e-4..1e9).contains(&x.abs()) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
+}
+/// A finite double in `[lo, hi]` (`unit` for the message).
+fn within(v: &Values, key: &str, lo: f64, hi: f64, unit: &str) -> Result<f64, ParamError> {
     let x = f(v, key)?;
-    if x > 0.0 {
+    if (lo..=hi).contains(&x) {
         Ok(x)
     } else {
         Err(ParamError::Invalid {
             key: key.into(),
-            why: format!("must be > 0, got {x}"),
+            why: format!("must be in [{lo}, {hi}] {unit}, got {}", short(x)),
         })
     }
 }
@@ -377,6 +414,24 @@ pub fn default_id(topic: &str) -> String {
     t.strip_suffix("/pose").unwrap_or(t).to_string()
 }
 
+fn check_name_len(key: &str, name: &str) -> Result<(), ParamError> {
+    if name.len() <= MAX_NAME_BYTES {
+        return Ok(());
+    }
+    let mut cut = 64;
+    while !name.is_char_boundary(cut) {
+        cut -= 1;
+    }
+    Err(ParamError::Invalid {
+        key: key.into(),
+        why: format!(
+            "`{}…` is {} bytes long, at most {MAX_NAME_BYTES}",
+            &name[..cut],
+            name.len()
+        ),
+    })
+}
+
 fn check_topic_syntax(key: &str, t: &str) -> Result<(), ParamError> {
     super::names::resolve(t, "/", "n")
         .map(|_| ())
@@ -398,7 +453,15 @@ impl NodeParams {
                         .into(),
             });
         }
+        if topics.len() > MAX_OBSTACLES {
+            let n = topics.len();
+            return Err(invalid(
+                "obstacle_topics",
+                format!("lists {n} topics, at most {MAX_OBSTACLES} are supported"),
+            ));
+        }
         for t in &topics {
+            check_name_len("obstacle_topics", t)?;
             check_topic_syntax("obstacle_topics", t)?;
         }
         let ids = sa(v, "obstacle_ids")?;
@@ -430,6 +493,7 @@ impl NodeParams {
             } else {
                 ids[i].trim_matches('/').to_string()
             };
+            check_name_len("obstacle_ids", &id)?;
             check_topic_syntax("obstacle_ids", &format!("/{id}/predicted_path"))?;
             if obstacles.iter().any(|o: &ObstacleSpec| o.id == id) {
                 return Err(ParamError::Invalid {
@@ -452,8 +516,8 @@ impl NodeParams {
                 input_type,
             });
         }
-        let horizon_s = pos(v, "horizon")?;
-        let time_step_s = pos(v, "time_step")?;
+        let horizon_s = within(v, "horizon", MIN_PERIOD_S, MAX_HORIZON_S, "s")?;
+        let time_step_s = within(v, "time_step", MIN_PERIOD_S, MAX_HORIZON_S, "s")?;
         if time_step_s > horizon_s {
             return Err(ParamError::Invalid {
                 key: "time_step".into(),
@@ -483,20 +547,22 @@ impl NodeParams {
         check_topic_syntax("markers_topic", &markers_topic)?;
         let diagnostics_topic = st(v, "diagnostics_topic")?;
         check_topic_syntax("diagnostics_topic", &diagnostics_topic)?;
-        let marker_lifetime_s = f(v, "marker_lifetime")?;
-        if marker_lifetime_s < 0.0 {
-            return Err(ParamError::Invalid {
-                key: "marker_lifetime".into(),
-                why: format!("must be ≥ 0, got {marker_lifetime_s}"),
-            });
+        let marker_lifetime_s = within(v, "marker_lifetime", 0.0, MAX_TIMEOUT_S, "s")?;
+        let path_frame_override = st(v, "path_frame_override")?;
+        if path_frame_override.len() > MAX_FRAME_ID_BYTES {
+            let n = path_frame_override.len();
+            return Err(invalid(
+                "path_frame_override",
+                format!("is {n} bytes long, at most {MAX_FRAME_ID_BYTES}"),
+            ));
         }
         Ok(Self {
             obstacles,
-            prediction_period_s: pos(v, "prediction_period")?,
+            prediction_period_s: within(v, "prediction_period", MIN_PERIOD_S, MAX_PERIOD_S, "s")?,
             horizon_s,
             time_step_s,
-            stale_timeout_s: pos(v, "stale_timeout")?,
-            max_sample_rate_hz: pos(v, "max_sample_rate")?,
+            stale_timeout_s: within(v, "stale_timeout", MIN_PERIOD_S, MAX_TIMEOUT_S, "s")?,
+            max_sample_rate_hz: within(v, "max_sample_rate", 1e-3, 1e5, "Hz")?,
             input_reliability,
             input_depth: depth(v, "input_depth")?,
             output_depth: depth(v, "output_depth")?,
@@ -504,9 +570,11 @@ impl NodeParams {
             markers_topic,
             publish_diagnostics: b(v, "publish_diagnostics")?,
             diagnostics_topic,
-            diagnostics_period_s: pos(v, "diagnostics_period")?,
-            path_frame_override: st(v, "path_frame_override")?,
+            diagnostics_period_s: within(v, "diagnostics_period", MIN_PERIOD_S, MAX_PERIOD_S, "s")?,
+            path_frame_override,
             marker_lifetime_s,
+            max_position_m: within(v, "max_position", 1.0, 1e9, "m")?,
+            max_future_s: within(v, "max_future", MIN_PERIOD_S, MAX_TIMEOUT_S, "s")?,
         })
     }
 }
@@ -579,6 +647,33 @@ mod tests {
         );
         check("input_depth", ParameterValue::Integer(0));
         check("prediction_period", ParameterValue::String("fast".into()));
+        // Physical bounds and sizes, each refused naming its key.
+        check("prediction_period", ParameterValue::Double(1e-300));
+        check("prediction_period", ParameterValue::Double(1e6));
+        check("horizon", ParameterValue::Double(1e300));
+        check("stale_timeout", ParameterValue::Double(1e-6));
+        check("max_sample_rate", ParameterValue::Double(1e9));
+        check("marker_lifetime", ParameterValue::Double(1e300));
+        check("max_position", ParameterValue::Double(0.0));
+        check("max_future", ParameterValue::Double(-1.0));
+        check(
+            "path_frame_override",
+            ParameterValue::String("f".repeat(MAX_FRAME_ID_BYTES + 1)),
+        );
+        check(
+            "obstacle_topics",
+            ParameterValue::StringArray(vec![format!("/{}", "a".repeat(MAX_NAME_BYTES))]),
+        );
+        check(
+            "obstacle_topics",
+            ParameterValue::StringArray(
+                (0..=MAX_OBSTACLES).map(|i| format!("/o{i}/pose")).collect(),
+            ),
+        );
+        check(
+            "obstacle_ids",
+            ParameterValue::StringArray(vec!["i".repeat(MAX_NAME_BYTES + 1)]),
+        );
         let mut v = base.clone();
         v.insert(
             "obstacle_topics".into(),

@@ -1,0 +1,187 @@
+//! Hostile inputs end to end: each case runs the binary as a child process that must exit within
+//! [`LIMIT`] (killed and failed otherwise), with a result or a clear error naming the file and
+//! line or the key. Work must follow the number of samples, not the values of their stamps.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::sync::mpsc;
+use std::time::Duration;
+
+/// How long a case may run before it counts as a hang (generous: a bound, not a speed check).
+const LIMIT: Duration = Duration::from_secs(60);
+
+/// Runs `args` on the binary; kills it and fails the test when it outlives [`LIMIT`].
+fn bounded(args: &[&str]) -> Output {
+    let child = Command::new(common::bin())
+        .args(args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start obstacle_forecaster");
+    let pid = child.id();
+    let (tx, rx) = mpsc::channel();
+    std::thread::spawn(move || {
+        let _ = tx.send(child.wait_with_output());
+    });
+    match rx.recv_timeout(LIMIT) {
+        Ok(out) => out.expect("wait for obstacle_forecaster"),
+        Err(_) => {
+            let _ = Command::new("kill").arg("-9").arg(pid.to_string()).status();
+            panic!(
+                "`obstacle_forecaster {}` still running after {LIMIT:?}",
+                args.join(" ")
+            );
+        }
+    }
+}
+
+fn ok(out: &Output) -> String {
+    assert!(
+        out.status.success(),
+        "failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+fn refused(out: &Output) -> String {
+    assert!(!out.status.success(), "accepted");
+    let e = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(!e.contains("panicked"), "{e}");
+    e
+}
+
+/// A circle sampled at 20 Hz for 400 rows; `t(i)` gives row i's time.
+fn circle_csv(dir: &Path, name: &str, t: impl Fn(usize) -> f64) -> PathBuf {
+    let mut s = String::from("t,x,y,z\n");
+    for i in 0..400 {
+        let a = i as f64 * 0.05;
+        s += &format!("{},{},{},1\n", t(i), a.cos(), a.sin());
+    }
+    let p = dir.join(name);
+    std::fs::write(&p, s).unwrap();
+    p
+}
+
+fn jump_at_half(gap: f64) -> impl Fn(usize) -> f64 {
+    move |i| i as f64 * 0.05 + if i >= 200 { gap } else { 0.0 }
+}
+
+fn bag_of(csv: &Path) -> PathBuf {
+    let out = csv.with_extension("bag");
+    ok(&bounded(&[
+        "convert",
+        csv.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--overwrite",
+    ]));
+    out
+}
+
+fn cycles(table: &str) -> usize {
+    let head = table.lines().next().unwrap_or_default();
+    let i = head.find("cycles ").expect("cycles in the header") + 7;
+    head[i..]
+        .split_whitespace()
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap()
+}
+
+#[test]
+fn eval_skips_a_huge_gap_in_time() {
+    let dir = common::tempdir();
+    let f = circle_csv(dir.path(), "gap.csv", jump_at_half(1e9));
+    let f = f.to_str().unwrap();
+    let t = ok(&bounded(&["eval", f, "--method", "cv-kf"]));
+    assert!(cycles(&t) > 100, "{t}");
+    for p in ["thesis-gazebo", "thesis-frisbee", "thesis-projectile"] {
+        let t = ok(&bounded(&["eval", f, "--method", "cv-kf", "--protocol", p]));
+        assert!(cycles(&t) > 0, "{p}: {t}");
+    }
+}
+
+#[test]
+fn eval_thesis_protocol_skips_a_long_gap() {
+    let dir = common::tempdir();
+    let f = circle_csv(dir.path(), "gap1000.csv", jump_at_half(1000.0));
+    let t = ok(&bounded(&[
+        "eval",
+        f.to_str().unwrap(),
+        "--protocol",
+        "thesis-gazebo",
+    ]));
+    assert!(cycles(&t) > 0, "{t}");
+}
+
+#[test]
+fn eval_groups_many_ids() {
+    let dir = common::tempdir();
+    let n = 100_000;
+    let mut s = String::from("t,id,x,y,z\n");
+    for i in 0..n {
+        s += &format!("0,{i},1,2,3\n0.1,{i},1,2,3\n");
+    }
+    let p = dir.path().join("ids.csv");
+    std::fs::write(&p, s).unwrap();
+    let t = ok(&bounded(&["eval", p.to_str().unwrap(), "--method", "hold"]));
+    assert!(t.contains("hold"), "{t}");
+}
+
+#[test]
+fn replay_skips_stamp_jumps_and_far_future_stamps() {
+    let dir = common::tempdir();
+    let jump = bag_of(&circle_csv(dir.path(), "jump.csv", jump_at_half(1e9)));
+    let t = ok(&bounded(&["replay", "--fast", jump.to_str().unwrap()]));
+    assert!(t.contains("wsindy"), "{t}");
+    let future = bag_of(&circle_csv(dir.path(), "future.csv", |i| {
+        if i == 200 {
+            2_147_483_647.0
+        } else {
+            i as f64 * 0.05
+        }
+    }));
+    let t = ok(&bounded(&["replay", "--fast", future.to_str().unwrap()]));
+    assert!(t.contains("wsindy"), "{t}");
+}
+
+#[test]
+fn periods_below_a_millisecond_are_refused_naming_the_key() {
+    let dir = common::tempdir();
+    let bag = bag_of(&circle_csv(dir.path(), "c.csv", |i| i as f64 * 0.05));
+    let e = refused(&bounded(&[
+        "replay",
+        "--fast",
+        bag.to_str().unwrap(),
+        "--ros-args",
+        "-p",
+        "prediction_period:=1e-300",
+    ]));
+    assert!(
+        e.contains("`prediction_period`") && e.contains("1e-300"),
+        "{e}"
+    );
+    for (key, v) in [
+        ("prediction_period", "1e-300"),
+        ("time_step", "1e-9"),
+        ("horizon", "1e300"),
+        ("diagnostics_period", "0.0000001"),
+        ("engine.gap_s", "1e12"),
+    ] {
+        let e = refused(&bounded(&[
+            "run",
+            "--check",
+            "--ros-args",
+            "-p",
+            "obstacle_topics:=['/a/pose']",
+            "-p",
+            &format!("{key}:={v}"),
+        ]));
+        let name = key.trim_start_matches("engine.");
+        assert!(e.contains(name), "{key}: {e}");
+    }
+}

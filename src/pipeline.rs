@@ -5,7 +5,14 @@
 //! (integer ns) and frame_id: non-finite values are dropped and counted, a frame_id change resets
 //! the history, samples closer than `1 / max_sample_rate` to the previous kept one are skipped,
 //! and the rest go to the engine's [`Predictor`] (which drops duplicate / backwards stamps and
-//! restarts after a gap). [`Pipeline::refit`] forecasts and builds the outputs: the median
+//! restarts after a gap).
+//!
+//! **Plausibility gates** ([`Gate`], each dropped sample counted): a coordinate beyond
+//! ±`max_position_m`, a frame_id longer than [`MAX_FRAME_ID_BYTES`], a stamp more than
+//! `max_future_s` ahead of the node's clock ([`Pipeline::offer_at`]), or a stamp whose forecast
+//! would pass the largest `builtin_interfaces/Time` (sec = 2³¹ − 1). A jump from the previous
+//! kept sample faster than `max_speed_mps` (plus [`TELEPORT_SLACK_M`] for noise) is a teleport:
+//! the history restarts from the new sample instead of extrapolating across the jump. [`Pipeline::refit`] forecasts and builds the outputs: the median
 //! `nav_msgs/Path` (poses stamped at their future times, in the input frame), our
 //! `ObstacleForecast`, RViz markers and the raw [`Forecast`] (for scoring).
 //!
@@ -65,7 +72,23 @@ pub struct PipelineSettings {
     pub keep_s: f64,
     /// A step longer than this, s, restarts the kept samples (as the engine's history does).
     pub gap_s: f64,
+    /// Largest admitted |coordinate|, m.
+    pub max_position_m: f64,
+    /// Largest admitted lead of a stamp over the node's clock, s.
+    pub max_future_s: f64,
+    /// A jump faster than this, m/s, from the previous kept sample restarts the history.
+    pub max_speed_mps: f64,
 }
+
+/// Longest frame_id accepted, bytes (it is copied into every published pose).
+pub const MAX_FRAME_ID_BYTES: usize = crate::node::params::MAX_FRAME_ID_BYTES;
+/// Distance a sample may jump beyond `max_speed_mps · dt` before it counts as a teleport, m
+/// (measurement noise between close samples).
+pub const TELEPORT_SLACK_M: f64 = 1.0;
+/// Longest input string echoed in a log line, bytes (longer ones are cut, marked `…`).
+pub const MAX_ECHO_BYTES: usize = 64;
+/// The largest stamp a `builtin_interfaces/Time` holds, ns.
+const MAX_TIME_NS: i64 = i32::MAX as i64 * 1_000_000_000 + 999_999_999;
 
 impl Default for PipelineSettings {
     fn default() -> Self {
@@ -77,6 +100,9 @@ impl Default for PipelineSettings {
             marker_lifetime_s: 0.5,
             keep_s: 10.0,
             gap_s: 1.0,
+            max_position_m: 1e6,
+            max_future_s: 1.0,
+            max_speed_mps: 100.0,
         }
     }
 }
@@ -131,10 +157,101 @@ pub enum Offer {
     AcceptedAfterGap,
     /// Used, after a frame_id change reset the history (old frame, new frame).
     AcceptedAfterFrameChange(String, String),
+    /// Used, after a teleport (a jump faster than `max_speed_mps`) reset the history.
+    AcceptedAfterTeleport,
     /// Skipped by the rate limit.
     Decimated,
     /// Dropped (counted).
     Rejected(Rejection),
+    /// Dropped by a plausibility gate (counted).
+    Dropped(Gate),
+}
+
+/// Why a plausibility gate dropped a sample (see the module doc).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Gate {
+    /// A coordinate beyond ±`max_position_m`.
+    Implausible,
+    /// frame_id longer than [`MAX_FRAME_ID_BYTES`].
+    FrameIdTooLong,
+    /// Stamp more than `max_future_s` ahead of the node's clock.
+    FutureStamp,
+    /// Stamp whose forecast would pass the largest `builtin_interfaces/Time`.
+    StampOutOfRange,
+}
+
+impl Offer {
+    /// True when the sample was used.
+    pub fn accepted(&self) -> bool {
+        matches!(
+            self,
+            Offer::Accepted
+                | Offer::AcceptedAfterGap
+                | Offer::AcceptedAfterFrameChange(..)
+                | Offer::AcceptedAfterTeleport
+        )
+    }
+
+    /// The warning this outcome deserves, as `(kind, message)` (`None`: nothing to say). `kind`
+    /// is the key a rate limiter should use; echoed input is cut to [`MAX_ECHO_BYTES`].
+    pub fn warning(&self, s: &InputSample) -> Option<(&'static str, String)> {
+        let stamp = s.stamp_ns;
+        Some(match self {
+            Offer::Accepted | Offer::AcceptedAfterGap | Offer::Decimated => return None,
+            Offer::AcceptedAfterFrameChange(a, b) => (
+                "frame_change",
+                format!(
+                    "frame_id changed from `{}` to `{}`: history reset",
+                    clip(a, MAX_ECHO_BYTES),
+                    clip(b, MAX_ECHO_BYTES)
+                ),
+            ),
+            Offer::AcceptedAfterTeleport => (
+                "teleport",
+                format!("sample at stamp {stamp} ns jumped faster than max_speed_mps: history reset"),
+            ),
+            Offer::Rejected(r) => {
+                let kind = match r {
+                    Rejection::NonFinite => "non_finite",
+                    Rejection::DuplicateTime => "duplicate_time",
+                    Rejection::BackwardsTime => "backwards_time",
+                };
+                (kind, format!("sample dropped: {r:?} (stamp {stamp} ns)"))
+            }
+            Offer::Dropped(g) => match g {
+                Gate::Implausible => (
+                    "implausible",
+                    format!("sample dropped: a coordinate beyond max_position (stamp {stamp} ns)"),
+                ),
+                Gate::FrameIdTooLong => (
+                    "frame_id_too_long",
+                    format!(
+                        "sample dropped: frame_id `{}` is {} bytes, at most {MAX_FRAME_ID_BYTES}",
+                        clip(&s.frame_id, MAX_ECHO_BYTES),
+                        s.frame_id.len()
+                    ),
+                ),
+                Gate::FutureStamp => (
+                    "future_stamp",
+                    format!("sample dropped: stamp {stamp} ns is more than max_future ahead of the clock"),
+                ),
+                Gate::StampOutOfRange => (
+                    "stamp_range",
+                    format!("sample dropped: stamp {stamp} ns leaves no room for the forecast before 2038"),
+                ),
+            },
+        })
+    }
+}
+
+/// `s` cut to at most `max` bytes (at a character boundary), marked `…` when cut.
+pub fn clip(s: &str, max: usize) -> String {
+    if s.len() <= max {
+        return s.to_string();
+    }
+    let mut out = truncate_str(s.to_string(), max);
+    out.push('…');
+    out
 }
 
 /// Counters of one obstacle.
@@ -154,6 +271,15 @@ pub struct Counters {
     pub gaps: u64,
     /// History resets after a frame_id change.
     pub frame_resets: u64,
+    /// History resets after a teleport.
+    pub teleports: u64,
+    /// Samples dropped with a coordinate beyond `max_position_m`.
+    pub implausible: u64,
+    /// Samples dropped with a frame_id longer than [`MAX_FRAME_ID_BYTES`].
+    pub long_frame_ids: u64,
+    /// Samples dropped stamped beyond `max_future_s` ahead of the clock, or too late for a
+    /// forecast's stamps to fit a `builtin_interfaces/Time`.
+    pub bad_stamps: u64,
     /// Refits done.
     pub refits: u64,
     /// Engine panics caught (the obstacle continued with a fresh predictor).
@@ -287,11 +413,56 @@ impl Pipeline {
         }
     }
 
-    /// Offers one sample.
+    /// Offers one sample, without a clock (no future-stamp gate).
     pub fn offer(&mut self, s: &InputSample) -> Offer {
+        self.offer_at(s, None)
+    }
+
+    /// The plausibility gate a sample fails, if any (see the module doc); `now_ns` is the
+    /// node's clock.
+    fn gate(&self, s: &InputSample, now_ns: Option<i64>) -> Option<Gate> {
+        let lim = self.settings.max_position_m;
+        let reach_ns = ((self.settings.horizon_s + self.settings.time_step_s) * 1e9) as i64;
+        let future_ns = (self.settings.max_future_s * 1e9) as i64;
+        if s.p.iter().any(|v| v.abs() > lim) {
+            Some(Gate::Implausible)
+        } else if s.frame_id.len() > MAX_FRAME_ID_BYTES {
+            Some(Gate::FrameIdTooLong)
+        } else if now_ns.is_some_and(|now| s.stamp_ns > now.saturating_add(future_ns)) {
+            Some(Gate::FutureStamp)
+        } else if s.stamp_ns > MAX_TIME_NS.saturating_sub(reach_ns) {
+            Some(Gate::StampOutOfRange)
+        } else {
+            None
+        }
+    }
+
+    /// True when `s` jumped from the previous kept sample faster than `max_speed_mps` allows.
+    fn teleported(&self, s: &InputSample) -> bool {
+        let Some((last_ns, last)) = self.last_kept else {
+            return false;
+        };
+        if s.stamp_ns <= last_ns {
+            return false;
+        }
+        let dt = (s.stamp_ns - last_ns) as f64 * 1e-9;
+        let d2: f64 = (0..3).map(|a| (s.p[a] - last.p[a]).powi(2)).sum();
+        d2.sqrt() > self.settings.max_speed_mps * dt + TELEPORT_SLACK_M
+    }
+
+    /// Offers one sample; `now_ns` (the node's clock, ns) enables the future-stamp gate.
+    pub fn offer_at(&mut self, s: &InputSample, now_ns: Option<i64>) -> Offer {
         if !s.p.iter().all(|v| v.is_finite()) {
             self.counters.non_finite += 1;
             return Offer::Rejected(Rejection::NonFinite);
+        }
+        if let Some(g) = self.gate(s, now_ns) {
+            match g {
+                Gate::Implausible => self.counters.implausible += 1,
+                Gate::FrameIdTooLong => self.counters.long_frame_ids += 1,
+                Gate::FutureStamp | Gate::StampOutOfRange => self.counters.bad_stamps += 1,
+            }
+            return Offer::Dropped(g);
         }
         let mut frame_change = None;
         match &self.frame_id {
@@ -313,6 +484,13 @@ impl Pipeline {
                 return Offer::Decimated;
             }
         }
+        let teleport = self.teleported(s);
+        if teleport {
+            self.predictor.reset();
+            self.recent.clear();
+            self.last_kept = None;
+            self.counters.teleports += 1;
+        }
         let sample = Sample::new(self.to_secs(s.stamp_ns), s.p);
         let outcome = self.predictor.push(sample);
         match outcome {
@@ -332,6 +510,7 @@ impl Pipeline {
         self.new_since_fit = true;
         match (frame_change, outcome) {
             (Some((a, b)), _) => Offer::AcceptedAfterFrameChange(a, b),
+            _ if teleport => Offer::AcceptedAfterTeleport,
             (None, PushOutcome::AcceptedAfterGap) => {
                 self.counters.gaps += 1;
                 Offer::AcceptedAfterGap
@@ -576,6 +755,10 @@ impl Pipeline {
             kv("decimated", c.decimated.to_string()),
             kv("gaps", c.gaps.to_string()),
             kv("frame_resets", c.frame_resets.to_string()),
+            kv("teleports", c.teleports.to_string()),
+            kv("implausible", c.implausible.to_string()),
+            kv("long_frame_ids", c.long_frame_ids.to_string()),
+            kv("bad_stamps", c.bad_stamps.to_string()),
             kv("refits", c.refits.to_string()),
             kv("engine_panics", c.engine_panics.to_string()),
             kv("non_finite_forecasts", c.non_finite_forecasts.to_string()),
@@ -794,6 +977,58 @@ mod tests {
         // A publisher restarted with earlier stamps is picked up after the stale reset.
         assert_eq!(pl.offer(&sample(0.2, "odom", [0.0; 3])), Offer::Accepted);
         assert!(pl.refit().is_some());
+    }
+
+    #[test]
+    fn plausibility_gates_drop_count_and_never_echo_long_input() {
+        let mut pl = Pipeline::new("o", PipelineSettings::default(), hold_factory());
+        assert_eq!(pl.offer(&sample(1.0, "map", [0.0; 3])), Offer::Accepted);
+        let far = sample(1.1, "map", [1e300, 0.0, 0.0]);
+        assert_eq!(pl.offer(&far), Offer::Dropped(Gate::Implausible));
+        let long = sample(1.1, &"f".repeat(65_536), [0.0; 3]);
+        let o = pl.offer(&long);
+        assert_eq!(o, Offer::Dropped(Gate::FrameIdTooLong));
+        let (kind, msg) = o.warning(&long).unwrap();
+        assert_eq!(kind, "frame_id_too_long");
+        assert!(msg.len() < 200, "{}", msg.len());
+        let ahead = sample(5.0, "map", [0.0; 3]);
+        assert_eq!(
+            pl.offer_at(&ahead, Some(2_000_000_000)),
+            Offer::Dropped(Gate::FutureStamp)
+        );
+        let end = InputSample {
+            stamp_ns: i32::MAX as i64 * 1_000_000_000,
+            ..sample(0.0, "map", [0.0; 3])
+        };
+        assert_eq!(pl.offer(&end), Offer::Dropped(Gate::StampOutOfRange));
+        // A 1 km jump in 0.1 s (10 km/s) restarts the history at the new position.
+        assert_eq!(
+            pl.offer(&sample(1.1, "map", [0.1, 0.0, 0.0])),
+            Offer::Accepted
+        );
+        assert_eq!(pl.held_samples(), 2);
+        let jump = sample(1.2, "map", [1000.0, 0.0, 0.0]);
+        assert_eq!(pl.offer(&jump), Offer::AcceptedAfterTeleport);
+        assert_eq!(pl.held_samples(), 1);
+        let out = pl.refit().unwrap();
+        assert!(out.path.poses.iter().all(|p| p.pose.position.x == 1000.0));
+        assert!(out.path.poses.iter().all(|p| p.header.stamp.sec < i32::MAX));
+        let c = pl.counters();
+        assert_eq!(
+            (
+                c.implausible,
+                c.long_frame_ids,
+                c.bad_stamps,
+                c.teleports,
+                c.accepted
+            ),
+            (1, 1, 2, 1, 3)
+        );
+        let switch = sample(1.3, &"g".repeat(200), [1000.0, 0.0, 0.0]);
+        let o = pl.offer(&switch);
+        let (kind, msg) = o.warning(&switch).unwrap();
+        assert_eq!(kind, "frame_change");
+        assert!(msg.contains('…') && msg.len() < 200, "{msg}");
     }
 
     /// A predictor that breaks every promise: NaN forecasts, then a panic.

@@ -497,7 +497,8 @@ pub fn replay(
                 tr.k = tr.first_instant_at_or_after(period, t, tr.k);
             }
         }
-        tr.pipeline.offer(&s);
+        // The node's clock during a replay is the bag's log time.
+        tr.pipeline.offer_at(&s, i64::try_from(m.log_time).ok());
         if s.p.iter().all(|v| v.is_finite()) {
             tr.last_input_t = Some(tr.last_input_t.map_or(t, |l: f64| l.max(t)));
         }

@@ -418,18 +418,12 @@ fn check_name_len(key: &str, name: &str) -> Result<(), ParamError> {
     if name.len() <= MAX_NAME_BYTES {
         return Ok(());
     }
-    let mut cut = 64;
-    while !name.is_char_boundary(cut) {
-        cut -= 1;
-    }
-    Err(ParamError::Invalid {
-        key: key.into(),
-        why: format!(
-            "`{}…` is {} bytes long, at most {MAX_NAME_BYTES}",
-            &name[..cut],
-            name.len()
-        ),
-    })
+    let shown = crate::pipeline::clip(name, crate::pipeline::MAX_ECHO_BYTES);
+    let n = name.len();
+    Err(invalid(
+        key,
+        format!("`{shown}` is {n} bytes long, at most {MAX_NAME_BYTES}"),
+    ))
 }
 
 fn check_topic_syntax(key: &str, t: &str) -> Result<(), ParamError> {

@@ -33,7 +33,7 @@ use crate::msgs::obstacle_forecast::ObstacleForecast;
 use crate::msgs::std_msgs::Header;
 use crate::msgs::visualization_msgs::{Marker, MarkerArray};
 use crate::msgs::RosMsg;
-use crate::pipeline::{InputSample, Offer, Pipeline, PredictorFactory};
+use crate::pipeline::{InputSample, Pipeline, PredictorFactory};
 use futures::StreamExt;
 use ros2_client::parameters::ParameterValue;
 use ros2_client::qos::{Durability, History, QosProfile, Reliability as QosReliability, WhenFull};
@@ -439,18 +439,12 @@ fn take(
     stale: &mut bool,
     id: &str,
 ) {
-    match pipeline.offer(&inc.sample) {
-        Offer::Accepted | Offer::AcceptedAfterGap => {}
-        Offer::AcceptedAfterFrameChange(a, b) => {
-            warn!("{id}: frame_id changed from `{a}` to `{b}`: history reset")
-        }
-        Offer::Decimated => return,
-        Offer::Rejected(r) => {
-            log.warn("rejected", id, || {
-                format!("sample dropped: {r:?} (stamp {} ns)", inc.sample.stamp_ns)
-            });
-            return;
-        }
+    let offer = pipeline.offer_at(&inc.sample, Some(wall_ns()));
+    if let Some((kind, msg)) = offer.warning(&inc.sample) {
+        log.warn(kind, id, || msg);
+    }
+    if !offer.accepted() {
+        return;
     }
     *last_accept = Some(inc.arrived);
     *newest = Some((inc.arrived, inc.source_ns));

@@ -131,6 +131,9 @@ impl Settings {
             marker_lifetime_s: n.marker_lifetime_s,
             keep_s: self.engine.window_max_s + self.engine.score_horizon_s.max(n.horizon_s) + 1.0,
             gap_s: self.engine.gap_s,
+            max_position_m: n.max_position_m,
+            max_future_s: n.max_future_s,
+            max_speed_mps: self.engine.max_speed_mps,
         }
     }
 }

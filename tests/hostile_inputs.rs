@@ -185,3 +185,44 @@ fn periods_below_a_millisecond_are_refused_naming_the_key() {
         assert!(e.contains(name), "{key}: {e}");
     }
 }
+
+/// `tests/fixtures/hostile/projectile_0.mcap` with bit `bit` of byte `pos` flipped, in `dir`.
+fn flipped(dir: &Path, pos: usize, bit: u8) -> PathBuf {
+    let mut d = std::fs::read(common::fixture("hostile/projectile_0.mcap")).unwrap();
+    let n = d.len();
+    d[pos % n] ^= 1 << bit;
+    let p = dir.join(format!("flip_{pos}_{bit}.mcap"));
+    std::fs::write(&p, d).unwrap();
+    p
+}
+
+#[test]
+fn replay_of_single_bit_flips_ends() {
+    let dir = common::tempdir();
+    // Flips that turned a pose stamp into one far ahead (the replay stepped through the gap),
+    // then a sweep over the file.
+    let mut cases = vec![(5052, 1), (5225, 3), (9098, 3)];
+    cases.extend((0..60).map(|i| (i * 367 + 11, (i % 8) as u8)));
+    for (pos, bit) in cases {
+        let p = flipped(dir.path(), pos, bit);
+        let out = bounded(&["replay", "--fast", p.to_str().unwrap()]);
+        let e = String::from_utf8_lossy(&out.stderr);
+        assert!(!e.contains("panicked"), "flip {pos}/{bit}: {e}");
+    }
+}
+
+#[test]
+fn eval_refuses_an_unbounded_line_and_names_bad_bytes_line() {
+    let dir = common::tempdir();
+    let p = dir.path().join("long.csv");
+    let mut text = b"t,x,y,z\n0,".to_vec();
+    text.extend(std::iter::repeat_n(b'1', 40_000_000));
+    text.extend(b",2,3\n");
+    std::fs::write(&p, text).unwrap();
+    let e = refused(&bounded(&["eval", p.to_str().unwrap()]));
+    assert!(e.contains("line 2") && e.contains("longer than"), "{e}");
+    let p = dir.path().join("bytes.csv");
+    std::fs::write(&p, b"t,x,y,z\n0,1,2,3\n0.1,1,\xfe,3\n").unwrap();
+    let e = refused(&bounded(&["eval", p.to_str().unwrap()]));
+    assert!(e.contains("bytes.csv") && e.contains("line 3"), "{e}");
+}

@@ -16,7 +16,14 @@
 
 use super::EvalError;
 use crate::engine::Sample;
+use std::io::BufRead;
 use std::path::Path;
+
+/// Longest line of a trajectory file, bytes: the file is read line by line and a longer line is
+/// refused before it is held whole.
+pub const MAX_LINE_BYTES: usize = 64 * 1024;
+/// Longest track id of a multi-track file, bytes.
+pub const MAX_ID_BYTES: usize = 256;
 
 /// Unit of the time column.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
@@ -89,15 +96,76 @@ pub fn load(spec: &str, unit: TimeUnit) -> Result<Vec<Track>, EvalError> {
         return Ok(vec![projectile()]);
     }
     let path = Path::new(spec);
-    let text = std::fs::read_to_string(path).map_err(|e| EvalError::Io {
+    let io = |e| EvalError::Io {
         path: spec.to_string(),
         source: e,
-    })?;
+    };
+    let file = std::fs::File::open(path).map_err(io)?;
     let name = path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_else(|| spec.to_string());
-    parse(&text, spec, &name, unit)
+    parse_lines(
+        read_lines(std::io::BufReader::new(file), spec),
+        spec,
+        &name,
+        unit,
+    )
+}
+
+/// The lines of `r` without their line ends, each at most [`MAX_LINE_BYTES`] and UTF-8 (else an
+/// error naming `path` and the line).
+fn read_lines<'a>(
+    r: impl BufRead + 'a,
+    path: &'a str,
+) -> impl Iterator<Item = Result<String, EvalError>> + 'a {
+    let mut r = std::io::Read::take(r, 0);
+    let mut lineno = 0usize;
+    let mut done = false;
+    std::iter::from_fn(move || {
+        if done {
+            return None;
+        }
+        lineno += 1;
+        let mut buf = Vec::new();
+        r.set_limit(MAX_LINE_BYTES as u64 + 2);
+        let read = r.read_until(b'\n', &mut buf);
+        let n = match read {
+            Ok(n) => n,
+            Err(e) => {
+                done = true;
+                return Some(Err(EvalError::Io {
+                    path: path.to_string(),
+                    source: e,
+                }));
+            }
+        };
+        if n == 0 {
+            return None;
+        }
+        while buf.last().is_some_and(|&b| b == b'\n' || b == b'\r') {
+            buf.pop();
+        }
+        if buf.len() > MAX_LINE_BYTES {
+            done = true;
+            return Some(Err(bad(
+                path,
+                lineno,
+                format!("line longer than {MAX_LINE_BYTES} bytes"),
+            )));
+        }
+        Some(String::from_utf8(buf).map_err(|e| {
+            done = true;
+            bad(
+                path,
+                lineno,
+                format!(
+                    "not UTF-8 text (invalid byte at column {})",
+                    e.utf8_error().valid_up_to() + 1
+                ),
+            )
+        }))
+    })
 }
 
 fn bad(path: &str, line: usize, msg: impl Into<String>) -> EvalError {
@@ -110,15 +178,25 @@ fn bad(path: &str, line: usize, msg: impl Into<String>) -> EvalError {
 
 /// Parses the text of a trajectory file (`path` is used in errors, `name` names the tracks).
 pub fn parse(text: &str, path: &str, name: &str, unit: TimeUnit) -> Result<Vec<Track>, EvalError> {
-    let mut lines = text
-        .lines()
+    parse_lines(text.lines().map(|l| Ok(l.to_string())), path, name, unit)
+}
+
+/// Parses the lines of a trajectory file (see [`parse`]).
+fn parse_lines(
+    lines: impl Iterator<Item = Result<String, EvalError>>,
+    path: &str,
+    name: &str,
+    unit: TimeUnit,
+) -> Result<Vec<Track>, EvalError> {
+    let mut lines = lines
         .enumerate()
-        .filter(|(_, l)| !l.trim().is_empty());
+        .filter(|(_, l)| l.as_ref().map_or(true, |l| !l.trim().is_empty()));
     let Some((hline, header)) = lines.next() else {
         return Err(EvalError::Empty {
             path: path.to_string(),
         });
     };
+    let header = header?;
     let cols: Vec<String> = header
         .split(',')
         .map(|c| c.trim().trim_matches('"').to_ascii_lowercase())
@@ -166,6 +244,7 @@ pub fn parse(text: &str, path: &str, name: &str, unit: TimeUnit) -> Result<Vec<T
     let mut tracks: Vec<(String, Vec<Sample>, usize)> = Vec::new();
     let mut index: std::collections::HashMap<String, usize> = std::collections::HashMap::new();
     for (i, line) in lines {
+        let line = line?;
         let lineno = i + 1;
         let fields: Vec<&str> = line.split(',').map(|f| f.trim()).collect();
         if fields.len() < need {
@@ -192,6 +271,13 @@ pub fn parse(text: &str, path: &str, name: &str, unit: TimeUnit) -> Result<Vec<T
         let t = num(t_col)? / unit.per_second();
         let p = [num(xyz[0])?, num(xyz[1])?, num(xyz[2])?];
         let key = id_col.map(|c| fields[c].to_string()).unwrap_or_default();
+        if key.len() > MAX_ID_BYTES {
+            return Err(bad(
+                path,
+                lineno,
+                format!("track id of {} bytes, at most {MAX_ID_BYTES}", key.len()),
+            ));
+        }
         let idx = match index.get(&key) {
             Some(&j) => j,
             None => {
@@ -277,6 +363,45 @@ mod tests {
             parse("\n\n", "c", "c", TimeUnit::S),
             Err(EvalError::Empty { .. })
         ));
+    }
+
+    #[test]
+    fn long_lines_and_bad_bytes_name_the_line() {
+        let mut text = b"t,x,y,z\n0,1,2,3\n".to_vec();
+        text.extend(vec![b'1'; MAX_LINE_BYTES + 10]);
+        text.extend(b"\n0.2,1,2,3\n");
+        let e = parse_lines(
+            read_lines(&text[..], "l.csv"),
+            "l.csv",
+            "l.csv",
+            TimeUnit::S,
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.contains("l.csv") && e.contains("line 3") && e.contains("longer"),
+            "{e}"
+        );
+        let text = b"t,x,y,z\r\n0,1,2,3\r\n0.1,1,\xff,3\n";
+        let e = parse_lines(
+            read_lines(&text[..], "u.csv"),
+            "u.csv",
+            "u.csv",
+            TimeUnit::S,
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("line 3") && e.contains("UTF-8"), "{e}");
+        let id = "i".repeat(MAX_ID_BYTES + 1);
+        let e = parse(
+            &format!("t,id,x,y,z\n0,{id},1,2,3\n"),
+            "i.csv",
+            "i",
+            TimeUnit::S,
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("line 2") && e.len() < 200, "{e}");
     }
 
     #[test]

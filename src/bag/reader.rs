@@ -145,8 +145,18 @@ pub fn read_bag(path: impl AsRef<Path>) -> Result<Bag, BagError> {
         } else {
             None
         };
+        let mcaps_here = || -> Result<Vec<PathBuf>, BagError> {
+            let mut files: Vec<PathBuf> = std::fs::read_dir(path)
+                .map_err(io(path))?
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| p.extension().is_some_and(|e| e == "mcap") && p.is_file())
+                .collect();
+            files.sort();
+            Ok(files)
+        };
         if let Some(names) = listed {
             let mut files = Vec::new();
+            let mut missing = Vec::new();
             for name in names {
                 let f = path.join(&name);
                 if !name.ends_with(".mcap") {
@@ -155,19 +165,30 @@ pub fn read_bag(path: impl AsRef<Path>) -> Result<Bag, BagError> {
                 } else if !f.is_file() {
                     bag.warnings
                         .push(format!("{name}: listed in metadata.yaml but missing"));
+                    missing.push(name);
                 } else {
                     files.push(f);
                 }
             }
+            let others = mcaps_here()?;
+            if files.is_empty() && !missing.is_empty() && !others.is_empty() {
+                let names = |v: Vec<String>| v.join("`, `");
+                let here = others
+                    .iter()
+                    .filter_map(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()))
+                    .collect();
+                return Err(BagError::Metadata {
+                    path: yaml,
+                    reason: format!(
+                        "relative_file_paths lists `{}`, which is missing, while the directory holds `{}` (fix the list or remove metadata.yaml)",
+                        names(missing),
+                        names(here)
+                    ),
+                });
+            }
             files
         } else {
-            let mut files: Vec<PathBuf> = std::fs::read_dir(path)
-                .map_err(io(path))?
-                .filter_map(|e| e.ok().map(|e| e.path()))
-                .filter(|p| p.extension().is_some_and(|e| e == "mcap") && p.is_file())
-                .collect();
-            files.sort();
-            files
+            mcaps_here()?
         }
     } else {
         vec![path.to_path_buf()]

@@ -5,7 +5,7 @@
 use crate::engine::config::EngineConfig;
 use crate::eval::data::{self, TimeUnit};
 use crate::eval::methods::{Method, Setup};
-use crate::eval::protocol::{Options, Protocol};
+use crate::eval::protocol::{Options, Protocol, HORIZON_WARMUP_S};
 use crate::eval::{evaluate, plot, table};
 use anyhow::{bail, Context};
 use std::path::PathBuf;
@@ -173,8 +173,35 @@ pub fn main(args: Args) -> anyhow::Result<()> {
     } else {
         print!("{}", table::text_table(&report.results));
     }
+    if report.results.iter().all(|r| r.tracks == 0) {
+        eprintln!(
+            "note: {}",
+            why_no_tracks(&args.file, &tracks, args.protocol)
+        );
+    }
     if let Some(p) = &args.plot {
         plot::plot(&report, &p.to_string_lossy())?;
     }
     Ok(())
+}
+
+/// Why nothing was scored: how much usable data the file holds against what the protocol needs.
+fn why_no_tracks(file: &str, tracks: &[data::Track], protocol: Protocol) -> String {
+    let samples: usize = tracks.iter().map(|t| t.samples.len()).sum();
+    let dropped: usize = tracks.iter().map(|t| t.dropped).sum();
+    let longest = tracks.iter().map(|t| t.duration()).fold(0.0, f64::max);
+    let need = match protocol.preset() {
+        Some(p) => format!(
+            "{} s (window_min {} s + one period {} s)",
+            p.wmin + p.freq,
+            p.wmin,
+            p.freq
+        ),
+        None => format!("{HORIZON_WARMUP_S} s of warm-up plus later samples"),
+    };
+    format!(
+        "no forecast was scored: {file} holds {samples} usable samples in {} track(s), the longest spanning {longest:.3} s ({dropped} rows dropped for non-finite values or time not increasing); the {} protocol needs more than {need} per track",
+        tracks.len(),
+        protocol.name()
+    )
 }

@@ -1,0 +1,258 @@
+//! Hostile inputs end to end: each case runs the binary as a child process that must exit within
+//! [`LIMIT`] (killed and failed otherwise), with a result or a clear error naming the file and
+//! line or the key. Work must follow the number of samples, not the values of their stamps.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::sync::mpsc;
+use std::time::Duration;
+
+/// How long a case may run before it counts as a hang (generous: a bound, not a speed check).
+const LIMIT: Duration = Duration::from_secs(60);
+
+/// Runs `args` on the binary; kills it and fails the test when it outlives [`LIMIT`].
+fn bounded(args: &[&str]) -> Output {
+    let child = Command::new(common::bin())
+        .args(args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start obstacle_forecaster");
+    let pid = child.id();
+    let (tx, rx) = mpsc::channel();
+    std::thread::spawn(move || {
+        let _ = tx.send(child.wait_with_output());
+    });
+    match rx.recv_timeout(LIMIT) {
+        Ok(out) => out.expect("wait for obstacle_forecaster"),
+        Err(_) => {
+            let _ = Command::new("kill").arg("-9").arg(pid.to_string()).status();
+            panic!(
+                "`obstacle_forecaster {}` still running after {LIMIT:?}",
+                args.join(" ")
+            );
+        }
+    }
+}
+
+fn ok(out: &Output) -> String {
+    assert!(
+        out.status.success(),
+        "failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+fn refused(out: &Output) -> String {
+    assert!(!out.status.success(), "accepted");
+    let e = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(!e.contains("panicked"), "{e}");
+    e
+}
+
+/// A circle sampled at 20 Hz for 400 rows; `t(i)` gives row i's time.
+fn circle_csv(dir: &Path, name: &str, t: impl Fn(usize) -> f64) -> PathBuf {
+    let mut s = String::from("t,x,y,z\n");
+    for i in 0..400 {
+        let a = i as f64 * 0.05;
+        s += &format!("{},{},{},1\n", t(i), a.cos(), a.sin());
+    }
+    let p = dir.join(name);
+    std::fs::write(&p, s).unwrap();
+    p
+}
+
+fn jump_at_half(gap: f64) -> impl Fn(usize) -> f64 {
+    move |i| i as f64 * 0.05 + if i >= 200 { gap } else { 0.0 }
+}
+
+fn bag_of(csv: &Path) -> PathBuf {
+    let out = csv.with_extension("bag");
+    ok(&bounded(&[
+        "convert",
+        csv.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--overwrite",
+    ]));
+    out
+}
+
+fn cycles(table: &str) -> usize {
+    let head = table.lines().next().unwrap_or_default();
+    let i = head.find("cycles ").expect("cycles in the header") + 7;
+    head[i..]
+        .split_whitespace()
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap()
+}
+
+#[test]
+fn eval_skips_a_huge_gap_in_time() {
+    let dir = common::tempdir();
+    let f = circle_csv(dir.path(), "gap.csv", jump_at_half(1e9));
+    let f = f.to_str().unwrap();
+    let t = ok(&bounded(&["eval", f, "--method", "cv-kf"]));
+    assert!(cycles(&t) > 100, "{t}");
+    for p in ["thesis-gazebo", "thesis-frisbee", "thesis-projectile"] {
+        let t = ok(&bounded(&["eval", f, "--method", "cv-kf", "--protocol", p]));
+        assert!(cycles(&t) > 0, "{p}: {t}");
+    }
+}
+
+#[test]
+fn eval_thesis_protocol_skips_a_long_gap() {
+    let dir = common::tempdir();
+    let f = circle_csv(dir.path(), "gap1000.csv", jump_at_half(1000.0));
+    let t = ok(&bounded(&[
+        "eval",
+        f.to_str().unwrap(),
+        "--protocol",
+        "thesis-gazebo",
+    ]));
+    assert!(cycles(&t) > 0, "{t}");
+}
+
+#[test]
+fn eval_groups_many_ids() {
+    let dir = common::tempdir();
+    let n = 100_000;
+    let mut s = String::from("t,id,x,y,z\n");
+    for i in 0..n {
+        s += &format!("0,{i},1,2,3\n0.1,{i},1,2,3\n");
+    }
+    let p = dir.path().join("ids.csv");
+    std::fs::write(&p, s).unwrap();
+    let t = ok(&bounded(&["eval", p.to_str().unwrap(), "--method", "hold"]));
+    assert!(t.contains("hold"), "{t}");
+}
+
+#[test]
+fn replay_skips_stamp_jumps_and_far_future_stamps() {
+    let dir = common::tempdir();
+    let jump = bag_of(&circle_csv(dir.path(), "jump.csv", jump_at_half(1e9)));
+    let t = ok(&bounded(&["replay", "--fast", jump.to_str().unwrap()]));
+    assert!(t.contains("wsindy"), "{t}");
+    let future = bag_of(&circle_csv(dir.path(), "future.csv", |i| {
+        if i == 200 {
+            2_147_483_647.0
+        } else {
+            i as f64 * 0.05
+        }
+    }));
+    let t = ok(&bounded(&["replay", "--fast", future.to_str().unwrap()]));
+    assert!(t.contains("wsindy"), "{t}");
+}
+
+#[test]
+fn periods_below_a_millisecond_are_refused_naming_the_key() {
+    let dir = common::tempdir();
+    let bag = bag_of(&circle_csv(dir.path(), "c.csv", |i| i as f64 * 0.05));
+    let e = refused(&bounded(&[
+        "replay",
+        "--fast",
+        bag.to_str().unwrap(),
+        "--ros-args",
+        "-p",
+        "prediction_period:=1e-300",
+    ]));
+    assert!(
+        e.contains("`prediction_period`") && e.contains("1e-300"),
+        "{e}"
+    );
+    for (key, v) in [
+        ("prediction_period", "1e-300"),
+        ("time_step", "1e-9"),
+        ("horizon", "1e300"),
+        ("diagnostics_period", "0.0000001"),
+        ("engine.gap_s", "1e12"),
+    ] {
+        let e = refused(&bounded(&[
+            "run",
+            "--check",
+            "--ros-args",
+            "-p",
+            "obstacle_topics:=['/a/pose']",
+            "-p",
+            &format!("{key}:={v}"),
+        ]));
+        let name = key.trim_start_matches("engine.");
+        assert!(e.contains(name), "{key}: {e}");
+    }
+}
+
+/// `tests/fixtures/hostile/projectile_0.mcap` with bit `bit` of byte `pos` flipped, in `dir`.
+fn flipped(dir: &Path, pos: usize, bit: u8) -> PathBuf {
+    let mut d = std::fs::read(common::fixture("hostile/projectile_0.mcap")).unwrap();
+    let n = d.len();
+    d[pos % n] ^= 1 << bit;
+    let p = dir.join(format!("flip_{pos}_{bit}.mcap"));
+    std::fs::write(&p, d).unwrap();
+    p
+}
+
+#[test]
+fn replay_of_single_bit_flips_ends() {
+    let dir = common::tempdir();
+    // Flips that turned a pose stamp into one far ahead (the replay stepped through the gap),
+    // then a sweep over the file.
+    let mut cases = vec![(5052, 1), (5225, 3), (9098, 3)];
+    cases.extend((0..60).map(|i| (i * 367 + 11, (i % 8) as u8)));
+    for (pos, bit) in cases {
+        let p = flipped(dir.path(), pos, bit);
+        let out = bounded(&["replay", "--fast", p.to_str().unwrap()]);
+        let e = String::from_utf8_lossy(&out.stderr);
+        assert!(!e.contains("panicked"), "flip {pos}/{bit}: {e}");
+    }
+}
+
+#[test]
+fn eval_refuses_an_unbounded_line_and_names_bad_bytes_line() {
+    let dir = common::tempdir();
+    let p = dir.path().join("long.csv");
+    let mut text = b"t,x,y,z\n0,".to_vec();
+    text.extend(std::iter::repeat_n(b'1', 40_000_000));
+    text.extend(b",2,3\n");
+    std::fs::write(&p, text).unwrap();
+    let e = refused(&bounded(&["eval", p.to_str().unwrap()]));
+    assert!(e.contains("line 2") && e.contains("longer than"), "{e}");
+    let p = dir.path().join("bytes.csv");
+    std::fs::write(&p, b"t,x,y,z\n0,1,2,3\n0.1,1,\xfe,3\n").unwrap();
+    let e = refused(&bounded(&["eval", p.to_str().unwrap()]));
+    assert!(e.contains("bytes.csv") && e.contains("line 3"), "{e}");
+}
+
+#[test]
+fn files_without_a_scored_track_say_why() {
+    let dir = common::tempdir();
+    for (name, text, says) in [
+        ("two.csv", "t,x,y,z\n0,1,2,3\n0.1,1,2,3\n", "2 usable samples"),
+        ("dec.csv", "t,x,y,z\n3,1,2,3\n2,1,2,3\n1,1,2,3\n", "2 rows dropped"),
+    ] {
+        let p = dir.path().join(name);
+        std::fs::write(&p, text).unwrap();
+        let out = bounded(&["eval", p.to_str().unwrap(), "--method", "hold"]);
+        ok(&out);
+        let e = String::from_utf8_lossy(&out.stderr);
+        assert!(e.contains("no forecast was scored") && e.contains(says), "{name}: {e}");
+    }
+}
+
+#[test]
+fn metadata_naming_a_missing_mcap_names_the_one_present() {
+    let dir = common::tempdir();
+    let bag = bag_of(&circle_csv(dir.path(), "m.csv", |i| i as f64 * 0.05));
+    let mcap = std::fs::read_dir(&bag)
+        .unwrap()
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .find(|p| p.extension().is_some_and(|e| e == "mcap"))
+        .unwrap();
+    std::fs::rename(&mcap, bag.join("renamed.mcap")).unwrap();
+    let e = refused(&bounded(&["replay", "--fast", bag.to_str().unwrap()]));
+    assert!(e.contains("metadata.yaml") && e.contains("renamed.mcap"), "{e}");
+}

@@ -19,7 +19,6 @@
 
 use crate::bag::{read_bag, BagError, BagWriter, Qos, TopicId, WriterOptions};
 use crate::engine::{Sample, Status};
-use crate::node::diag::obstacle_status;
 use crate::eval::metrics::{summarize, Cycle, Step, Summary};
 use crate::eval::protocol::{
     band_at, is_static, path_at, truth_at, KeptForecast, HORIZON_WARMUP_S,
@@ -31,6 +30,7 @@ use crate::msgs::nav_msgs::{Odometry, Path};
 use crate::msgs::obstacle_forecast::ObstacleForecast;
 use crate::msgs::std_msgs::Header;
 use crate::msgs::visualization_msgs::MarkerArray;
+use crate::node::diag::obstacle_status;
 use crate::node::params::InputType;
 use crate::node::settings::Settings;
 use crate::pipeline::{InputSample, Outputs, Pipeline, PredictorFactory};

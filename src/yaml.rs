@@ -139,7 +139,11 @@ impl Value {
     }
     /// The value of `key` in a map (the last one if the key repeats).
     pub fn get(&self, key: &str) -> Option<&Value> {
-        self.as_map()?.iter().rev().find(|(k, _)| k == key).map(|(_, v)| v)
+        self.as_map()?
+            .iter()
+            .rev()
+            .find(|(k, _)| k == key)
+            .map(|(_, v)| v)
     }
     /// A short description for messages: `bool true`, `string "x"`, `a list`, …
     pub fn describe(&self) -> String {
@@ -381,7 +385,9 @@ mod tests {
 
     #[test]
     fn booleans_as_rcl_reads_them() {
-        for t in ["yes", "Yes", "YES", "on", "On", "ON", "True", "true", "TRUE", "y", "Y"] {
+        for t in [
+            "yes", "Yes", "YES", "on", "On", "ON", "True", "true", "TRUE", "y", "Y",
+        ] {
             assert_eq!(v(t), Value::Bool(true), "{t}");
         }
         for t in ["no", "No", "off", "OFF", "False", "false", "n", "N"] {
@@ -413,7 +419,10 @@ mod tests {
         assert_eq!(v("010"), Value::Int(8));
         assert_eq!(v("-9223372036854775808"), Value::Int(i64::MIN));
         // Past i64, or not octal after a leading 0: strtod reads it.
-        assert_eq!(v("9223372036854775808"), Value::Float(9223372036854775808.0));
+        assert_eq!(
+            v("9223372036854775808"),
+            Value::Float(9223372036854775808.0)
+        );
         assert_eq!(v("08"), Value::Float(8.0));
         assert_eq!(v("2.5"), Value::Float(2.5));
         assert_eq!(v("1e3"), Value::Float(1000.0));
@@ -462,7 +471,10 @@ mod tests {
         let deep = format!("{}{}", "[".repeat(MAX_DEPTH + 1), "]".repeat(MAX_DEPTH + 1));
         assert!(matches!(
             parse(&deep).unwrap_err(),
-            YamlError::TooDeep { limit: MAX_DEPTH, .. }
+            YamlError::TooDeep {
+                limit: MAX_DEPTH,
+                ..
+            }
         ));
         // 200k levels deep (unclosed), flow and block style: refused without parsing further.
         assert!(matches!(
@@ -472,7 +484,10 @@ mod tests {
         let block: String = (0..200).map(|i| format!("{}k:\n", " ".repeat(i))).collect();
         assert!(matches!(
             parse(&block).unwrap_err(),
-            YamlError::TooDeep { limit: MAX_DEPTH, .. }
+            YamlError::TooDeep {
+                limit: MAX_DEPTH,
+                ..
+            }
         ));
     }
 

@@ -351,9 +351,10 @@ fn check(opts: WriterOptions, expect_chunk: &str) {
     let recs = got["metadata_records"].as_array().unwrap();
     assert_eq!(recs.len(), 1);
     assert_eq!(recs[0]["name"], "rosbag2");
-    let body =
-        obstacle_forecaster::yaml::parse(recs[0]["metadata"]["serialized_metadata"].as_str().unwrap())
-            .unwrap();
+    let body = obstacle_forecaster::yaml::parse(
+        recs[0]["metadata"]["serialized_metadata"].as_str().unwrap(),
+    )
+    .unwrap();
     let file = obstacle_forecaster::yaml::parse(
         &std::fs::read_to_string(dir.join("metadata.yaml")).unwrap(),
     )

@@ -231,15 +231,26 @@ fn eval_refuses_an_unbounded_line_and_names_bad_bytes_line() {
 fn files_without_a_scored_track_say_why() {
     let dir = common::tempdir();
     for (name, text, says) in [
-        ("two.csv", "t,x,y,z\n0,1,2,3\n0.1,1,2,3\n", "2 usable samples"),
-        ("dec.csv", "t,x,y,z\n3,1,2,3\n2,1,2,3\n1,1,2,3\n", "2 rows dropped"),
+        (
+            "two.csv",
+            "t,x,y,z\n0,1,2,3\n0.1,1,2,3\n",
+            "2 usable samples",
+        ),
+        (
+            "dec.csv",
+            "t,x,y,z\n3,1,2,3\n2,1,2,3\n1,1,2,3\n",
+            "2 rows dropped",
+        ),
     ] {
         let p = dir.path().join(name);
         std::fs::write(&p, text).unwrap();
         let out = bounded(&["eval", p.to_str().unwrap(), "--method", "hold"]);
         ok(&out);
         let e = String::from_utf8_lossy(&out.stderr);
-        assert!(e.contains("no forecast was scored") && e.contains(says), "{name}: {e}");
+        assert!(
+            e.contains("no forecast was scored") && e.contains(says),
+            "{name}: {e}"
+        );
     }
 }
 
@@ -254,5 +265,8 @@ fn metadata_naming_a_missing_mcap_names_the_one_present() {
         .unwrap();
     std::fs::rename(&mcap, bag.join("renamed.mcap")).unwrap();
     let e = refused(&bounded(&["replay", "--fast", bag.to_str().unwrap()]));
-    assert!(e.contains("metadata.yaml") && e.contains("renamed.mcap"), "{e}");
+    assert!(
+        e.contains("metadata.yaml") && e.contains("renamed.mcap"),
+        "{e}"
+    );
 }

@@ -17,19 +17,10 @@ use serde_json::Value;
 use std::process::Command;
 use std::time::Duration;
 
-const PEERS: &[&str] = &[
-    "ros-jazzy-rclpy==7.1.6",
-    "ros-jazzy-geometry-msgs==5.3.6",
-    "ros-jazzy-nav-msgs==5.3.6",
-    "ros-jazzy-visualization-msgs==5.3.6",
-    "ros-jazzy-rmw-fastrtps-cpp==8.4.3",
-    "cyclonedds==11.0.1",
-];
-
 #[test]
 fn node_interoperates_with_rclpy_and_cyclonedds_on_loopback() {
     common::require_netns_tools();
-    let python = common::venv("ros-jazzy-peers", PEERS);
+    let python = common::venv("ros-jazzy-peers", common::INTEROP_PEERS);
     let work = common::tempdir();
     let w = work.path();
     let sim = w.join("sim");

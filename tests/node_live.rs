@@ -154,7 +154,10 @@ fn frame_switch_is_a_warning_on_rosout() {
     let s = warn["stamp"].as_i64().unwrap();
     assert!((now - 300 * NS..=now).contains(&s), "{ctx}");
     // Nothing below the default level (info) is published.
-    assert!(logs.iter().all(|l| l["level"].as_u64().unwrap() >= 20), "{ctx}");
+    assert!(
+        logs.iter().all(|l| l["level"].as_u64().unwrap() >= 20),
+        "{ctx}"
+    );
 }
 
 #[test]

@@ -7,53 +7,25 @@
 mod common;
 
 use serde_json::Value;
-use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
-
-const PEERS: &[&str] = &[
-    "ros-jazzy-rclpy==7.1.6",
-    "ros-jazzy-geometry-msgs==5.3.6",
-    "ros-jazzy-nav-msgs==5.3.6",
-    "ros-jazzy-visualization-msgs==5.3.6",
-    "ros-jazzy-rmw-fastrtps-cpp==8.4.3",
-    "cyclonedds==11.0.1",
-];
+use std::time::Duration;
 
 #[test]
 fn a_live_circle_is_forecast_within_15_cm_two_seconds_ahead() {
-    let python = common::venv("ros-jazzy-peers", PEERS);
+    let python = common::venv("ros-jazzy-peers", common::INTEROP_PEERS);
     let work = common::tempdir();
     let w = work.path();
     let out = w.join("circle.json");
     let script = format!(
         "ip link set lo up; exec {py} {peer} --node {bin} --work {w} --out {out}",
         py = python.display(),
-        peer = common::repo().join("tests/interop/circle_peer.py").display(),
+        peer = common::repo()
+            .join("tests/interop/circle_peer.py")
+            .display(),
         bin = common::bin().display(),
         w = w.display(),
         out = out.display(),
     );
-    let mut child = Command::new("unshare")
-        .args(["-n", "bash", "-c", &script])
-        .stdin(Stdio::null())
-        .spawn()
-        .expect("start unshare");
-    let deadline = Instant::now() + Duration::from_secs(120);
-    let status = loop {
-        if let Some(s) = child.try_wait().unwrap() {
-            break Some(s);
-        }
-        if Instant::now() > deadline {
-            let _ = Command::new("kill")
-                .args(["-TERM", &child.id().to_string()])
-                .status();
-            std::thread::sleep(Duration::from_secs(3));
-            let _ = child.kill();
-            let _ = child.wait();
-            break None;
-        }
-        std::thread::sleep(Duration::from_millis(200));
-    };
+    let status = common::run_in_netns(&script, Duration::from_secs(120));
     let log = std::fs::read_to_string(w.join("node.log")).unwrap_or_default();
     assert!(
         status.is_some_and(|s| s.success()),

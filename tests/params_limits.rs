@@ -72,7 +72,11 @@ fn refused_by_every_reader(file: &str, what: &str) {
 fn deep_nesting_is_refused_before_parsing_further() {
     let dir = common::tempdir();
     let levels = 200_000;
-    let deep = format!("    horizon: {}{}\n", "[".repeat(levels), "]".repeat(levels));
+    let deep = format!(
+        "    horizon: {}{}\n",
+        "[".repeat(levels),
+        "]".repeat(levels)
+    );
     let f = params_file(dir.path(), "deep.yaml", &deep);
     assert!(std::fs::metadata(&f).unwrap().len() > 400_000);
     refused_by_every_reader(&f, "nested deeper than");
@@ -116,13 +120,26 @@ fn too_many_topics_or_too_long_strings_name_the_key() {
     assert!(!ok && err.contains("`obstacle_topics`"), "{err}");
     let frame = |len: usize| {
         let p = format!("path_frame_override:={}", "f".repeat(len));
-        let args = ["run", "--check", "--ros-args", "-p", "obstacle_topics:=['/uav/pose']"];
+        let args = [
+            "run",
+            "--check",
+            "--ros-args",
+            "-p",
+            "obstacle_topics:=['/uav/pose']",
+        ];
         run_bounded(&[&args[..], &["-p", &p]].concat())
     };
     let (ok, err) = frame(100_000);
     assert!(!ok && err.contains("`path_frame_override`"), "{err}");
-    assert!(err.contains(&format!("at most {MAX_STRING_PARAM_BYTES}")), "{err}");
-    assert!(err.len() < 2000, "the message echoes the input: {} bytes", err.len());
+    assert!(
+        err.contains(&format!("at most {MAX_STRING_PARAM_BYTES}")),
+        "{err}"
+    );
+    assert!(
+        err.len() < 2000,
+        "the message echoes the input: {} bytes",
+        err.len()
+    );
     // At the limit, accepted.
     let (ok, err) = frame(MAX_STRING_PARAM_BYTES);
     assert!(ok, "{err}");

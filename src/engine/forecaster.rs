@@ -860,6 +860,7 @@ impl Forecaster {
             max_samples: cfg.max_samples,
             gap_s: cfg.gap_s,
         };
+        let rungs = ladder::rungs(cfg.window_min_s, cfg.window_max_s, cfg.window_ladder_ratio);
         Ok(Self {
             lib: Library::new(cfg.coupling, cfg.poly_degree),
             window: ElasticWindow::new(
@@ -876,12 +877,8 @@ impl Forecaster {
             scored_buf: Vec::new(),
             lead_buf: Vec::new(),
             band_scale: 1.0,
-            rungs: ladder::rungs(cfg.window_min_s, cfg.window_max_s, cfg.window_ladder_ratio),
-            lead: LeadScorer::new(
-                ladder::rungs(cfg.window_min_s, cfg.window_max_s, cfg.window_ladder_ratio).len()
-                    + 3,
-                cfg.score_memory_s,
-            ),
+            lead: LeadScorer::new(rungs.len() + 3, cfg.score_memory_s),
+            rungs,
             method,
             cfg,
         })
@@ -946,7 +943,10 @@ impl Forecaster {
     /// (the shortest before any score) gives the candidates. Returns them, the window span (s)
     /// and the choice's per-sample scores (slots of [`SLOTS`]; the model's is `None` before it
     /// has one).
-    fn ladder_candidates(&mut self, req: &ForecastRequest) -> (Candidates, f64, [Option<f64>; SLOTS]) {
+    fn ladder_candidates(
+        &mut self,
+        req: &ForecastRequest,
+    ) -> (Candidates, f64, [Option<f64>; SLOTS]) {
         let span = match (self.history.iter().next(), self.history.last()) {
             (Some(a), Some(b)) => b.t - a.t,
             _ => 0.0,
@@ -1013,11 +1013,11 @@ impl Forecaster {
             score(n_rungs + 2),
         ];
         // the fallbacks of the shortest rung: never thinned, they fit the newest samples densely
-        let shortest = &fits[0].0;
+        let shortest = &mut fits[0].0;
         let (cv, ca, still, noise) = (
-            shortest.cv.clone(),
-            shortest.ca.clone(),
-            shortest.still.clone(),
+            shortest.cv.take(),
+            shortest.ca.take(),
+            shortest.still.take(),
             shortest.noise,
         );
         let (mut c, w) = fits.swap_remove(chosen);
@@ -1182,7 +1182,13 @@ impl Predictor for Forecaster {
             WindowMode::Elastic => {
                 let (samples, flags, w) = self.window_samples(self.window.length());
                 let c = candidates_flagged(
-                    &samples, &flags, &self.cfg, &self.lib, self.method, req, true,
+                    &samples,
+                    &flags,
+                    &self.cfg,
+                    &self.lib,
+                    self.method,
+                    req,
+                    true,
                 );
                 (c, w, None)
             }

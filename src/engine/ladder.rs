@@ -18,6 +18,7 @@
 //! The forecaster emits the best-scored rung's model (`forecaster.rs`); its score and the
 //! fallbacks' are the choice's scores.
 
+use super::window::truth_between;
 use super::Sample;
 use std::collections::VecDeque;
 
@@ -44,7 +45,8 @@ pub fn rungs(min_s: f64, max_s: f64, ratio: f64) -> Vec<f64> {
         }
         out.push(max_s);
     } else if out.len() > 1 {
-        *out.last_mut().unwrap_or(&mut 0.0) = max_s;
+        let n = out.len();
+        out[n - 1] = max_s;
     }
     out
 }
@@ -64,7 +66,10 @@ pub fn thin(samples: Vec<Sample>, flags: Vec<bool>, max_n: usize) -> (Vec<Sample
     let k = n.div_ceil(max_n);
     let keep = |i: &usize| (n - 1 - i) % k == 0;
     let s = (0..n).filter(keep).map(|i| samples[i]).collect();
-    let f = (0..n).filter(keep).map(|i| flags.get(i).copied().unwrap_or(false)).collect();
+    let f = (0..n)
+        .filter(keep)
+        .map(|i| flags.get(i).copied().unwrap_or(false))
+        .collect();
     (s, f)
 }
 
@@ -123,7 +128,10 @@ impl LeadScorer {
     /// = the scorer's slots, each path as long as `t`); only the points up to `lead_s` after
     /// `origin` are kept.
     pub fn add(&mut self, origin: f64, t: &[f64], paths: &[Option<&[[f64; 3]]>], lead_s: f64) {
-        let n = t.iter().take_while(|&&x| x - origin <= lead_s + 1e-9).count();
+        let n = t
+            .iter()
+            .take_while(|&&x| x - origin <= lead_s + 1e-9)
+            .count();
         if n == 0 || paths.len() != self.slots {
             return;
         }
@@ -166,9 +174,7 @@ impl LeadScorer {
             while pf.next < pf.t.len() && pf.t[pf.next] <= s.t {
                 let tk = pf.t[pf.next];
                 if tk >= prev.t {
-                    let a = (tk - prev.t) / dt;
-                    let truth: [f64; 3] =
-                        std::array::from_fn(|i| prev.p[i] + a * (s.p[i] - prev.p[i]));
+                    let truth = truth_between(&prev, &s, tk);
                     for (sum, path) in self.sums.iter_mut().zip(&pf.paths) {
                         if let Some(path) = path {
                             let d2: f64 =

@@ -201,7 +201,9 @@ impl Forecast {
         self.hypotheses
             .iter()
             .find(|h| h.kind == HypothesisKind::Model)
-            .map_or(if self.status == Status::Ok { 1.0 } else { 0.0 }, |h| h.weight)
+            .map_or(if self.status == Status::Ok { 1.0 } else { 0.0 }, |h| {
+                h.weight
+            })
     }
 
     /// Number of forecast steps.

@@ -68,6 +68,13 @@ impl ElasticWindow {
     }
 }
 
+/// The truth at `t` between two consecutive accepted samples (`a.t ≤ t ≤ b.t`, `a.t < b.t`):
+/// their linear interpolation, m.
+pub fn truth_between(a: &Sample, b: &Sample, t: f64) -> [f64; 3] {
+    let w = (t - a.t) / (b.t - a.t);
+    std::array::from_fn(|i| a.p[i] + w * (b.p[i] - a.p[i]))
+}
+
 /// Number of candidate slots per forecast: emitted, model, CV, CA, still.
 pub const SLOTS: usize = 5;
 
@@ -175,9 +182,7 @@ impl Scorer {
             while pf.next < pf.t.len() && pf.t[pf.next] <= s.t {
                 let tk = pf.t[pf.next];
                 if tk >= prev.t {
-                    let a = (tk - prev.t) / dt;
-                    let truth: [f64; 3] =
-                        std::array::from_fn(|i| prev.p[i] + a * (s.p[i] - prev.p[i]));
+                    let truth = truth_between(&prev, &s, tk);
                     if pf.next < pf.score_n {
                         pf.pts += 1;
                     }

@@ -184,7 +184,9 @@ mod tests {
             window_s: Some((5.0, 1.0)),
             gap_s: 1.0,
         };
-        let e = make(Method::Wsindy, &setup).err().expect("inverted window accepted");
+        let e = make(Method::Wsindy, &setup)
+            .err()
+            .expect("inverted window accepted");
         let source = e.source().expect("no source");
         assert!(source
             .downcast_ref::<crate::engine::MakePredictorError>()

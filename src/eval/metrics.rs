@@ -235,12 +235,26 @@ pub fn summarize(cycles: &[Cycle], horizon: Option<f64>, is_hold: bool) -> Summa
         rmse_1: at(1.0, &|c| c.rmse_upto(1.0)),
         rmse_2: at(2.0, &|c| c.rmse_upto(2.0)),
         coverage90: coverage(steps.iter().copied()),
-        coverage90_0_5: coverage(steps.iter().copied().filter(|s| (s.lead - 0.5).abs() <= LEAD_TOL)),
-        coverage90_1: coverage(steps.iter().copied().filter(|s| (s.lead - 1.0).abs() <= LEAD_TOL)),
-        coverage90_2: coverage(steps.iter().copied().filter(|s| (s.lead - 2.0).abs() <= LEAD_TOL)),
-        cov_coverage90: (!steps.is_empty()).then(|| {
-            steps.iter().filter(|s| s.in_ellipsoid90).count() as f64 / steps.len() as f64
-        }),
+        coverage90_0_5: coverage(
+            steps
+                .iter()
+                .copied()
+                .filter(|s| (s.lead - 0.5).abs() <= LEAD_TOL),
+        ),
+        coverage90_1: coverage(
+            steps
+                .iter()
+                .copied()
+                .filter(|s| (s.lead - 1.0).abs() <= LEAD_TOL),
+        ),
+        coverage90_2: coverage(
+            steps
+                .iter()
+                .copied()
+                .filter(|s| (s.lead - 2.0).abs() <= LEAD_TOL),
+        ),
+        cov_coverage90: (!steps.is_empty())
+            .then(|| steps.iter().filter(|s| s.in_ellipsoid90).count() as f64 / steps.len() as f64),
         model_share: {
             let w: Vec<f64> = c
                 .iter()

@@ -386,8 +386,7 @@ fn drive(
             fallback: f.status != Status::Ok,
             static_path: is_static(&f),
             refit_ms,
-            model_weight: (f.model.is_some() || !f.hypotheses.is_empty())
-                .then(|| f.model_weight()),
+            model_weight: (f.model.is_some() || !f.hypotheses.is_empty()).then(|| f.model_weight()),
             age_s: input.first().map_or(0.0, |s0| last.t - s0.t),
         });
     }

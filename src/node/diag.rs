@@ -9,7 +9,11 @@ use crate::msgs::diagnostic_msgs::DiagnosticStatus;
 /// a fallback status is OK-level: the path is then the blend of the model and the fallbacks,
 /// the engine's normal output (status named after its best-scored candidate). With the other
 /// choices a fallback stays WARN: the model was not used.
-pub fn obstacle_status(mut status: DiagnosticStatus, node: &str, choice: Choice) -> DiagnosticStatus {
+pub fn obstacle_status(
+    mut status: DiagnosticStatus,
+    node: &str,
+    choice: Choice,
+) -> DiagnosticStatus {
     status.name = format!("{node}: {}", status.hardware_id);
     if choice == Choice::Blend
         && status.level == DiagnosticStatus::WARN
@@ -36,11 +40,19 @@ mod tests {
 
     #[test]
     fn named_after_the_node_and_blends_are_ok() {
-        let s = obstacle_status(st(DiagnosticStatus::WARN, "fallback_cv"), "/fc_a", Choice::Blend);
+        let s = obstacle_status(
+            st(DiagnosticStatus::WARN, "fallback_cv"),
+            "/fc_a",
+            Choice::Blend,
+        );
         assert_eq!(s.name, "/fc_a: uav");
         assert_eq!(s.level, DiagnosticStatus::OK);
         assert_eq!(s.message, "fallback_cv");
-        let s = obstacle_status(st(DiagnosticStatus::WARN, "fallback_hold"), "/b", Choice::ModelOnly);
+        let s = obstacle_status(
+            st(DiagnosticStatus::WARN, "fallback_hold"),
+            "/b",
+            Choice::ModelOnly,
+        );
         assert_eq!(s.level, DiagnosticStatus::WARN);
         for (level, msg) in [
             (DiagnosticStatus::WARN, "no data yet"),
@@ -49,7 +61,11 @@ mod tests {
             (DiagnosticStatus::STALE, "stale"),
             (DiagnosticStatus::OK, "ok"),
         ] {
-            assert_eq!(obstacle_status(st(level, msg), "/n", Choice::Blend).level, level, "{msg}");
+            assert_eq!(
+                obstacle_status(st(level, msg), "/n", Choice::Blend).level,
+                level,
+                "{msg}"
+            );
         }
     }
 }

@@ -13,6 +13,6 @@ pub mod params;
 pub mod params_file;
 pub mod ros_args;
 pub mod rosout;
-pub mod schedule;
 pub mod runner;
+pub mod schedule;
 pub mod settings;

@@ -10,8 +10,8 @@
 //! The engine's tuning parameters sit beside these under their own flat names (`window_min_s`,
 //! `ensemble_members`, …; see [`super::engine_params`]); a nested `engine:` map is refused.
 
-use ros2_client::parameters::ParameterValue;
 use crate::yaml::Value;
+use ros2_client::parameters::ParameterValue;
 use std::collections::BTreeMap;
 use thiserror::Error;
 
@@ -312,7 +312,6 @@ pub fn type_name(v: &ParameterValue) -> &'static str {
 
 /// Parameter values by name.
 pub type Values = BTreeMap<String, ParameterValue>;
-
 
 /// Longest string parameter and string-array entry, bytes (topic names, ids, types and
 /// `path_frame_override`, which is copied into every published pose).
@@ -682,7 +681,10 @@ mod tests {
             "obstacle_topics".into(),
             ParameterValue::StringArray(many[..MAX_OBSTACLES].to_vec()),
         );
-        assert_eq!(NodeParams::from_values(&v).unwrap().obstacles.len(), MAX_OBSTACLES);
+        assert_eq!(
+            NodeParams::from_values(&v).unwrap().obstacles.len(),
+            MAX_OBSTACLES
+        );
         // Physical bounds and sizes, each refused naming its key.
         check("prediction_period", ParameterValue::Double(1e-300));
         check("prediction_period", ParameterValue::Double(1e6));

@@ -49,12 +49,11 @@ pub enum ParamsFileError {
 /// deeper than [`yaml::MAX_DEPTH`] are refused before they are parsed further.
 pub fn load(path: &Path, fq_name: &str) -> Result<Vec<(String, Value)>, ParamsFileError> {
     let p = path.display().to_string();
-    let doc = yaml::read_file(path, MAX_PARAMS_FILE_BYTES).map_err(|source| {
-        ParamsFileError::Yaml {
+    let doc =
+        yaml::read_file(path, MAX_PARAMS_FILE_BYTES).map_err(|source| ParamsFileError::Yaml {
             path: p.clone(),
             source,
-        }
-    })?;
+        })?;
     sections_for(doc, fq_name).map_err(|what| ParamsFileError::Layout { path: p, what })
 }
 

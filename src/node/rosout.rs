@@ -159,8 +159,14 @@ mod tests {
 
     #[test]
     fn names_and_levels_follow_ros() {
-        assert_eq!(logger_name("/", "obstacle_forecaster"), "obstacle_forecaster");
-        assert_eq!(logger_name("/robot1/perception", "fc"), "robot1.perception.fc");
+        assert_eq!(
+            logger_name("/", "obstacle_forecaster"),
+            "obstacle_forecaster"
+        );
+        assert_eq!(
+            logger_name("/robot1/perception", "fc"),
+            "robot1.perception.fc"
+        );
         assert_eq!(level_from_ros(None), Level::INFO);
         assert_eq!(level_from_ros(Some("WARN")), Level::WARN);
         assert_eq!(level_from_ros(Some("fatal")), Level::ERROR);

@@ -30,12 +30,12 @@
 //! clock).
 
 use super::clock::{elapsed_more_than, system_ns, Clock};
-use super::schedule;
 use super::diag::obstacle_status;
 use super::discovery::Discovery;
 use super::names::NameContext;
-use super::rosout;
 use super::params::{InputType, Reliability};
+use super::rosout;
+use super::schedule;
 use super::settings::Settings;
 use crate::msgs::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};
 use crate::msgs::geometry_msgs::{PointStamped, PoseStamped, PoseWithCovarianceStamped};
@@ -47,9 +47,9 @@ use crate::msgs::visualization_msgs::{Marker, MarkerArray};
 use crate::msgs::RosMsg;
 use crate::pipeline::{InputSample, Pipeline, PredictorFactory};
 use futures::StreamExt;
+use ros2_client::log::Log;
 use ros2_client::parameters::ParameterValue;
 use ros2_client::qos::{Durability, History, QosProfile, Reliability as QosReliability, WhenFull};
-use ros2_client::log::Log;
 use ros2_client::{Context, MessageTypeName, Name, Node, NodeName, NodeOptions, Publisher};
 use std::collections::{BTreeMap, HashMap};
 use std::sync::{Arc, Mutex};
@@ -330,7 +330,11 @@ struct ObstacleTask {
 impl ObstacleTask {
     /// This obstacle's diagnostics entry now, with node-level values `extra`.
     fn status(&self, extra: Vec<KeyValue>, cur: &Settings) -> DiagnosticStatus {
-        obstacle_status(self.pipeline.diagnostic(extra), &self.node_name, cur.engine.choice)
+        obstacle_status(
+            self.pipeline.diagnostic(extra),
+            &self.node_name,
+            cur.engine.choice,
+        )
     }
 
     async fn run(mut self) {
@@ -490,12 +494,15 @@ impl ObstacleTask {
                 key: k.into(),
                 value: v,
             };
-            *self.diag.lock().unwrap() = self.status(vec![
-                kv("fit_ms", format!("{fit_ms:.3}")),
-                kv("latency_ms_p50", format!("{:.3}", p[0])),
-                kv("latency_ms_p99", format!("{:.3}", p[2])),
-                kv("latency_ms_max", format!("{:.3}", p[3])),
-            ], &cur);
+            *self.diag.lock().unwrap() = self.status(
+                vec![
+                    kv("fit_ms", format!("{fit_ms:.3}")),
+                    kv("latency_ms_p50", format!("{:.3}", p[0])),
+                    kv("latency_ms_p99", format!("{:.3}", p[2])),
+                    kv("latency_ms_max", format!("{:.3}", p[3])),
+                ],
+                &cur,
+            );
         }
         self.stats
             .lock()

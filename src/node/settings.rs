@@ -217,14 +217,28 @@ mod tests {
         assert!(s.node.publish_diagnostics);
         // `~` is the string "~" for rcl, not a null.
         assert_eq!(s.node.path_frame_override, "~");
-        let s = load(&["-p", "publish_markers:=yes", "-p", "publish_diagnostics:=False"]).unwrap();
+        let s = load(&[
+            "-p",
+            "publish_markers:=yes",
+            "-p",
+            "publish_diagnostics:=False",
+        ])
+        .unwrap();
         assert!(s.node.publish_markers);
         assert!(!s.node.publish_diagnostics);
-        assert!(load(&["-p", "publish_markers:=True"]).unwrap().node.publish_markers);
+        assert!(
+            load(&["-p", "publish_markers:=True"])
+                .unwrap()
+                .node
+                .publish_markers
+        );
         // Quoted, or `~` where a bool is declared: a type error naming the key.
         for bad in ["publish_markers:='yes'", "publish_markers:=~"] {
             let e = load(&["-p", bad]).unwrap_err().to_string();
-            assert!(e.contains("`publish_markers`") && e.contains("string"), "{e}");
+            assert!(
+                e.contains("`publish_markers`") && e.contains("string"),
+                "{e}"
+            );
         }
     }
 

@@ -21,6 +21,17 @@ pub fn bin() -> PathBuf {
 ///
 /// Panics (failing the test) with pip's output when the install fails: tests need real
 /// packages from PyPI, never mocks of them.
+/// The PyPI packages of the rclpy / Cyclone DDS interop peers (venv `ros-jazzy-peers`).
+#[allow(dead_code)] // not every test binary that includes this module starts the peers
+pub const INTEROP_PEERS: &[&str] = &[
+    "ros-jazzy-rclpy==7.1.6",
+    "ros-jazzy-geometry-msgs==5.3.6",
+    "ros-jazzy-nav-msgs==5.3.6",
+    "ros-jazzy-visualization-msgs==5.3.6",
+    "ros-jazzy-rmw-fastrtps-cpp==8.4.3",
+    "cyclonedds==11.0.1",
+];
+
 pub fn venv(name: &str, packages: &[&str]) -> PathBuf {
     let root = repo().join("target").join("test-venvs");
     std::fs::create_dir_all(&root).expect("create target/test-venvs");

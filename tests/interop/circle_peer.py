@@ -12,7 +12,6 @@ import json
 import math
 import os
 import random
-import signal
 import statistics
 import subprocess
 import time
@@ -21,23 +20,13 @@ import rclpy
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Path
 
+from run_interop import stop
+
 R, W, Z, NOISE, HZ = 3.0, 0.8, 1.0, 0.01, 50.0
 
 
 def truth(t):
     return (R * math.cos(W * t), R * math.sin(W * t), Z)
-
-
-def stop(p, grace=10.0):
-    if p.poll() is not None:
-        return p.returncode
-    os.kill(p.pid, signal.SIGTERM)
-    try:
-        return p.wait(timeout=grace)
-    except subprocess.TimeoutExpired:
-        os.kill(p.pid, signal.SIGKILL)
-        p.wait()
-        return None
 
 
 def main():

@@ -8,7 +8,11 @@ find_package(geometry_msgs REQUIRED)
 find_package(std_msgs REQUIRED)
 
 rosidl_generate_interfaces(${PROJECT_NAME}
+  "msg/ForecastStep.msg"
+  "msg/ForecastHypothesis.msg"
   "msg/ObstacleForecast.msg"
+  "msg/ObstacleForecastArray.msg"
+  "msg/ForecastDebug.msg"
   DEPENDENCIES builtin_interfaces geometry_msgs std_msgs
 )
 

@@ -1,6 +1,7 @@
-# Forecast of one moving obstacle, published by obstacle_forecaster on /<id>/forecast.
+# Forecast of one moving obstacle, published by obstacle_forecaster on /<id>/forecast (and, with every
+# other obstacle of a refit round, in ObstacleForecastArray on ~/forecasts).
 # Positions are in header.frame_id (the frame of the input poses), metres; no transform is applied.
-# Every number is finite. Serialized size is well under 64 KiB (at most 200 steps, model <= 4 KiB).
+# Every number is finite. At most 200 steps and 4 hypotheses: the serialized size stays under 64 KiB.
 
 # Values of `status`.
 uint8 STATUS_OK = 0
@@ -11,7 +12,12 @@ uint8 STATUS_INSUFFICIENT_DATA = 4
 uint8 STATUS_STALE = 5
 uint8 STATUS_DIVERGED = 6
 
-# stamp: time of the newest input sample the forecast starts from; frame_id: the input's frame.
+# Largest number of steps and of hypotheses a message carries.
+uint16 MAX_STEPS = 200
+uint8 MAX_HYPOTHESES = 4
+
+# stamp: time of the newest input sample, which is also the time of the state below;
+# frame_id: the input's frame.
 std_msgs/Header header
 # Obstacle id (the input topic without a trailing /pose, or the obstacle_ids parameter).
 string obstacle_id
@@ -19,28 +25,20 @@ string obstacle_id
 # insufficient_data, stale, diverged).
 uint8 status
 string status_text
-# Step between forecast poses.
+# Radius of the obstacle's body, m (the obstacle_radii parameter, per id). Keep-out distance = radius
+# plus the uncertainty region of the step.
+float64 radius
+
+# Estimated state at header.stamp: position (m) and velocity (m/s), with their joint 6x6 covariance,
+# row-major over (x, y, z, vx, vy, vz): m^2, m^2/s, m^2/s^2.
+geometry_msgs/Point position
+geometry_msgs/Vector3 velocity
+float64[36] state_covariance
+
+# Step between forecast steps; the first step is one time_step after header.stamp.
 builtin_interfaces/Duration time_step
-# Absolute time of each forecast pose (one time_step apart, the first one step after header.stamp).
-builtin_interfaces/Time[] stamps
-# Median forecast position at each stamp (orientation is identity: only positions are forecast).
-geometry_msgs/Pose[] poses
-# Per-step 3x3 position covariance of the ensemble members, row-major, 9 values per pose, m^2.
-float64[] position_covariance
-# Per-step radius around the median of the 50 % / 90 % band, m: the larger of the members' radius
-# and the 50 % / 90 % quantile of the recent errors observed at that lead (a prior from the members
-# or the fit's noise level until 5 errors are known).
-float64[] band50_radius
-float64[] band90_radius
-# Number of ensemble members behind the spread (1 for single-model fallbacks).
-uint32 member_count
-# Length of the fitted window, s, and the number of samples in it.
-float64 window_length
-uint32 window_samples
-# Selected sparse-regression threshold tau and SR3 relaxation nu (0 when no model was identified).
-float64 tau
-float64 nu
-# The identified model as equations, one per line (empty for fallbacks); truncated to 4 KiB.
-string model
-# Wall-clock time the refit took, s.
-float64 fit_time
+# The forecast, one entry per step (empty when status is stale or insufficient_data).
+ForecastStep[] steps
+# The candidate paths the forecast is made of, with their weights (summing to 1), most weighted
+# first; at most MAX_HYPOTHESES. Empty when the forecast is a single path.
+ForecastHypothesis[] hypotheses

@@ -145,6 +145,57 @@ pub struct Candidates {
     /// Hindcast RMSE (m) of model, CV, CA and still on the window's held-out tail (see
     /// [`select::Selection::hindcast`]): the choice's scores before any forecast was scored.
     pub hindcast: Option<[f64; 4]>,
+    /// The (τ, ν) the model's selection picked per axis (`None` without a model fit).
+    pub selected: Option<SelectedGrid>,
+}
+
+/// The (τ, ν) a selection picked for each axis: a rung's next fit can search only these
+/// ([`FitPlan::grid`]) instead of the whole grid.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SelectedGrid {
+    /// τ per axis.
+    pub tau: [f64; 3],
+    /// ν per axis.
+    pub nu: [f64; 3],
+}
+
+impl SelectedGrid {
+    fn taus(&self) -> Vec<f64> {
+        distinct(&self.tau)
+    }
+    fn nus(&self) -> Vec<f64> {
+        distinct(&self.nu)
+    }
+}
+
+fn distinct(v: &[f64; 3]) -> Vec<f64> {
+    let mut out: Vec<f64> = Vec::with_capacity(3);
+    for &x in v {
+        if !out.contains(&x) {
+            out.push(x);
+        }
+    }
+    out
+}
+
+/// What one fit of a window does beyond the fallbacks.
+#[derive(Clone, Copy, Debug)]
+struct FitPlan {
+    /// Identify a model at all.
+    model: bool,
+    /// With the bragging ensemble (else one fit on all rows).
+    ensemble: bool,
+    /// Search only these (τ, ν) (a warm start from the previous fit of the same rung) instead of
+    /// the configured grid.
+    grid: Option<SelectedGrid>,
+}
+
+impl FitPlan {
+    const FULL: FitPlan = FitPlan {
+        model: true,
+        ensemble: true,
+        grid: None,
+    };
 }
 
 /// Number of forecast steps for a request (0 for an invalid request; at most 100 000).
@@ -229,7 +280,7 @@ pub fn candidates(
     req: &ForecastRequest,
 ) -> Candidates {
     let flags = outliers::flag(samples, cfg.outlier_gate, cfg.max_accel_mps2);
-    candidates_flagged(samples, &flags, cfg, lib, method, req, true)
+    candidates_flagged(samples, &flags, cfg, lib, method, req, FitPlan::FULL)
 }
 
 /// [`candidates`] with the window's outlier flags already computed (one per sample, from
@@ -242,7 +293,7 @@ fn candidates_flagged(
     lib: &Library,
     method: Method,
     req: &ForecastRequest,
-    ensemble: bool,
+    plan: FitPlan,
 ) -> Candidates {
     let n_out = steps(req);
     // the forecast times count from the newest stamp even when that sample is an outlier
@@ -316,8 +367,9 @@ fn candidates_flagged(
         window_samples: n,
         outliers: n_outliers,
         hindcast: None,
+        selected: None,
     };
-    if n < cfg.min_samples || n_out == 0 {
+    if n < cfg.min_samples || n_out == 0 || !plan.model {
         return out;
     }
 
@@ -326,13 +378,20 @@ fn candidates_flagged(
         Method::FiniteDiff | Method::FiniteDiffEnsemble => super::fd::build(samples, p_ref, lib, 6),
     };
     let Ok(sys) = sys else { return out };
-    let sel = match cfg.selection_score {
-        SelectionScore::Simulation => select::select_sim(&sys, &tl, &pl, lib, cfg),
-        SelectionScore::WeakResidual => None,
+    let sel = match (cfg.selection_score, plan.grid) {
+        (SelectionScore::Simulation, None) => select::select_sim(&sys, &tl, &pl, lib, cfg),
+        (SelectionScore::Simulation, Some(g)) => {
+            select::select_sim_on(&sys, &tl, &pl, lib, cfg, &g.taus(), &g.nus())
+        }
+        (SelectionScore::WeakResidual, _) => None,
     }
     .unwrap_or_else(|| select::select(&sys, lib, cfg));
     out.hindcast = sel.hindcast;
-    let members = if method == Method::FiniteDiff || !ensemble {
+    out.selected = Some(SelectedGrid {
+        tau: sel.tau_axes,
+        nu: sel.nu_axes,
+    });
+    let members = if method == Method::FiniteDiff || !plan.ensemble {
         1
     } else {
         cfg.ensemble_members
@@ -811,6 +870,11 @@ pub struct Forecaster {
     rungs: Vec<f64>,
     /// Per-sample scores of the rungs' models (slots `0..rungs.len()`), then CV, CA and still.
     lead: LeadScorer,
+    /// Refits of the ladder so far: turns the rung [`ladder::fit_set`] adds in rotation.
+    ladder_turn: usize,
+    /// Per rung, the (τ, ν) of its last full selection: a rung fitted while another is preferred
+    /// searches only these.
+    rung_grid: Vec<Option<SelectedGrid>>,
 }
 
 /// Running sums of the engine's own scores (RMSE over `score_horizon_s`, m) of the forecasts in
@@ -878,6 +942,8 @@ impl Forecaster {
             lead_buf: Vec::new(),
             band_scale: 1.0,
             lead: LeadScorer::new(rungs.len() + 3, cfg.score_memory_s),
+            ladder_turn: 0,
+            rung_grid: vec![None; rungs.len()],
             rungs,
             method,
             cfg,
@@ -935,6 +1001,7 @@ impl Forecaster {
     /// Forgets the ladder's scores.
     fn clear_ladder(&mut self) {
         self.lead.clear();
+        self.rung_grid.iter_mut().for_each(|g| *g = None);
     }
 
     /// The window ladder (`ladder.rs`): every rung the history spans is fitted (the best-scored
@@ -963,10 +1030,19 @@ impl Forecaster {
             .filter_map(|k| score(k).map(|s| (k, s)))
             .min_by(by_score)
             .map_or(0, |b| b.0);
+        let turn = self.ladder_turn;
+        let fitted = ladder::fit_set(avail, preferred, turn);
+        self.ladder_turn = turn.wrapping_add(1);
         let mut fits: Vec<(Candidates, f64)> = Vec::with_capacity(avail);
         for k in 0..avail {
             let (samples, flags, w) = self.window_samples(self.rungs[k]);
             let (samples, flags) = ladder::thin(samples, flags, ladder::MAX_FIT_SAMPLES);
+            let plan = FitPlan {
+                model: fitted[k],
+                ensemble: k == preferred,
+                grid: self.rung_grid[k]
+                    .filter(|_| k != preferred && !ladder::full_grid_turn(turn, k)),
+            };
             let c = candidates_flagged(
                 &samples,
                 &flags,
@@ -974,8 +1050,11 @@ impl Forecaster {
                 &self.lib,
                 self.method,
                 req,
-                k == preferred,
+                plan,
             );
+            if plan.model && plan.grid.is_none() {
+                self.rung_grid[k] = c.selected;
+            }
             fits.push((c, w));
         }
         let chosen = if fits[preferred].0.model.is_some() {
@@ -1188,7 +1267,7 @@ impl Predictor for Forecaster {
                     &self.lib,
                     self.method,
                     req,
-                    true,
+                    FitPlan::FULL,
                 );
                 (c, w, None)
             }

@@ -51,6 +51,41 @@ pub fn rungs(min_s: f64, max_s: f64, ratio: f64) -> Vec<f64> {
     out
 }
 
+/// Most rungs whose model is fitted at one refit (the work of a refit is bounded by this count).
+pub const MAX_FITS_PER_REFIT: usize = 4;
+
+/// Which of the `avail` rungs get their model fitted at refit number `turn`: the preferred rung
+/// (the best-scored one, which the forecast uses) and its two neighbours, its likeliest
+/// challengers, plus one more in rotation, so that every rung is refitted at least every
+/// `avail - 3` refits and keeps being scored. All of them while `avail` ≤ [`MAX_FITS_PER_REFIT`].
+pub fn fit_set(avail: usize, preferred: usize, turn: usize) -> Vec<bool> {
+    let mut set = vec![avail <= MAX_FITS_PER_REFIT; avail];
+    if avail <= MAX_FITS_PER_REFIT {
+        return set;
+    }
+    for k in [preferred.wrapping_sub(1), preferred, preferred + 1] {
+        if k < avail {
+            set[k] = true;
+        }
+    }
+    let others: Vec<usize> = (0..avail).filter(|&k| !set[k]).collect();
+    let extra = MAX_FITS_PER_REFIT - set.iter().filter(|&&f| f).count();
+    for i in 0..extra.min(others.len()) {
+        set[others[(turn * extra + i) % others.len()]] = true;
+    }
+    set
+}
+
+/// Refits apart of the full (τ, ν) searches of a rung that is not preferred (it searches only
+/// its last full search's picks in between; the preferred rung always searches the whole grid).
+pub const FULL_GRID_EVERY: usize = 5;
+
+/// True when rung `k` searches the whole (τ, ν) grid at refit number `turn` (staggered over the
+/// rungs).
+pub fn full_grid_turn(turn: usize, k: usize) -> bool {
+    (turn + k) % FULL_GRID_EVERY == 0
+}
+
 /// Most samples a rung's fit uses: a longer window is thinned to every k-th sample (the newest
 /// kept), which bounds the work of a rung by this count whatever the window's length or the rate.
 pub const MAX_FIT_SAMPLES: usize = 200;
@@ -295,5 +330,26 @@ mod tests {
             sc.observe(Sample::new(o + 0.1, [0.0; 3]));
         }
         assert!(sc.score(0).unwrap() < 0.05, "{:?}", sc.score(0));
+    }
+
+    #[test]
+    fn fit_set_fits_the_preferred_rung_its_neighbours_and_every_rung_in_turn() {
+        assert_eq!(fit_set(3, 1, 0), vec![true; 3]);
+        assert_eq!(fit_set(4, 0, 7), vec![true; 4]);
+        let mut seen = [0usize; 7];
+        for turn in 0..4 {
+            let set = fit_set(7, 3, turn);
+            assert_eq!(set.iter().filter(|&&f| f).count(), MAX_FITS_PER_REFIT);
+            assert!(set[2] && set[3] && set[4], "{set:?}");
+            for (k, &f) in set.iter().enumerate() {
+                seen[k] += f as usize;
+            }
+        }
+        // the four others rotate: each is fitted once in four refits
+        assert_eq!(seen, [1, 1, 4, 4, 4, 1, 1]);
+        // at the ends of the ladder the missing neighbour's place goes to the rotation
+        let set = fit_set(7, 0, 0);
+        assert!(set[0] && set[1]);
+        assert_eq!(set.iter().filter(|&&f| f).count(), MAX_FITS_PER_REFIT);
     }
 }

@@ -210,6 +210,25 @@ pub fn select_sim(
     lib: &Library,
     cfg: &EngineConfig,
 ) -> Option<Selection> {
+    let nus: Vec<f64> = if cfg.optimizer == Optimizer::Stlsq {
+        vec![0.0]
+    } else {
+        cfg.nu_grid.clone()
+    };
+    select_sim_on(sys, t, p, lib, cfg, &cfg.tau_grid(), &nus)
+}
+
+/// [`select_sim`] over the grid `taus` × `nus` instead of the configured one (a warm start: the
+/// picks of an earlier selection on a similar window). `nus` is ignored with STLSQ.
+pub fn select_sim_on(
+    sys: &LinearSystem,
+    t: &[f64],
+    p: &[[f64; 3]],
+    lib: &Library,
+    cfg: &EngineConfig,
+    taus: &[f64],
+    nus: &[f64],
+) -> Option<Selection> {
     use super::integrate::{axis_rows_many, Axis, MANY};
     if lib.degree() != 1 || (0..3).any(|e| lib.eq_cols(e).len() != 3) {
         return None;
@@ -237,11 +256,11 @@ pub fn select_sim(
             nfit
         },
     );
-    let taus = cfg.tau_grid();
-    let nus: Vec<f64> = if cfg.optimizer == Optimizer::Stlsq {
-        vec![0.0]
+    let stlsq = [0.0];
+    let nus: &[f64] = if cfg.optimizer == Optimizer::Stlsq {
+        &stlsq
     } else {
-        cfg.nu_grid.clone()
+        nus
     };
     let w = super::integrate::recency_weights(&t[..split], t_s, cfg.ic_weight_tau_s);
     // only the weighted samples before t_s and the held-out ones are simulated
@@ -273,12 +292,12 @@ pub fn select_sim(
     let mut grid: Vec<(f64, f64, [usize; 3], [usize; 3])> =
         Vec::with_capacity(nus.len() * taus.len());
     let mut distinct: [Vec<Axis>; 3] = Default::default();
-    for &nu in &nus {
+    for &nu in nus {
         let chols: Vec<_> = problems
             .iter()
             .map(|pr| if nu > 0.0 { pr.factor(nu) } else { None })
             .collect();
-        for &tau in &taus {
+        for &tau in taus {
             let mut k = [0usize; 3];
             let mut idx = [0usize; 3];
             for e in 0..3 {

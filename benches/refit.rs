@@ -41,25 +41,7 @@ fn refit(c: &mut Criterion) {
 }
 
 fn ladder_refit(c: &mut Criterion) {
-    let s = window();
-    let req = ForecastRequest {
-        horizon_s: 2.0,
-        dt_s: 0.1,
-    };
-    let mut f = obstacle_forecaster::engine::forecaster::Forecaster::new(
-        EngineConfig::default(),
-        Method::Weak,
-    )
-    .expect("default config");
-    // feed the window with a forecast every 0.1 s, so that every rung has a score
-    let mut next = s[0].t + 1.0;
-    for x in &s {
-        f.push(*x);
-        if x.t >= next {
-            f.forecast(&req);
-            next += 0.1;
-        }
-    }
+    let (mut f, req) = ladder_in_steady_state();
     c.bench_function("ladder_refit_300_samples", |b| {
         b.iter(|| f.forecast(black_box(&req)))
     });

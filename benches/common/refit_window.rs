@@ -26,3 +26,32 @@ fn window() -> Vec<Sample> {
     }
     s
 }
+
+/// A forecaster with the default window ladder fed `window()` with a 2 s / 0.1 s forecast every
+/// 0.1 s (so that every rung has a score): the ladder's steady state, and that request.
+#[allow(dead_code)]
+fn ladder_in_steady_state() -> (
+    obstacle_forecaster::engine::forecaster::Forecaster,
+    ForecastRequest,
+) {
+    use obstacle_forecaster::engine::Predictor;
+    let s = window();
+    let req = ForecastRequest {
+        horizon_s: 2.0,
+        dt_s: 0.1,
+    };
+    let mut f = obstacle_forecaster::engine::forecaster::Forecaster::new(
+        obstacle_forecaster::engine::config::EngineConfig::default(),
+        obstacle_forecaster::engine::forecaster::Method::Weak,
+    )
+    .expect("default config");
+    let mut next = s[0].t + 1.0;
+    for x in &s {
+        f.push(*x);
+        if x.t >= next {
+            f.forecast(&req);
+            next += 0.1;
+        }
+    }
+    (f, req)
+}

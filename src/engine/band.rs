@@ -100,6 +100,51 @@ fn sorted_quantile(v: &[f64], q: f64) -> f64 {
     }
 }
 
+/// Step of the per-lead scales of [`BandScales`] (per scored point of that lead).
+pub const LEAD_ADAPT: f64 = 0.1;
+/// Range of each scale of [`BandScales`].
+const SCALE_RANGE: (f64, f64) = (0.2, 20.0);
+
+/// Adaptive conformal scales of the 90 % band: the radius at lead `k` is multiplied by
+/// `scale(k)`, the product of a scale common to every lead and one of lead `k` alone. After each
+/// scored point at lead `k` both move by `exp(γ (miss − 0.1))` (γ = the caller's step for the
+/// common scale, [`LEAD_ADAPT`] for the lead's): the common one follows a change of every lead's
+/// errors within a few forecasts, the lead's own one the shape over the leads (errors at 2 s often
+/// grow faster than the calibration at 0.5 s does), so the miss rate tracks 10 % at each lead.
+#[derive(Clone, Debug)]
+pub struct BandScales {
+    common: f64,
+    lead: Vec<f64>,
+}
+
+impl Default for BandScales {
+    fn default() -> Self {
+        Self {
+            common: 1.0,
+            lead: Vec::new(),
+        }
+    }
+}
+
+impl BandScales {
+    /// Records whether the error at lead `k` fell outside its 90 % radius; `gamma` is the common
+    /// scale's step (`band_adapt`).
+    pub fn update(&mut self, k: usize, miss: bool, gamma: f64) {
+        let m = if miss { 1.0 } else { 0.0 };
+        let step = |s: f64, g: f64| (s * (g * (m - 0.1)).exp()).clamp(SCALE_RANGE.0, SCALE_RANGE.1);
+        self.common = step(self.common, gamma);
+        if self.lead.len() <= k {
+            self.lead.resize(k + 1, 1.0);
+        }
+        self.lead[k] = step(self.lead[k], LEAD_ADAPT);
+    }
+
+    /// The factor on the 90 % radius at lead `k`.
+    pub fn scale(&self, k: usize) -> f64 {
+        self.common * self.lead.get(k).copied().unwrap_or(1.0)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -120,5 +165,34 @@ mod tests {
         assert!(le.quantile(1, 0.0).unwrap() >= 110.0);
         le.prepare(0.2, 3);
         assert_eq!(le.quantile(1, 0.5), None);
+    }
+
+    /// Errors at lead 0 always inside a fixed radius, at lead 1 lognormal with a spread the
+    /// radius does not know: the scales bring each lead's miss rate to about 10 %.
+    #[test]
+    fn band_scales_calibrate_each_lead_to_ten_percent_misses() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let mut sc = BandScales::default();
+        let (mut n, mut miss) = ([0usize; 2], [0usize; 2]);
+        for i in 0..20_000 {
+            let errs = [
+                0.5 * rng.gen::<f64>(),
+                (2.0 * (rng.gen::<f64>() - 0.5)).exp() * 3.0,
+            ];
+            for (k, e) in errs.into_iter().enumerate() {
+                let r = sc.scale(k);
+                if i >= 5_000 {
+                    n[k] += 1;
+                    miss[k] += (e > r) as usize;
+                }
+                sc.update(k, e > r, 0.02);
+            }
+        }
+        for k in 0..2 {
+            let rate = miss[k] as f64 / n[k] as f64;
+            assert!((0.08..0.12).contains(&rate), "lead {k}: miss rate {rate}");
+        }
+        assert!(sc.scale(1) > 2.0 * sc.scale(0), "{sc:?}");
     }
 }

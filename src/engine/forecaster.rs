@@ -39,16 +39,17 @@
 //!    average of the candidates weighted by the inverse of their scores (status and model from the
 //!    best).
 //! 7. Bands (`band.rs`): the larger of the members' radius and the recent empirical error
-//!    quantiles at that lead; the 90 % radius is then multiplied by an adaptive scale (adaptive
-//!    conformal inference: ×exp(γ(miss − 0.1)) after each scored point, γ = `band_adapt`), so that
-//!    its observed miss rate tracks 10 % even when errors drift.
+//!    quantiles at that lead; the 90 % radius is then multiplied by adaptive scales (adaptive
+//!    conformal inference, `band::BandScales`: one common to every lead, ×exp(γ(miss − 0.1)) after
+//!    each scored point, γ = `band_adapt`, and one per lead that follows that lead's own misses), so
+//!    that the observed miss rate at each lead tracks 10 % even when errors drift.
 //!
 //! Status: `ok` (model path), `fallback_cv` / `fallback_ca` / `fallback_hold` (still; model empty,
 //! rejected, absent for a short window, or out-scored), `diverged` (the model blew up; the path is the
 //! fallbacks' blend or best),
 //! `insufficient_data` (< 2 samples: the last position is held, or the origin with no sample).
 
-use super::band::{quantiles_of, LeadErrors};
+use super::band::{quantiles_of, BandScales, LeadErrors};
 use super::config::{Choice, EngineConfig, SelectionScore, WindowMode};
 use super::ensemble::{self, EnsembleSettings};
 use super::history::{History, HistoryLimits};
@@ -864,8 +865,8 @@ pub struct Forecaster {
     choice_stats: ChoiceStats,
     scored_buf: Vec<Scored>,
     lead_buf: Vec<(usize, f64, f64, f64)>,
-    /// Adaptive scale of the 90 % band (adaptive conformal inference, see `band_adapt`).
-    band_scale: f64,
+    /// Adaptive scales of the 90 % band (adaptive conformal inference, see `band_adapt`).
+    band_scale: BandScales,
     /// Window lengths of the ladder, s (`window_mode: ladder`).
     rungs: Vec<f64>,
     /// Per-sample scores of the rungs' models (slots `0..rungs.len()`), then CV, CA and still.
@@ -940,7 +941,7 @@ impl Forecaster {
             choice_stats: ChoiceStats::default(),
             scored_buf: Vec::new(),
             lead_buf: Vec::new(),
-            band_scale: 1.0,
+            band_scale: BandScales::default(),
             lead: LeadScorer::new(rungs.len() + 3, cfg.score_memory_s),
             ladder_turn: 0,
             rung_grid: vec![None; rungs.len()],
@@ -1248,9 +1249,7 @@ impl Predictor for Forecaster {
             self.band
                 .push(k, if self.cfg.band_normalized { e / d } else { e });
             if b.is_finite() && self.cfg.band_adapt > 0.0 {
-                let miss = if e > b { 1.0 } else { 0.0 };
-                self.band_scale =
-                    (self.band_scale * (self.cfg.band_adapt * (miss - 0.1)).exp()).clamp(0.2, 20.0);
+                self.band_scale.update(k, e > b, self.cfg.band_adapt);
             }
         }
         out
@@ -1292,7 +1291,8 @@ impl Predictor for Forecaster {
         };
         f.hypotheses = hypotheses(&c, weights.unwrap_or_else(|| vec![(pick, 1.0)]));
         for k in 0..f.len() {
-            f.band90[k] = (f.band90[k] * self.band_scale).max(f.band50[k]);
+            let scale = self.band_scale.scale(k);
+            f.band90[k] = (f.band90[k] * scale).max(f.band50[k]);
         }
         f.cov = calibrated_cov(&mut f.band90);
         if n > 0 && c.window_samples > 0 {

@@ -14,7 +14,8 @@
 //! kept sample faster than `max_speed_mps` (plus [`TELEPORT_SLACK_M`] for noise) is a teleport:
 //! the history restarts from the new sample instead of extrapolating across the jump. [`Pipeline::refit`] forecasts and builds the outputs: the median
 //! `nav_msgs/Path` (poses stamped at their future times, in the input frame), our
-//! `ObstacleForecast`, RViz markers and the raw [`Forecast`] (for scoring).
+//! `ObstacleForecast` (state, steps, radius, hypotheses: [`crate::forecast_msgs`]) and
+//! `ForecastDebug`, RViz markers and the raw [`Forecast`] (for scoring).
 //!
 //! **Nothing non-finite leaves this module**: a forecast with a non-finite number (against the
 //! engine's contract) or a panicking engine is replaced by holding the last position, counted,
@@ -26,16 +27,19 @@
 //! their CSV.
 
 use crate::engine::history::{History, HistoryLimits};
+use crate::engine::state::StateEstimate;
 use crate::engine::{
     FallbackKind, Forecast, ForecastRequest, Predictor, PushOutcome, Rejection, Sample, Status,
 };
+use crate::forecast_msgs::{self, MsgContext};
 use crate::msgs::builtin_interfaces::{Duration, Time};
 use crate::msgs::diagnostic_msgs::{DiagnosticStatus, KeyValue};
 use crate::msgs::geometry_msgs::{
     Point, PointStamped, Pose, PoseStamped, PoseWithCovarianceStamped, Quaternion, Vector3,
 };
 use crate::msgs::nav_msgs::{Odometry, Path};
-use crate::msgs::obstacle_forecast::ObstacleForecast;
+use crate::msgs::obstacle_forecast::{ForecastDebug, ObstacleForecast};
+use crate::node::radii::Radii;
 use crate::msgs::std_msgs::{ColorRGBA, Header};
 use crate::msgs::visualization_msgs::Marker;
 use std::sync::Arc;
@@ -78,6 +82,8 @@ pub struct PipelineSettings {
     pub max_future_s: f64,
     /// A jump faster than this, m/s, from the previous kept sample restarts the history.
     pub max_speed_mps: f64,
+    /// Body radius of each obstacle, m (`ObstacleForecast.radius`).
+    pub radii: Radii,
 }
 
 /// Longest frame_id accepted, bytes (it is copied into every published pose).
@@ -103,6 +109,7 @@ impl Default for PipelineSettings {
             max_position_m: 1e6,
             max_future_s: 1.0,
             max_speed_mps: 100.0,
+            radii: Radii::default(),
         }
     }
 }
@@ -295,6 +302,8 @@ pub struct Outputs {
     pub path: Path,
     /// Our forecast message.
     pub forecast: ObstacleForecast,
+    /// How it was made (`~/debug`).
+    pub debug: ForecastDebug,
     /// Markers of this obstacle (line + 90 % ellipsoids).
     pub markers: Vec<Marker>,
     /// The engine's forecast (times in pipeline seconds, see the module doc).
@@ -326,6 +335,19 @@ pub struct Pipeline {
     counters: Counters,
     markers_out: usize,
     last_status: Option<u8>,
+    /// The state of the newest forecast and the stamp (ns) it is at.
+    last_state: Option<(i64, StateEstimate)>,
+}
+
+/// The outputs of an obstacle that fell silent (see [`Pipeline::stale`]).
+#[derive(Clone, Debug)]
+pub struct StaleOutputs {
+    /// The `stale` forecast: no steps, the last known state.
+    pub forecast: ObstacleForecast,
+    /// Its `~/debug` entry.
+    pub debug: ForecastDebug,
+    /// DELETE markers for what the obstacle drew.
+    pub markers: Vec<Marker>,
 }
 
 impl Pipeline {
@@ -350,6 +372,7 @@ impl Pipeline {
             counters: Counters::default(),
             markers_out: 0,
             last_status: None,
+            last_state: None,
         }
     }
 
@@ -597,50 +620,26 @@ impl Pipeline {
                 })
                 .collect(),
         };
-        let (code, text) = status_code(f.status);
-        let model = f
-            .model
-            .as_ref()
-            .map(|m| truncate_str(m.equations(), ObstacleForecast::MAX_MODEL_BYTES))
-            .unwrap_or_default();
-        let forecast = ObstacleForecast {
-            header: header.clone(),
-            obstacle_id: self.id.clone(),
-            status: code,
-            status_text: text.to_string(),
-            time_step: Duration::from_secs_f64(self.settings.time_step_s),
-            stamps,
-            poses: f.median.iter().map(pose).collect(),
-            position_covariance: f
-                .cov
-                .iter()
-                .flat_map(|c| c.iter().flat_map(|r| r.iter().copied()))
-                .collect(),
-            band50_radius: f.band50.clone(),
-            band90_radius: f.band90.clone(),
-            member_count: f.members.min(u32::MAX as usize) as u32,
-            window_length: f.window_s,
-            window_samples: f.window_samples.min(u32::MAX as usize) as u32,
-            tau: f
-                .model
-                .as_ref()
-                .map(|m| m.tau)
-                .filter(|v| v.is_finite())
-                .unwrap_or(0.0),
-            nu: f
-                .model
-                .as_ref()
-                .map(|m| m.nu)
-                .filter(|v| v.is_finite())
-                .unwrap_or(0.0),
-            model,
-            fit_time: fit_time_s,
-        };
+        let forecast = forecast_msgs::forecast_msg(
+            &f,
+            &MsgContext {
+                header: &header,
+                id: &self.id,
+                radius: self.settings.radii.of(&self.id),
+                time_step_s: self.settings.time_step_s,
+                state_t: last.t,
+                stamps: &stamps,
+            },
+        );
+        let debug = forecast_msgs::debug_msg(&f, &header, &self.id, fit_time_s);
+        let code = forecast.status;
+        self.last_state = Some((last_ns, f.state));
         let markers = self.markers(&f, &last, &header, code);
         self.last_status = Some(code);
         Outputs {
             path,
             forecast,
+            debug,
             markers,
             raw: f,
             last,
@@ -701,20 +700,24 @@ impl Pipeline {
         out
     }
 
-    /// The outputs of an obstacle that fell silent: an `ObstacleForecast` with status `stale`
-    /// and no poses, and DELETE markers for what it drew. Resets the history. `None` when
-    /// nothing was ever received.
-    pub fn stale(&mut self) -> Option<(ObstacleForecast, Vec<Marker>)> {
-        let (last_ns, _) = self.last_kept?;
+    /// The outputs of an obstacle that fell silent: an `ObstacleForecast` with status `stale`,
+    /// no steps and the state of the newest forecast (the prior at the newest sample when that
+    /// forecast does not start from it), its `ForecastDebug`, and DELETE markers for what it drew.
+    /// Resets the history. `None` when nothing was ever received.
+    pub fn stale(&mut self) -> Option<StaleOutputs> {
+        let (last_ns, last) = self.last_kept?;
         let header = Header::new(Time::from_nanos(last_ns), self.out_frame());
-        let msg = ObstacleForecast {
-            header: header.clone(),
-            obstacle_id: self.id.clone(),
-            status: ObstacleForecast::STATUS_STALE,
-            status_text: "stale".into(),
-            time_step: Duration::from_secs_f64(self.settings.time_step_s),
-            ..Default::default()
+        let state = match self.last_state {
+            Some((ns, st)) if ns == last_ns => st,
+            _ => StateEstimate::prior(last.p),
         };
+        let (msg, debug) = forecast_msgs::stale_msgs(
+            &header,
+            &self.id,
+            self.settings.radii.of(&self.id),
+            self.settings.time_step_s,
+            &state,
+        );
         let markers = (0..self.markers_out.max(1))
             .map(|id| Marker {
                 header: header.clone(),
@@ -727,7 +730,11 @@ impl Pipeline {
         self.markers_out = 0;
         self.last_status = Some(ObstacleForecast::STATUS_STALE);
         self.reset();
-        Some((msg, markers))
+        Some(StaleOutputs {
+            forecast: msg,
+            debug,
+            markers,
+        })
     }
 
     /// A diagnostics entry for this obstacle; `extra` adds node-level values (latency, …).
@@ -838,19 +845,13 @@ fn truncate(mut f: Forecast, n: usize) -> Forecast {
     f.cov.truncate(n);
     f.band50.truncate(n);
     f.band90.truncate(n);
+    for h in f.hypotheses.iter_mut() {
+        h.path.truncate(n);
+    }
     f
 }
 
-fn truncate_str(mut s: String, max: usize) -> String {
-    if s.len() > max {
-        let mut cut = max;
-        while !s.is_char_boundary(cut) {
-            cut -= 1;
-        }
-        s.truncate(cut);
-    }
-    s
-}
+use crate::forecast_msgs::truncate_str;
 
 /// Holding the last position over the request: the stand-in when the engine failed.
 fn hold(last: Sample, req: &ForecastRequest, status: Status) -> Forecast {
@@ -951,8 +952,17 @@ mod tests {
         assert_eq!(out.path.header.stamp.to_nanos(), 1_100_000_000);
         assert_eq!(out.path.poses[0].header.stamp.to_nanos(), 1_200_000_000);
         assert_eq!(out.path.poses[19].header.stamp.to_nanos(), 3_100_000_000);
-        assert_eq!(out.forecast.position_covariance.len(), 9 * 20);
-        assert_eq!(out.forecast.obstacle_id, "uav");
+        let fc = &out.forecast;
+        assert_eq!(fc.steps.len(), 20);
+        assert_eq!(fc.steps[0].stamp.to_nanos(), 1_200_000_000);
+        assert_eq!(fc.obstacle_id, "uav");
+        assert_eq!(fc.radius, 0.5);
+        // the state: the line through the two samples, at the newest one
+        assert!((fc.position.x - 1.5).abs() < 1e-9 && (fc.velocity.x - 5.0).abs() < 1e-6);
+        assert!((0..6).all(|i| fc.state_covariance[7 * i] > 0.0));
+        assert!(fc.steps.iter().all(|s| s.position_covariance[0] > 0.0));
+        assert_eq!(out.debug.header, fc.header);
+        assert_eq!(out.debug.obstacle_id, "uav");
         assert_eq!(
             pl.offer(&sample(1.2, "odom", [0.0; 3])),
             Offer::AcceptedAfterFrameChange("map".into(), "odom".into())
@@ -969,10 +979,17 @@ mod tests {
             ),
             (3, 1, 1, 1, 1)
         );
-        let (stale, deletes) = pl.stale().unwrap();
-        assert_eq!(stale.status, ObstacleForecast::STATUS_STALE);
-        assert!(stale.poses.is_empty());
-        assert!(deletes.iter().all(|m| m.action == Marker::DELETE));
+        let stale = pl.stale().unwrap();
+        assert_eq!(stale.forecast.status, ObstacleForecast::STATUS_STALE);
+        assert_eq!(stale.debug.status, ObstacleForecast::STATUS_STALE);
+        assert!(stale.forecast.steps.is_empty());
+        // no forecast started from the newest sample: its position with the prior covariance
+        assert_eq!(stale.forecast.position, Point::default());
+        assert_eq!(
+            stale.forecast.state_covariance[0],
+            crate::engine::state::PRIOR_SD_M.powi(2)
+        );
+        assert!(stale.markers.iter().all(|m| m.action == Marker::DELETE));
         assert!(pl.refit().is_none());
         // A publisher restarted with earlier stamps is picked up after the stale reset.
         assert_eq!(pl.offer(&sample(0.2, "odom", [0.0; 3])), Offer::Accepted);
@@ -1066,7 +1083,8 @@ mod tests {
         let a = pl.refit().unwrap();
         assert!(a.raw.is_finite());
         assert_eq!(a.forecast.status, ObstacleForecast::STATUS_DIVERGED);
-        assert!(a.forecast.poses.iter().all(|p| p.position.y == 1.0));
+        assert!(a.forecast.steps.iter().all(|p| p.position.y == 1.0));
+        assert!(crate::forecast_msgs::forecast_is_finite(&a.forecast));
         // The rebuilt predictor starts at 0 again, so alternate: next call is #1 of a fresh one
         // only after a panic; here call #2 panics.
         let prev = std::panic::take_hook();
@@ -1080,6 +1098,30 @@ mod tests {
             (c.non_finite_forecasts, c.engine_panics, c.refits),
             (1, 1, 2)
         );
+    }
+
+    #[test]
+    fn radii_follow_the_settings_and_stale_keeps_the_last_state() {
+        let radii = Radii::parse("obstacle_radius", 0.7, "obstacle_radii", &["uav=0.2".into()])
+            .unwrap();
+        let settings = PipelineSettings {
+            radii,
+            ..Default::default()
+        };
+        let mut a = Pipeline::new("uav", settings.clone(), hold_factory());
+        let mut b = Pipeline::new("ped", settings, hold_factory());
+        for k in 0..5 {
+            let t = 1.0 + 0.1 * k as f64;
+            a.offer(&sample(t, "map", [t, 0.0, 0.0]));
+            b.offer(&sample(t, "map", [0.0, t, 0.0]));
+        }
+        let (fa, fb) = (a.refit().unwrap(), b.refit().unwrap());
+        assert_eq!((fa.forecast.radius, fb.forecast.radius), (0.2, 0.7));
+        assert!((fa.forecast.velocity.x - 1.0).abs() < 1e-6);
+        let st = a.stale().unwrap();
+        assert_eq!(st.forecast.position, fa.forecast.position);
+        assert_eq!(st.forecast.state_covariance, fa.forecast.state_covariance);
+        assert_eq!((st.forecast.radius, st.forecast.header), (0.2, fa.forecast.header));
     }
 
     #[test]

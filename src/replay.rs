@@ -16,6 +16,13 @@
 //! [`ReplayOptions::eval_schedule`] (no forecast during the warm-up, `replay --eval-schedule`), the
 //! replayed error equals `eval`'s on the same samples; without it, the forecasts of the first
 //! second (made, published, not scored) also feed the engine's self-scoring, as in the live node.
+//!
+//! The output bag holds the node's topics: the inputs, `/<id>/predicted_path`, `/<id>/forecast`,
+//! `/obstacle_forecaster/debug` (ForecastDebug), `/obstacle_forecaster/forecasts`
+//! (ObstacleForecastArray: one per round of `prediction_period` of bag log time, from the bag's
+//! first message, holding each obstacle's newest forecast of that round and stamped at its end —
+//! the node's clock during a replay is the bag's log time), `/obstacle_forecaster/markers` and
+//! `/diagnostics`.
 
 use crate::bag::{read_bag, BagError, BagWriter, Qos, TopicId, WriterOptions};
 use crate::engine::{Sample, Status};
@@ -27,13 +34,15 @@ use crate::msgs::decode_cdr;
 use crate::msgs::diagnostic_msgs::DiagnosticArray;
 use crate::msgs::geometry_msgs::{PointStamped, PoseStamped, PoseWithCovarianceStamped};
 use crate::msgs::nav_msgs::{Odometry, Path};
-use crate::msgs::obstacle_forecast::ObstacleForecast;
+use crate::msgs::builtin_interfaces::Time;
+use crate::msgs::obstacle_forecast::{ForecastDebug, ObstacleForecast, ObstacleForecastArray};
 use crate::msgs::std_msgs::Header;
 use crate::msgs::visualization_msgs::MarkerArray;
 use crate::node::diag::obstacle_status;
 use crate::node::params::InputType;
 use crate::node::settings::Settings;
 use crate::pipeline::{InputSample, Outputs, Pipeline, PredictorFactory};
+use crate::rounds::ForecastRound;
 use std::collections::BTreeMap;
 use std::path::{Path as FsPath, PathBuf};
 use thiserror::Error;
@@ -203,20 +212,14 @@ fn score(out: &Outputs, truth: &[Sample], gap_s: f64) -> Cycle {
 }
 
 fn all_finite(o: &Outputs) -> bool {
-    let fc = &o.forecast;
+    let d = &o.debug;
     let p3 = |p: &crate::msgs::geometry_msgs::Point| {
         p.x.is_finite() && p.y.is_finite() && p.z.is_finite()
     };
     o.raw.is_finite()
         && o.path.poses.iter().all(|p| p3(&p.pose.position))
-        && fc.poses.iter().all(|p| p3(&p.position))
-        && fc
-            .position_covariance
-            .iter()
-            .chain(&fc.band50_radius)
-            .chain(&fc.band90_radius)
-            .all(|v| v.is_finite())
-        && [fc.window_length, fc.tau, fc.nu, fc.fit_time]
+        && crate::forecast_msgs::forecast_is_finite(&o.forecast)
+        && [d.window_length, d.model_weight, d.tau, d.nu, d.fit_time]
             .iter()
             .all(|v| v.is_finite())
         && o.markers
@@ -241,6 +244,49 @@ struct Track {
     last_input_t: Option<f64>,
     kept: Option<Vec<KeptForecast>>,
     out_topics: Option<(TopicId, TopicId, TopicId)>,
+}
+
+/// The node-level output topics of a replay and its `~/forecasts` rounds: one per `period_ns`
+/// of log time (see the module doc).
+struct Rounds {
+    markers: TopicId,
+    debug: TopicId,
+    topic: TopicId,
+    round: ForecastRound,
+    /// End of the round in progress, ns of log time.
+    end_ns: u64,
+    period_ns: u64,
+}
+
+impl Rounds {
+    /// Writes the rounds that ended at or before `log_time` (each at its end, when it holds a
+    /// forecast) and moves on to the round holding `log_time` (empty rounds skipped in O(1)).
+    fn close_until(&mut self, w: &mut BagWriter, log_time: u64) -> Result<(), ReplayError> {
+        if log_time < self.end_ns {
+            return Ok(());
+        }
+        self.write(w)?;
+        let behind = (log_time - self.end_ns) / self.period_ns + 1;
+        self.end_ns = self
+            .end_ns
+            .saturating_add(behind.saturating_mul(self.period_ns));
+        Ok(())
+    }
+
+    /// Writes the round in progress at its end, if it holds a forecast.
+    fn write(&mut self, w: &mut BagWriter) -> Result<(), ReplayError> {
+        let end = i64::try_from(self.end_ns).unwrap_or(i64::MAX);
+        if let Some(m) = self.round.take(Time::from_nanos(end)) {
+            w.write::<ObstacleForecastArray>(self.topic, self.end_ns, &m)?;
+        }
+        Ok(())
+    }
+}
+
+/// Where a refit's outputs go in the output bag.
+struct Out<'a> {
+    writer: &'a mut BagWriter,
+    rounds: &'a mut Rounds,
 }
 
 impl Track {
@@ -390,7 +436,9 @@ pub fn replay(
             out_topics,
         });
     }
-    let (markers_topic, diag_topic, truth_out) = match writer.as_mut() {
+    let first_log = bag.messages.first().map(|m| m.log_time).unwrap_or(0);
+    let period_ns = ((period * 1e9).round() as u64).max(1);
+    let (mut rounds, diag_topic, truth_out) = match writer.as_mut() {
         Some(w) => {
             let mut truth_ids = BTreeMap::new();
             for t in &tracks {
@@ -398,8 +446,17 @@ pub fn replay(
                     truth_ids.insert(tt.clone(), w.add_topic::<PoseStamped>(tt, &q)?);
                 }
             }
+            let rounds = Rounds {
+                markers: w.add_topic::<MarkerArray>(&format!("{REPLAY_NODE}/markers"), &q)?,
+                debug: w.add_topic::<ForecastDebug>(&format!("{REPLAY_NODE}/debug"), &q)?,
+                topic: w
+                    .add_topic::<ObstacleForecastArray>(&format!("{REPLAY_NODE}/forecasts"), &q)?,
+                round: ForecastRound::default(),
+                end_ns: first_log.saturating_add(period_ns),
+                period_ns,
+            };
             (
-                Some(w.add_topic::<MarkerArray>(&format!("{REPLAY_NODE}/markers"), &q)?),
+                Some(rounds),
                 Some(w.add_topic::<DiagnosticArray>("/diagnostics", &q)?),
                 truth_ids,
             )
@@ -449,7 +506,6 @@ pub fn replay(
         None
     };
     let started = std::time::Instant::now();
-    let first_log = bag.messages.first().map(|m| m.log_time).unwrap_or(0);
     let mut last_diag_log: Option<u64> = None;
     for (i, m) in bag.messages.iter().enumerate() {
         if let Some(b) = &bar {
@@ -464,6 +520,9 @@ pub fn replay(
             if let Some(wait) = due.checked_sub(started.elapsed()) {
                 std::thread::sleep(wait);
             }
+        }
+        if let (Some(w), Some(r)) = (writer.as_mut(), rounds.as_mut()) {
+            r.close_until(w, m.log_time)?;
         }
         let topic = &bag.channels[m.channel].topic;
         if let (Some(w), Some(id)) = (writer.as_mut(), truth_out.get(topic)) {
@@ -491,15 +550,11 @@ pub fn replay(
         while tr.t0.is_some() && tr.instant(period, tr.k) < t {
             let at = tr.instant(period, tr.k);
             tr.k += 1;
-            refit_track(
-                tr,
-                at,
-                gap_s,
-                m.log_time,
-                writer.as_mut(),
-                markers_topic,
-                opts.eval_schedule,
-            )?;
+            let out = match (writer.as_mut(), rounds.as_mut()) {
+                (Some(writer), Some(rounds)) => Some(Out { writer, rounds }),
+                _ => None,
+            };
+            refit_track(tr, at, gap_s, m.log_time, out, opts.eval_schedule)?;
             if !tr.pipeline.has_new_samples() {
                 tr.k = tr.first_instant_at_or_after(period, t, tr.k);
             }
@@ -539,16 +594,16 @@ pub fn replay(
         while tr.pipeline.has_new_samples() && tr.instant(period, tr.k) <= t_end + 1e-12 {
             let at = tr.instant(period, tr.k);
             tr.k += 1;
-            refit_track(
-                tr,
-                at,
-                gap_s,
-                last_log,
-                writer.as_mut(),
-                markers_topic,
-                opts.eval_schedule,
-            )?;
+            let out = match (writer.as_mut(), rounds.as_mut()) {
+                (Some(writer), Some(rounds)) => Some(Out { writer, rounds }),
+                _ => None,
+            };
+            refit_track(tr, at, gap_s, last_log, out, opts.eval_schedule)?;
         }
+    }
+    if let (Some(w), Some(r)) = (writer.as_mut(), rounds.as_mut()) {
+        r.close_until(w, last_log)?;
+        r.write(w)?;
     }
     if let Some(b) = bar {
         b.finish_and_clear();
@@ -594,8 +649,7 @@ fn refit_track(
     at: f64,
     gap_s: f64,
     log_time: u64,
-    writer: Option<&mut BagWriter>,
-    markers_topic: Option<TopicId>,
+    out: Option<Out>,
     eval_schedule: bool,
 ) -> Result<(), ReplayError> {
     if !tr.pipeline.has_new_samples() {
@@ -605,6 +659,7 @@ fn refit_track(
     if warm && eval_schedule {
         return Ok(());
     }
+    let bag_out = out;
     let Some(out) = tr.pipeline.refit() else {
         return Ok(());
     };
@@ -623,18 +678,19 @@ fn refit_track(
         p.extend(&out.raw.median);
         k.push(KeptForecast { t, p });
     }
-    if let (Some(w), Some((path_id, fc_id, _))) = (writer, tr.out_topics) {
+    if let (Some(o), Some((path_id, fc_id, _))) = (bag_out, tr.out_topics) {
+        let w = o.writer;
         w.write(path_id, log_time, &out.path)?;
         w.write(fc_id, log_time, &out.forecast)?;
-        if let Some(mt) = markers_topic {
-            w.write(
-                mt,
-                log_time,
-                &MarkerArray {
-                    markers: out.markers,
-                },
-            )?;
-        }
+        w.write(o.rounds.debug, log_time, &out.debug)?;
+        w.write(
+            o.rounds.markers,
+            log_time,
+            &MarkerArray {
+                markers: out.markers,
+            },
+        )?;
+        o.rounds.round.add(out.forecast);
     }
     Ok(())
 }

@@ -25,7 +25,9 @@
 //! `init_speed_sd = 10 m/s`, `init_accel_sd = 10 m/s²` — a generic "manoeuvring object" process
 //! noise, chosen once and not per data set.
 //!
-//! The forecast is the filter's prediction `x_k = F(τ_k) x`, `P_k = F P Fᵀ + Q(τ_k)` at the lead
+//! The forecast's state (`Forecast::state`) is the filter's posterior position and velocity at
+//! the last update with their covariance. The forecast is the filter's prediction
+//! `x_k = F(τ_k) x`, `P_k = F P Fᵀ + Q(τ_k)` at the lead
 //! times `τ_k`; its position covariance plus `r` (the truth that arrives is itself a measurement)
 //! is `Forecast::cov`, and the 50 % / 90 % bands are the radii of that Gaussian:
 //! `sqrt(χ²_d(p) · σ²)`, where `d` is the number of axes that moved in the history (so planar data
@@ -35,11 +37,15 @@
 //! The path is the last accepted position. Its band is not probabilistic: the radius
 //! `speed · τ_k`, with `speed` the least-squares speed over the last `speed_window_s` of history
 //! (50 % band: half of that), i.e. "as far as it would get if it kept moving". With fewer than two
-//! samples in that span the band is zero.
+//! samples in that span the band is zero. Its covariance is the isotropic one whose 90 % ellipsoid
+//! is that band's sphere (`band90² / χ²₃(0.9)`, floored as every covariance, see
+//! [`super::state`]); its state is the least-squares line over the same span.
 
 use super::history::{History, HistoryLimits};
 pub use super::meas_noise::MeasNoise;
 use super::meas_noise::NoiseEstimator;
+use super::motion;
+use super::state::{self, StateEstimate, CHI2_3_90, MIN_STEP_VAR_M2};
 use super::{Forecast, ForecastRequest, HistoryStats, Predictor, PushOutcome, Sample, Status};
 use nalgebra::{SMatrix, SVector};
 
@@ -120,6 +126,7 @@ pub(crate) fn gaussian_forecast(
     }
     f.window_s = last.t - samples.first().map_or(last.t, |s| s.t);
     f.window_samples = samples.len();
+    f.floor_spread();
     f
 }
 
@@ -136,7 +143,14 @@ pub(crate) fn early_forecast(hist: &History, req: &ForecastRequest) -> Forecast 
     }
 }
 
-/// A forecast holding `p` at the lead times of `req` from `t_last`, with zero spread.
+/// The isotropic 3×3 covariance `v · I`, m².
+fn isotropic(v: f64) -> [[f64; 3]; 3] {
+    [[v, 0.0, 0.0], [0.0, v, 0.0], [0.0, 0.0, v]]
+}
+
+/// A forecast holding `p` at the lead times of `req` from `t_last`, with zero bands, the
+/// smallest covariance ([`MIN_STEP_VAR_M2`]) and the prior state at `p`
+/// ([`StateEstimate::prior`]).
 pub fn hold_forecast(t_last: f64, p: [f64; 3], req: &ForecastRequest, status: Status) -> Forecast {
     let n = steps_of(req);
     let t: Vec<f64> = (0..n).map(|k| t_last + (k + 1) as f64 * req.dt_s).collect();
@@ -144,7 +158,7 @@ pub fn hold_forecast(t_last: f64, p: [f64; 3], req: &ForecastRequest, status: St
         t,
         median: vec![p; n],
         mean: vec![p; n],
-        cov: vec![[[0.0; 3]; 3]; n],
+        cov: vec![isotropic(MIN_STEP_VAR_M2); n],
         band50: vec![0.0; n],
         band90: vec![0.0; n],
         members: 1,
@@ -153,7 +167,24 @@ pub fn hold_forecast(t_last: f64, p: [f64; 3], req: &ForecastRequest, status: St
         window_s: 0.0,
         window_samples: 0,
         hypotheses: Vec::new(),
+        state: StateEstimate::prior(p),
     }
+}
+
+/// The least-squares line state (see [`state::line_state`]) of `samples` at the time of the
+/// last one; the prior at the last sample with fewer than two.
+pub(crate) fn line_state_of(samples: &[Sample]) -> StateEstimate {
+    let Some(last) = samples.last() else {
+        return StateEstimate::prior([0.0; 3]);
+    };
+    let t: Vec<f64> = samples.iter().map(|s| s.t - last.t).collect();
+    let p: Vec<[f64; 3]> = samples
+        .iter()
+        .map(|s| std::array::from_fn(|a| s.p[a] - last.p[a]))
+        .collect();
+    motion::poly_fit(&t, &p, &vec![1.0; t.len()], 1)
+        .and_then(|st| state::line_state(&st, &t, samples))
+        .map_or_else(|| StateEstimate::prior(last.p), |s| s.shifted(last.p))
 }
 
 /// Settings of [`Hold`].
@@ -251,8 +282,13 @@ impl Predictor for Hold {
             f.band50.iter_mut().for_each(|x| *x = 0.0);
             f.band90.iter_mut().for_each(|x| *x = 0.0);
         }
+        for (c, b90) in f.cov.iter_mut().zip(&f.band90) {
+            *c = isotropic(b90 * b90 / CHI2_3_90);
+        }
+        f.state = line_state_of(window);
         f.window_s = span;
         f.window_samples = count;
+        f.floor_spread();
         f
     }
     fn reset(&mut self) {
@@ -406,6 +442,22 @@ impl<const N: usize> AxisFilter<N> {
         }
     }
 
+    /// The posterior position and velocity at the last update with their covariance.
+    fn state(&self) -> StateEstimate {
+        let v = |a: usize| if N > 1 { self.x[(1, a)] } else { 0.0 };
+        let (pv, vv) = if N > 1 {
+            (self.p[(0, 1)], self.p[(1, 1)])
+        } else {
+            (0.0, 0.0)
+        };
+        StateEstimate::per_axis(
+            [self.x[(0, 0)], self.x[(0, 1)], self.x[(0, 2)]],
+            [v(0), v(1), v(2)],
+            [[self.p[(0, 0)], pv], [pv, vv]],
+        )
+        .floored()
+    }
+
     /// Position mean and per-axis position variance (plus `r`) at lead time `tau`.
     fn predict(&self, tau: f64, r: f64) -> ([f64; 3], f64) {
         let f = Self::transition(tau);
@@ -498,10 +550,12 @@ impl<const N: usize> Predictor for KalmanPredictor<N> {
         };
         let r = self.measurement_variance();
         let filter = &self.filter;
-        gaussian_forecast(last, self.hist.as_slice(), req, |tau| {
+        let mut f = gaussian_forecast(last, self.hist.as_slice(), req, |tau| {
             let (p, var) = filter.predict(tau, r);
-            Some((p, [[var, 0.0, 0.0], [0.0, var, 0.0], [0.0, 0.0, var]]))
-        })
+            Some((p, isotropic(var)))
+        });
+        f.state = filter.state();
+        f
     }
     fn reset(&mut self) {
         self.hist.clear();

@@ -58,6 +58,7 @@ use super::library::Library;
 use super::motion::{self, PolyState};
 use super::outliers;
 use super::select;
+use super::state::{self, StateEstimate, CHI2_3_90, MIN_BAND90_M};
 use super::weak::{self, WeakSettings};
 use super::window::{ElasticWindow, Scored, Scorer, SLOTS};
 use super::{
@@ -138,6 +139,9 @@ pub struct Candidates {
     pub still: Option<Vec<[f64; 3]>>,
     /// Rough noise level of the recent samples, m (RMS residual of the CA fit).
     pub noise: f64,
+    /// The state at the newest stamp: the CV fit's position and velocity with their covariance
+    /// ([`state::line_state`]), the prior at the newest kept sample without a CV fit.
+    pub state: StateEstimate,
     /// Samples in the window (outliers excluded).
     pub window_samples: usize,
     /// Samples of the window left out as outliers (`outliers.rs`).
@@ -304,6 +308,14 @@ fn candidates_flagged(
         vec![at; n_out]
     });
     let noise = ca_st.map(|s| s.rms).or(cv_st.map(|s| s.rms)).unwrap_or(0.0);
+    let start = motion::recent_start(&tl, cfg.fallback_fit_s, 2);
+    let state = cv_st
+        .as_ref()
+        .and_then(|st| state::line_state(st, &tl[start..], samples))
+        .map_or_else(
+            || StateEstimate::prior(samples.last().map_or([0.0; 3], |s| s.p)),
+            |s| s.shifted(p_ref),
+        );
     let mut out = Candidates {
         t,
         model: None,
@@ -313,6 +325,7 @@ fn candidates_flagged(
         hold,
         still,
         noise,
+        state,
         window_samples: n,
         outliers: n_outliers,
         hindcast: None,
@@ -705,6 +718,7 @@ fn assemble(
         window_s,
         window_samples: c.window_samples,
         hypotheses: Vec::new(),
+        state: c.state,
     };
     sanitize(&mut f);
     f
@@ -731,12 +745,6 @@ fn hypotheses(c: &Candidates, weights: Vec<(Pick, f64)>) -> Vec<Hypothesis> {
         })
         .collect()
 }
-
-/// χ² quantile of 3 degrees of freedom at 90 %.
-const CHI2_3_90: f64 = 6.251_388_6;
-
-/// Smallest 90 % radius, m: a forecast's covariance is never zero.
-const MIN_BAND90_M: f64 = 1e-3;
 
 /// The per-step covariance whose 90 % ellipsoid is the 90 % band's sphere: `r² / χ²₃(0.9) · I`
 /// with `r` the band radius, floored at [`MIN_BAND90_M`] (the band is raised to the floor too, so
@@ -788,6 +796,7 @@ fn sanitize(f: &mut Forecast) {
     if !f.window_s.is_finite() {
         f.window_s = 0.0;
     }
+    f.floor_spread();
 }
 
 /// The weak-SINDy forecaster of one obstacle (also the `sindy` / `esindy` variants).
@@ -1014,14 +1023,15 @@ impl Forecaster {
         ];
         // the fallbacks of the shortest rung: never thinned, they fit the newest samples densely
         let shortest = &mut fits[0].0;
-        let (cv, ca, still, noise) = (
+        let (cv, ca, still, noise, st) = (
             shortest.cv.take(),
             shortest.ca.take(),
             shortest.still.take(),
             shortest.noise,
+            shortest.state,
         );
         let (mut c, w) = fits.swap_remove(chosen);
-        (c.cv, c.ca, c.still, c.noise) = (cv, ca, still, noise);
+        (c.cv, c.ca, c.still, c.noise, c.state) = (cv, ca, still, noise, st);
         (c, w, scores)
     }
 

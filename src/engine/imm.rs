@@ -35,11 +35,14 @@
 //! probabilities are held at their current values. The mean is the probability-weighted mean of
 //! the modes' positions, the covariance `Σ μ_j (P_j + (m_j − m)(m_j − m)ᵀ) + r I` (the spread of
 //! the modes' means included, and the measurement variance, as the truth is itself measured);
-//! the bands follow from it as for the Kalman baselines (see [`super::baselines`]).
+//! the bands follow from it as for the Kalman baselines (see [`super::baselines`]). The forecast's
+//! state is the mixture's position and velocity at the last update, with the covariance
+//! `Σ μ_j (P_j + (x_j − x)(x_j − x)ᵀ)` of those six components.
 
 use super::baselines::{early_forecast, filter_history, gaussian_forecast};
 use super::history::History;
 use super::meas_noise::{MeasNoise, NoiseEstimator};
+use super::state::StateEstimate;
 use super::{Forecast, ForecastRequest, HistoryStats, Predictor, PushOutcome, Sample};
 use nalgebra::{SMatrix, SVector};
 
@@ -377,6 +380,26 @@ impl Imm {
     }
 
     /// One IMM cycle: mixing, mode-matched predict + update, mode probability update.
+    /// The mixture's position and velocity at the last update, with their covariance.
+    fn state(&self) -> StateEstimate {
+        let x: X = (0..3).map(|j| self.x[j] * self.mu[j]).sum();
+        let mut cov = [[0.0; 6]; 6];
+        for j in 0..3 {
+            let d = self.x[j] - x;
+            for (a, row) in cov.iter_mut().enumerate() {
+                for (b, c) in row.iter_mut().enumerate() {
+                    *c += self.mu[j] * (self.p[j][(a, b)] + d[a] * d[b]);
+                }
+            }
+        }
+        StateEstimate {
+            p: [x[0], x[1], x[2]],
+            v: [x[V], x[V + 1], x[V + 2]],
+            cov,
+        }
+        .floored()
+    }
+
     fn step(&mut self, s: &Sample, r: f64) -> Option<()> {
         let dt = s.t - self.t;
         let stay = (-dt / self.cfg.sojourn_s).exp();
@@ -440,7 +463,7 @@ impl Predictor for Imm {
         };
         let r = self.measurement_variance();
         let (cfg, x, p, mu) = (&self.cfg, &self.x, &self.p, self.mu);
-        gaussian_forecast(last, self.hist.as_slice(), req, |tau| {
+        let mut f = gaussian_forecast(last, self.hist.as_slice(), req, |tau| {
             let modes: [([f64; 3], [[f64; 3]; 3]); 3] =
                 std::array::from_fn(|j| predict_position(MODES[j], cfg, &x[j], &p[j], tau));
             let mean: [f64; 3] =
@@ -455,7 +478,9 @@ impl Predictor for Imm {
             }
             (0..3).for_each(|a| cov[a][a] += r);
             Some((mean, cov))
-        })
+        });
+        f.state = self.state();
+        f
     }
     fn reset(&mut self) {
         self.hist.clear();

@@ -62,13 +62,8 @@ impl NoiseEstimator {
             self.prev.clear();
         }
         if let [a, b] = self.prev[..] {
-            let span = s.t - a.t;
-            if span > 0.0 {
-                let wm = (s.t - b.t) / span;
-                let wp = 1.0 - wm;
-                let norm = (1.0 + wm * wm + wp * wp).sqrt();
-                for ax in 0..3 {
-                    let e = (b.p[ax] - (wm * a.p[ax] + wp * s.p[ax])) / norm;
+            if let Some(e) = residual(&a, &b, s) {
+                for (ax, e) in e.iter().enumerate() {
                     if e.is_finite() {
                         let q = &mut self.res[ax];
                         if q.len() == RESIDUALS_KEPT {
@@ -91,20 +86,8 @@ impl NoiseEstimator {
                 self.scratch.extend(q.iter().copied());
             }
         }
-        if self.scratch.len() < MIN_RESIDUALS {
-            // Too few residuals, or none on a moving axis (e.g. a still object): keep no estimate
-            // unless every axis is exactly still, which is then the floor.
-            self.var = (self.res.iter().map(|q| q.len()).sum::<usize>() >= MIN_RESIDUALS
-                && self.scratch.is_empty())
-            .then_some(SD_FLOOR_M * SD_FLOOR_M);
-            return;
-        }
-        let mid = self.scratch.len() / 2;
-        let (_, m, _) = self
-            .scratch
-            .select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
-        let sd = (*m / MAD_TO_SD).max(SD_FLOOR_M);
-        self.var = Some(sd * sd);
+        let total = self.res.iter().map(|q| q.len()).sum::<usize>();
+        self.var = mad_variance(&mut self.scratch, total);
     }
 
     /// The estimated variance, m², or `prior` while too few residuals exist.
@@ -123,6 +106,58 @@ impl NoiseEstimator {
         self.res.iter_mut().for_each(|q| q.clear());
         self.var = None;
     }
+}
+
+/// The normalised interpolation residual of `b` between its neighbours `a` and `s` per axis, m
+/// (see the module doc); `None` when `a` and `s` share a time.
+fn residual(a: &Sample, b: &Sample, s: &Sample) -> Option<[f64; 3]> {
+    let span = s.t - a.t;
+    if !(span > 0.0) {
+        return None;
+    }
+    let wm = (s.t - b.t) / span;
+    let wp = 1.0 - wm;
+    let norm = (1.0 + wm * wm + wp * wp).sqrt();
+    Some(std::array::from_fn(|ax| {
+        (b.p[ax] - (wm * a.p[ax] + wp * s.p[ax])) / norm
+    }))
+}
+
+/// The variance (m²) of `moving`, the absolute residuals of the axes that moved, from their
+/// median (MAD), floored at [`SD_FLOOR_M`]²; `total` counts the residuals of every axis. Too
+/// few residuals, or none on a moving axis (e.g. a still object): no estimate, unless every axis
+/// is exactly still ([`MIN_RESIDUALS`] residuals, all zero), which is then the floor.
+fn mad_variance(moving: &mut [f64], total: usize) -> Option<f64> {
+    if moving.len() < MIN_RESIDUALS {
+        return (total >= MIN_RESIDUALS && moving.is_empty()).then_some(SD_FLOOR_M * SD_FLOOR_M);
+    }
+    let mid = moving.len() / 2;
+    let (_, m, _) = moving.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
+    let sd = (*m / MAD_TO_SD).max(SD_FLOOR_M);
+    Some(sd * sd)
+}
+
+/// The estimate of [`NoiseEstimator`] over a batch of samples at once (consecutive samples
+/// neighbours, increasing times, no gap handling): the variance, m², or `None` with too few
+/// residuals.
+pub fn batch_variance(samples: &[Sample]) -> Option<f64> {
+    let mut res: [Vec<f64>; 3] = std::array::from_fn(|_| Vec::with_capacity(samples.len()));
+    for w in samples.windows(3) {
+        if let Some(e) = residual(&w[0], &w[1], &w[2]) {
+            for ax in 0..3 {
+                if e[ax].is_finite() {
+                    res[ax].push(e[ax].abs());
+                }
+            }
+        }
+    }
+    let total = res.iter().map(Vec::len).sum();
+    let mut moving: Vec<f64> = res
+        .into_iter()
+        .filter(|q| q.iter().any(|&e| e != 0.0))
+        .flatten()
+        .collect();
+    mad_variance(&mut moving, total)
 }
 
 /// How a filter sets its measurement variance from its configured `r` (m²).
@@ -161,6 +196,25 @@ mod tests {
         let v = e.variance().unwrap();
         assert!((v.sqrt() - SD_FLOOR_M).abs() < 1e-12, "{v}");
         assert_eq!(NoiseEstimator::new().variance_or(0.25), 0.25);
+    }
+
+    #[test]
+    fn the_batch_estimate_is_the_online_one() {
+        let mut e = NoiseEstimator::new();
+        let samples: Vec<Sample> = (0..80)
+            .map(|i| {
+                let t = i as f64 * 0.05 + 0.004 * (i % 4) as f64;
+                let n = 0.02 * (((i * 37) % 11) as f64 / 5.0 - 1.0);
+                Sample::new(t, [3.0, 0.5 * t + n, 2.0])
+            })
+            .collect();
+        for s in &samples {
+            e.push(s, false);
+        }
+        let v = batch_variance(&samples).unwrap();
+        assert_eq!(Some(v), e.variance());
+        assert!(v > SD_FLOOR_M * SD_FLOOR_M);
+        assert_eq!(batch_variance(&samples[..4]), None);
     }
 
     #[test]

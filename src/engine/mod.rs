@@ -25,6 +25,7 @@ pub mod outliers;
 pub mod regress;
 pub mod select;
 pub mod simd;
+pub mod state;
 pub mod weak;
 pub mod window;
 
@@ -135,7 +136,7 @@ impl ModelSummary {
 ///
 /// All vectors have the same length `n` (the number of forecast steps). `t[0]` is one `dt` after
 /// the latest accepted sample. Every number in a forecast is finite (a contract the node relies on:
-/// nothing non-finite is ever published).
+/// nothing non-finite is ever published), and no covariance is zero (see [`state`]).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Forecast {
     /// Absolute forecast times, s, strictly increasing.
@@ -144,10 +145,11 @@ pub struct Forecast {
     pub median: Vec<[f64; 3]>,
     /// Per-step mean of the members' positions, m.
     pub mean: Vec<[f64; 3]>,
-    /// Per-step 3×3 position covariance, m², row-major. The weak-SINDy forecaster's is
-    /// calibrated: isotropic, `band90² / χ²₃(0.9)` on the diagonal, so that its 90 % ellipsoid is
-    /// the 90 % band's sphere and covers what the band covers; never zero. The Kalman baselines
-    /// give their predictive covariance.
+    /// Per-step 3×3 position covariance, m², row-major; never zero (diagonal at least
+    /// [`state::MIN_STEP_VAR_M2`]). The weak-SINDy forecaster's is calibrated: isotropic,
+    /// `band90² / χ²₃(0.9)` on the diagonal, so that its 90 % ellipsoid is the 90 % band's sphere
+    /// and covers what the band covers; `hold`'s is the same function of its band. The Kalman
+    /// baselines and the IMM give their predictive covariance.
     pub cov: Vec<[[f64; 3]; 3]>,
     /// Per-step radius (m) around `median` holding 50 % of the members.
     pub band50: Vec<f64>,
@@ -167,6 +169,11 @@ pub struct Forecast {
     /// The candidate paths behind the forecast with their weights in it (summing to 1), for
     /// planners that take several hypotheses; empty for methods with a single path.
     pub hypotheses: Vec<Hypothesis>,
+    /// The estimated state at the newest accepted sample's time (the forecast's start): the
+    /// least-squares line over the recent samples for weak SINDy and `hold`, the filtered state
+    /// for the Kalman baselines and the IMM, the prior of [`state::StateEstimate::prior`] with
+    /// fewer than two samples. Never zero covariance.
+    pub state: state::StateEstimate,
 }
 
 /// Which candidate a [`Hypothesis`] is.
@@ -224,6 +231,15 @@ impl Forecast {
             && self.band50.iter().all(|x| x.is_finite())
             && self.band90.iter().all(|x| x.is_finite())
             && self.window_s.is_finite()
+            && self.state.is_finite()
+            && self.hypotheses.iter().all(|h| h.weight.is_finite() && h.path.iter().all(f3))
+    }
+
+    /// Makes every covariance finite and never zero: the state's and each step's (see
+    /// [`state`]).
+    pub fn floor_spread(&mut self) {
+        self.state = self.state.floored();
+        self.cov.iter_mut().for_each(state::floor_cov3);
     }
 }
 

@@ -108,6 +108,13 @@ pub fn path(st: &PolyState, times: &[f64], with_accel: bool) -> Vec<[f64; 3]> {
         .collect()
 }
 
+/// Index of the first of the samples [`recent_fit`] uses: those of the last `span_s` seconds,
+/// at least the newest `min_n`.
+pub fn recent_start(t: &[f64], span_s: f64, min_n: usize) -> usize {
+    t.partition_point(|&x| x < -span_s)
+        .min(t.len().saturating_sub(min_n))
+}
+
 /// Fits on the samples of the last `span_s` seconds (at least `min_n` of the newest samples).
 pub fn recent_fit(
     t: &[f64],
@@ -117,9 +124,7 @@ pub fn recent_fit(
     degree: usize,
 ) -> Option<PolyState> {
     let n = t.len();
-    let start = t
-        .partition_point(|&x| x < -span_s)
-        .min(n.saturating_sub(min_n));
+    let start = recent_start(t, span_s, min_n);
     let w = vec![1.0; n - start];
     poly_fit(&t[start..], &p[start..], &w, degree)
 }

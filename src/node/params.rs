@@ -145,6 +145,8 @@ pub fn node_specs() -> Vec<ParamSpec> {
         spec("marker_lifetime", P::Double(0.5), "s", true, "Lifetime of published markers (0: forever); at most 1 day."),
         spec("max_position", P::Double(1e6), "m", true, "Samples with a coordinate beyond ±this are dropped like NaN (counted, rate-limited warning); 1 m to 1e9 m."),
         spec("max_future", P::Double(1.0), "s", true, "Samples stamped more than this ahead of the node's clock are dropped (counted, rate-limited warning); 1 ms to 1 day."),
+        spec("obstacle_radius", P::Double(0.5), "m", true, "Body radius of every obstacle not in `obstacle_radii` (`ObstacleForecast.radius`); 0 to 1000 m."),
+        spec("obstacle_radii", P::StringArray(vec![]), "-", true, "Per-obstacle radii as `id=radius` entries (m), e.g. `['uav1=0.3', 'ped=0.25']`; ids may name obstacles that appear later."),
     ]
 }
 
@@ -187,6 +189,8 @@ pub struct NodeParams {
     pub max_position_m: f64,
     /// Largest admitted lead of a sample's stamp over the node's clock, s.
     pub max_future_s: f64,
+    /// Body radius of each obstacle, m.
+    pub radii: super::radii::Radii,
 }
 
 /// Most obstacle topics of one node (each has its own pipeline, subscriptions and publishers).
@@ -599,6 +603,12 @@ impl NodeParams {
             marker_lifetime_s,
             max_position_m: within(v, "max_position", 1.0, 1e9, "m")?,
             max_future_s: within(v, "max_future", MIN_PERIOD_S, MAX_TIMEOUT_S, "s")?,
+            radii: super::radii::Radii::parse(
+                "obstacle_radius",
+                f(v, "obstacle_radius")?,
+                "obstacle_radii",
+                &sa(v, "obstacle_radii")?,
+            )?,
         })
     }
 }
@@ -694,6 +704,11 @@ mod tests {
         check("marker_lifetime", ParameterValue::Double(1e300));
         check("max_position", ParameterValue::Double(0.0));
         check("max_future", ParameterValue::Double(-1.0));
+        check("obstacle_radius", ParameterValue::Double(-0.5));
+        check(
+            "obstacle_radii",
+            ParameterValue::StringArray(vec!["uav=big".into()]),
+        );
         check(
             "path_frame_override",
             ParameterValue::String("f".repeat(MAX_FRAME_ID_BYTES + 1)),

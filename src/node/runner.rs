@@ -11,9 +11,11 @@
 //!   period when samples arrived during a fit). The fit runs on tokio's blocking pool, at most
 //!   one per CPU this process may use at a time (`available_parallelism`, i.e. its
 //!   `sched_getaffinity` mask and cgroup quota), and at most one per obstacle (the task waits for
-//!   its fit); the fit's thread publishes `<id>/predicted_path` and `<id>/forecast` as soon as it
-//!   ends. After `stale_timeout` without an accepted sample the task publishes one `stale`
-//!   forecast and resets;
+//!   its fit); the fit's thread publishes `<id>/predicted_path`, `<id>/forecast` and the
+//!   `~/debug` entry as soon as it ends. After `stale_timeout` without an accepted sample the task
+//!   publishes one `stale` forecast and resets;
+//! - a rounds task publishing every obstacle's newest forecast of each `prediction_period` on
+//!   `~/forecasts` ([`super::outputs`]);
 //! - a markers task publishing one MarkerArray per `prediction_period` with what changed;
 //! - a diagnostics task publishing a DiagnosticArray every `diagnostics_period`.
 //!
@@ -33,14 +35,14 @@ use super::clock::{elapsed_more_than, system_ns, Clock};
 use super::diag::obstacle_status;
 use super::discovery::Discovery;
 use super::names::NameContext;
+use super::outputs::{NodeOutputs, ObstaclePubs};
 use super::params::{InputType, Reliability};
 use super::rosout;
 use super::schedule;
 use super::settings::Settings;
 use crate::msgs::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};
 use crate::msgs::geometry_msgs::{PointStamped, PoseStamped, PoseWithCovarianceStamped};
-use crate::msgs::nav_msgs::{Odometry, Path};
-use crate::msgs::obstacle_forecast::ObstacleForecast;
+use crate::msgs::nav_msgs::Odometry;
 use crate::msgs::rosgraph_msgs::Clock as ClockMsg;
 use crate::msgs::std_msgs::Header;
 use crate::msgs::visualization_msgs::{Marker, MarkerArray};
@@ -228,7 +230,8 @@ fn type_name<M: RosMsg>() -> MessageTypeName {
     MessageTypeName::new(pkg, ty)
 }
 
-fn publisher<M: RosMsg>(
+/// A publisher of `M` on `topic` (resolved) with `qos`.
+pub(super) fn publisher<M: RosMsg>(
     node: &mut Node,
     topic: &str,
     qos: &QosProfile,
@@ -313,8 +316,7 @@ struct Published {
 struct ObstacleTask {
     pipeline: Pipeline,
     rx: mpsc::Receiver<Incoming>,
-    path_pub: Arc<Publisher<Path>>,
-    forecast_pub: Arc<Publisher<ObstacleForecast>>,
+    pubs: ObstaclePubs,
     markers_tx: Option<mpsc::Sender<Vec<Marker>>>,
     fit_permits: Arc<tokio::sync::Semaphore>,
     diag: Arc<Mutex<DiagnosticStatus>>,
@@ -400,12 +402,12 @@ impl ObstacleTask {
                     let silent = elapsed_more_than(last_accept, now, secs_ns(cur.node.stale_timeout_s));
                     if silent && !stale {
                         stale = true;
-                        if let Some((msg, deletes)) = self.pipeline.stale() {
+                        if let Some(st) = self.pipeline.stale() {
                             warn!("{id}: no sample for {} s: stale", cur.node.stale_timeout_s);
-                            if self.forecast_pub.async_publish(msg).await.is_err() {
+                            if !self.pubs.publish_stale(st.forecast, st.debug).await {
                                 self.stats.lock().unwrap().publish_errors += 1;
                             }
-                            if let Some(tx) = &self.markers_tx { let _ = tx.try_send(deletes); }
+                            if let Some(tx) = &self.markers_tx { let _ = tx.try_send(st.markers); }
                             self.stats.lock().unwrap().stale += 1;
                         }
                         *self.diag.lock().unwrap() = self.status(vec![], &cur);
@@ -427,14 +429,13 @@ impl ObstacleTask {
                 break;
             };
             let mut pl = self.pipeline;
-            let (path_pub, forecast_pub) = (self.path_pub.clone(), self.forecast_pub.clone());
+            let pubs = self.pubs.clone();
             let joined = tokio::task::spawn_blocking(move || {
                 let _permit = permit;
                 // Published from the fit's thread as soon as it ends (no hop back to the DDS
                 // thread, which may be busy taking a burst of samples off DDS).
                 let out = pl.refit().map(|o| {
-                    let mut ok = path_pub.publish(o.path).is_ok();
-                    ok &= forecast_pub.publish(o.forecast).is_ok();
+                    let ok = pubs.publish(o.path, o.forecast, o.debug);
                     Published {
                         ok,
                         done: Instant::now(),
@@ -745,6 +746,18 @@ pub async fn run(
         None
     };
 
+    let st = stats.clone();
+    let (outputs, rounds_task) = NodeOutputs::spawn(
+        &mut node,
+        &names,
+        &out_qos,
+        clock.clone(),
+        settings_rx.clone(),
+        shutdown_rx.clone(),
+        move || st.lock().unwrap().publish_errors += 1,
+    )?;
+    tasks.push(rounds_task);
+
     let cores = std::thread::available_parallelism()
         .map(|n| n.get())
         .unwrap_or(1);
@@ -779,9 +792,7 @@ pub async fn run(
             InputType::PointStamped => subscribe!(PointStamped),
         };
         tasks.push(sub);
-        let path_pub: Arc<Publisher<Path>> = Arc::new(publisher(&mut node, &path_topic, &out_qos)?);
-        let forecast_pub: Arc<Publisher<ObstacleForecast>> =
-            Arc::new(publisher(&mut node, &fc_topic, &out_qos)?);
+        let pubs = outputs.obstacle(&mut node, &path_topic, &fc_topic, &out_qos)?;
         let pipeline = Pipeline::new(ob.id.clone(), settings.pipeline(), factory_of(&settings));
         let diag = Arc::new(Mutex::new(obstacle_status(
             pipeline.diagnostic(vec![]),
@@ -798,8 +809,7 @@ pub async fn run(
         let task = ObstacleTask {
             pipeline,
             rx,
-            path_pub,
-            forecast_pub,
+            pubs,
             markers_tx: markers_tx.clone(),
             fit_permits: fit_permits.clone(),
             diag,

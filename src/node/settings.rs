@@ -134,6 +134,7 @@ impl Settings {
             max_position_m: n.max_position_m,
             max_future_s: n.max_future_s,
             max_speed_mps: self.engine.max_speed_mps,
+            radii: n.radii.clone(),
         }
     }
 }

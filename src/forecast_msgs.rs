@@ -220,9 +220,8 @@ pub fn debug_msg(f: &Forecast, header: &Header, id: &str, fit_time_s: f64) -> Fo
         .as_ref()
         .map(|m| truncate_str(m.equations(), ForecastDebug::MAX_MODEL_BYTES))
         .unwrap_or_default();
-    let of_model = |g: fn(&crate::engine::ModelSummary) -> f64| {
-        f.model.as_ref().map(g).map_or(0.0, fin)
-    };
+    let of_model =
+        |g: fn(&crate::engine::ModelSummary) -> f64| f.model.as_ref().map(g).map_or(0.0, fin);
     ForecastDebug {
         header: header.clone(),
         obstacle_id: id.to_string(),
@@ -283,8 +282,7 @@ pub fn forecast_is_finite(m: &ObstacleForecast) -> bool {
                 && s.band50_radius.is_finite()
                 && s.band90_radius.is_finite()
         })
-        && m
-            .hypotheses
+        && m.hypotheses
             .iter()
             .all(|h| h.weight.is_finite() && h.positions.iter().all(p))
 }
@@ -314,7 +312,10 @@ mod tests {
         assert!((v[4][2] + (1.5f64.powi(2) - 1.4f64.powi(2)) / 0.1).abs() < 1e-9);
         let one = velocities(0.0, [0.0; 3], &[0.5], &[[1.0, 0.0, 0.0]]);
         assert_eq!(one, vec![[2.0, 0.0, 0.0]]);
-        assert_eq!(velocities(1.0, [0.0; 3], &[1.0], &[[1.0; 3]]), vec![[0.0; 3]]);
+        assert_eq!(
+            velocities(1.0, [0.0; 3], &[1.0], &[[1.0; 3]]),
+            vec![[0.0; 3]]
+        );
     }
 
     fn ctx<'a>(h: &'a Header, stamps: &'a [Time]) -> MsgContext<'a> {
@@ -364,7 +365,14 @@ mod tests {
         let m = forecast_msg(&f, &ctx(&h, &stamps));
         assert_eq!(m.steps.len(), 5);
         assert_eq!((m.radius, m.obstacle_id.as_str()), (0.4, "uav"));
-        assert_eq!(m.position, Point { x: 1.0, y: 2.0, z: 3.0 });
+        assert_eq!(
+            m.position,
+            Point {
+                x: 1.0,
+                y: 2.0,
+                z: 3.0
+            }
+        );
         assert!(forecast_is_finite(&m));
         assert!(m.steps.iter().all(|s| s.position_covariance[0] > 0.0));
         assert!((0..6).all(|i| m.state_covariance[7 * i] > 0.0));

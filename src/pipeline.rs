@@ -39,9 +39,9 @@ use crate::msgs::geometry_msgs::{
 };
 use crate::msgs::nav_msgs::{Odometry, Path};
 use crate::msgs::obstacle_forecast::{ForecastDebug, ObstacleForecast};
-use crate::node::radii::Radii;
 use crate::msgs::std_msgs::{ColorRGBA, Header};
 use crate::msgs::visualization_msgs::Marker;
+use crate::node::radii::Radii;
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -1102,8 +1102,13 @@ mod tests {
 
     #[test]
     fn radii_follow_the_settings_and_stale_keeps_the_last_state() {
-        let radii = Radii::parse("obstacle_radius", 0.7, "obstacle_radii", &["uav=0.2".into()])
-            .unwrap();
+        let radii = Radii::parse(
+            "obstacle_radius",
+            0.7,
+            "obstacle_radii",
+            &["uav=0.2".into()],
+        )
+        .unwrap();
         let settings = PipelineSettings {
             radii,
             ..Default::default()
@@ -1121,7 +1126,10 @@ mod tests {
         let st = a.stale().unwrap();
         assert_eq!(st.forecast.position, fa.forecast.position);
         assert_eq!(st.forecast.state_covariance, fa.forecast.state_covariance);
-        assert_eq!((st.forecast.radius, st.forecast.header), (0.2, fa.forecast.header));
+        assert_eq!(
+            (st.forecast.radius, st.forecast.header),
+            (0.2, fa.forecast.header)
+        );
     }
 
     #[test]

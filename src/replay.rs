@@ -30,11 +30,11 @@ use crate::eval::metrics::{summarize, Cycle, Step, Summary};
 use crate::eval::protocol::{
     band_at, is_static, path_at, truth_at, KeptForecast, HORIZON_WARMUP_S,
 };
+use crate::msgs::builtin_interfaces::Time;
 use crate::msgs::decode_cdr;
 use crate::msgs::diagnostic_msgs::DiagnosticArray;
 use crate::msgs::geometry_msgs::{PointStamped, PoseStamped, PoseWithCovarianceStamped};
 use crate::msgs::nav_msgs::{Odometry, Path};
-use crate::msgs::builtin_interfaces::Time;
 use crate::msgs::obstacle_forecast::{ForecastDebug, ObstacleForecast, ObstacleForecastArray};
 use crate::msgs::std_msgs::Header;
 use crate::msgs::visualization_msgs::MarkerArray;

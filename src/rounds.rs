@@ -71,10 +71,7 @@ mod tests {
         r.add(fc("a", "map", 0));
         r.add(fc("b", "map", ObstacleForecast::STATUS_STALE));
         assert_eq!(r.len(), 2);
-        let stamp = Time {
-            sec: 7,
-            nanosec: 5,
-        };
+        let stamp = Time { sec: 7, nanosec: 5 };
         let m = r.take(stamp).unwrap();
         assert_eq!(m.header, Header::new(stamp, "map"));
         let ids: Vec<&str> = m.forecasts.iter().map(|f| f.obstacle_id.as_str()).collect();

@@ -23,6 +23,13 @@ fn check(f: &obstacle_forecaster::engine::Forecast) {
         .iter()
         .zip(&f.band50)
         .all(|(a, b)| a >= b && *b >= 0.0));
+    // no covariance is zero: every step's and the state's
+    assert!(
+        f.cov.iter().all(|c| (0..3).all(|i| c[i][i] > 0.0)),
+        "{:?}",
+        f.cov
+    );
+    assert!((0..6).all(|i| f.state.cov[i][i] > 0.0), "{:?}", f.state);
 }
 
 #[test]

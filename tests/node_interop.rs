@@ -4,7 +4,8 @@
 //! - rclpy (PyPI wheels ros-jazzy-*, Fast DDS) publishes the simulator's UAV take-off + circle at
 //!   50 Hz on /uav/pose (reliable) and /uav2/pose (best effort), subscribes to the predicted paths and
 //!   the markers, and reads / sets parameters with rclpy's parameter client;
-//! - Python `cyclonedds` reads /uav/forecast with its own struct of the same DDS type name;
+//! - Python `cyclonedds` reads /uav/forecast, /obstacle_forecaster/forecasts and
+//!   /obstacle_forecaster/debug with its own structs of the same DDS type names;
 //! - the node is stopped with SIGTERM and must exit 0 with its summary written.
 //!
 //! Every process is stopped by PID (tests/interop/run_interop.py; the namespace's own process by
@@ -159,4 +160,15 @@ fn node_interoperates_with_rclpy_and_cyclonedds_on_loopback() {
     let f = &r["forecast_peer"];
     assert!(f["received"].as_u64().unwrap() >= 10, "{ctx}");
     assert_eq!(f["n_problems"], 0, "{ctx}");
+    // Planner-side content: blended forecasts carry their candidate paths.
+    assert!(f["with_hypotheses"].as_u64().unwrap() >= 1, "{ctx}");
+    // ~/forecasts: one message per refit round with each obstacle at most once, all valid.
+    assert!(f["arrays"].as_u64().unwrap() >= 10, "{ctx}");
+    assert_eq!(f["array_ids"], serde_json::json!(["uav", "uav2"]), "{ctx}");
+    assert_eq!(f["n_array_problems"], 0, "{ctx}");
+    // ~/debug: an entry beside every forecast of both obstacles, the model text among them.
+    assert!(f["debug"].as_u64().unwrap() >= 20, "{ctx}");
+    assert_eq!(f["debug_ids"], serde_json::json!(["uav", "uav2"]), "{ctx}");
+    assert_eq!(f["n_debug_problems"], 0, "{ctx}");
+    assert!(f["debug_with_model"].as_u64().unwrap() >= 1, "{ctx}");
 }

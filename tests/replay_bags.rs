@@ -1,6 +1,7 @@
 //! Replay of the committed UAV bags (bags/uav_takeoff, bags/uav_takeoff_circle) through the node's
-//! pipeline: the output bag decodes with Python `mcap` + `mcap-ros2-support`, every number in it is
-//! finite, and the replayed error equals `eval`'s on the same samples.
+//! pipeline: the output bag (inputs, /uav/predicted_path, /uav/forecast, ~/debug, ~/forecasts,
+//! markers, diagnostics) decodes with Python `mcap` + `mcap-ros2-support`, every number in it is
+//! finite, the forecasts are consistent, and the replayed error equals `eval`'s on the same samples.
 //!
 //! Needs `python3` with `venv` and PyPI access (fails loudly otherwise).
 
@@ -90,6 +91,21 @@ fn replay_output_decodes_in_python_and_is_finite() {
             "{name}: {d}"
         );
         assert!(counts["/diagnostics"].as_u64().unwrap() >= 1, "{name}: {d}");
+        // ~/debug beside every forecast; ~/forecasts once per round holding the round's newest
+        // forecast (one obstacle: at most one per round; a round can hold two refits, so some
+        // forecasts are replaced by a newer one of the same round).
+        assert_eq!(
+            counts["/obstacle_forecaster/debug"].as_u64(),
+            Some(n_fc),
+            "{name}: {d}"
+        );
+        let n_arr = counts["/obstacle_forecaster/forecasts"].as_u64().unwrap();
+        assert_eq!(d["array_forecasts"].as_u64(), Some(n_arr), "{name}: {d}");
+        assert!(n_arr <= n_fc && n_arr * 10 >= n_fc * 8, "{name}: {d}");
+        assert_eq!(d["arrays_unique"], true, "{name}: {d}");
+        assert_eq!(d["arrays_match"], true, "{name}: {d}");
+        assert_eq!(d["debug_ids"], serde_json::json!(["uav"]), "{name}: {d}");
+        assert!(d["with_hypotheses"].as_u64().unwrap() > 0, "{name}: {d}");
         assert_eq!(d["non_finite"], 0, "{name}: {d}");
         assert_eq!(d["shapes_ok"], true, "{name}: {d}");
         // Default horizon 2 s at 0.1 s: 20 poses per path.

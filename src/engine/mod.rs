@@ -232,7 +232,10 @@ impl Forecast {
             && self.band90.iter().all(|x| x.is_finite())
             && self.window_s.is_finite()
             && self.state.is_finite()
-            && self.hypotheses.iter().all(|h| h.weight.is_finite() && h.path.iter().all(f3))
+            && self
+                .hypotheses
+                .iter()
+                .all(|h| h.weight.is_finite() && h.path.iter().all(f3))
     }
 
     /// Makes every covariance finite and never zero: the state's and each step's (see

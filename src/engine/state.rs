@@ -161,7 +161,13 @@ mod tests {
 
     /// Samples of `p(t) = p0 + v t` (plus `noise(k)` on x) at `n` irregular times ending at 0.
     fn line(n: usize, noise: impl Fn(usize) -> f64) -> (Vec<f64>, Vec<Sample>) {
-        let jitter = |k: usize| if k + 1 < n { 0.003 * ((k * 7) % 3) as f64 } else { 0.0 };
+        let jitter = |k: usize| {
+            if k + 1 < n {
+                0.003 * ((k * 7) % 3) as f64
+            } else {
+                0.0
+            }
+        };
         let t: Vec<f64> = (0..n)
             .map(|k| -((n - 1 - k) as f64) * 0.02 - jitter(k))
             .collect();
@@ -183,7 +189,11 @@ mod tests {
     fn a_noise_free_line_gives_its_exact_state_and_a_floored_covariance() {
         let (t, s) = line(25, |_| 0.0);
         let st = fit(&t, &s);
-        assert!((st.v[0] - 2.0).abs() < 1e-9 && (st.v[1] - 0.5).abs() < 1e-9, "{:?}", st.v);
+        assert!(
+            (st.v[0] - 2.0).abs() < 1e-9 && (st.v[1] - 0.5).abs() < 1e-9,
+            "{:?}",
+            st.v
+        );
         assert!(st.v[2].abs() < 1e-9);
         assert!((st.p[0] - 1.0).abs() < 1e-9 && (st.p[1] + 3.0).abs() < 1e-9);
         // never zero: the noise floor sets the scale
@@ -195,7 +205,13 @@ mod tests {
 
     #[test]
     fn the_covariance_shrinks_with_more_samples() {
-        let noise = |k: usize| 0.01 * if (k * 2_654_435_761) % 7 < 3 { 1.0 } else { -1.0 };
+        let noise = |k: usize| {
+            0.01 * if (k * 2_654_435_761) % 7 < 3 {
+                1.0
+            } else {
+                -1.0
+            }
+        };
         let vars: Vec<(f64, f64)> = [10, 40, 160]
             .iter()
             .map(|&n| {
@@ -234,6 +250,10 @@ mod tests {
         // two samples: no residual, no noise estimate: the prior's scale
         let (t, s) = line(2, |_| 0.0);
         let st = fit(&t, &s);
-        assert!(st.cov[0][0] >= 0.5 * PRIOR_SD_M * PRIOR_SD_M, "{:?}", st.cov);
+        assert!(
+            st.cov[0][0] >= 0.5 * PRIOR_SD_M * PRIOR_SD_M,
+            "{:?}",
+            st.cov
+        );
     }
 }

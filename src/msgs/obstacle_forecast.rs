@@ -317,8 +317,10 @@ mod tests {
             let from_file = fields_of(def.text);
             let ours: Vec<(String, &str)> =
                 def.fields.iter().map(|f| (spelled(f), f.name)).collect();
-            let from_file: Vec<(String, &str)> =
-                from_file.into_iter().map(|(t, n)| (t.to_string(), n)).collect();
+            let from_file: Vec<(String, &str)> = from_file
+                .into_iter()
+                .map(|(t, n)| (t.to_string(), n))
+                .collect();
             assert_eq!(from_file, ours, "{}", def.name);
         }
         assert_eq!(
@@ -343,7 +345,10 @@ mod tests {
         let fc = consts(OBSTACLE_FORECAST_MSG);
         let want: Vec<(String, u64)> = [
             ("STATUS_OK", ObstacleForecast::STATUS_OK as u64),
-            ("STATUS_FALLBACK_HOLD", ObstacleForecast::STATUS_FALLBACK_HOLD as u64),
+            (
+                "STATUS_FALLBACK_HOLD",
+                ObstacleForecast::STATUS_FALLBACK_HOLD as u64,
+            ),
             (
                 "STATUS_FALLBACK_CONSTANT_VELOCITY",
                 ObstacleForecast::STATUS_FALLBACK_CONSTANT_VELOCITY as u64,
@@ -352,7 +357,10 @@ mod tests {
                 "STATUS_FALLBACK_CONSTANT_ACCELERATION",
                 ObstacleForecast::STATUS_FALLBACK_CONSTANT_ACCELERATION as u64,
             ),
-            ("STATUS_INSUFFICIENT_DATA", ObstacleForecast::STATUS_INSUFFICIENT_DATA as u64),
+            (
+                "STATUS_INSUFFICIENT_DATA",
+                ObstacleForecast::STATUS_INSUFFICIENT_DATA as u64,
+            ),
             ("STATUS_STALE", ObstacleForecast::STATUS_STALE as u64),
             ("STATUS_DIVERGED", ObstacleForecast::STATUS_DIVERGED as u64),
             ("MAX_STEPS", ObstacleForecast::MAX_STEPS as u64),
@@ -364,8 +372,14 @@ mod tests {
         assert_eq!(fc, want);
         let kinds: Vec<(String, u64)> = [
             ("KIND_MODEL", ForecastHypothesis::KIND_MODEL),
-            ("KIND_CONSTANT_VELOCITY", ForecastHypothesis::KIND_CONSTANT_VELOCITY),
-            ("KIND_CONSTANT_ACCELERATION", ForecastHypothesis::KIND_CONSTANT_ACCELERATION),
+            (
+                "KIND_CONSTANT_VELOCITY",
+                ForecastHypothesis::KIND_CONSTANT_VELOCITY,
+            ),
+            (
+                "KIND_CONSTANT_ACCELERATION",
+                ForecastHypothesis::KIND_CONSTANT_ACCELERATION,
+            ),
             ("KIND_STILL", ForecastHypothesis::KIND_STILL),
         ]
         .iter()
@@ -431,14 +445,19 @@ mod tests {
             positions: vec![Point::default(); n],
         };
         let msg = ObstacleForecast {
-            header: Header::new(Time::default(), "f".repeat(crate::node::params::MAX_FRAME_ID_BYTES)),
+            header: Header::new(
+                Time::default(),
+                "f".repeat(crate::node::params::MAX_FRAME_ID_BYTES),
+            ),
             obstacle_id: "x".repeat(64),
             status: ObstacleForecast::STATUS_FALLBACK_CONSTANT_ACCELERATION,
             status_text: "insufficient_data".into(),
             radius: 0.5,
             state_covariance: [1e-4; 36],
             steps: vec![step; n],
-            hypotheses: (0..ObstacleForecast::MAX_HYPOTHESES as u8).map(hyp).collect(),
+            hypotheses: (0..ObstacleForecast::MAX_HYPOTHESES as u8)
+                .map(hyp)
+                .collect(),
             ..Default::default()
         };
         let bytes = encode_cdr(&msg);

@@ -119,7 +119,12 @@ mod tests {
     fn bad_entries_are_refused_naming_the_key_and_entry() {
         let err = |d: f64, e: &[&str]| parse(d, e).unwrap_err().to_string();
         for (d, e, key, text) in [
-            (0.5, &["uav1"][..], "obstacle_radii", "`uav1` is not `id=radius`"),
+            (
+                0.5,
+                &["uav1"][..],
+                "obstacle_radii",
+                "`uav1` is not `id=radius`",
+            ),
             (0.5, &["=0.3"], "obstacle_radii", "has no id"),
             (0.5, &["a=wide"], "obstacle_radii", "not a number"),
             (0.5, &["a=-1"], "obstacle_radii", "must be in"),

@@ -19,6 +19,8 @@ obstacle_forecaster:
     time_step: 0.1                   # s between forecast poses (horizon / time_step <= 200)
     stale_timeout: 1.0               # s without an accepted sample -> one `stale` forecast, then silence
     path_frame_override: ''          # non-empty: frame_id written on outputs (no transform applied)
+    obstacle_radius: 0.5             # m, body radius of every obstacle (ObstacleForecast.radius) ...
+    obstacle_radii: []               # ... but these: ['id=radius', ...], e.g. ['uav1=0.3', 'ped=0.25']
     # --- outputs ------------------------------------------------------------------------------
     output_depth: 5                  # KeepLast depth of the reliable, volatile output publishers
     publish_markers: true

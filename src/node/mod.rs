@@ -3,11 +3,14 @@
 //! [`params`], [`params_file`], [`ros_args`] and [`names`] turn the command line and parameter
 //! files into validated settings; [`discovery`] builds the DDS participant from the ROS_*
 //! environment; the node itself feeds each obstacle's samples through [`crate::pipeline`].
+//! [`topics`] and [`graph_watch`] find obstacles in the graph (`obstacle_topic_pattern`);
+//! [`shard`] splits them between instances.
 
 pub mod clock;
 pub mod diag;
 pub mod discovery;
 pub mod engine_params;
+pub mod graph_watch;
 pub mod names;
 pub mod params;
 pub mod params_file;
@@ -16,3 +19,5 @@ pub mod rosout;
 pub mod runner;
 pub mod schedule;
 pub mod settings;
+pub mod shard;
+pub mod topics;

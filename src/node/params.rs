@@ -10,6 +10,7 @@
 //! The engine's tuning parameters sit beside these under their own flat names (`window_min_s`,
 //! `ensemble_members`, …; see [`super::engine_params`]); a nested `engine:` map is refused.
 
+use super::shard::{Shard, MAX_SHARDS};
 use crate::yaml::Value;
 use ros2_client::parameters::ParameterValue;
 use std::collections::BTreeMap;
@@ -125,9 +126,13 @@ pub fn node_specs() -> Vec<ParamSpec> {
         doc,
     };
     vec![
-        spec("obstacle_topics", P::StringArray(vec![]), "-", false, "Pose topics, one per obstacle (required, at least one, at most 256; names of at most 255 bytes)."),
+        spec("obstacle_topics", P::StringArray(vec![]), "-", false, "Pose topics, one per obstacle (at least one unless `obstacle_topic_pattern` is set; at most 256; names of at most 255 bytes)."),
         spec("obstacle_ids", P::StringArray(vec![]), "-", false, "Obstacle ids, one per topic; empty: the topic without a trailing `/pose` and leading `/`."),
         spec("obstacle_types", P::StringArray(vec![]), "-", false, "Message type per topic (PoseStamped, PoseWithCovarianceStamped, Odometry, PointStamped); empty: all PoseStamped; one entry: for all."),
+        spec("obstacle_topic_pattern", s(""), "-", false, "When not empty, also track every topic of the graph that matches it and carries a pose type (`*`: any characters within one segment, a whole segment `**`: any number of segments; relative names are in the node's namespace); the id is the topic without a trailing `/pose`. Fixed list included, at most 256 obstacles."),
+        spec("obstacle_forget_after", P::Double(10.0), "s", true, "A pattern-matched topic with no publisher in the graph for this long is forgotten: `stale` forecast if not yet sent, then unsubscribed and freed (host clock); 0 to 1 day."),
+        spec("shard_count", P::Integer(1), "-", false, "Number of instances sharing the obstacles (1 to 1024): each handles the ids whose stable hash (docs/parameters.md) modulo `shard_count` is its `shard_index`; fixed list and pattern alike."),
+        spec("shard_index", P::Integer(0), "-", false, "This instance's index, 0 to `shard_count` − 1."),
         spec("prediction_period", P::Double(0.1), "s", true, "Time between refits of one obstacle (a refit runs on the first sample after the period); 1 ms to 1 h."),
         spec("horizon", P::Double(2.0), "s", true, "How far ahead each forecast reaches; 1 ms to 600 s."),
         spec("time_step", P::Double(0.1), "s", true, "Step between forecast poses; at least 1 ms, at most `horizon`, and at most 200 steps over the horizon."),
@@ -151,8 +156,14 @@ pub fn node_specs() -> Vec<ParamSpec> {
 /// The validated node-level parameters.
 #[derive(Clone, Debug, PartialEq)]
 pub struct NodeParams {
-    /// Inputs, one per obstacle.
+    /// Inputs, one per obstacle of the fixed list (every shard's; see [`Self::shard`]).
     pub obstacles: Vec<ObstacleSpec>,
+    /// `obstacle_topic_pattern` as given (unresolved; empty: off).
+    pub topic_pattern: String,
+    /// Time without a publisher before a pattern-matched topic is forgotten, s.
+    pub forget_after_s: f64,
+    /// This instance's share of the obstacles.
+    pub shard: Shard,
     /// s between refits.
     pub prediction_period_s: f64,
     /// Forecast horizon, s.
@@ -436,6 +447,39 @@ fn depth(v: &Values, key: &str) -> Result<usize, ParamError> {
     }
 }
 
+fn int(v: &Values, key: &str) -> Result<i64, ParamError> {
+    match get(v, key) {
+        ParameterValue::Integer(x) => Ok(*x),
+        other => Err(ParamError::Type {
+            key: key.into(),
+            expected: "an integer",
+            got: type_name(other).into(),
+        }),
+    }
+}
+
+/// `shard_count` in 1..=[`MAX_SHARDS`] and `shard_index` below it.
+fn shard(v: &Values) -> Result<Shard, ParamError> {
+    let count = int(v, "shard_count")?;
+    if !(1..=MAX_SHARDS as i64).contains(&count) {
+        return Err(invalid(
+            "shard_count",
+            format!("must be in 1..={MAX_SHARDS}, got {count}"),
+        ));
+    }
+    let index = int(v, "shard_index")?;
+    if !(0..count).contains(&index) {
+        return Err(invalid(
+            "shard_index",
+            format!("must be in 0..{count} (shard_count = {count}), got {index}"),
+        ));
+    }
+    Ok(Shard {
+        count: count as u32,
+        index: index as u32,
+    })
+}
+
 /// The obstacle id a topic gets by default: `/uav1/pose` → `uav1`, `/mocap/a` → `mocap/a`.
 pub fn default_id(topic: &str) -> String {
     let t = topic.trim_start_matches('~').trim_start_matches('/');
@@ -469,11 +513,16 @@ impl NodeParams {
     pub fn from_values(v: &Values) -> Result<Self, ParamError> {
         check_sizes(v)?;
         let topics = sa(v, "obstacle_topics")?;
-        if topics.is_empty() {
+        let topic_pattern = st(v, "obstacle_topic_pattern")?;
+        if !topic_pattern.is_empty() {
+            super::topics::TopicPattern::parse(&topic_pattern, "/", "/n")
+                .map_err(|e| invalid("obstacle_topic_pattern", e.to_string()))?;
+        }
+        if topics.is_empty() && topic_pattern.is_empty() {
             return Err(ParamError::Invalid {
                 key: "obstacle_topics".into(),
                 why:
-                    "must list at least one pose topic, e.g. -p obstacle_topics:=\"['/uav/pose']\""
+                    "must list at least one pose topic, e.g. -p obstacle_topics:=\"['/uav/pose']\", or set obstacle_topic_pattern"
                         .into(),
             });
         }
@@ -580,8 +629,12 @@ impl NodeParams {
                 format!("is {n} bytes long, at most {MAX_FRAME_ID_BYTES}"),
             ));
         }
+        let shard = shard(v)?;
         Ok(Self {
             obstacles,
+            topic_pattern,
+            forget_after_s: within(v, "obstacle_forget_after", 0.0, MAX_TIMEOUT_S, "s")?,
+            shard,
             prediction_period_s: within(v, "prediction_period", MIN_PERIOD_S, MAX_PERIOD_S, "s")?,
             horizon_s,
             time_step_s,
@@ -721,6 +774,50 @@ mod tests {
             .unwrap_err()
             .to_string()
             .contains("twice"));
+    }
+
+    #[test]
+    fn pattern_and_shards() {
+        let mut v = defaults();
+        let e = NodeParams::from_values(&v).unwrap_err().to_string();
+        assert!(
+            e.contains("`obstacle_topics`") && e.contains("obstacle_topic_pattern"),
+            "{e}"
+        );
+        v.insert("obstacle_topic_pattern".into(), s("/*/pose"));
+        let p = NodeParams::from_values(&v).unwrap();
+        assert!(p.obstacles.is_empty());
+        assert_eq!(p.topic_pattern, "/*/pose");
+        assert_eq!(p.shard, Shard::default());
+        assert_eq!(p.forget_after_s, 10.0);
+        v.insert("shard_count".into(), ParameterValue::Integer(3));
+        v.insert("shard_index".into(), ParameterValue::Integer(2));
+        assert_eq!(
+            NodeParams::from_values(&v).unwrap().shard,
+            Shard { count: 3, index: 2 }
+        );
+        let check = |key: &str, val: ParameterValue, says: &str| {
+            let mut v = v.clone();
+            v.insert(key.into(), val);
+            let e = NodeParams::from_values(&v).unwrap_err().to_string();
+            assert!(e.contains(&format!("`{key}`")) && e.contains(says), "{e}");
+        };
+        check("shard_index", ParameterValue::Integer(3), "shard_count = 3");
+        check("shard_index", ParameterValue::Integer(-1), "got -1");
+        check("shard_count", ParameterValue::Integer(0), "1..=1024");
+        check("shard_count", ParameterValue::Integer(5000), "1..=1024");
+        check("shard_count", ParameterValue::Double(2.0), "integer");
+        check("obstacle_topic_pattern", s("/a/**x"), "whole segment");
+        check(
+            "obstacle_topic_pattern",
+            s("/a b"),
+            "not a valid topic pattern",
+        );
+        check(
+            "obstacle_forget_after",
+            ParameterValue::Double(-1.0),
+            "got -1",
+        );
     }
 
     #[test]

@@ -30,13 +30,15 @@
 //! clock).
 
 use super::clock::{elapsed_more_than, system_ns, Clock};
-use super::diag::obstacle_status;
+use super::diag::{node_status, obstacle_status};
 use super::discovery::Discovery;
+use super::graph_watch;
 use super::names::NameContext;
-use super::params::{InputType, Reliability};
+use super::params::{InputType, ObstacleSpec, Reliability};
 use super::rosout;
 use super::schedule;
 use super::settings::Settings;
+use super::topics::{Change, Counts, TopicPattern, Tracker};
 use crate::msgs::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};
 use crate::msgs::geometry_msgs::{PointStamped, PoseStamped, PoseWithCovarianceStamped};
 use crate::msgs::nav_msgs::{Odometry, Path};
@@ -51,7 +53,9 @@ use ros2_client::log::Log;
 use ros2_client::parameters::ParameterValue;
 use ros2_client::qos::{Durability, History, QosProfile, Reliability as QosReliability, WhenFull};
 use ros2_client::{Context, MessageTypeName, Name, Node, NodeName, NodeOptions, Publisher};
+use std::cell::RefCell;
 use std::collections::{BTreeMap, HashMap};
+use std::rc::Rc;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 use thiserror::Error;
@@ -322,6 +326,9 @@ struct ObstacleTask {
     factory_of: FactoryFromSettings,
     stats: Arc<Mutex<Stats>>,
     shutdown: watch::Receiver<bool>,
+    /// Set when the obstacle is forgotten (see [`super::topics`]): publish `stale` if not yet
+    /// done, then end (the pipeline is dropped).
+    retire: watch::Receiver<bool>,
     clock: Clock,
     /// The node's fully qualified name (diagnostics names).
     node_name: Arc<str>,
@@ -335,6 +342,22 @@ impl ObstacleTask {
             &self.node_name,
             cur.engine.choice,
         )
+    }
+
+    /// Publishes the `stale` forecast and deletes the markers, warning `why` (nothing if no
+    /// sample was kept since the last one).
+    async fn go_stale(&mut self, cur: &Settings, why: &str) {
+        if let Some((msg, deletes)) = self.pipeline.stale() {
+            warn!("{}: {why}: stale", self.pipeline.id());
+            if self.forecast_pub.async_publish(msg).await.is_err() {
+                self.stats.lock().unwrap().publish_errors += 1;
+            }
+            if let Some(tx) = &self.markers_tx {
+                let _ = tx.try_send(deletes);
+            }
+            self.stats.lock().unwrap().stale += 1;
+        }
+        *self.diag.lock().unwrap() = self.status(vec![], cur);
     }
 
     async fn run(mut self) {
@@ -361,6 +384,7 @@ impl ObstacleTask {
             let mut fit_now = false;
             tokio::select! {
                 _ = self.shutdown.changed() => break,
+                _ = self.retire.changed() => break,
                 changed = self.settings.changed() => {
                     if changed.is_err() { break; }
                     let new = self.settings.borrow_and_update().clone();
@@ -400,15 +424,8 @@ impl ObstacleTask {
                     let silent = elapsed_more_than(last_accept, now, secs_ns(cur.node.stale_timeout_s));
                     if silent && !stale {
                         stale = true;
-                        if let Some((msg, deletes)) = self.pipeline.stale() {
-                            warn!("{id}: no sample for {} s: stale", cur.node.stale_timeout_s);
-                            if self.forecast_pub.async_publish(msg).await.is_err() {
-                                self.stats.lock().unwrap().publish_errors += 1;
-                            }
-                            if let Some(tx) = &self.markers_tx { let _ = tx.try_send(deletes); }
-                            self.stats.lock().unwrap().stale += 1;
-                        }
-                        *self.diag.lock().unwrap() = self.status(vec![], &cur);
+                        let why = format!("no sample for {} s", cur.node.stale_timeout_s);
+                        self.go_stale(&cur, &why).await;
                     }
                 }
             }
@@ -504,6 +521,15 @@ impl ObstacleTask {
                 &cur,
             );
         }
+        if *self.retire.borrow() {
+            // Forgotten: its counters go with it (the summary lists the obstacles at exit).
+            if !stale {
+                self.go_stale(&cur, "no publisher left").await;
+            }
+            self.stats.lock().unwrap().counters.remove(&id);
+            info!("{id}: unsubscribed and freed");
+            return;
+        }
         self.stats
             .lock()
             .unwrap()
@@ -534,6 +560,136 @@ fn take(
     if *stale {
         info!("{id}: receiving again");
         *stale = false;
+    }
+}
+
+/// One tracked obstacle: its subscription and obstacle tasks, diagnostics entry and retire
+/// signal.
+struct Slot {
+    id: String,
+    diag: Arc<Mutex<DiagnosticStatus>>,
+    retire: watch::Sender<bool>,
+    sub: tokio::task::JoinHandle<()>,
+    task: tokio::task::JoinHandle<()>,
+}
+
+/// The tracked obstacles (fixed list and pattern), in the order they were added.
+type Obstacles = Arc<Mutex<Vec<Slot>>>;
+
+/// What every obstacle's tasks share.
+struct ObstacleEnv {
+    names: NameContext,
+    in_qos: QosProfile,
+    out_qos: QosProfile,
+    stats: Arc<Mutex<Stats>>,
+    shutdown: watch::Receiver<bool>,
+    clock: Clock,
+    markers_tx: Option<mpsc::Sender<Vec<Marker>>>,
+    fit_permits: Arc<tokio::sync::Semaphore>,
+    settings: watch::Receiver<Arc<Settings>>,
+    factory_of: FactoryFromSettings,
+    /// The node's fully qualified name (diagnostics names).
+    node_name: Arc<str>,
+}
+
+/// Subscribes to `in_topic` (resolved) and starts the tasks of obstacle `ob` with the current
+/// settings.
+fn start_obstacle(
+    node: &mut Node,
+    env: &ObstacleEnv,
+    ob: &ObstacleSpec,
+    in_topic: String,
+) -> Result<Slot, NodeError> {
+    let settings = env.settings.borrow().clone();
+    let path_topic = env.names.topic(&format!("{}/predicted_path", ob.id))?;
+    let fc_topic = env.names.topic(&format!("{}/forecast", ob.id))?;
+    let (tx, rx) = mpsc::channel::<Incoming>(4096);
+    // One subscription task per obstacle, generic over the input message type.
+    macro_rules! subscribe {
+        ($msg:ty) => {
+            spawn_subscription::<$msg>(
+                node,
+                &in_topic,
+                &env.in_qos,
+                tx,
+                env.stats.clone(),
+                env.shutdown.clone(),
+                ob.id.clone(),
+                env.clock.clone(),
+            )?
+        };
+    }
+    let sub = match ob.input_type {
+        InputType::PoseStamped => subscribe!(PoseStamped),
+        InputType::PoseWithCovarianceStamped => subscribe!(PoseWithCovarianceStamped),
+        InputType::Odometry => subscribe!(Odometry),
+        InputType::PointStamped => subscribe!(PointStamped),
+    };
+    let path_pub: Arc<Publisher<Path>> = Arc::new(publisher(node, &path_topic, &env.out_qos)?);
+    let forecast_pub: Arc<Publisher<ObstacleForecast>> =
+        Arc::new(publisher(node, &fc_topic, &env.out_qos)?);
+    let pipeline = Pipeline::new(
+        ob.id.clone(),
+        settings.pipeline(),
+        (env.factory_of)(&settings),
+    );
+    let diag = Arc::new(Mutex::new(obstacle_status(
+        pipeline.diagnostic(vec![]),
+        &env.node_name,
+        settings.engine.choice,
+    )));
+    info!(
+        "obstacle `{}`: {} ({}) -> {path_topic}, {fc_topic}",
+        ob.id,
+        in_topic,
+        ob.input_type.ros_name()
+    );
+    let (retire, retire_rx) = watch::channel(false);
+    let task = ObstacleTask {
+        pipeline,
+        rx,
+        path_pub,
+        forecast_pub,
+        markers_tx: env.markers_tx.clone(),
+        fit_permits: env.fit_permits.clone(),
+        diag: diag.clone(),
+        settings: env.settings.clone(),
+        factory_of: env.factory_of.clone(),
+        stats: env.stats.clone(),
+        shutdown: env.shutdown.clone(),
+        retire: retire_rx,
+        clock: env.clock.clone(),
+        node_name: env.node_name.clone(),
+    };
+    Ok(Slot {
+        id: ob.id.clone(),
+        diag,
+        retire,
+        sub,
+        task: tokio::task::spawn_local(task.run()),
+    })
+}
+
+/// Applies one change of the pattern's topic set: starts an obstacle, or forgets one (its
+/// diagnostics entry goes at once; its task publishes `stale` if needed and ends, dropping
+/// the pipeline and the publishers; the subscription is dropped with its task).
+fn apply_change(node: &RefCell<Node>, env: &ObstacleEnv, obstacles: &Obstacles, change: Change) {
+    match change {
+        Change::Add(ob) => {
+            let topic = ob.topic.clone();
+            match start_obstacle(&mut node.borrow_mut(), env, &ob, topic) {
+                Ok(slot) => obstacles.lock().unwrap().push(slot),
+                Err(e) => warn!("{}: cannot track it: {e}", ob.topic),
+            }
+        }
+        Change::Forget(id) => {
+            let mut obs = obstacles.lock().unwrap();
+            if let Some(i) = obs.iter().position(|o| o.id == id) {
+                let o = obs.remove(i);
+                let _ = o.retire.send(true);
+                o.sub.abort();
+            }
+        }
     }
 }
 
@@ -750,69 +906,51 @@ pub async fn run(
         .unwrap_or(1);
     let fit_permits = Arc::new(tokio::sync::Semaphore::new(cores));
     info!("fits run on up to {cores} thread(s) at a time (the CPUs this process may use)");
-    let mut diag_slots = Vec::new();
     let node_name: Arc<str> = names.fq_node_name().into();
+    let obstacles: Obstacles = Default::default();
+    let env = ObstacleEnv {
+        names: names.clone(),
+        in_qos,
+        out_qos: out_qos.clone(),
+        stats: stats.clone(),
+        shutdown: shutdown_rx.clone(),
+        clock: clock.clone(),
+        markers_tx,
+        fit_permits,
+        settings: settings_rx.clone(),
+        factory_of,
+        node_name: node_name.clone(),
+    };
+    let shard = settings.node.shard;
+    let mut fixed = Vec::new();
     for ob in &settings.node.obstacles {
         let in_topic = names.topic(&ob.topic)?;
-        let path_topic = names.topic(&format!("{}/predicted_path", ob.id))?;
-        let fc_topic = names.topic(&format!("{}/forecast", ob.id))?;
-        let (tx, rx) = mpsc::channel::<Incoming>(4096);
-        // One subscription task per obstacle, generic over the input message type.
-        macro_rules! subscribe {
-            ($msg:ty) => {
-                spawn_subscription::<$msg>(
-                    &mut node,
-                    &in_topic,
-                    &in_qos,
-                    tx,
-                    stats.clone(),
-                    shutdown_rx.clone(),
-                    ob.id.clone(),
-                    clock.clone(),
-                )?
-            };
+        fixed.push((in_topic.clone(), ob.id.clone()));
+        if shard.owns(&ob.id) {
+            let slot = start_obstacle(&mut node, &env, ob, in_topic)?;
+            obstacles.lock().unwrap().push(slot);
         }
-        let sub = match ob.input_type {
-            InputType::PoseStamped => subscribe!(PoseStamped),
-            InputType::PoseWithCovarianceStamped => subscribe!(PoseWithCovarianceStamped),
-            InputType::Odometry => subscribe!(Odometry),
-            InputType::PointStamped => subscribe!(PointStamped),
-        };
-        tasks.push(sub);
-        let path_pub: Arc<Publisher<Path>> = Arc::new(publisher(&mut node, &path_topic, &out_qos)?);
-        let forecast_pub: Arc<Publisher<ObstacleForecast>> =
-            Arc::new(publisher(&mut node, &fc_topic, &out_qos)?);
-        let pipeline = Pipeline::new(ob.id.clone(), settings.pipeline(), factory_of(&settings));
-        let diag = Arc::new(Mutex::new(obstacle_status(
-            pipeline.diagnostic(vec![]),
-            &node_name,
-            settings.engine.choice,
-        )));
-        diag_slots.push(diag.clone());
-        info!(
-            "obstacle `{}`: {} ({}) -> {path_topic}, {fc_topic}",
-            ob.id,
-            in_topic,
-            ob.input_type.ros_name()
-        );
-        let task = ObstacleTask {
-            pipeline,
-            rx,
-            path_pub,
-            forecast_pub,
-            markers_tx: markers_tx.clone(),
-            fit_permits: fit_permits.clone(),
-            diag,
-            settings: settings_rx.clone(),
-            factory_of: factory_of.clone(),
-            stats: stats.clone(),
-            shutdown: shutdown_rx.clone(),
-            clock: clock.clone(),
-            node_name: node_name.clone(),
-        };
-        tasks.push(tokio::task::spawn_local(task.run()));
     }
-    drop(markers_tx);
+    let fixed_tracked = obstacles.lock().unwrap().len();
+    if shard.count > 1 {
+        info!(
+            "shard {}: {fixed_tracked} of {} obstacle(s) of obstacle_topics are this instance's",
+            shard.label(),
+            fixed.len()
+        );
+    }
+    let pattern = if settings.node.topic_pattern.is_empty() {
+        None
+    } else {
+        let p = TopicPattern::parse(
+            &settings.node.topic_pattern,
+            &names.namespace,
+            &names.fq_node_name(),
+        )
+        .map_err(|e| create_err("obstacle_topic_pattern", e))?;
+        Some(p)
+    };
+    let pattern_counts = Arc::new(Mutex::new(Counts::default()));
 
     if settings.node.publish_diagnostics {
         let topic = names.topic(&settings.node.diagnostics_topic)?;
@@ -820,13 +958,18 @@ pub async fn run(
         let mut shutdown = shutdown_rx.clone();
         let period = Duration::from_secs_f64(settings.node.diagnostics_period_s);
         let clock = clock.clone();
+        let obstacles = obstacles.clone();
+        let counts = pattern_counts.clone();
+        let pattern_text = pattern.as_ref().map(|p| p.as_str().to_string());
         tasks.push(tokio::task::spawn_local(async move {
             let mut tick = clock.interval(period);
             loop {
                 tokio::select! {
                     _ = shutdown.changed() => break,
                     _ = tick.tick() => {
-                        let status = diag_slots.iter().map(|d| d.lock().unwrap().clone()).collect();
+                        let mut status: Vec<DiagnosticStatus> = obstacles.lock().unwrap().iter().map(|o| o.diag.lock().unwrap().clone()).collect();
+                        let counts = *counts.lock().unwrap();
+                        status.push(node_status(&node_name, status.len(), shard, pattern_text.as_deref().map(|p| (p, counts))));
                         let stamp = crate::msgs::builtin_interfaces::Time::from_nanos(clock.stamp_ns());
                         let _ = pubr.async_publish(DiagnosticArray { header: Header::new(stamp, ""), status }).await;
                     }
@@ -835,10 +978,33 @@ pub async fn run(
         }));
     }
 
+    let node = Rc::new(RefCell::new(node));
+    let watcher = pattern.map(|p| {
+        info!(
+            "obstacle_topic_pattern `{}`: tracking the matching pose topics as they appear (shard {})",
+            p.as_str(),
+            shard.label()
+        );
+        let tracker = Tracker::new(p, shard, &names.namespace, &fixed, fixed_tracked);
+        let participant = context.domain_participant();
+        let events = node.borrow().status_receiver().map(Box::pin);
+        let settings = settings_rx.clone();
+        let (node, obstacles) = (node.clone(), obstacles.clone());
+        tokio::task::spawn_local(graph_watch::run(
+            tracker,
+            move || graph_watch::snapshot(&participant),
+            events,
+            move || Duration::from_secs_f64(settings.borrow().node.forget_after_s),
+            move |change| apply_change(&node, &env, &obstacles, change),
+            pattern_counts,
+            shutdown_rx.clone(),
+        ))
+    });
+
     info!(
         "{} running with {} obstacle(s) on domain {}",
         names.fq_node_name(),
-        settings.node.obstacles.len(),
+        obstacles.lock().unwrap().len(),
         discovery.domain_id
     );
     let started = Instant::now();
@@ -848,13 +1014,21 @@ pub async fn run(
     // Bounded shutdown: tasks get 2 s together (an obstacle in the middle of a fit finishes it
     // first); whatever is still running then is aborted (a fit in flight is abandoned).
     let deadline = tokio::time::Instant::now() + Duration::from_secs(2);
+    if let Some(w) = watcher {
+        // First, so that it adds no obstacle after the ones below are collected.
+        let _ = tokio::time::timeout_at(deadline, w).await;
+    }
+    for o in std::mem::take(&mut *obstacles.lock().unwrap()) {
+        tasks.push(o.sub);
+        tasks.push(o.task);
+    }
     for t in tasks {
         let abort = t.abort_handle();
         if tokio::time::timeout_at(deadline, t).await.is_err() {
             abort.abort();
         }
     }
-    node.stop_spinner();
+    node.borrow().stop_spinner();
     if tokio::time::timeout(Duration::from_secs(1), spin_task)
         .await
         .is_err()

@@ -2,26 +2,15 @@
 //! samples arrive in the same burst do not all fall due in the same burst.
 //!
 //! An obstacle's refit slots are `phase + k · period` (ns on the node's clock); the phase is a
-//! stable hash of its id (FNV-1a with a splitmix64 finalizer, the same on every run and machine) scaled into the period. A
-//! refit runs on the first sample at or after the next slot; the slot after it is the first one
-//! after the refit's start, so one obstacle refits at most once per period and, with samples in
-//! every slot, exactly once.
-
-/// FNV-1a (64 bit) of `s`, then the splitmix64 finalizer (FNV alone leaves the high bits of
-/// short ids such as `o1`…`o99` nearly equal).
-fn stable_hash(s: &str) -> u64 {
-    let mut z = s.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
-        (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3)
-    });
-    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    z ^ (z >> 31)
-}
+//! stable hash of its id ([`super::shard::stable_hash`], the same on every run and machine)
+//! scaled into the period. A refit runs on the first sample at or after the next slot; the slot
+//! after it is the first one after the refit's start, so one obstacle refits at most once per
+//! period and, with samples in every slot, exactly once.
 
 /// The refit phase of obstacle `id` in `[0, period_ns)`.
 pub fn phase_ns(id: &str, period_ns: i64) -> i64 {
     let p = period_ns.max(1) as u128;
-    ((stable_hash(id) as u128 * p) >> 64) as i64
+    ((super::shard::stable_hash(id) as u128 * p) >> 64) as i64
 }
 
 /// The first slot `phase + k · period` strictly after `now`, ns.

@@ -13,40 +13,12 @@
 mod common;
 
 use serde_json::Value;
-use std::time::Duration;
-
-const PEERS: &[&str] = &[
-    "ros-jazzy-rclpy==7.1.6",
-    "ros-jazzy-geometry-msgs==5.3.6",
-    "ros-jazzy-nav-msgs==5.3.6",
-    "ros-jazzy-diagnostic-msgs==5.3.6",
-    "ros-jazzy-rosgraph-msgs==2.0.3",
-    "ros-jazzy-rmw-fastrtps-cpp==8.4.3",
-];
 
 const NS: i64 = 1_000_000_000;
 
 /// Runs one case of live_checks.py in a loopback-only namespace; returns its JSON result.
 fn run_case(case: &str) -> Value {
-    common::require_netns_tools();
-    let python = common::venv("ros-jazzy-live", PEERS);
-    let work = common::tempdir();
-    let w = work.path();
-    let out = w.join("result.json");
-    let script = format!(
-        "ip link set lo up; exec {py} {dir}/live_checks.py --case {case} --node {bin} --work {w} --out {out} --timeout 60",
-        py = python.display(),
-        dir = common::repo().join("tests/interop").display(),
-        bin = common::bin().display(),
-        w = w.display(),
-        out = out.display(),
-    );
-    let status = common::run_in_netns(&script, Duration::from_secs(120));
-    assert!(
-        status.is_some_and(|s| s.success()),
-        "{case}: live run failed or timed out: {status:?}"
-    );
-    serde_json::from_str(&std::fs::read_to_string(&out).expect("result.json")).unwrap()
+    common::run_live_case("live_checks.py", case).0
 }
 
 fn short(r: &Value) -> String {
@@ -173,9 +145,10 @@ fn two_instances_publish_distinct_diagnostics() {
         .flat_map(|a| a.as_array().unwrap())
         .map(|s| s["name"].as_str().unwrap().to_string())
         .collect();
+    // One entry per obstacle (`<node>: <id>`) and the node's own (`<node>`).
     assert_eq!(
         names,
-        ["/fc_a: uav", "/fc_b: uav"]
+        ["/fc_a", "/fc_a: uav", "/fc_b", "/fc_b: uav"]
             .into_iter()
             .map(String::from)
             .collect(),
@@ -187,7 +160,7 @@ fn two_instances_publish_distinct_diagnostics() {
             .as_array()
             .unwrap()
             .iter()
-            .map(|s| s["name"].as_str().unwrap())
+            .map(|s| s["name"].as_str().unwrap().split(": ").next().unwrap())
             .collect();
         assert_eq!(n.len(), 1, "{ctx}");
     }

@@ -18,8 +18,8 @@
 //! [`MAX_OBSTACLES`] obstacles are tracked, fixed list included; further topics are counted
 //! (`over_limit`) and taken when a place frees up.
 //!
-//! **Gone.** A tracked topic none of whose writers has been in the graph for
-//! `obstacle_forget_after` is forgotten ([`Change::Forget`]): the node publishes its `stale`
+//! **Gone.** A tracked topic that no scan has found a writer of for `obstacle_forget_after`
+//! (counted from the first scan that found none) is forgotten ([`Change::Forget`]): the node publishes its `stale`
 //! forecast (unless it already did), unsubscribes and drops the obstacle's pipeline. A topic
 //! whose publisher stays but falls silent only goes `stale` (as for the fixed list), so that it
 //! resumes when samples come back. A forgotten topic that reappears is tracked afresh.
@@ -236,7 +236,8 @@ pub struct Counts {
 struct Entry {
     id: String,
     input_type: InputType,
-    last_seen: Instant,
+    /// The first scan that found no writer, since the last one that found one.
+    missing_since: Option<Instant>,
 }
 
 /// The pattern-matched topic set of one node.
@@ -309,8 +310,10 @@ impl Tracker {
                 .get(topic.as_str())
                 .is_some_and(|t| t.contains(&e.input_type))
             {
-                e.last_seen = now;
-            } else if now.saturating_duration_since(e.last_seen) >= forget_after {
+                e.missing_since = None;
+            } else if now.saturating_duration_since(*e.missing_since.get_or_insert(now))
+                >= forget_after
+            {
                 gone.push(topic.clone());
             }
         }
@@ -371,7 +374,7 @@ impl Tracker {
                 Entry {
                     id: id.clone(),
                     input_type,
-                    last_seen: now,
+                    missing_since: None,
                 },
             );
             changes.push(Change::Add(ObstacleSpec {
@@ -546,15 +549,16 @@ mod tests {
         assert_eq!(t.counts().matched, 3);
         // Seen again: nothing to do.
         assert_eq!(t.update(&snap, s(200), grace), vec![]);
-        // b leaves: kept through the grace period, then forgotten once.
+        // b leaves: kept for the grace period from the first scan that misses it, then
+        // forgotten once.
         let snap2: Vec<Discovered> = snap
             .iter()
             .filter(|d| d.topic != "/b/pose")
             .cloned()
             .collect();
         assert_eq!(t.update(&snap2, s(1200), grace), vec![]);
-        assert_eq!(t.update(&snap2, s(2199), grace), vec![]);
-        let (add, forget) = ids(&t.update(&snap2, s(2200), grace));
+        assert_eq!(t.update(&snap2, s(3199), grace), vec![]);
+        let (add, forget) = ids(&t.update(&snap2, s(3200), grace));
         assert!(add.is_empty());
         assert_eq!(forget, ["b"]);
         assert_eq!(t.counts().tracked, 2);
@@ -563,17 +567,20 @@ mod tests {
         // b is back after it was forgotten: tracked afresh.
         let (add, _) = ids(&t.update(&snap, s(6000), grace));
         assert_eq!(add, ["b"]);
-        // A blip shorter than the grace period keeps it.
+        // A blip shorter than the grace period keeps it, and the grace period restarts.
         assert_eq!(t.update(&snap2, s(6500), grace), vec![]);
         assert_eq!(t.update(&snap, s(7000), grace), vec![]);
         assert_eq!(t.update(&snap2, s(8500), grace), vec![]);
+        assert_eq!(t.update(&snap2, s(10_000), grace), vec![]);
         // A type change: the old one's writers left; forgotten, then the new type is taken.
         let c_pose = vec![Discovered {
             topic: "/c/pose".into(),
             input_type: InputType::PoseStamped,
         }];
-        let (add, forget) = ids(&t.update(&c_pose, s(20_000), grace));
-        assert_eq!(forget, ["a", "b", "c"]);
+        let (add, forget) = ids(&t.update(&c_pose, s(10_500), grace));
+        assert_eq!((add.len(), forget), (0, vec!["b".to_string()]));
+        let (add, forget) = ids(&t.update(&c_pose, s(12_500), grace));
+        assert_eq!(forget, ["a", "c"]);
         assert_eq!(add, ["c"]);
     }
 
@@ -607,6 +614,7 @@ mod tests {
         let (add, _) = ids(&t.update(&snap, now, grace));
         assert_eq!(add, ["s00", "s01"]);
         assert_eq!(t.counts().over_limit, 18);
+        assert_eq!(t.update(&snap[1..], now, grace), vec![]);
         let (add, forget) = ids(&t.update(&snap[1..], now + grace, grace));
         assert_eq!(
             (add, forget),

@@ -15,12 +15,6 @@ pub fn bin() -> PathBuf {
     PathBuf::from(env!("CARGO_BIN_EXE_obstacle_forecaster"))
 }
 
-/// A Python virtual environment under `target/test-venvs/<name>` holding `packages` (pip
-/// requirement strings), created once and reused; creation is serialized by a file lock so
-/// parallel tests never build the same venv twice. Returns the venv's `python`.
-///
-/// Panics (failing the test) with pip's output when the install fails: tests need real
-/// packages from PyPI, never mocks of them.
 /// The PyPI packages of the rclpy / Cyclone DDS interop peers (venv `ros-jazzy-peers`).
 #[allow(dead_code)] // not every test binary that includes this module starts the peers
 pub const INTEROP_PEERS: &[&str] = &[
@@ -32,6 +26,65 @@ pub const INTEROP_PEERS: &[&str] = &[
     "cyclonedds==11.0.1",
 ];
 
+/// The PyPI packages of the live-check peers (venv `ros-jazzy-live`: tests/interop/live_checks.py
+/// and dynamic_checks.py).
+pub const LIVE_PEERS: &[&str] = &[
+    "ros-jazzy-rclpy==7.1.6",
+    "ros-jazzy-geometry-msgs==5.3.6",
+    "ros-jazzy-nav-msgs==5.3.6",
+    "ros-jazzy-diagnostic-msgs==5.3.6",
+    "ros-jazzy-rosgraph-msgs==2.0.3",
+    "ros-jazzy-rmw-fastrtps-cpp==8.4.3",
+];
+
+/// Runs case `case` of the peer script `tests/interop/<script>` (live_checks.py's command line)
+/// in a loopback-only namespace, bounded to 120 s; returns its JSON result and the work
+/// directory (node logs `node_<name>.log`). Panics when the run fails or times out.
+pub fn run_live_case(script: &str, case: &str) -> (serde_json::Value, tempfile::TempDir) {
+    require_netns_tools();
+    let python = venv("ros-jazzy-live", LIVE_PEERS);
+    let work = tempdir();
+    let w = work.path();
+    let out = w.join("result.json");
+    let cmd = format!(
+        "ip link set lo up; exec {py} {dir}/{script} --case {case} --node {bin} --work {w} --out {out} --timeout 90",
+        py = python.display(),
+        dir = repo().join("tests/interop").display(),
+        bin = bin().display(),
+        w = w.display(),
+        out = out.display(),
+    );
+    let status = run_in_netns(&cmd, Duration::from_secs(150));
+    let logs: String = std::fs::read_dir(w)
+        .into_iter()
+        .flatten()
+        .flatten()
+        .filter(|e| e.file_name().to_string_lossy().ends_with(".log"))
+        .map(|e| {
+            let text = std::fs::read_to_string(e.path()).unwrap_or_default();
+            let mut cut = text.len().saturating_sub(3000);
+            while !text.is_char_boundary(cut) {
+                cut += 1;
+            }
+            let tail = &text[cut..];
+            format!("--- {}:\n{tail}\n", e.file_name().to_string_lossy())
+        })
+        .collect();
+    assert!(
+        status.is_some_and(|s| s.success()),
+        "{script} {case}: live run failed or timed out: {status:?}\n{logs}"
+    );
+    let v = serde_json::from_str(&std::fs::read_to_string(&out).expect("result.json"))
+        .expect("peer JSON");
+    (v, work)
+}
+
+/// A Python virtual environment under `target/test-venvs/<name>` holding `packages` (pip
+/// requirement strings), created once and reused; creation is serialized by a file lock so
+/// parallel tests never build the same venv twice. Returns the venv's `python`.
+///
+/// Panics (failing the test) with pip's output when the install fails: tests need real
+/// packages from PyPI, never mocks of them.
 pub fn venv(name: &str, packages: &[&str]) -> PathBuf {
     let root = repo().join("target").join("test-venvs");
     std::fs::create_dir_all(&root).expect("create target/test-venvs");

@@ -178,16 +178,18 @@ CASES = {
 }
 
 
-def main():
+def main(cases=None):
+    """Runs one case of `cases` (default: this module's) as the command line says."""
+    cases = cases or CASES
     ap = argparse.ArgumentParser()
-    ap.add_argument("--case", required=True, choices=sorted(CASES))
+    ap.add_argument("--case", required=True, choices=sorted(cases))
     ap.add_argument("--node", required=True)
     ap.add_argument("--work", required=True)
     ap.add_argument("--out", required=True)
     ap.add_argument("--timeout", type=float, default=90)
     a = ap.parse_args()
     os.environ.update(ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", ROS_DOMAIN_ID="19")
-    case, nodes = CASES[a.case]
+    case, nodes = cases[a.case]
     procs, logs = {}, {}
     result = {"case": a.case}
     try:

@@ -6,10 +6,15 @@
 obstacle_forecaster:
   ros__parameters:
     # --- inputs -----------------------------------------------------------------------------
-    obstacle_topics: ['/uav/pose']   # pose topics, one per obstacle (required)
+    obstacle_topics: ['/uav/pose']   # pose topics, one per obstacle (required unless obstacle_topic_pattern is set)
     obstacle_ids: []                 # empty: topic without trailing /pose  (/uav/pose -> uav)
     obstacle_types: []               # empty: all geometry_msgs/msg/PoseStamped; or one per topic / one for all:
                                      # PoseStamped, PoseWithCovarianceStamped, Odometry, PointStamped
+    obstacle_topic_pattern: ''       # e.g. '/*/pose': also track every matching pose topic of the graph
+                                     # (* = any characters in one segment, ** = any segments)
+    obstacle_forget_after: 10.0      # s without a publisher before a pattern-matched topic is freed
+    shard_count: 1                   # instances sharing the obstacles (by a stable hash of the id)
+    shard_index: 0                   # this instance's index, 0 .. shard_count - 1
     input_reliability: 'best_effort' # best_effort matches reliable and best-effort publishers
     input_depth: 10                  # KeepLast depth of the input subscriptions, messages
     max_sample_rate: 200.0           # Hz; faster samples are skipped (bounds buffer and fit cost)

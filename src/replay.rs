@@ -33,6 +33,7 @@ use crate::msgs::visualization_msgs::MarkerArray;
 use crate::node::diag::obstacle_status;
 use crate::node::params::InputType;
 use crate::node::settings::Settings;
+use crate::node::topics::{self, Discovered};
 use crate::pipeline::{InputSample, Outputs, Pipeline, PredictorFactory};
 use std::collections::BTreeMap;
 use std::path::{Path as FsPath, PathBuf};
@@ -279,7 +280,8 @@ impl Track {
     }
 }
 
-/// Replays `bag_path` with `settings` (its `obstacle_topics`, or every pose topic of the bag when
+/// Replays `bag_path` with `settings` (its `obstacle_topics` and the bag's topics that
+/// `obstacle_topic_pattern` matches, of its shard, or every pose topic of the bag when
 /// `auto_topics`), forecasting with predictors from `factory`.
 pub fn replay(
     bag_path: &FsPath,
@@ -302,11 +304,16 @@ pub fn replay(
             })
             .collect()
     } else {
-        settings
-            .node
-            .obstacles
+        let available: Vec<Discovered> = found
             .iter()
-            .map(|o| (o.id.clone(), o.topic.clone(), o.input_type))
+            .map(|o| Discovered {
+                topic: o.topic.clone(),
+                input_type: o.input_type,
+            })
+            .collect();
+        topics::select(&settings.node, &available)
+            .into_iter()
+            .map(|o| (o.id, o.topic, o.input_type))
             .collect()
     };
     if wanted.is_empty() {

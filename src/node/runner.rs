@@ -15,7 +15,10 @@
 //!   ends. After `stale_timeout` without an accepted sample the task publishes one `stale`
 //!   forecast and resets;
 //! - a markers task publishing one MarkerArray per `prediction_period` with what changed;
-//! - a diagnostics task publishing a DiagnosticArray every `diagnostics_period`.
+//! - a diagnostics task publishing a DiagnosticArray every `diagnostics_period`;
+//! - with `obstacle_topic_pattern`, the graph watcher ([`graph_watch`]) starting and forgetting
+//!   obstacles as their topics come and go ([`super::topics`]). Only this instance's shard of
+//!   the obstacles is tracked ([`super::shard`]).
 //!
 //! Every timer and timeout runs on the node's [`Clock`]: the host clock, or `/clock` with
 //! `use_sim_time` (a task feeding it from the `/clock` subscription).
@@ -114,7 +117,7 @@ pub struct RunSummary {
     pub pose_to_publish_ms: Option<[f64; 4]>,
     /// Fit time percentiles, ms.
     pub fit_ms: Option<[f64; 4]>,
-    /// Per-obstacle counters.
+    /// Per-obstacle counters of the obstacles tracked at exit (a forgotten one's go with it).
     pub obstacles: BTreeMap<String, crate::pipeline::Counters>,
 }
 

@@ -25,7 +25,9 @@
 //! resumes when samples come back. A forgotten topic that reappears is tracked afresh.
 
 use super::names;
-use super::params::{default_id, InputType, ObstacleSpec, MAX_NAME_BYTES, MAX_OBSTACLES};
+use super::params::{
+    default_id, InputType, NodeParams, ObstacleSpec, MAX_NAME_BYTES, MAX_OBSTACLES,
+};
 use super::shard::Shard;
 use std::collections::{BTreeMap, BTreeSet};
 use std::time::{Duration, Instant};
@@ -395,6 +397,28 @@ impl Tracker {
     }
 }
 
+/// The obstacles of a node with parameters `node` among the known publications `available`
+/// (a bag's topics, for replay): its shard's part of the fixed list, then of the topics the
+/// pattern matches (resolved in namespace `/`), as the live node would track them.
+pub fn select(node: &NodeParams, available: &[Discovered]) -> Vec<ObstacleSpec> {
+    let mut out: Vec<ObstacleSpec> = node.obstacles.clone();
+    if let Ok(p) = TopicPattern::parse(&node.topic_pattern, "/", "/obstacle_forecaster") {
+        let fixed: Vec<(String, String)> = node
+            .obstacles
+            .iter()
+            .map(|o| (o.topic.clone(), o.id.clone()))
+            .collect();
+        let mut t = Tracker::new(p, Shard::default(), "/", &fixed, fixed.len());
+        for c in t.update(available, Instant::now(), Duration::MAX) {
+            if let Change::Add(o) = c {
+                out.push(o);
+            }
+        }
+    }
+    out.retain(|o| node.shard.owns(&o.id));
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -582,6 +606,33 @@ mod tests {
         let (add, forget) = ids(&t.update(&c_pose, s(12_500), grace));
         assert_eq!(forget, ["a", "c"]);
         assert_eq!(add, ["c"]);
+    }
+
+    #[test]
+    fn replay_selects_as_the_node_does() {
+        let mut v: crate::node::params::Values = crate::node::params::node_specs()
+            .into_iter()
+            .map(|s| (s.name.to_string(), s.default))
+            .collect();
+        use ros2_client::parameters::ParameterValue as P;
+        v.insert(
+            "obstacle_topics".into(),
+            P::StringArray(vec!["/a/pose".into()]),
+        );
+        v.insert("obstacle_topic_pattern".into(), P::String("/*/pose".into()));
+        let node = NodeParams::from_values(&v).unwrap();
+        let bag = seen(&["/a/pose", "/b/pose", "/c/odom", "/d/pose"]);
+        let ids =
+            |n: &NodeParams| -> Vec<String> { select(n, &bag).into_iter().map(|o| o.id).collect() };
+        assert_eq!(ids(&node), ["a", "b", "d"]);
+        let mut halves = vec![];
+        for index in 0..2 {
+            v.insert("shard_count".into(), P::Integer(2));
+            v.insert("shard_index".into(), P::Integer(index));
+            halves.extend(ids(&NodeParams::from_values(&v).unwrap()));
+        }
+        halves.sort();
+        assert_eq!(halves, ["a", "b", "d"]);
     }
 
     #[test]

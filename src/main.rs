@@ -28,6 +28,8 @@ enum Command {
     Replay(cli::replay::Args),
     /// Simulate, forecast and score a UAV flight end to end (no ROS install needed).
     Demo(cli::demo::Args),
+    /// Print the messages of obstacle_forecaster_msgs with their DDS type names and type hashes.
+    Interfaces(cli::interfaces::Args),
 }
 
 fn main() -> std::process::ExitCode {
@@ -39,6 +41,7 @@ fn main() -> std::process::ExitCode {
         Command::Run(a) => cli::run::main(a),
         Command::Replay(a) => cli::replay::main(a),
         Command::Demo(a) => cli::demo::main(a),
+        Command::Interfaces(a) => cli::interfaces::main(a),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

@@ -4,6 +4,7 @@
 pub mod convert;
 pub mod demo;
 pub mod eval;
+pub mod interfaces;
 pub mod replay;
 pub mod run;
 pub mod simulate;

@@ -211,6 +211,7 @@ def main(argv=None):
         ap.error(f"ego trajectory: {e}")
 
     import rclpy
+    from rclpy.executors import ExternalShutdownException
     from rclpy.qos import QoSProfile
     from obstacle_forecaster_msgs.msg import ObstacleForecast, ObstacleForecastArray
 
@@ -235,15 +236,14 @@ def main(argv=None):
     try:
         while rclpy.ok() and (end is None or time.monotonic() < end):
             rclpy.spin_once(node, timeout_sec=0.05)
-    except KeyboardInterrupt:
-        pass
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass  # Ctrl-C / SIGINT / SIGTERM: write the summary and stop
     finally:
         if a.out:
             with open(a.out, "w") as f:
                 json.dump(summary.by_id, f, indent=1)
         node.destroy_node()
-        if rclpy.ok():
-            rclpy.shutdown()
+        rclpy.try_shutdown()
     return 0
 
 

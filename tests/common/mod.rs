@@ -64,6 +64,55 @@ pub fn venv(name: &str, packages: &[&str]) -> PathBuf {
     python
 }
 
+/// The interface package msg_schemas/ built by colcon + rosidl from the ROS 2 Jazzy wheels
+/// (`scripts/build_msgs.sh target/rosidl`, cached; `.ci/run` builds it before the tests).
+pub struct RosidlBuild {
+    /// The build's output directory (`target/rosidl`).
+    pub dir: PathBuf,
+    /// Sourcing it puts rclpy and the generated `obstacle_forecaster_msgs` on the paths.
+    pub env_sh: PathBuf,
+    /// The venv's python (rclpy, the message packages, rosidl, colcon).
+    pub python: PathBuf,
+}
+
+impl RosidlBuild {
+    /// rosidl's type description (with the RIHS01 hashes) of `obstacle_forecaster_msgs/msg/<ty>`.
+    pub fn type_description(&self, ty: &str) -> PathBuf {
+        self.dir.join(format!(
+            "build/obstacle_forecaster_msgs/rosidl_generator_type_description/obstacle_forecaster_msgs/msg/{ty}.json"
+        ))
+    }
+
+    /// A shell command line that runs `cmd` with the build's environment.
+    pub fn shell(&self, cmd: &str) -> String {
+        format!(". {}; exec {cmd}", self.env_sh.display())
+    }
+}
+
+/// Builds (or finds built) msg_schemas/ with rosidl; panics with the build's output on failure.
+pub fn rosidl_msgs() -> RosidlBuild {
+    let dir = repo().join("target").join("rosidl");
+    let out = run_ok(
+        Command::new("bash")
+            .arg(repo().join("scripts/build_msgs.sh"))
+            .arg(&dir),
+        "scripts/build_msgs.sh",
+    );
+    let env_sh = PathBuf::from(
+        String::from_utf8_lossy(&out.stdout)
+            .lines()
+            .last()
+            .expect("build_msgs.sh prints env.sh")
+            .trim(),
+    );
+    assert!(env_sh.exists(), "{}", env_sh.display());
+    RosidlBuild {
+        python: dir.join("venv/bin/python"),
+        dir,
+        env_sh,
+    }
+}
+
 /// Runs a command, panicking with its output when it fails.
 pub fn run_ok(cmd: &mut Command, what: &str) -> std::process::Output {
     let out = cmd

@@ -59,7 +59,7 @@ if [ "$(cat "$venv/.installed" 2>/dev/null || true)" != "$venv_key" ]; then
   echo "$venv_key" >"$venv/.installed"
 fi
 
-build_key=$( (echo "$venv_key"; sha256sum <"$0"; cd "$repo/msg_schemas" && find . -type f | LC_ALL=C sort | xargs sha256sum) | sha256sum | cut -d' ' -f1)
+build_key=$( (echo "$venv_key"; sha256sum <"$0"; cd "$repo/msg_schemas" && find CMakeLists.txt package.xml msg -type f | LC_ALL=C sort | xargs sha256sum) | sha256sum | cut -d' ' -f1)
 install=$out/install/$pkg
 if [ "$(cat "$out/.built" 2>/dev/null || true)" != "$build_key" ]; then
   echo "build_msgs: building $pkg in $out" >&2

@@ -187,12 +187,12 @@ fn generated_types_receive_forecasts_and_the_consumer_flags_only_the_crossing_ob
     assert_eq!(r["consumer_exit"], 0, "{ctx}");
 
     // The generated ObstacleForecast decodes the node's forecasts: valid, and close to the truth.
-    for id in ["cross", "side"] {
+    for (id, radius) in [("cross", 0.4), ("side", 0.6)] {
         let f = &r["forecasts"][id];
         assert!(f["count"].as_u64().unwrap_or(0) >= 50, "{id}: {ctx}");
         assert_eq!(f["n_problems"], 0, "{id}: {ctx}");
         assert_eq!(f["frames"], serde_json::json!(["map"]), "{id}: {ctx}");
-        assert_eq!(f["radii"], serde_json::json!([0.5]), "{id}: {ctx}");
+        assert_eq!(f["radii"], serde_json::json!([radius]), "{id}: {ctx}");
         assert!(
             f["statuses"]["ok"].as_u64().unwrap_or(0) >= 30,
             "{id}: {ctx}"

@@ -7,7 +7,9 @@
 //! the node's discovery data; this command is how to compare the node's hashes with the ones rosidl
 //! generates for a build of msg_schemas/ (`rosidl_generator_type_description/…/<Type>.json`).
 
-use crate::msgs::obstacle_forecast::ObstacleForecast;
+use crate::msgs::obstacle_forecast::{
+    ForecastDebug, ForecastHypothesis, ForecastStep, ObstacleForecast, ObstacleForecastArray,
+};
 use crate::msgs::RosMsg;
 
 /// Arguments of `interfaces`.
@@ -36,7 +38,13 @@ fn interface<T: RosMsg>() -> Interface {
 
 /// Every message of `obstacle_forecaster_msgs`, in the order of msg_schemas/CMakeLists.txt.
 pub fn interfaces() -> Vec<Interface> {
-    vec![interface::<ObstacleForecast>()]
+    vec![
+        interface::<ForecastStep>(),
+        interface::<ForecastHypothesis>(),
+        interface::<ObstacleForecast>(),
+        interface::<ObstacleForecastArray>(),
+        interface::<ForecastDebug>(),
+    ]
 }
 
 /// Prints [`interfaces`], one per line: a table (name, hash) or JSON lines.

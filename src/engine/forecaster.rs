@@ -39,16 +39,17 @@
 //!    average of the candidates weighted by the inverse of their scores (status and model from the
 //!    best).
 //! 7. Bands (`band.rs`): the larger of the members' radius and the recent empirical error
-//!    quantiles at that lead; the 90 % radius is then multiplied by an adaptive scale (adaptive
-//!    conformal inference: ×exp(γ(miss − 0.1)) after each scored point, γ = `band_adapt`), so that
-//!    its observed miss rate tracks 10 % even when errors drift.
+//!    quantiles at that lead; the 90 % radius is then multiplied by adaptive scales (adaptive
+//!    conformal inference, `band::BandScales`: one common to every lead, ×exp(γ(miss − 0.1)) after
+//!    each scored point, γ = `band_adapt`, and one per lead that follows that lead's own misses), so
+//!    that the observed miss rate at each lead tracks 10 % even when errors drift.
 //!
 //! Status: `ok` (model path), `fallback_cv` / `fallback_ca` / `fallback_hold` (still; model empty,
 //! rejected, absent for a short window, or out-scored), `diverged` (the model blew up; the path is the
 //! fallbacks' blend or best),
 //! `insufficient_data` (< 2 samples: the last position is held, or the origin with no sample).
 
-use super::band::{quantiles_of, LeadErrors};
+use super::band::{quantiles_of, BandScales, LeadErrors};
 use super::config::{Choice, EngineConfig, SelectionScore, WindowMode};
 use super::ensemble::{self, EnsembleSettings};
 use super::history::{History, HistoryLimits};
@@ -58,6 +59,7 @@ use super::library::Library;
 use super::motion::{self, PolyState};
 use super::outliers;
 use super::select;
+use super::state::{self, StateEstimate, CHI2_3_90, MIN_BAND90_M};
 use super::weak::{self, WeakSettings};
 use super::window::{ElasticWindow, Scored, Scorer, SLOTS};
 use super::{
@@ -138,6 +140,9 @@ pub struct Candidates {
     pub still: Option<Vec<[f64; 3]>>,
     /// Rough noise level of the recent samples, m (RMS residual of the CA fit).
     pub noise: f64,
+    /// The state at the newest stamp: the CV fit's position and velocity with their covariance
+    /// ([`state::line_state`]), the prior at the newest kept sample without a CV fit.
+    pub state: StateEstimate,
     /// Samples in the window (outliers excluded).
     pub window_samples: usize,
     /// Samples of the window left out as outliers (`outliers.rs`).
@@ -145,6 +150,57 @@ pub struct Candidates {
     /// Hindcast RMSE (m) of model, CV, CA and still on the window's held-out tail (see
     /// [`select::Selection::hindcast`]): the choice's scores before any forecast was scored.
     pub hindcast: Option<[f64; 4]>,
+    /// The (τ, ν) the model's selection picked per axis (`None` without a model fit).
+    pub selected: Option<SelectedGrid>,
+}
+
+/// The (τ, ν) a selection picked for each axis: a rung's next fit can search only these
+/// ([`FitPlan::grid`]) instead of the whole grid.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SelectedGrid {
+    /// τ per axis.
+    pub tau: [f64; 3],
+    /// ν per axis.
+    pub nu: [f64; 3],
+}
+
+impl SelectedGrid {
+    fn taus(&self) -> Vec<f64> {
+        distinct(&self.tau)
+    }
+    fn nus(&self) -> Vec<f64> {
+        distinct(&self.nu)
+    }
+}
+
+fn distinct(v: &[f64; 3]) -> Vec<f64> {
+    let mut out: Vec<f64> = Vec::with_capacity(3);
+    for &x in v {
+        if !out.contains(&x) {
+            out.push(x);
+        }
+    }
+    out
+}
+
+/// What one fit of a window does beyond the fallbacks.
+#[derive(Clone, Copy, Debug)]
+struct FitPlan {
+    /// Identify a model at all.
+    model: bool,
+    /// With the bragging ensemble (else one fit on all rows).
+    ensemble: bool,
+    /// Search only these (τ, ν) (a warm start from the previous fit of the same rung) instead of
+    /// the configured grid.
+    grid: Option<SelectedGrid>,
+}
+
+impl FitPlan {
+    const FULL: FitPlan = FitPlan {
+        model: true,
+        ensemble: true,
+        grid: None,
+    };
 }
 
 /// Number of forecast steps for a request (0 for an invalid request; at most 100 000).
@@ -229,7 +285,7 @@ pub fn candidates(
     req: &ForecastRequest,
 ) -> Candidates {
     let flags = outliers::flag(samples, cfg.outlier_gate, cfg.max_accel_mps2);
-    candidates_flagged(samples, &flags, cfg, lib, method, req, true)
+    candidates_flagged(samples, &flags, cfg, lib, method, req, FitPlan::FULL)
 }
 
 /// [`candidates`] with the window's outlier flags already computed (one per sample, from
@@ -242,7 +298,7 @@ fn candidates_flagged(
     lib: &Library,
     method: Method,
     req: &ForecastRequest,
-    ensemble: bool,
+    plan: FitPlan,
 ) -> Candidates {
     let n_out = steps(req);
     // the forecast times count from the newest stamp even when that sample is an outlier
@@ -304,6 +360,14 @@ fn candidates_flagged(
         vec![at; n_out]
     });
     let noise = ca_st.map(|s| s.rms).or(cv_st.map(|s| s.rms)).unwrap_or(0.0);
+    let start = motion::recent_start(&tl, cfg.fallback_fit_s, 2);
+    let state = cv_st
+        .as_ref()
+        .and_then(|st| state::line_state(st, &tl[start..], samples))
+        .map_or_else(
+            || StateEstimate::prior(samples.last().map_or([0.0; 3], |s| s.p)),
+            |s| s.shifted(p_ref),
+        );
     let mut out = Candidates {
         t,
         model: None,
@@ -313,11 +377,13 @@ fn candidates_flagged(
         hold,
         still,
         noise,
+        state,
         window_samples: n,
         outliers: n_outliers,
         hindcast: None,
+        selected: None,
     };
-    if n < cfg.min_samples || n_out == 0 {
+    if n < cfg.min_samples || n_out == 0 || !plan.model {
         return out;
     }
 
@@ -326,13 +392,20 @@ fn candidates_flagged(
         Method::FiniteDiff | Method::FiniteDiffEnsemble => super::fd::build(samples, p_ref, lib, 6),
     };
     let Ok(sys) = sys else { return out };
-    let sel = match cfg.selection_score {
-        SelectionScore::Simulation => select::select_sim(&sys, &tl, &pl, lib, cfg),
-        SelectionScore::WeakResidual => None,
+    let sel = match (cfg.selection_score, plan.grid) {
+        (SelectionScore::Simulation, None) => select::select_sim(&sys, &tl, &pl, lib, cfg),
+        (SelectionScore::Simulation, Some(g)) => {
+            select::select_sim_on(&sys, &tl, &pl, lib, cfg, &g.taus(), &g.nus())
+        }
+        (SelectionScore::WeakResidual, _) => None,
     }
     .unwrap_or_else(|| select::select(&sys, lib, cfg));
     out.hindcast = sel.hindcast;
-    let members = if method == Method::FiniteDiff || !ensemble {
+    out.selected = Some(SelectedGrid {
+        tau: sel.tau_axes,
+        nu: sel.nu_axes,
+    });
+    let members = if method == Method::FiniteDiff || !plan.ensemble {
         1
     } else {
         cfg.ensemble_members
@@ -705,6 +778,7 @@ fn assemble(
         window_s,
         window_samples: c.window_samples,
         hypotheses: Vec::new(),
+        state: c.state,
     };
     sanitize(&mut f);
     f
@@ -731,12 +805,6 @@ fn hypotheses(c: &Candidates, weights: Vec<(Pick, f64)>) -> Vec<Hypothesis> {
         })
         .collect()
 }
-
-/// χ² quantile of 3 degrees of freedom at 90 %.
-const CHI2_3_90: f64 = 6.251_388_6;
-
-/// Smallest 90 % radius, m: a forecast's covariance is never zero.
-const MIN_BAND90_M: f64 = 1e-3;
 
 /// The per-step covariance whose 90 % ellipsoid is the 90 % band's sphere: `r² / χ²₃(0.9) · I`
 /// with `r` the band radius, floored at [`MIN_BAND90_M`] (the band is raised to the floor too, so
@@ -788,6 +856,7 @@ fn sanitize(f: &mut Forecast) {
     if !f.window_s.is_finite() {
         f.window_s = 0.0;
     }
+    f.floor_spread();
 }
 
 /// The weak-SINDy forecaster of one obstacle (also the `sindy` / `esindy` variants).
@@ -805,12 +874,17 @@ pub struct Forecaster {
     choice_stats: ChoiceStats,
     scored_buf: Vec<Scored>,
     lead_buf: Vec<(usize, f64, f64, f64)>,
-    /// Adaptive scale of the 90 % band (adaptive conformal inference, see `band_adapt`).
-    band_scale: f64,
+    /// Adaptive scales of the 90 % band (adaptive conformal inference, see `band_adapt`).
+    band_scale: BandScales,
     /// Window lengths of the ladder, s (`window_mode: ladder`).
     rungs: Vec<f64>,
     /// Per-sample scores of the rungs' models (slots `0..rungs.len()`), then CV, CA and still.
     lead: LeadScorer,
+    /// Refits of the ladder so far: turns the rung [`ladder::fit_set`] adds in rotation.
+    ladder_turn: usize,
+    /// Per rung, the (τ, ν) of its last full selection: a rung fitted while another is preferred
+    /// searches only these.
+    rung_grid: Vec<Option<SelectedGrid>>,
 }
 
 /// Running sums of the engine's own scores (RMSE over `score_horizon_s`, m) of the forecasts in
@@ -876,8 +950,10 @@ impl Forecaster {
             choice_stats: ChoiceStats::default(),
             scored_buf: Vec::new(),
             lead_buf: Vec::new(),
-            band_scale: 1.0,
+            band_scale: BandScales::default(),
             lead: LeadScorer::new(rungs.len() + 3, cfg.score_memory_s),
+            ladder_turn: 0,
+            rung_grid: vec![None; rungs.len()],
             rungs,
             method,
             cfg,
@@ -935,6 +1011,7 @@ impl Forecaster {
     /// Forgets the ladder's scores.
     fn clear_ladder(&mut self) {
         self.lead.clear();
+        self.rung_grid.iter_mut().for_each(|g| *g = None);
     }
 
     /// The window ladder (`ladder.rs`): every rung the history spans is fitted (the best-scored
@@ -963,10 +1040,19 @@ impl Forecaster {
             .filter_map(|k| score(k).map(|s| (k, s)))
             .min_by(by_score)
             .map_or(0, |b| b.0);
+        let turn = self.ladder_turn;
+        let fitted = ladder::fit_set(avail, preferred, turn);
+        self.ladder_turn = turn.wrapping_add(1);
         let mut fits: Vec<(Candidates, f64)> = Vec::with_capacity(avail);
         for k in 0..avail {
             let (samples, flags, w) = self.window_samples(self.rungs[k]);
             let (samples, flags) = ladder::thin(samples, flags, ladder::MAX_FIT_SAMPLES);
+            let plan = FitPlan {
+                model: fitted[k],
+                ensemble: k == preferred,
+                grid: self.rung_grid[k]
+                    .filter(|_| k != preferred && !ladder::full_grid_turn(turn, k)),
+            };
             let c = candidates_flagged(
                 &samples,
                 &flags,
@@ -974,8 +1060,11 @@ impl Forecaster {
                 &self.lib,
                 self.method,
                 req,
-                k == preferred,
+                plan,
             );
+            if plan.model && plan.grid.is_none() {
+                self.rung_grid[k] = c.selected;
+            }
             fits.push((c, w));
         }
         let chosen = if fits[preferred].0.model.is_some() {
@@ -1014,14 +1103,15 @@ impl Forecaster {
         ];
         // the fallbacks of the shortest rung: never thinned, they fit the newest samples densely
         let shortest = &mut fits[0].0;
-        let (cv, ca, still, noise) = (
+        let (cv, ca, still, noise, st) = (
             shortest.cv.take(),
             shortest.ca.take(),
             shortest.still.take(),
             shortest.noise,
+            shortest.state,
         );
         let (mut c, w) = fits.swap_remove(chosen);
-        (c.cv, c.ca, c.still, c.noise) = (cv, ca, still, noise);
+        (c.cv, c.ca, c.still, c.noise, c.state) = (cv, ca, still, noise, st);
         (c, w, scores)
     }
 
@@ -1169,9 +1259,7 @@ impl Predictor for Forecaster {
             self.band
                 .push(k, if self.cfg.band_normalized { e / d } else { e });
             if b.is_finite() && self.cfg.band_adapt > 0.0 {
-                let miss = if e > b { 1.0 } else { 0.0 };
-                self.band_scale =
-                    (self.band_scale * (self.cfg.band_adapt * (miss - 0.1)).exp()).clamp(0.2, 20.0);
+                self.band_scale.update(k, e > b, self.cfg.band_adapt);
             }
         }
         out
@@ -1188,7 +1276,7 @@ impl Predictor for Forecaster {
                     &self.lib,
                     self.method,
                     req,
-                    true,
+                    FitPlan::FULL,
                 );
                 (c, w, None)
             }
@@ -1213,7 +1301,8 @@ impl Predictor for Forecaster {
         };
         f.hypotheses = hypotheses(&c, weights.unwrap_or_else(|| vec![(pick, 1.0)]));
         for k in 0..f.len() {
-            f.band90[k] = (f.band90[k] * self.band_scale).max(f.band50[k]);
+            let scale = self.band_scale.scale(k);
+            f.band90[k] = (f.band90[k] * scale).max(f.band50[k]);
         }
         f.cov = calibrated_cov(&mut f.band90);
         if n > 0 && c.window_samples > 0 {

@@ -6,8 +6,9 @@ obstacles through rclpy at 50 Hz for --seconds (1 cm noise, seed 7, z = 1 m, sta
 clock, t from the first sample):
 - `cross` crosses the ego's path: x = 0, y = -3 + 0.3 t (m);
 - `side` passes 2 m outside it:    x = -3 + 0.3 t, y = 2.
-The consumer checks the ego trajectory (-2, 0, 1) -> (2, 0, 1) in 2 s, radius 0.5 m, against every
-forecast on /cross/forecast and /side/forecast. This peer subscribes with the generated types
+Their radii are set with obstacle_radii (cross 0.4 m, side 0.6 m).
+The consumer checks the ego trajectory (-2, 0, 1) -> (2, 0, 1) in 2 s, radius 0.5 m, against every forecast
+on /cross/forecast and /side/forecast. This peer subscribes with the generated types
 (obstacle_forecaster_msgs.msg.ObstacleForecast, ObstacleForecastArray, ForecastDebug) to
 /cross/forecast, /side/forecast, /obstacle_forecaster/forecasts and /obstacle_forecaster/debug and
 checks every message (finite numbers, step stamps, covariances, ids, the error against the truth).
@@ -36,7 +37,7 @@ NS = 1_000_000_000
 SPEED, NOISE, HZ = 0.3, 0.01, 50.0
 EGO = "0,-2,0,1;2,2,0,1"
 EGO_RADIUS = 0.5
-OBSTACLE_RADIUS = 0.5  # the node's default obstacle_radii
+RADII = {"cross": 0.4, "side": 0.6}  # obstacle_radii, m
 
 
 def truth(name, t):
@@ -136,10 +137,11 @@ def main():
     w = a.work
     node_log = open(os.path.join(w, "node.log"), "w")
     cons_log = open(os.path.join(w, "consumer.log"), "w")
-    result = {"truth": {"speed": SPEED, "ego": EGO, "ego_radius": EGO_RADIUS}}
+    result = {"truth": {"speed": SPEED, "ego": EGO, "ego_radius": EGO_RADIUS, "radii": RADII}}
     node_p = subprocess.Popen([a.node, "run", "--run-for", str(a.seconds + 40), "--summary",
                                os.path.join(w, "summary.json"), "--ros-args", "-p",
-                               "obstacle_topics:=['/cross/pose', '/side/pose']"],
+                               "obstacle_topics:=['/cross/pose', '/side/pose']", "-p",
+                               "obstacle_radii:=[%s]" % ", ".join(f"'{k}={v}'" for k, v in RADII.items())],
                               stdout=node_log, stderr=subprocess.STDOUT)
     cons_p = subprocess.Popen([sys.executable, a.consumer, "--topic", "/cross/forecast", "--topic", "/side/forecast",
                                "--ego", EGO, "--ego-radius", str(EGO_RADIUS), "--quiet", "--out",
@@ -229,7 +231,7 @@ def main():
     for name, s in cons.items():
         if isinstance(s, dict) and "conflicts" in s and result.get("t0_ns"):
             gaps = [math.dist(ego_at(c["lead_s"]), truth(name, (c["stamp_ns"] - result["t0_ns"]) / NS))
-                    - EGO_RADIUS - OBSTACLE_RADIUS for c in s["conflicts"]]
+                    - EGO_RADIUS - RADII[name] for c in s["conflicts"]]
             s["true_gap_max_m"] = max(gaps) if gaps else None
             s["first_leads_s"] = [round(c["lead_s"], 3) for c in s["conflicts"][:5]]
             del s["conflicts"]

@@ -25,12 +25,12 @@ The rule (`first_conflict`), for one forecast received at time `now` (this node'
   closest point of the ellipsoid, by bisection on its Lagrange multiplier); a degenerate covariance
   (a zero eigenvalue) is a flat ellipsoid, handled by the same formula;
 - the first conflicting step is reported (its absolute stamp, the lead t_k - now, the index, the
-  clearance); no conflict among the checked steps is "clear"; a forecast without steps (status
+  clearance, the ellipsoid's largest semi-axis); no conflict among the checked steps is "clear"; a forecast without steps (status
   stale / insufficient_data), with no step inside the trajectory's span, or with a non-finite number
   is "unknown": not evidence that the path is free.
 
 Prints one JSON object per checked forecast; with `--out FILE`, writes a summary per obstacle there
-when it stops (after `--duration` s, or on Ctrl-C).
+when it stops (after `--duration` s, or on Ctrl-C / SIGTERM): counts, statuses and every check.
 """
 import argparse
 import bisect
@@ -141,7 +141,8 @@ def first_conflict(fc, ego, now_ns, planar=False):
     """Checks the ego trajectory (started at `now_ns`) against one ObstacleForecast (the rule in the
     module's doc). Returns a dict: `result` ("conflict" | "clear" | "unknown"), `checked` (steps
     checked), and for a conflict `stamp_ns`, `lead_s` (from now), `step`, `clearance_m` (distance
-    from the ego's centre to the 90 % ellipsoid minus both radii, <= 0)."""
+    from the ego's centre to the 90 % ellipsoid minus both radii, <= 0) and `region_m` (the
+    ellipsoid's largest semi-axis, m: how much of the keep-out is uncertainty)."""
     out = {"obstacle_id": fc.obstacle_id, "status": fc.status_text, "forecast_stamp_ns": stamp_ns(fc.header.stamp),
            "delay_s": (now_ns - stamp_ns(fc.header.stamp)) / NS, "checked": 0}
     if not _finite(fc.radius) or fc.radius < 0.0:
@@ -165,7 +166,9 @@ def first_conflict(fc, ego, now_ns, planar=False):
         dist = distance_to_ellipsoid((e - mu)[:dims], cov[:dims, :dims], chi2)
         out["checked"] += 1
         if dist <= keep_out:
-            return dict(out, result="conflict", stamp_ns=tk, lead_s=lead, step=k, clearance_m=dist - keep_out)
+            region = math.sqrt(chi2 * max(float(np.linalg.eigvalsh(cov[:dims, :dims]).max()), 0.0))
+            return dict(out, result="conflict", stamp_ns=tk, lead_s=lead, step=k, clearance_m=dist - keep_out,
+                        region_m=region)
     if out["checked"] == 0:
         return dict(out, result="unknown", reason="no step inside the ego trajectory's span" if fc.steps
                     else "no steps (status %s)" % fc.status_text)
@@ -173,20 +176,19 @@ def first_conflict(fc, ego, now_ns, planar=False):
 
 
 class Summary:
-    """Per obstacle: forecasts checked, conflicts, clears, unknowns, and each conflict's stamp/lead."""
+    """Per obstacle: forecasts checked, conflicts, clears, unknowns, the statuses seen, and every
+    check as `[now_ns, result, lead_s, stamp_ns, region_m]` (the last three None unless a conflict)."""
 
     def __init__(self):
         self.by_id = {}
 
     def add(self, r):
         s = self.by_id.setdefault(r["obstacle_id"], {"forecasts": 0, "conflict": 0, "clear": 0, "unknown": 0,
-                                                     "conflicts": [], "statuses": {}})
+                                                     "statuses": {}, "checks": []})
         s["forecasts"] += 1
         s[r["result"]] += 1
         s["statuses"][r["status"]] = s["statuses"].get(r["status"], 0) + 1
-        if r["result"] == "conflict":
-            s["conflicts"].append({"now_ns": r["now_ns"], "stamp_ns": r["stamp_ns"], "lead_s": r["lead_s"],
-                                   "clearance_m": r["clearance_m"]})
+        s["checks"].append([r["now_ns"], r["result"], r.get("lead_s"), r.get("stamp_ns"), r.get("region_m")])
 
 
 def main(argv=None):

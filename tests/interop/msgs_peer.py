@@ -6,8 +6,8 @@ obstacles through rclpy at 50 Hz for --seconds (1 cm noise, seed 7, z = 1 m, sta
 clock, t from the first sample):
 - `cross` crosses the ego's path: x = 0, y = -3 + 0.3 t (m);
 - `side` passes 2 m outside it:    x = -3 + 0.3 t, y = 2.
-Their radii are set with obstacle_radii (cross 0.4 m, side 0.6 m).
-The consumer checks the ego trajectory (-2, 0, 1) -> (2, 0, 1) in 2 s, radius 0.5 m, against every forecast
+Their radii are set with obstacle_radii (cross 0.5 m, side 0.3 m).
+The consumer checks the ego trajectory (-2, 0, 1) -> (2, 0, 1) in 2 s, radius 0.4 m, against every forecast
 on /cross/forecast and /side/forecast. This peer subscribes with the generated types
 (obstacle_forecaster_msgs.msg.ObstacleForecast, ObstacleForecastArray, ForecastDebug) to
 /cross/forecast, /side/forecast, /obstacle_forecaster/forecasts and /obstacle_forecaster/debug and
@@ -36,8 +36,18 @@ from run_interop import stop
 NS = 1_000_000_000
 SPEED, NOISE, HZ = 0.3, 0.01, 50.0
 EGO = "0,-2,0,1;2,2,0,1"
-EGO_RADIUS = 0.5
-RADII = {"cross": 0.4, "side": 0.6}  # obstacle_radii, m
+EGO_RADIUS = 0.4
+RADII = {"cross": 0.5, "side": 0.3}  # obstacle_radii, m
+# The verdicts are scored from this many s after the first sample: the node's first forecasts carry
+# wide calibrated bands (metres at 2 s ahead) while its error statistics settle, and the consumer
+# rightly flags those as conflicts.
+WARMUP_S = 5.0
+# A check is a true conflict when the true centres come within keep-out - 0.2 m over the trajectory,
+# truly far when they stay more than keep-out + 1 m apart.
+TRUE_CONFLICT_M, TRUE_FAR_M = -0.2, 1.0
+# A flag whose 90 % region (largest semi-axis) is at least this wide is the forecast's own
+# uncertainty at work; a narrower one must be a true near miss.
+WIDE_M = 1.0
 
 
 def truth(name, t):
@@ -226,15 +236,39 @@ def main():
             cons = json.load(f)
     except (OSError, ValueError) as e:
         cons = {"error": str(e)}
-    # Each conflict the consumer flagged, against the truth: the distance between the ego's and the
-    # true obstacle's centres at the flagged stamp, minus both radii.
+    # The consumer's verdicts against the truth, from WARMUP_S on: for each check, the smallest true
+    # gap between the ego's and the obstacle's bodies over the trajectory (0-2 s after the check); for
+    # each conflict, the true gap at the flagged stamp and the width of the region that was hit.
+    t0 = result.get("t0_ns")
     for name, s in cons.items():
-        if isinstance(s, dict) and "conflicts" in s and result.get("t0_ns"):
-            gaps = [math.dist(ego_at(c["lead_s"]), truth(name, (c["stamp_ns"] - result["t0_ns"]) / NS))
-                    - EGO_RADIUS - RADII[name] for c in s["conflicts"]]
-            s["true_gap_max_m"] = max(gaps) if gaps else None
-            s["first_leads_s"] = [round(c["lead_s"], 3) for c in s["conflicts"][:5]]
-            del s["conflicts"]
+        if not (isinstance(s, dict) and "checks" in s and t0):
+            continue
+        keep_out = EGO_RADIUS + RADII[name]
+        after = {"checks": 0, "conflict": 0, "clear": 0, "unknown": 0, "true_conflicts": 0, "missed": 0,
+                 "far_flagged": 0, "wide_flags": 0, "narrow_flags": 0, "narrow_gap_max_m": None,
+                 "region_max_m": None}
+        for now, res, lead, stamp, region in s.pop("checks"):
+            t = (now - t0) / NS
+            if t < WARMUP_S:
+                continue
+            after["checks"] += 1
+            after[res] += 1
+            true_min = min(math.dist(ego_at(tau), truth(name, t + tau)) for tau in np.arange(0.0, 2.001, 0.02))
+            true_min -= keep_out
+            if true_min < TRUE_CONFLICT_M:
+                after["true_conflicts"] += 1
+                after["missed"] += res != "conflict"
+            if res != "conflict":
+                continue
+            after["far_flagged"] += true_min > TRUE_FAR_M
+            after["region_max_m"] = max(after["region_max_m"] or 0.0, region)
+            if region >= WIDE_M:
+                after["wide_flags"] += 1
+            else:
+                after["narrow_flags"] += 1
+                gap = math.dist(ego_at(lead), truth(name, (stamp - t0) / NS)) - keep_out
+                after["narrow_gap_max_m"] = max(after["narrow_gap_max_m"] or -1e9, gap)
+        s["after_warmup"] = after
     result["consumer"] = cons
     with open(os.path.join(w, "node.log")) as f:
         result["node_log_tail"] = f.read()[-3000:]

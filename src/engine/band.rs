@@ -139,9 +139,9 @@ impl BandScales {
         self.lead[k] = step(self.lead[k], LEAD_ADAPT);
     }
 
-    /// The factor on the 90 % radius at lead `k`.
+    /// The factor on the 90 % radius at lead `k` (within the range of one scale).
     pub fn scale(&self, k: usize) -> f64 {
-        self.common * self.lead.get(k).copied().unwrap_or(1.0)
+        (self.common * self.lead.get(k).copied().unwrap_or(1.0)).clamp(SCALE_RANGE.0, SCALE_RANGE.1)
     }
 }
 

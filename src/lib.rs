@@ -10,6 +10,7 @@ pub mod bag;
 pub mod cli;
 pub mod engine;
 pub mod eval;
+pub mod lines;
 pub mod msgs;
 pub mod node;
 pub mod pipeline;

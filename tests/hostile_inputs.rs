@@ -221,6 +221,15 @@ fn eval_refuses_an_unbounded_line_and_names_bad_bytes_line() {
     std::fs::write(&p, text).unwrap();
     let e = refused(&bounded(&["eval", p.to_str().unwrap()]));
     assert!(e.contains("line 2") && e.contains("longer than"), "{e}");
+    // `convert` reads its CSV the same way.
+    let out = dir.path().join("long.bag");
+    let e = refused(&bounded(&[
+        "convert",
+        p.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]));
+    assert!(e.contains("long.csv:2") && e.contains("longer than"), "{e}");
     let p = dir.path().join("bytes.csv");
     std::fs::write(&p, b"t,x,y,z\n0,1,2,3\n0.1,1,\xfe,3\n").unwrap();
     let e = refused(&bounded(&["eval", p.to_str().unwrap()]));

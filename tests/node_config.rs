@@ -114,3 +114,47 @@ fn invalid_values_stop_the_node_naming_the_key() {
     assert_eq!(s.node.horizon_s, 3.0);
     assert_eq!(s.node.obstacles[1].id, "b");
 }
+
+#[test]
+fn yaml_booleans_in_a_parameter_file_are_booleans_as_in_rcl() {
+    let dir = common::tempdir();
+    let check = |markers: &str| {
+        let f = dir.path().join("bools.yaml");
+        std::fs::write(
+            &f,
+            format!(
+                "obstacle_forecaster:\n  ros__parameters:\n    obstacle_topics: ['/uav/pose']\n    publish_markers: {markers}\n"
+            ),
+        )
+        .unwrap();
+        Command::new(common::bin())
+            .args(["run", "--check", "--params-file"])
+            .arg(&f)
+            .output()
+            .unwrap()
+    };
+    for (word, want) in [("yes", true), ("On", true), ("no", false), ("OFF", false)] {
+        let out = check(word);
+        let text = String::from_utf8_lossy(&out.stdout);
+        assert!(
+            out.status.success(),
+            "`publish_markers: {word}`: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert!(
+            text.contains(&format!("publish_markers: {want}")),
+            "`publish_markers: {word}`: {text}"
+        );
+    }
+    // Quoted, it is a string: refused naming the key and the type.
+    let out = check("'yes'");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success(),
+        "`publish_markers: 'yes'` was accepted"
+    );
+    assert!(
+        err.contains("`publish_markers`") && err.contains("string"),
+        "{err}"
+    );
+}

@@ -11,6 +11,7 @@
 //! reads back bit-exactly.
 
 use crate::engine::Sample;
+use crate::lines::LineError;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -79,6 +80,16 @@ pub enum CsvError {
         /// 1-based column.
         column: usize,
     },
+    /// A line too long or not UTF-8.
+    #[error("{}:{line}: {what}", path.display())]
+    Line {
+        /// The file.
+        path: PathBuf,
+        /// Line number.
+        line: usize,
+        /// What is wrong.
+        what: String,
+    },
     /// No data rows.
     #[error("{}: no data rows", path.display())]
     Empty {
@@ -87,39 +98,96 @@ pub enum CsvError {
     },
 }
 
-/// Reads a trajectory CSV file (see the module docs for the accepted layouts).
+/// Longest line read, bytes: the file is read line by line and a longer line is refused before
+/// it is held whole.
+pub const MAX_LINE_BYTES: usize = 64 * 1024;
+
+/// Reads a trajectory CSV file (see the module docs for the accepted layouts), line by line.
 pub fn read_csv(path: impl AsRef<Path>, unit: TimeUnit) -> Result<Vec<Sample>, CsvError> {
     let path = path.as_ref();
-    let text = std::fs::read_to_string(path).map_err(|source| CsvError::Io {
+    let file = std::fs::File::open(path).map_err(|source| CsvError::Io {
         path: path.to_path_buf(),
         source,
     })?;
-    parse_csv(&text, path, unit)
+    read_csv_from(std::io::BufReader::new(file), path, unit)
+}
+
+/// Reads CSV text from `r` line by line (at most [`MAX_LINE_BYTES`] a line); `path` is only
+/// used in errors.
+pub fn read_csv_from(
+    r: impl std::io::BufRead,
+    path: &Path,
+    unit: TimeUnit,
+) -> Result<Vec<Sample>, CsvError> {
+    let mut rows = Rows::new(path, unit);
+    for l in crate::lines::bounded_lines(r, MAX_LINE_BYTES) {
+        match l {
+            Ok((line, text)) => rows.push(line, &text)?,
+            Err(LineError::Io(source)) => {
+                return Err(CsvError::Io {
+                    path: path.to_path_buf(),
+                    source,
+                })
+            }
+            Err(e) => {
+                return Err(CsvError::Line {
+                    path: path.to_path_buf(),
+                    line: e.line().unwrap_or(0),
+                    what: e.what(),
+                })
+            }
+        }
+    }
+    rows.finish()
 }
 
 /// Parses CSV text; `path` is only used in errors.
 pub fn parse_csv(text: &str, path: &Path, unit: TimeUnit) -> Result<Vec<Sample>, CsvError> {
-    // A divisor, not a factor: `ms / 1e3` is the correctly rounded time in s.
-    let divisor = match unit {
-        TimeUnit::Seconds => 1.0,
-        TimeUnit::Milliseconds => 1e3,
-    };
-    let mut out = Vec::new();
-    let mut first_content = true;
+    let mut rows = Rows::new(path, unit);
     for (i, raw) in text.lines().enumerate() {
-        let line = i + 1;
+        rows.push(i + 1, raw)?;
+    }
+    rows.finish()
+}
+
+/// The rows parsed so far.
+struct Rows<'a> {
+    path: &'a Path,
+    /// A divisor, not a factor: `ms / 1e3` is the correctly rounded time in s.
+    divisor: f64,
+    first_content: bool,
+    out: Vec<Sample>,
+}
+
+impl<'a> Rows<'a> {
+    fn new(path: &'a Path, unit: TimeUnit) -> Self {
+        let divisor = match unit {
+            TimeUnit::Seconds => 1.0,
+            TimeUnit::Milliseconds => 1e3,
+        };
+        Self {
+            path,
+            divisor,
+            first_content: true,
+            out: Vec::new(),
+        }
+    }
+
+    /// Parses line `line` (1-based) of text `raw`.
+    fn push(&mut self, line: usize, raw: &str) -> Result<(), CsvError> {
+        let path = self.path;
         let row = raw.trim().trim_start_matches('\u{feff}');
         if row.is_empty() {
-            continue;
+            return Ok(());
         }
         let mut fields: Vec<&str> = row.split(',').map(str::trim).collect();
         if fields.last() == Some(&"") {
             fields.pop();
         }
-        if first_content {
-            first_content = false;
+        if self.first_content {
+            self.first_content = false;
             if fields.first().is_some_and(|f| f.parse::<f64>().is_err()) {
-                continue; // header line
+                return Ok(()); // header line
             }
         }
         if fields.len() < 3 {
@@ -136,7 +204,7 @@ pub fn parse_csv(text: &str, path: &Path, unit: TimeUnit) -> Result<Vec<Sample>,
                 path: path.to_path_buf(),
                 line,
                 column: c + 1,
-                text: f.to_string(),
+                text: crate::pipeline::clip(f, 64),
             })?;
             if !x.is_finite() {
                 return Err(CsvError::NonFinite {
@@ -147,14 +215,19 @@ pub fn parse_csv(text: &str, path: &Path, unit: TimeUnit) -> Result<Vec<Sample>,
             }
             *slot = x;
         }
-        out.push(Sample::new(v[0] / divisor, [v[1], v[2], v[3]]));
+        self.out
+            .push(Sample::new(v[0] / self.divisor, [v[1], v[2], v[3]]));
+        Ok(())
     }
-    if out.is_empty() {
-        return Err(CsvError::Empty {
-            path: path.to_path_buf(),
-        });
+
+    fn finish(self) -> Result<Vec<Sample>, CsvError> {
+        if self.out.is_empty() {
+            return Err(CsvError::Empty {
+                path: self.path.to_path_buf(),
+            });
+        }
+        Ok(self.out)
     }
-    Ok(out)
 }
 
 /// Writes samples as `t,x,y,z` (t in s, positions in m), numbers in shortest round-trip form.
@@ -239,6 +312,32 @@ mod tests {
             p("t,x,y,z\n", TimeUnit::Seconds),
             Err(CsvError::Empty { .. })
         ));
+    }
+
+    #[test]
+    fn lines_are_bounded_and_streamed() {
+        let path = Path::new("x.csv");
+        // An endless line is refused after reading a bounded prefix of it.
+        let endless = std::io::Read::chain(
+            &b"t,x,y,z\n0,"[..],
+            std::io::BufReader::new(std::io::repeat(b'1')),
+        );
+        let e =
+            read_csv_from(std::io::BufReader::new(endless), path, TimeUnit::Seconds).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            format!("x.csv:2: longer than {MAX_LINE_BYTES} bytes")
+        );
+        let e = read_csv_from(&b"t,x,y,z\n0,1,\xfe,3\n"[..], path, TimeUnit::Seconds).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "x.csv:2: not UTF-8 text (invalid byte at column 5)"
+        );
+        let text = "t,x,y,z\n0,1,2,3\n\n0.5,4,5\n";
+        assert_eq!(
+            read_csv_from(text.as_bytes(), path, TimeUnit::Seconds).unwrap(),
+            p(text, TimeUnit::Seconds).unwrap()
+        );
     }
 
     #[test]

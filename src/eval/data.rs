@@ -16,6 +16,7 @@
 
 use super::EvalError;
 use crate::engine::Sample;
+use crate::lines::LineError;
 use std::io::BufRead;
 use std::path::Path;
 
@@ -105,12 +106,18 @@ pub fn load(spec: &str, unit: TimeUnit) -> Result<Vec<Track>, EvalError> {
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_else(|| spec.to_string());
-    parse_lines(
-        read_lines(std::io::BufReader::new(file), spec),
-        spec,
-        &name,
-        unit,
-    )
+    read_from(std::io::BufReader::new(file), spec, &name, unit)
+}
+
+/// Reads a trajectory file's bytes from `r`, line by line ([`MAX_LINE_BYTES`] at most each);
+/// `path` is used in errors, `name` names the tracks.
+pub fn read_from(
+    r: impl BufRead,
+    path: &str,
+    name: &str,
+    unit: TimeUnit,
+) -> Result<Vec<Track>, EvalError> {
+    parse_lines(read_lines(r, path), path, name, unit)
 }
 
 /// The lines of `r` without their line ends, each at most [`MAX_LINE_BYTES`] and UTF-8 (else an
@@ -119,52 +126,15 @@ fn read_lines<'a>(
     r: impl BufRead + 'a,
     path: &'a str,
 ) -> impl Iterator<Item = Result<String, EvalError>> + 'a {
-    let mut r = std::io::Read::take(r, 0);
-    let mut lineno = 0usize;
-    let mut done = false;
-    std::iter::from_fn(move || {
-        if done {
-            return None;
-        }
-        lineno += 1;
-        let mut buf = Vec::new();
-        r.set_limit(MAX_LINE_BYTES as u64 + 2);
-        let read = r.read_until(b'\n', &mut buf);
-        let n = match read {
-            Ok(n) => n,
-            Err(e) => {
-                done = true;
-                return Some(Err(EvalError::Io {
-                    path: path.to_string(),
-                    source: e,
-                }));
-            }
-        };
-        if n == 0 {
-            return None;
-        }
-        while buf.last().is_some_and(|&b| b == b'\n' || b == b'\r') {
-            buf.pop();
-        }
-        if buf.len() > MAX_LINE_BYTES {
-            done = true;
-            return Some(Err(bad(
-                path,
-                lineno,
-                format!("line longer than {MAX_LINE_BYTES} bytes"),
-            )));
-        }
-        Some(String::from_utf8(buf).map_err(|e| {
-            done = true;
-            bad(
-                path,
-                lineno,
-                format!(
-                    "not UTF-8 text (invalid byte at column {})",
-                    e.utf8_error().valid_up_to() + 1
-                ),
-            )
-        }))
+    crate::lines::bounded_lines(r, MAX_LINE_BYTES).map(move |l| {
+        l.map(|(_, text)| text).map_err(|e| match e {
+            LineError::Io(source) => EvalError::Io {
+                path: path.to_string(),
+                source,
+            },
+            LineError::TooLong { line, .. } => bad(path, line, format!("line {}", e.what())),
+            LineError::NotUtf8 { line, .. } => bad(path, line, e.what()),
+        })
     })
 }
 

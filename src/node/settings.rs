@@ -74,6 +74,20 @@ impl Settings {
         fq_name: &str,
         name: &str,
     ) -> Result<Self, SettingsError> {
+        let mut from_files = Vec::new();
+        for f in files.iter().chain(args.params_files.iter()) {
+            from_files.extend(params_file::load(f, fq_name)?);
+        }
+        Self::load_parsed(&from_files, args, name)
+    }
+
+    /// Like [`Self::load`], with the parameter files already read: `from_files` holds their
+    /// (dotted name, value) pairs for this node in file order (`args.params_files` is not read).
+    pub fn load_parsed(
+        from_files: &[(String, crate::yaml::Value)],
+        args: &RosArgs,
+        name: &str,
+    ) -> Result<Self, SettingsError> {
         let decl = declared();
         let mut values: Values = decl
             .iter()
@@ -88,10 +102,8 @@ impl Settings {
             values.insert(key.to_string(), pv);
             Ok(())
         };
-        for f in files.iter().chain(args.params_files.iter()) {
-            for (k, v) in params_file::load(f, fq_name)? {
-                set(&k, &v)?;
-            }
+        for (k, v) in from_files {
+            set(k, v)?;
         }
         for a in &args.params {
             if a.node.as_deref().is_none_or(|n| n == name) {

@@ -26,6 +26,7 @@ obstacle_forecaster:
     marker_lifetime: 0.5             # s (0: forever)
     max_position: 1000000.0          # m: a sample with a coordinate beyond +-this is dropped
     max_future: 1.0                  # s: a sample stamped further ahead of the node's clock is dropped
+    name_check_wait: 4.0             # s: at start, refuse to run when a node of this name is in the graph (0: no check)
     publish_diagnostics: true
     diagnostics_topic: '/diagnostics'
     diagnostics_period: 1.0          # s

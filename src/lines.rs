@@ -1,8 +1,26 @@
-//! Text files read line by line with a bound on the length of a line: a longer line is refused
-//! after reading at most `max + 2` of its bytes, so no line is ever held whole when it is
-//! unbounded. Used by the trajectory CSV readers (`eval`'s and `convert`'s).
+//! Bounded text: files read line by line with a bound on the length of a line (a longer line is
+//! refused after reading at most `max + 2` of its bytes, so no line is ever held whole when it is
+//! unbounded; used by the trajectory CSV readers, `eval`'s and `convert`'s), and input echoed in
+//! messages cut to a bound ([`clip`]).
 
 use std::io::BufRead;
+
+/// Longest piece of input (a name, a field) echoed in an error, warning or note, bytes.
+pub const MAX_ECHO_BYTES: usize = 128;
+
+/// `s` cut to at most `max` bytes at a character boundary, marked `…` when cut.
+pub fn clip(s: &str, max: usize) -> String {
+    match s
+        .char_indices()
+        .map(|(i, _)| i)
+        .take_while(|&i| i <= max)
+        .last()
+    {
+        _ if s.len() <= max => s.to_string(),
+        Some(cut) => format!("{}…", &s[..cut]),
+        None => "…".to_string(),
+    }
+}
 
 /// Why a line could not be read.
 #[derive(Debug, thiserror::Error)]
@@ -132,6 +150,15 @@ mod tests {
                 Err("line 2: not UTF-8 text (invalid byte at column 1)".into())
             ]
         );
+    }
+
+    #[test]
+    fn clip_cuts_at_a_character_boundary() {
+        assert_eq!(clip("abc", 3), "abc");
+        assert_eq!(clip("abcd", 3), "abc…");
+        assert_eq!(clip("aéb", 2), "a…");
+        assert_eq!(clip("", 0), "");
+        assert_eq!(clip("é", 0), "…");
     }
 
     #[test]

@@ -279,3 +279,61 @@ fn metadata_naming_a_missing_mcap_names_the_one_present() {
         "{e}"
     );
 }
+
+/// Inputs found by the fuzz targets (fuzz/README.md, docs/fuzzing.md): each once produced a
+/// message echoing kilobytes of its input.
+#[test]
+fn fuzz_findings_give_short_messages() {
+    use obstacle_forecaster::bag::read_mcap_bytes;
+    use obstacle_forecaster::node::params_file;
+    use obstacle_forecaster::node::ros_args::RosArgs;
+    use obstacle_forecaster::node::settings::Settings;
+    let short = |what: &str, msg: &str| assert!(msg.len() < 400, "{what}: {} bytes", msg.len());
+    // mcap: a chunk compression name of 5 KB.
+    let bytes = std::fs::read(common::fixture("hostile/fuzz_long_compression.mcap")).unwrap();
+    let c = read_mcap_bytes(&bytes);
+    assert!(c
+        .warnings
+        .iter()
+        .any(|w| w.contains("unsupported compression")));
+    for w in &c.warnings {
+        short("mcap warning", w);
+    }
+    // --ros-args: long unexpected, unsupported or unassigned words.
+    let long = "x".repeat(10_000);
+    for args in [
+        vec![long.clone()],
+        vec!["--ros-args".into(), format!("-{long}")],
+        vec!["--ros-args".into(), "-p".into(), long.clone()],
+        vec!["--ros-args".into(), "-r".into(), format!(":={long}")],
+        vec!["--ros-args".into(), "-p".into(), format!("{long}:=[")],
+    ] {
+        let e = RosArgs::parse(&args).unwrap_err().to_string();
+        short("--ros-args", &e);
+    }
+    let ros = RosArgs::parse(&["--ros-args", "-p", &format!("{long}:=1")]).unwrap();
+    let e = Settings::load(&[], &ros, "/obstacle_forecaster", "obstacle_forecaster")
+        .unwrap_err()
+        .to_string();
+    short("unknown -p key", &e);
+    assert!(e.contains("unknown parameter"), "{e}");
+    // Parameter files: a long node path holding a value, or a long key.
+    for text in [
+        format!("{long}: 3\n"),
+        format!("{long}:\n  ros__parameters: [1]\n"),
+    ] {
+        let e = params_file::parse(&text, "/obstacle_forecaster")
+            .unwrap_err()
+            .to_string();
+        short("parameter file", &e);
+    }
+    let pairs = params_file::parse(
+        &format!("/**:\n  ros__parameters:\n    {long}: 1\n"),
+        "/obstacle_forecaster",
+    )
+    .unwrap();
+    let e = Settings::load_parsed(&pairs, &RosArgs::default(), "obstacle_forecaster")
+        .unwrap_err()
+        .to_string();
+    short("unknown file key", &e);
+}

@@ -4,7 +4,8 @@
 //! - simulation time: `/clock` at 0.25x real time, then paused for 3 s: nothing goes stale, and
 //!   refits follow `prediction_period` in simulation time;
 //! - `/rosout`: a frame switch is a warning there, with the node's name, file, function and line;
-//! - two instances with different names publish distinct diagnostics.
+//! - two instances with different names publish distinct diagnostics;
+//! - a name already in the graph (an rclpy node, or a running instance) is refused at start.
 //!
 //! The peer script (tests/interop/live_checks.py) stops every process it starts by PID; this test
 //! stops the namespace's process by PID on timeout. Needs root (`unshare -n`), `ip`, python3 with
@@ -202,4 +203,36 @@ fn two_instances_publish_distinct_diagnostics() {
             .unwrap();
         assert_eq!(last["level"], 0, "{who}: {ctx}");
     }
+}
+
+#[test]
+fn a_node_name_already_in_the_graph_is_refused_at_start() {
+    let r = run_case("same_name");
+    let p = &r["peer"];
+    let ctx = serde_json::to_string_pretty(p).unwrap();
+    // Against an rclpy node of the same name: a non-zero exit of its own, within the bounded
+    // discovery wait (plus start-up), naming the name and the way out.
+    let code = p["vs_rclpy_exit"].as_i64();
+    assert!(code.is_some_and(|c| c != 0), "{ctx}");
+    assert!(p["vs_rclpy_s"].as_f64().unwrap() < 10.0, "{ctx}");
+    let log = p["vs_rclpy_log"].as_str().unwrap();
+    assert!(
+        log.contains("`/obstacle_forecaster` is already running") && log.contains("__node:="),
+        "{ctx}"
+    );
+    // Two of ours: the later one refuses, the first keeps running and stops cleanly.
+    assert!(p["second_exit"].as_i64().is_some_and(|c| c != 0), "{ctx}");
+    assert!(
+        p["second_log"]
+            .as_str()
+            .unwrap()
+            .contains("`/live/fc_dup` is already running"),
+        "{ctx}"
+    );
+    assert_eq!(p["first_running"], true, "{ctx}");
+    assert_eq!(p["first_exit"], 0, "{ctx}");
+    assert!(
+        !p["first_log"].as_str().unwrap().contains("already running"),
+        "{ctx}"
+    );
 }

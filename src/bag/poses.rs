@@ -8,6 +8,7 @@
 
 use super::reader::Bag;
 use crate::engine::Sample;
+use crate::lines::{clip, MAX_ECHO_BYTES};
 use crate::msgs::builtin_interfaces::Time;
 use crate::msgs::geometry_msgs::{PointStamped, PoseStamped, PoseWithCovarianceStamped};
 use crate::msgs::nav_msgs::Odometry;
@@ -184,18 +185,21 @@ pub fn extract_poses(bag: &Bag, filter: &PoseFilter) -> PoseExtraction {
             (false, _) => None,
             (true, None) => {
                 let what = if c.schema_name.is_empty() {
-                    "no schema"
+                    "no schema".to_string()
                 } else {
-                    c.schema_name.as_str()
+                    clip(&c.schema_name, MAX_ECHO_BYTES)
                 };
-                out.notes
-                    .push(format!("{}: {what} carries no pose, skipped", c.topic));
+                out.notes.push(format!(
+                    "{}: {what} carries no pose, skipped",
+                    clip(&c.topic, MAX_ECHO_BYTES)
+                ));
                 None
             }
             (true, Some(_)) if c.message_encoding != "cdr" => {
                 out.notes.push(format!(
                     "{}: message encoding {:?} is not cdr, skipped",
-                    c.topic, c.message_encoding
+                    clip(&c.topic, MAX_ECHO_BYTES),
+                    clip(&c.message_encoding, MAX_ECHO_BYTES)
                 ));
                 None
             }
@@ -205,7 +209,10 @@ pub fn extract_poses(bag: &Bag, filter: &PoseFilter) -> PoseExtraction {
     }
     if let Some(t) = &filter.topic {
         if !bag.channels.iter().any(|c| &c.topic == t) {
-            out.notes.push(format!("{t}: no such topic in the bag"));
+            out.notes.push(format!(
+                "{}: no such topic in the bag",
+                clip(t, MAX_ECHO_BYTES)
+            ));
         }
     }
     let mut failures: BTreeMap<usize, (u64, String)> = BTreeMap::new();
@@ -239,20 +246,24 @@ pub fn extract_poses(bag: &Bag, filter: &PoseFilter) -> PoseExtraction {
     }
     for (ch, (n, first)) in failures {
         out.notes.push(format!(
-            "{}: {n} messages could not be decoded (first: {first}), skipped",
-            bag.channels[ch].topic
+            "{}: {n} messages could not be decoded (first: {}), skipped",
+            clip(&bag.channels[ch].topic, MAX_ECHO_BYTES),
+            clip(&first, MAX_ECHO_BYTES)
         ));
     }
     for (ch, n) in non_finite {
         out.notes.push(format!(
             "{}: {n} poses with non-finite coordinates skipped",
-            bag.channels[ch].topic
+            clip(&bag.channels[ch].topic, MAX_ECHO_BYTES)
         ));
     }
     if filter.child_frame.is_some() && out.records.is_empty() {
         out.notes.push(format!(
             "no transform with child_frame_id {:?} found",
-            filter.child_frame.as_deref().unwrap_or_default()
+            clip(
+                filter.child_frame.as_deref().unwrap_or_default(),
+                MAX_ECHO_BYTES
+            )
         ));
     }
     out

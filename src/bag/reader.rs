@@ -21,6 +21,7 @@ use super::framing::{
     OP_CHUNK, OP_FOOTER,
 };
 use super::metadata::relative_file_paths;
+use crate::lines::{clip, MAX_ECHO_BYTES};
 use mcap::records::Record;
 use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
@@ -323,7 +324,9 @@ impl FileState {
                     Some(old) if old.name != info.name || old.text != info.text => {
                         out.warnings.push(format!(
                             "schema id {} redefined ({} then {}); first kept",
-                            header.id, old.name, info.name
+                            header.id,
+                            clip(&old.name, MAX_ECHO_BYTES),
+                            clip(&info.name, MAX_ECHO_BYTES)
                         ));
                     }
                     Some(_) => {}
@@ -344,7 +347,9 @@ impl FileState {
                         out.warnings.push(format!(
                             "channel {} ({}) refers to unknown schema id {}; its messages are \
                              kept but cannot be decoded",
-                            ch.id, ch.topic, ch.schema_id
+                            ch.id,
+                            clip(&ch.topic, MAX_ECHO_BYTES),
+                            ch.schema_id
                         ));
                     }
                     s
@@ -414,7 +419,9 @@ impl FileState {
             Some(ChunkTrouble::Decode(_)) if cut => {} // expected: the file ends inside it
             Some(t) => {
                 let what = match t {
-                    ChunkTrouble::Unsupported(c) => format!("unsupported compression {c:?}"),
+                    ChunkTrouble::Unsupported(c) => {
+                        format!("unsupported compression {:?}", clip(&c, MAX_ECHO_BYTES))
+                    }
                     ChunkTrouble::TooLarge(n) => {
                         format!("claims {n} uncompressed bytes, more than the {cap} accepted")
                     }

@@ -69,6 +69,7 @@ pub fn factory_of(method: Method) -> FactoryFromSettings {
 /// for DDS), and to `/rosout` while a node runs at `--log-level` (default info) and above, unless
 /// `rosout` is false.
 pub fn init_logging(level: Option<&str>, rosout: bool) {
+    use tracing_subscriber::filter::FilterExt;
     use tracing_subscriber::layer::SubscriberExt;
     use tracing_subscriber::util::SubscriberInitExt;
     use tracing_subscriber::Layer;
@@ -79,11 +80,17 @@ pub fn init_logging(level: Option<&str>, rosout: bool) {
         }),
     };
     let rosout_level = rosout.then(|| crate::node::rosout::level_from_ros(level));
+    // The DDS libraries' lines repeat without bound (e.g. per discovery message): one per 10 s
+    // per source line, and a count of the rest once a minute.
+    let limit = crate::node::warn_limit::ThirdPartyLimit::new(
+        std::time::Duration::from_secs(10),
+        Some(std::time::Duration::from_secs(60)),
+    );
     let _ = tracing_subscriber::registry()
         .with(
             tracing_subscriber::fmt::layer()
                 .with_writer(std::io::stderr)
-                .with_filter(filter),
+                .with_filter(filter.and(limit)),
         )
         .with(crate::node::rosout::RosoutLayer::new(rosout_level))
         .try_init();

@@ -145,6 +145,7 @@ pub fn node_specs() -> Vec<ParamSpec> {
         spec("marker_lifetime", P::Double(0.5), "s", true, "Lifetime of published markers (0: forever); at most 1 day."),
         spec("max_position", P::Double(1e6), "m", true, "Samples with a coordinate beyond ±this are dropped like NaN (counted, rate-limited warning); 1 m to 1e9 m."),
         spec("max_future", P::Double(1.0), "s", true, "Samples stamped more than this ahead of the node's clock are dropped (counted, rate-limited warning); 1 ms to 1 day."),
+        spec("name_check_wait", P::Double(4.0), "s", false, "At start, how long the node listens to the ROS graph for a node of its own name; when one is there it refuses to start (exit 1). 0 skips the check; at most 60 s."),
     ]
 }
 
@@ -187,6 +188,8 @@ pub struct NodeParams {
     pub max_position_m: f64,
     /// Largest admitted lead of a sample's stamp over the node's clock, s.
     pub max_future_s: f64,
+    /// How long the start listens for a node of the same name, s (0: no check).
+    pub name_check_wait_s: f64,
 }
 
 /// Most obstacle topics of one node (each has its own pipeline, subscriptions and publishers).
@@ -599,6 +602,7 @@ impl NodeParams {
             marker_lifetime_s,
             max_position_m: within(v, "max_position", 1.0, 1e9, "m")?,
             max_future_s: within(v, "max_future", MIN_PERIOD_S, MAX_TIMEOUT_S, "s")?,
+            name_check_wait_s: within(v, "name_check_wait", 0.0, 60.0, "s")?,
         })
     }
 }

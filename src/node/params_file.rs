@@ -15,6 +15,7 @@
 //! with `/`. `*` matches one name token, `**` any number. Every matching section applies, in
 //! file order.
 
+use crate::lines::{clip, MAX_ECHO_BYTES};
 use crate::yaml::{self, Value, YamlError};
 use std::path::Path;
 use thiserror::Error;
@@ -102,7 +103,12 @@ fn collect_sections(
             let v = match v {
                 Value::Null => Value::Map(Vec::new()),
                 Value::Map(_) => v.clone(),
-                _ => return Err(format!("`{prefix}: ros__parameters` must be a map")),
+                _ => {
+                    return Err(format!(
+                        "`{}: ros__parameters` must be a map",
+                        clip(&prefix, MAX_ECHO_BYTES)
+                    ))
+                }
             };
             out.push((prefix.clone(), v));
             continue;
@@ -120,7 +126,8 @@ fn collect_sections(
             Value::Map(inner) => collect_sections(inner, path, out)?,
             _ => {
                 return Err(format!(
-                    "`{path}` must hold `ros__parameters:` (a map), found a value"
+                    "`{}` must hold `ros__parameters:` (a map), found a value",
+                    clip(&path, MAX_ECHO_BYTES)
                 ))
             }
         }

@@ -6,6 +6,7 @@
 //! prefixed with a node name (`-p obstacle_forecaster:horizon:=2.0`); such rules apply only when
 //! that name is the node's name. `-r __ns:=/NS` and `-r __node:=NAME` rename the node.
 
+use crate::lines::{clip, MAX_ECHO_BYTES};
 use crate::yaml::{Value, YamlError};
 use std::path::PathBuf;
 use thiserror::Error;
@@ -83,7 +84,7 @@ impl RosArgs {
             *i += 1;
             args.get(*i)
                 .map(|s| s.as_ref().to_string())
-                .ok_or_else(|| RosArgsError::MissingValue(flag.into()))
+                .ok_or_else(|| RosArgsError::MissingValue(clip(flag, MAX_ECHO_BYTES)))
         };
         while i < args.len() {
             let a = args[i].as_ref();
@@ -92,7 +93,7 @@ impl RosArgs {
             } else if a == "--" {
                 in_ros = false;
             } else if !in_ros {
-                return Err(RosArgsError::Unexpected(a.to_string()));
+                return Err(RosArgsError::Unexpected(clip(a, MAX_ECHO_BYTES)));
             } else {
                 match a {
                     "-p" | "--param" => {
@@ -117,9 +118,9 @@ impl RosArgs {
                     | "--enable-external-lib-logs"
                     | "--disable-external-lib-logs" => {}
                     "-e" | "--enclave" | "--log-config-file" | "--log-file-name" => {
-                        return Err(RosArgsError::Unsupported(a.to_string()))
+                        return Err(RosArgsError::Unsupported(clip(a, MAX_ECHO_BYTES)))
                     }
-                    other => return Err(RosArgsError::Unsupported(other.to_string())),
+                    other => return Err(RosArgsError::Unsupported(clip(other, MAX_ECHO_BYTES))),
                 }
             }
             i += 1;
@@ -133,7 +134,7 @@ fn split_rule(flag: &str, arg: &str) -> Result<(Option<String>, String, String),
     let Some((lhs, rhs)) = arg.split_once(":=") else {
         return Err(RosArgsError::NoAssignment {
             flag: flag.into(),
-            arg: arg.into(),
+            arg: clip(arg, MAX_ECHO_BYTES),
         });
     };
     // A node prefix is `name:` before the rule; `:` cannot occur in ROS names otherwise.
@@ -144,7 +145,7 @@ fn split_rule(flag: &str, arg: &str) -> Result<(Option<String>, String, String),
     if from.is_empty() {
         return Err(RosArgsError::NoAssignment {
             flag: flag.into(),
-            arg: arg.into(),
+            arg: clip(arg, MAX_ECHO_BYTES),
         });
     }
     Ok((node, from, rhs.to_string()))
@@ -153,7 +154,7 @@ fn split_rule(flag: &str, arg: &str) -> Result<(Option<String>, String, String),
 fn parse_param(flag: &str, arg: &str) -> Result<ParamAssignment, RosArgsError> {
     let (node, name, raw) = split_rule(flag, arg)?;
     let value = parse_yaml_value(&raw).map_err(|source| RosArgsError::BadYaml {
-        name: name.clone(),
+        name: clip(&name, MAX_ECHO_BYTES),
         source,
     })?;
     Ok(ParamAssignment { node, name, value })

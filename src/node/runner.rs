@@ -32,11 +32,13 @@
 use super::clock::{elapsed_more_than, system_ns, Clock};
 use super::diag::obstacle_status;
 use super::discovery::Discovery;
+use super::name_check;
 use super::names::NameContext;
 use super::params::{InputType, Reliability};
 use super::rosout;
 use super::schedule;
 use super::settings::Settings;
+use super::warn_limit::RateLimited;
 use crate::msgs::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};
 use crate::msgs::geometry_msgs::{PointStamped, PoseStamped, PoseWithCovarianceStamped};
 use crate::msgs::nav_msgs::{Odometry, Path};
@@ -51,7 +53,7 @@ use ros2_client::log::Log;
 use ros2_client::parameters::ParameterValue;
 use ros2_client::qos::{Durability, History, QosProfile, Reliability as QosReliability, WhenFull};
 use ros2_client::{Context, MessageTypeName, Name, Node, NodeName, NodeOptions, Publisher};
-use std::collections::{BTreeMap, HashMap};
+use std::collections::BTreeMap;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 use thiserror::Error;
@@ -72,6 +74,16 @@ pub enum NodeError {
     /// A topic name is invalid.
     #[error(transparent)]
     Name(#[from] super::names::NameError),
+    /// Another node of the same fully qualified name is in the graph (see [`name_check`]).
+    #[error("a node named `{name}` is already running on domain {domain} (participant {participant}); not starting a second one: give this one another name (`-r __node:=NAME` or `-r __ns:=/NS`) or stop the other")]
+    NameTaken {
+        /// The fully qualified node name.
+        name: String,
+        /// The DDS domain.
+        domain: u16,
+        /// The other participant's GID.
+        participant: String,
+    },
 }
 
 fn create_err(
@@ -166,35 +178,6 @@ struct Incoming {
     source_ns: Option<i64>,
 }
 
-/// Warns at most once per `every` per key; counts what it suppressed.
-struct RateLimited {
-    last: HashMap<&'static str, (Instant, u64)>,
-    every: Duration,
-}
-impl RateLimited {
-    fn new(every: Duration) -> Self {
-        Self {
-            last: HashMap::new(),
-            every,
-        }
-    }
-    fn warn(&mut self, key: &'static str, id: &str, msg: impl FnOnce() -> String) {
-        let now = Instant::now();
-        match self.last.get_mut(key) {
-            Some((t, n)) if now.duration_since(*t) < self.every => *n += 1,
-            other => {
-                let suppressed = other.map(|(_, n)| *n).unwrap_or(0);
-                if suppressed > 0 {
-                    warn!("{id}: {} ({suppressed} similar suppressed)", msg());
-                } else {
-                    warn!("{id}: {}", msg());
-                }
-                self.last.insert(key, (now, 0));
-            }
-        }
-    }
-}
-
 fn input_qos(s: &Settings) -> QosProfile {
     let rel = match s.node.input_reliability {
         Reliability::BestEffort => QosReliability::BestEffort,
@@ -282,12 +265,12 @@ where
                         if full {
                             st.queue_drops += 1;
                             drop(st);
-                            log.warn("queue", &id, || "input queue full, sample dropped (the obstacle falls behind)".into());
+                            crate::warn_limited!(log, "queue", &id, || "input queue full, sample dropped (the obstacle falls behind)".into());
                         }
                     }
                     Some(Err(e)) => {
                         stats.lock().unwrap().receive_errors += 1;
-                        log.warn("recv", &id, || format!("cannot read a message: {e:?}"));
+                        crate::warn_limited!(log, "recv", &id, || format!("cannot read a message: {e:?}"));
                     }
                     None => break,
                 },
@@ -524,7 +507,7 @@ fn take(
 ) {
     let offer = pipeline.offer_at(&inc.sample, Some(system_ns()));
     if let Some((kind, msg)) = offer.warning(&inc.sample) {
-        log.warn(kind, id, || msg);
+        crate::warn_limited!(log, kind, id, || msg);
     }
     if !offer.accepted() {
         return;
@@ -618,7 +601,7 @@ fn spawn_sim_clock(
                         }
                         tx.send_replace(Some(ns));
                     }
-                    Some(Err(e)) => log.warn("recv", "/clock", || format!("cannot read a message: {e:?}")),
+                    Some(Err(e)) => crate::warn_limited!(log, "recv", "/clock", || format!("cannot read a message: {e:?}")),
                     None => break,
                 },
             }
@@ -689,6 +672,36 @@ pub async fn run(
         .map_err(|e| create_err("node", e))?;
     let spinner = node.spinner().map_err(|e| create_err("spinner", e))?;
     let spin_task = tokio::task::spawn_local(spinner.spin());
+    if settings.node.name_check_wait_s > 0.0 {
+        info!(
+            "checking the graph for another `{}` ({} s)",
+            names.fq_node_name(),
+            settings.node.name_check_wait_s
+        );
+    }
+    let own = context.participant_entities_info().gid();
+    let wait = Duration::from_secs_f64(settings.node.name_check_wait_s);
+    let dup = name_check::find_duplicate(
+        &mut node,
+        &context,
+        own,
+        &names.namespace,
+        &names.node,
+        wait,
+    )
+    .await
+    .map_err(|source| NodeError::Create {
+        what: "ros_discovery_info reader".into(),
+        source,
+    })?;
+    if let Some(other) = dup {
+        node.stop_spinner();
+        return Err(NodeError::NameTaken {
+            name: names.fq_node_name(),
+            domain: discovery.domain_id,
+            participant: format!("{other:?}"),
+        });
+    }
 
     let (shutdown_tx, shutdown_rx) = watch::channel(false);
     let stats = Arc::new(Mutex::new(Stats::default()));

@@ -7,6 +7,7 @@ use super::params::{coerce, node_specs, yaml_to_param, NodeParams, ParamError, V
 use super::params_file::{self, ParamsFileError};
 use super::ros_args::RosArgs;
 use crate::engine::config::EngineConfig;
+use crate::lines::{clip, MAX_ECHO_BYTES};
 use crate::pipeline::PipelineSettings;
 use ros2_client::parameters::ParameterValue;
 use std::path::PathBuf;
@@ -97,7 +98,7 @@ impl Settings {
         let mut set = |key: &str, v: &crate::yaml::Value| -> Result<(), ParamError> {
             let like = values
                 .get(key)
-                .ok_or_else(|| ParamError::Unknown(key.to_string()))?;
+                .ok_or_else(|| ParamError::Unknown(clip(key, MAX_ECHO_BYTES)))?;
             let pv = yaml_to_param(key, v, like)?;
             values.insert(key.to_string(), pv);
             Ok(())
@@ -122,7 +123,7 @@ impl Settings {
         let (_, default, runtime) = declared()
             .into_iter()
             .find(|(k, _, _)| k == key)
-            .ok_or_else(|| ParamError::Unknown(key.into()))?;
+            .ok_or_else(|| ParamError::Unknown(clip(key, MAX_ECHO_BYTES)))?;
         if !runtime {
             return Err(ParamError::ReadOnly(key.into()));
         }

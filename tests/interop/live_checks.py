@@ -11,6 +11,9 @@ Cases:
   half-way; records every rcl_interfaces/Log on /rosout.
 - `two_names`: two nodes (/fc_a and /fc_b) forecast the same /uav/pose; records the
   DiagnosticArray statuses on /diagnostics.
+- `same_name`: an rclpy node named /obstacle_forecaster is in the graph when the node starts with
+  that name; then two of our nodes are started as /live/fc_dup, 4 s apart. Records the exit codes,
+  how long the refused starts took, and the logs.
 
 Every process this script starts it stops by its PID (`run_interop.stop`: SIGTERM, then SIGKILL).
 Writes one JSON object to --out: the peer's observations, each node's exit code, summary and log tail.
@@ -32,6 +35,7 @@ from rosgraph_msgs.msg import Clock
 from run_interop import stop
 
 NS = 1_000_000_000
+ARGS = None  # the parsed command line (cases that start nodes of their own use it)
 
 
 def stamp_ns(st):
@@ -166,12 +170,65 @@ def case_two_names(node, obs):
     obs["arrays"] = arrays
 
 
+def start_node(name, ros_args):
+    """Starts one more node process (its log in the work directory); `stop` it by PID."""
+    log = open(os.path.join(ARGS.work, f"node_{name}.log"), "w")
+    p = subprocess.Popen([ARGS.node, "run", "--run-for", str(ARGS.timeout), "--ros-args"] + ros_args,
+                         stdout=log, stderr=subprocess.STDOUT)
+    log.close()
+    return p
+
+
+def wait_exit(node, p, seconds):
+    """Spins until process `p` ends (its exit code) or `seconds` pass (None)."""
+    end = time.monotonic() + seconds
+    while time.monotonic() < end and p.poll() is None:
+        rclpy.spin_once(node, timeout_sec=0.05)
+    return p.poll()
+
+
+def log_of(name):
+    with open(os.path.join(ARGS.work, f"node_{name}.log")) as f:
+        return f.read()[-2000:]
+
+
+def case_same_name(node, obs):
+    procs = []
+    try:
+        # An rclpy node already holds the default name: the node must not start.
+        dup = rclpy.create_node("obstacle_forecaster")
+        spin_for(node, 1.0)
+        t = time.monotonic()
+        p = start_node("vs_rclpy", ["-p", "obstacle_topics:=['/d/pose']"])
+        procs.append(p)
+        obs["vs_rclpy_exit"] = wait_exit(node, p, 20)
+        obs["vs_rclpy_s"] = time.monotonic() - t
+        obs["vs_rclpy_log"] = log_of("vs_rclpy")
+        dup.destroy_node()
+        # Two of ours: the second refuses, the first keeps running.
+        args = ["-p", "obstacle_topics:=['/d/pose']", "-r", "__node:=fc_dup", "-r", "__ns:=/live"]
+        first = start_node("first", args)
+        procs.append(first)
+        spin_for(node, 4.0)
+        second = start_node("second", args)
+        procs.append(second)
+        obs["second_exit"] = wait_exit(node, second, 20)
+        obs["second_log"] = log_of("second")
+        obs["first_running"] = first.poll() is None
+        obs["first_exit"] = stop(first)
+        obs["first_log"] = log_of("first")
+    finally:
+        for p in procs:
+            stop(p, grace=3)
+
+
 CASES = {
     "sim_time": (case_sim_time, [
         ("sim", ["-p", "obstacle_topics:=['/sim/pose']", "-p", "use_sim_time:=true", "-p", "stale_timeout:=1.0",
                  "-p", "prediction_period:=0.1", "-p", "diagnostics_period:=0.5", "-p", "horizon:=1.0"])]),
     "rosout": (case_rosout, [
         ("rosout", ["-p", "obstacle_topics:=['/fr/pose']", "-r", "__node:=fc_rosout", "-r", "__ns:=/live"])]),
+    "same_name": (case_same_name, []),
     "two_names": (case_two_names, [
         ("a", ["-p", "obstacle_topics:=['/uav/pose']", "-p", "diagnostics_period:=0.5", "-p", "stale_timeout:=5.0", "-r", "__node:=fc_a"]),
         ("b", ["-p", "obstacle_topics:=['/uav/pose']", "-p", "diagnostics_period:=0.5", "-p", "stale_timeout:=5.0", "-r", "__node:=fc_b"])]),
@@ -186,6 +243,8 @@ def main():
     ap.add_argument("--out", required=True)
     ap.add_argument("--timeout", type=float, default=90)
     a = ap.parse_args()
+    global ARGS
+    ARGS = a
     os.environ.update(ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", ROS_DOMAIN_ID="19")
     case, nodes = CASES[a.case]
     procs, logs = {}, {}

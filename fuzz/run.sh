@@ -7,7 +7,8 @@
 #                                          fails on the first crash, leak, timeout or OOM
 #
 # The corpus of TARGET lives in fuzz/corpus/TARGET (created and seeded from the repository's
-# fixtures when missing); crashes are written to fuzz/artifacts/TARGET/.
+# fixtures when missing); crashes are written to fuzz/artifacts/TARGET/; fuzz/regressions/TARGET
+# holds the inputs that crashed it once (each also a test in tests/hostile_inputs.rs).
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 repo="$(dirname "$here")"
@@ -68,7 +69,9 @@ run() {
   # -max_len: long enough for several records or rows; the fixture files above it are cut.
   local max_len=8192
   [ "$t" = mcap ] && max_len=65536
-  "$bin_dir/$t" "$here/corpus/$t" -runs="$runs" -timeout=10 -rss_limit_mb=1024 -max_len=$max_len \
+  # fuzz/regressions/TARGET: the inputs that once crashed the target, run first (read, never
+  # written: new units go to the corpus).
+  "$bin_dir/$t" "$here/corpus/$t" "$here/regressions/$t" -runs="$runs" -timeout=10 -rss_limit_mb=1024 -max_len=$max_len \
     -artifact_prefix="$here/artifacts/$t/" -print_final_stats=1 "$@"
 }
 

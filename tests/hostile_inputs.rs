@@ -285,10 +285,25 @@ fn metadata_naming_a_missing_mcap_names_the_one_present() {
 #[test]
 fn fuzz_findings_give_short_messages() {
     use obstacle_forecaster::bag::read_mcap_bytes;
+    use obstacle_forecaster::eval::data::TimeUnit;
     use obstacle_forecaster::node::params_file;
     use obstacle_forecaster::node::ros_args::RosArgs;
     use obstacle_forecaster::node::settings::Settings;
     let short = |what: &str, msg: &str| assert!(msg.len() < 400, "{what}: {} bytes", msg.len());
+    // CSV: a long header name and a long field that is not a number.
+    let dir = common::tempdir();
+    let f = dir.path().join("wide.csv");
+    let wide = "y".repeat(5000);
+    std::fs::write(&f, format!("t,x,{wide},z\n0,1,{wide},3\n")).unwrap();
+    let e = obstacle_forecaster::eval::data::load(f.to_str().unwrap(), TimeUnit::S)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("line 2") && e.contains("is not a number"), "{e}");
+    short("eval CSV", &e);
+    let e = obstacle_forecaster::bag::csv::read_csv(&f, obstacle_forecaster::bag::csv::TimeUnit::Seconds)
+        .unwrap_err()
+        .to_string();
+    short("convert CSV", &e);
     // mcap: a chunk compression name of 5 KB.
     let bytes = std::fs::read(common::fixture("hostile/fuzz_long_compression.mcap")).unwrap();
     let c = read_mcap_bytes(&bytes);
@@ -317,18 +332,19 @@ fn fuzz_findings_give_short_messages() {
         .to_string();
     short("unknown -p key", &e);
     assert!(e.contains("unknown parameter"), "{e}");
-    // Parameter files: a long node path holding a value, or a long key.
+    // Parameter files: a long node path holding a value, or a long key (YAML caps an implicit
+    // key at 1024 characters).
+    let key = "k".repeat(1000);
     for text in [
-        format!("{long}: 3\n"),
-        format!("{long}:\n  ros__parameters: [1]\n"),
+        format!("{key}: 3\n"),
+        format!("{key}:\n  ros__parameters: [1]\n"),
     ] {
-        let e = params_file::parse(&text, "/obstacle_forecaster")
-            .unwrap_err()
-            .to_string();
-        short("parameter file", &e);
+        let e = params_file::parse(&text, "/obstacle_forecaster").unwrap_err();
+        assert!(matches!(e, params_file::ParamsFileError::Layout { .. }), "{e}");
+        short("parameter file", &e.to_string());
     }
     let pairs = params_file::parse(
-        &format!("/**:\n  ros__parameters:\n    {long}: 1\n"),
+        &format!("/**:\n  ros__parameters:\n    {key}: 1\n"),
         "/obstacle_forecaster",
     )
     .unwrap();

@@ -204,7 +204,7 @@ impl<'a> Rows<'a> {
                 path: path.to_path_buf(),
                 line,
                 column: c + 1,
-                text: crate::pipeline::clip(f, 64),
+                text: crate::lines::clip(f, crate::lines::MAX_ECHO_BYTES),
             })?;
             if !x.is_finite() {
                 return Err(CsvError::NonFinite {

@@ -16,7 +16,7 @@
 
 use super::EvalError;
 use crate::engine::Sample;
-use crate::lines::LineError;
+use crate::lines::{clip, LineError, MAX_ECHO_BYTES};
 use std::io::BufRead;
 use std::path::Path;
 
@@ -232,8 +232,8 @@ fn parse_lines(
                     format!(
                         "column {} (`{}`): `{}` is not a number",
                         c + 1,
-                        cols[c],
-                        fields[c]
+                        clip(&cols[c], MAX_ECHO_BYTES),
+                        clip(fields[c], MAX_ECHO_BYTES)
                     ),
                 )
             })

@@ -29,8 +29,10 @@ flags=(
   -Cforce-frame-pointers
 )
 
+# Not --locked: fuzz/Cargo.lock starts from the project's lock and cargo adds what a new
+# dependency of the project needs (the main build's --locked check stays the project's).
 build() {
-  RUSTFLAGS="${flags[*]}" cargo build --release --locked --manifest-path "$here/Cargo.toml" \
+  RUSTFLAGS="${flags[*]}" cargo build --release --manifest-path "$here/Cargo.toml" \
     --target "$host" --target-dir "$here/target" --bins
 }
 

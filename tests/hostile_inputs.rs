@@ -300,9 +300,12 @@ fn fuzz_findings_give_short_messages() {
         .to_string();
     assert!(e.contains("line 2") && e.contains("is not a number"), "{e}");
     short("eval CSV", &e);
-    let e = obstacle_forecaster::bag::csv::read_csv(&f, obstacle_forecaster::bag::csv::TimeUnit::Seconds)
-        .unwrap_err()
-        .to_string();
+    let e = obstacle_forecaster::bag::csv::read_csv(
+        &f,
+        obstacle_forecaster::bag::csv::TimeUnit::Seconds,
+    )
+    .unwrap_err()
+    .to_string();
     short("convert CSV", &e);
     // mcap: a chunk compression name of 5 KB.
     let bytes = std::fs::read(common::fixture("hostile/fuzz_long_compression.mcap")).unwrap();
@@ -326,6 +329,19 @@ fn fuzz_findings_give_short_messages() {
         let e = RosArgs::parse(&args).unwrap_err().to_string();
         short("--ros-args", &e);
     }
+    // A long invalid node name, namespace or topic.
+    use obstacle_forecaster::node::names::{resolve, NameContext};
+    for rule in [format!("__node:={long}!"), format!("__ns:=/{long}!")] {
+        let ros = RosArgs::parse(&["--ros-args", "-r", &rule]).unwrap();
+        let e = NameContext::new("obstacle_forecaster", "/", &ros.remaps).unwrap_err();
+        short("node name", &e.to_string());
+    }
+    short(
+        "topic",
+        &resolve(&format!("/{long}!"), "/", "n")
+            .unwrap_err()
+            .to_string(),
+    );
     let ros = RosArgs::parse(&["--ros-args", "-p", &format!("{long}:=1")]).unwrap();
     let e = Settings::load(&[], &ros, "/obstacle_forecaster", "obstacle_forecaster")
         .unwrap_err()
@@ -340,7 +356,10 @@ fn fuzz_findings_give_short_messages() {
         format!("{key}:\n  ros__parameters: [1]\n"),
     ] {
         let e = params_file::parse(&text, "/obstacle_forecaster").unwrap_err();
-        assert!(matches!(e, params_file::ParamsFileError::Layout { .. }), "{e}");
+        assert!(
+            matches!(e, params_file::ParamsFileError::Layout { .. }),
+            "{e}"
+        );
         short("parameter file", &e.to_string());
     }
     let pairs = params_file::parse(

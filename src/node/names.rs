@@ -3,9 +3,11 @@
 //! (both sides resolved the same way) replaces a resolved name.
 
 use super::ros_args::RemapRule;
+use crate::lines::{clip, MAX_ECHO_BYTES};
 use thiserror::Error;
 
-/// A name that is not a valid ROS 2 topic or node name.
+/// A name that is not a valid ROS 2 topic or node name (the name cut to
+/// [`MAX_ECHO_BYTES`]).
 #[derive(Debug, Error, PartialEq, Eq)]
 #[error("`{name}` is not a valid ROS 2 {what} name: {why}")]
 pub struct NameError {
@@ -30,7 +32,7 @@ pub fn check_node_name(name: &str) -> Result<(), NameError> {
         Ok(())
     } else {
         Err(NameError {
-            name: name.into(),
+            name: clip(name, MAX_ECHO_BYTES),
             what: "node",
             why: "use letters, digits and single underscores",
         })
@@ -45,7 +47,7 @@ pub fn normalize_namespace(ns: &str) -> Result<String, NameError> {
     }
     if !body.split('/').all(token_ok) {
         return Err(NameError {
-            name: ns.into(),
+            name: clip(ns, MAX_ECHO_BYTES),
             what: "namespace",
             why: "tokens must be letters, digits and single underscores",
         });
@@ -56,7 +58,7 @@ pub fn normalize_namespace(ns: &str) -> Result<String, NameError> {
 /// Resolves `name` (absolute, relative or `~`-private) to an absolute topic name.
 pub fn resolve(name: &str, ns: &str, node: &str) -> Result<String, NameError> {
     let bad = |why| NameError {
-        name: name.into(),
+        name: clip(name, MAX_ECHO_BYTES),
         what: "topic",
         why,
     };

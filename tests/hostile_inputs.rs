@@ -372,3 +372,41 @@ fn fuzz_findings_give_short_messages() {
         .to_string();
     short("unknown file key", &e);
 }
+
+/// Many chunks that each decompress within the per-chunk cap cannot add up past the file's
+/// budget (64 times its size, at least 16 MiB): reading stops there with a warning.
+#[test]
+fn chunks_decompressing_far_beyond_the_file_size_are_cut() {
+    use obstacle_forecaster::bag::reader::{read_mcap_bytes, MAX_DECOMPRESSED_PER_FILE_BYTE};
+    use obstacle_forecaster::bag::{BagWriter, Qos, WriterOptions};
+    use obstacle_forecaster::msgs::geometry_msgs::PoseStamped;
+    use obstacle_forecaster::msgs::nav_msgs::Path as PathMsg;
+    let dir = common::tempdir();
+    let opts = WriterOptions {
+        chunk_size: 1 << 20,
+        ..Default::default()
+    };
+    let mut w = BagWriter::create(dir.path().join("bomb"), &opts).unwrap();
+    let id = w.add_topic::<PathMsg>("/p", &Qos::default()).unwrap();
+    // 40 messages of about 1 MB of zeros each: zstd makes them a few hundred bytes.
+    let msg = PathMsg {
+        poses: vec![PoseStamped::default(); 12_000],
+        ..Default::default()
+    };
+    for i in 0..40u64 {
+        w.write(id, i * 1_000_000, &msg).unwrap();
+    }
+    let written = w.finish().unwrap();
+    let bytes = std::fs::read(&written.mcap).unwrap();
+    let budget = (bytes.len() * MAX_DECOMPRESSED_PER_FILE_BYTE).max(16 << 20);
+    assert!(budget < 30 << 20, "file of {} bytes", bytes.len());
+    let c = read_mcap_bytes(&bytes);
+    let kept: usize = c.messages.iter().map(|m| m.data.len()).sum();
+    assert!(kept <= budget, "{kept} bytes kept, budget {budget}");
+    assert!(c.messages.len() < 40, "{} messages", c.messages.len());
+    assert!(
+        c.warnings.iter().any(|w| w.contains("times its size")),
+        "{:?}",
+        c.warnings
+    );
+}

@@ -12,8 +12,9 @@
 //! read into memory whole.
 //!
 //! Allocation is bounded: a record is never larger than the bytes present, a decompressed chunk
-//! is capped by [`MAX_RECORD_BYTES`] and by [`MAX_RECORD_PER_FILE_BYTE`] times the file size, and
-//! all message payloads together by [`MAX_TOTAL_MESSAGE_BYTES`].
+//! is capped by [`MAX_RECORD_BYTES`] and by [`MAX_RECORD_PER_FILE_BYTE`] times the file size, all
+//! the chunks of a file together by [`MAX_DECOMPRESSED_PER_FILE_BYTE`] times its size, and all
+//! message payloads together by [`MAX_TOTAL_MESSAGE_BYTES`].
 
 use super::error::BagError;
 use super::framing::{
@@ -35,6 +36,10 @@ pub const MAX_RECORD_PER_FILE_BYTE: usize = 256;
 /// Largest total of message payloads kept from one bag, bytes; reading stops there with a
 /// warning.
 pub const MAX_TOTAL_MESSAGE_BYTES: usize = 2 << 30;
+/// All the chunks of one file together may decompress to at most this many times the file size
+/// (at least 16 MiB): many small chunks that each stay under the per-chunk cap cannot add up to
+/// gigabytes. Reading stops there with a warning. Recorded ROS bags compress a few times.
+pub const MAX_DECOMPRESSED_PER_FILE_BYTE: usize = 64;
 
 /// A channel (topic) of the bag.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -278,6 +283,9 @@ struct FileState {
     data_end: bool,
     footer: bool,
     total_bytes: usize,
+    /// Bytes decompressed from chunks so far, and the file's budget for them.
+    decompressed: usize,
+    budget: usize,
 }
 
 impl FileState {
@@ -413,7 +421,18 @@ impl FileState {
             return true;
         };
         let cut = cut || parts.cut;
-        let (data, trouble) = decompress(&parts, cap);
+        let left = self.budget.saturating_sub(self.decompressed);
+        if parts.uncompressed_size > left as u64 {
+            self.out.warnings.push(format!(
+                "chunk at byte {offset}: the file's chunks decompress to more than {} bytes \
+                 ({MAX_DECOMPRESSED_PER_FILE_BYTE} times its size); the rest of the file is not read",
+                self.budget
+            ));
+            self.out.truncated = true;
+            return false;
+        }
+        let (data, trouble) = decompress(&parts, cap.min(left));
+        self.decompressed += data.len();
         match trouble {
             None => {}
             Some(ChunkTrouble::Decode(_)) if cut => {} // expected: the file ends inside it
@@ -465,6 +484,10 @@ pub fn read_mcap_bytes(bytes: &[u8]) -> McapContents {
         return st.out;
     }
     let cap = record_limit(bytes.len());
+    st.budget = bytes
+        .len()
+        .saturating_mul(MAX_DECOMPRESSED_PER_FILE_BYTE)
+        .clamp(16 << 20, MAX_TOTAL_MESSAGE_BYTES);
     let mut pos = MAGIC.len();
     loop {
         let offset = pos;

@@ -221,6 +221,15 @@ fn eval_refuses_an_unbounded_line_and_names_bad_bytes_line() {
     std::fs::write(&p, text).unwrap();
     let e = refused(&bounded(&["eval", p.to_str().unwrap()]));
     assert!(e.contains("line 2") && e.contains("longer than"), "{e}");
+    // `convert` reads its CSV the same way.
+    let out = dir.path().join("long.bag");
+    let e = refused(&bounded(&[
+        "convert",
+        p.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]));
+    assert!(e.contains("long.csv:2") && e.contains("longer than"), "{e}");
     let p = dir.path().join("bytes.csv");
     std::fs::write(&p, b"t,x,y,z\n0,1,2,3\n0.1,1,\xfe,3\n").unwrap();
     let e = refused(&bounded(&["eval", p.to_str().unwrap()]));
@@ -268,5 +277,136 @@ fn metadata_naming_a_missing_mcap_names_the_one_present() {
     assert!(
         e.contains("metadata.yaml") && e.contains("renamed.mcap"),
         "{e}"
+    );
+}
+
+/// Inputs found by the fuzz targets (fuzz/README.md, docs/fuzzing.md): each once produced a
+/// message echoing kilobytes of its input.
+#[test]
+fn fuzz_findings_give_short_messages() {
+    use obstacle_forecaster::bag::read_mcap_bytes;
+    use obstacle_forecaster::eval::data::TimeUnit;
+    use obstacle_forecaster::node::params_file;
+    use obstacle_forecaster::node::ros_args::RosArgs;
+    use obstacle_forecaster::node::settings::Settings;
+    let short = |what: &str, msg: &str| assert!(msg.len() < 400, "{what}: {} bytes", msg.len());
+    // CSV: a long header name and a long field that is not a number.
+    let dir = common::tempdir();
+    let f = dir.path().join("wide.csv");
+    let wide = "y".repeat(5000);
+    std::fs::write(&f, format!("t,x,{wide},z\n0,1,{wide},3\n")).unwrap();
+    let e = obstacle_forecaster::eval::data::load(f.to_str().unwrap(), TimeUnit::S)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("line 2") && e.contains("is not a number"), "{e}");
+    short("eval CSV", &e);
+    let e = obstacle_forecaster::bag::csv::read_csv(
+        &f,
+        obstacle_forecaster::bag::csv::TimeUnit::Seconds,
+    )
+    .unwrap_err()
+    .to_string();
+    short("convert CSV", &e);
+    // mcap: a chunk compression name of 5 KB.
+    let bytes = std::fs::read(common::fixture("hostile/fuzz_long_compression.mcap")).unwrap();
+    let c = read_mcap_bytes(&bytes);
+    assert!(c
+        .warnings
+        .iter()
+        .any(|w| w.contains("unsupported compression")));
+    for w in &c.warnings {
+        short("mcap warning", w);
+    }
+    // --ros-args: long unexpected, unsupported or unassigned words.
+    let long = "x".repeat(10_000);
+    for args in [
+        vec![long.clone()],
+        vec!["--ros-args".into(), format!("-{long}")],
+        vec!["--ros-args".into(), "-p".into(), long.clone()],
+        vec!["--ros-args".into(), "-r".into(), format!(":={long}")],
+        vec!["--ros-args".into(), "-p".into(), format!("{long}:=[")],
+    ] {
+        let e = RosArgs::parse(&args).unwrap_err().to_string();
+        short("--ros-args", &e);
+    }
+    // A long invalid node name, namespace or topic.
+    use obstacle_forecaster::node::names::{resolve, NameContext};
+    for rule in [format!("__node:={long}!"), format!("__ns:=/{long}!")] {
+        let ros = RosArgs::parse(&["--ros-args", "-r", &rule]).unwrap();
+        let e = NameContext::new("obstacle_forecaster", "/", &ros.remaps).unwrap_err();
+        short("node name", &e.to_string());
+    }
+    short(
+        "topic",
+        &resolve(&format!("/{long}!"), "/", "n")
+            .unwrap_err()
+            .to_string(),
+    );
+    let ros = RosArgs::parse(&["--ros-args", "-p", &format!("{long}:=1")]).unwrap();
+    let e = Settings::load(&[], &ros, "/obstacle_forecaster", "obstacle_forecaster")
+        .unwrap_err()
+        .to_string();
+    short("unknown -p key", &e);
+    assert!(e.contains("unknown parameter"), "{e}");
+    // Parameter files: a long node path holding a value, or a long key (YAML caps an implicit
+    // key at 1024 characters).
+    let key = "k".repeat(1000);
+    for text in [
+        format!("{key}: 3\n"),
+        format!("{key}:\n  ros__parameters: [1]\n"),
+    ] {
+        let e = params_file::parse(&text, "/obstacle_forecaster").unwrap_err();
+        assert!(
+            matches!(e, params_file::ParamsFileError::Layout { .. }),
+            "{e}"
+        );
+        short("parameter file", &e.to_string());
+    }
+    let pairs = params_file::parse(
+        &format!("/**:\n  ros__parameters:\n    {key}: 1\n"),
+        "/obstacle_forecaster",
+    )
+    .unwrap();
+    let e = Settings::load_parsed(&pairs, &RosArgs::default(), "obstacle_forecaster")
+        .unwrap_err()
+        .to_string();
+    short("unknown file key", &e);
+}
+
+/// Many chunks that each decompress within the per-chunk cap cannot add up past the file's
+/// budget (64 times its size, at least 16 MiB): reading stops there with a warning.
+#[test]
+fn chunks_decompressing_far_beyond_the_file_size_are_cut() {
+    use obstacle_forecaster::bag::reader::{read_mcap_bytes, MAX_DECOMPRESSED_PER_FILE_BYTE};
+    use obstacle_forecaster::bag::{BagWriter, Qos, WriterOptions};
+    use obstacle_forecaster::msgs::geometry_msgs::PoseStamped;
+    use obstacle_forecaster::msgs::nav_msgs::Path as PathMsg;
+    let dir = common::tempdir();
+    let opts = WriterOptions {
+        chunk_size: 1 << 20,
+        ..Default::default()
+    };
+    let mut w = BagWriter::create(dir.path().join("bomb"), &opts).unwrap();
+    let id = w.add_topic::<PathMsg>("/p", &Qos::default()).unwrap();
+    // 40 messages of about 1 MB of zeros each: zstd makes them a few hundred bytes.
+    let msg = PathMsg {
+        poses: vec![PoseStamped::default(); 12_000],
+        ..Default::default()
+    };
+    for i in 0..40u64 {
+        w.write(id, i * 1_000_000, &msg).unwrap();
+    }
+    let written = w.finish().unwrap();
+    let bytes = std::fs::read(&written.mcap).unwrap();
+    let budget = (bytes.len() * MAX_DECOMPRESSED_PER_FILE_BYTE).max(16 << 20);
+    assert!(budget < 30 << 20, "file of {} bytes", bytes.len());
+    let c = read_mcap_bytes(&bytes);
+    let kept: usize = c.messages.iter().map(|m| m.data.len()).sum();
+    assert!(kept <= budget, "{kept} bytes kept, budget {budget}");
+    assert!(c.messages.len() < 40, "{} messages", c.messages.len());
+    assert!(
+        c.warnings.iter().any(|w| w.contains("times its size")),
+        "{:?}",
+        c.warnings
     );
 }

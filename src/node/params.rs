@@ -152,6 +152,7 @@ pub fn node_specs() -> Vec<ParamSpec> {
         spec("max_future", P::Double(1.0), "s", true, "Samples stamped more than this ahead of the node's clock are dropped (counted, rate-limited warning); 1 ms to 1 day."),
         spec("obstacle_radius", P::Double(0.5), "m", true, "Body radius of every obstacle not in `obstacle_radii` (`ObstacleForecast.radius`); 0 to 1000 m."),
         spec("obstacle_radii", P::StringArray(vec![]), "-", true, "Per-obstacle radii as `id=radius` entries (m), e.g. `['uav1=0.3', 'ped=0.25']`; ids may name obstacles that appear later."),
+        spec("name_check_wait", P::Double(4.0), "s", false, "At start, how long the node listens to the ROS graph for a node of its own name; when one is there it refuses to start (exit 1). 0 skips the check; at most 60 s."),
     ]
 }
 
@@ -202,6 +203,8 @@ pub struct NodeParams {
     pub max_future_s: f64,
     /// Body radius of each obstacle, m.
     pub radii: super::radii::Radii,
+    /// How long the start listens for a node of the same name, s (0: no check).
+    pub name_check_wait_s: f64,
 }
 
 /// Most obstacle topics of one node (each has its own pipeline, subscriptions and publishers).
@@ -662,6 +665,7 @@ impl NodeParams {
                 "obstacle_radii",
                 &sa(v, "obstacle_radii")?,
             )?,
+            name_check_wait_s: within(v, "name_check_wait", 0.0, 60.0, "s")?,
         })
     }
 }

@@ -7,6 +7,7 @@ use super::params::{coerce, node_specs, yaml_to_param, NodeParams, ParamError, V
 use super::params_file::{self, ParamsFileError};
 use super::ros_args::RosArgs;
 use crate::engine::config::EngineConfig;
+use crate::lines::{clip, MAX_ECHO_BYTES};
 use crate::pipeline::PipelineSettings;
 use ros2_client::parameters::ParameterValue;
 use std::path::PathBuf;
@@ -74,6 +75,20 @@ impl Settings {
         fq_name: &str,
         name: &str,
     ) -> Result<Self, SettingsError> {
+        let mut from_files = Vec::new();
+        for f in files.iter().chain(args.params_files.iter()) {
+            from_files.extend(params_file::load(f, fq_name)?);
+        }
+        Self::load_parsed(&from_files, args, name)
+    }
+
+    /// Like [`Self::load`], with the parameter files already read: `from_files` holds their
+    /// (dotted name, value) pairs for this node in file order (`args.params_files` is not read).
+    pub fn load_parsed(
+        from_files: &[(String, crate::yaml::Value)],
+        args: &RosArgs,
+        name: &str,
+    ) -> Result<Self, SettingsError> {
         let decl = declared();
         let mut values: Values = decl
             .iter()
@@ -83,15 +98,13 @@ impl Settings {
         let mut set = |key: &str, v: &crate::yaml::Value| -> Result<(), ParamError> {
             let like = values
                 .get(key)
-                .ok_or_else(|| ParamError::Unknown(key.to_string()))?;
+                .ok_or_else(|| ParamError::Unknown(clip(key, MAX_ECHO_BYTES)))?;
             let pv = yaml_to_param(key, v, like)?;
             values.insert(key.to_string(), pv);
             Ok(())
         };
-        for f in files.iter().chain(args.params_files.iter()) {
-            for (k, v) in params_file::load(f, fq_name)? {
-                set(&k, &v)?;
-            }
+        for (k, v) in from_files {
+            set(k, v)?;
         }
         for a in &args.params {
             if a.node.as_deref().is_none_or(|n| n == name) {
@@ -110,7 +123,7 @@ impl Settings {
         let (_, default, runtime) = declared()
             .into_iter()
             .find(|(k, _, _)| k == key)
-            .ok_or_else(|| ParamError::Unknown(key.into()))?;
+            .ok_or_else(|| ParamError::Unknown(clip(key, MAX_ECHO_BYTES)))?;
         if !runtime {
             return Err(ParamError::ReadOnly(key.into()));
         }

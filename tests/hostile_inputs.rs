@@ -307,6 +307,20 @@ fn fuzz_findings_give_short_messages() {
     .unwrap_err()
     .to_string();
     short("convert CSV", &e);
+    // CSV: a field of control characters (each escaped to `\u{1a}` in the message).
+    std::fs::write(
+        &f,
+        format!("t,x,y,z\n0,1,{}6.40,3\n", "\u{1a}".repeat(3000)),
+    )
+    .unwrap();
+    let e = obstacle_forecaster::bag::csv::read_csv(
+        &f,
+        obstacle_forecaster::bag::csv::TimeUnit::Seconds,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("is not a number"), "{e}");
+    short("convert CSV, control characters", &e);
     // mcap: a chunk compression name of 5 KB.
     let bytes = std::fs::read(common::fixture("hostile/fuzz_long_compression.mcap")).unwrap();
     let c = read_mcap_bytes(&bytes);

@@ -11,6 +11,7 @@
 use libfuzzer_sys::fuzz_target;
 use obstacle_forecaster::engine::baselines::{Hold, HoldConfig};
 use obstacle_forecaster::engine::Predictor;
+use obstacle_forecaster::forecast_msgs::forecast_is_finite;
 use obstacle_forecaster::msgs::geometry_msgs::{
     PointStamped, PoseStamped, PoseWithCovarianceStamped,
 };
@@ -62,17 +63,14 @@ fn through_pipeline(s: InputSample) {
             assert!(p.header.stamp.sec >= out.path.header.stamp.sec);
         }
         let f = &out.forecast;
-        let nums = f
-            .position_covariance
-            .iter()
-            .chain(&f.band50_radius)
-            .chain(&f.band90_radius)
-            .chain([&f.window_length, &f.tau, &f.nu, &f.fit_time]);
-        for v in nums {
-            assert!(v.is_finite(), "{f:?}");
+        assert!(forecast_is_finite(f), "{f:?}");
+        let d = &out.debug;
+        for v in [d.window_length, d.model_weight, d.tau, d.nu, d.fit_time] {
+            assert!(v.is_finite(), "{d:?}");
         }
         assert!(encode_cdr(&out.path).len() < 64 * 1024);
-        assert!(encode_cdr(&f).len() < 64 * 1024);
+        assert!(encode_cdr(f).len() < 64 * 1024);
+        assert!(encode_cdr(d).len() < 64 * 1024);
     }
 }
 

@@ -59,7 +59,7 @@ pub enum CsvError {
         found: usize,
     },
     /// A field is not a number.
-    #[error("{}:{line}: column {column}: {text:?} is not a number", path.display())]
+    #[error("{}:{line}: column {column}: \"{text}\" is not a number", path.display())]
     BadNumber {
         /// The file.
         path: PathBuf,
@@ -141,6 +141,18 @@ pub fn read_csv_from(
     rows.finish()
 }
 
+/// `f` with control and other non-printable characters escaped as Rust's `{:?}` writes them,
+/// cut to [`crate::lines::MAX_ECHO_BYTES`] after escaping (an escape can be ten bytes long).
+fn escaped_clip(f: &str) -> String {
+    let max = crate::lines::MAX_ECHO_BYTES;
+    let esc: String = f
+        .chars()
+        .take(max + 1)
+        .flat_map(char::escape_debug)
+        .collect();
+    crate::lines::clip(&esc, max)
+}
+
 /// Parses CSV text; `path` is only used in errors.
 pub fn parse_csv(text: &str, path: &Path, unit: TimeUnit) -> Result<Vec<Sample>, CsvError> {
     let mut rows = Rows::new(path, unit);
@@ -204,7 +216,7 @@ impl<'a> Rows<'a> {
                 path: path.to_path_buf(),
                 line,
                 column: c + 1,
-                text: crate::lines::clip(f, crate::lines::MAX_ECHO_BYTES),
+                text: escaped_clip(f),
             })?;
             if !x.is_finite() {
                 return Err(CsvError::NonFinite {

@@ -22,6 +22,14 @@ pub fn clip(s: &str, max: usize) -> String {
     }
 }
 
+/// `s` quoted and escaped as Rust's `{:?}` writes it (control characters become `\u{…}`), then
+/// cut to [`MAX_ECHO_BYTES`]: safe to print, and short.
+pub fn quoted(s: &str) -> String {
+    // Escape at most the bytes that can survive the cut (an escape is at most 10 bytes).
+    let head = clip(s, MAX_ECHO_BYTES);
+    clip(&format!("{head:?}"), MAX_ECHO_BYTES)
+}
+
 /// Why a line could not be read.
 #[derive(Debug, thiserror::Error)]
 pub enum LineError {
@@ -159,6 +167,12 @@ mod tests {
         assert_eq!(clip("aéb", 2), "a…");
         assert_eq!(clip("", 0), "");
         assert_eq!(clip("é", 0), "…");
+        assert_eq!(quoted("a\u{7f}"), "\"a\\u{7f}\"");
+        let q = quoted(&"\u{7f}".repeat(1000));
+        assert!(
+            q.len() <= MAX_ECHO_BYTES + "…".len() && q.starts_with("\"\\u{7f}"),
+            "{q}"
+        );
     }
 
     #[test]

@@ -307,6 +307,16 @@ fn fuzz_findings_give_short_messages() {
     .unwrap_err()
     .to_string();
     short("convert CSV", &e);
+    // convert escapes control characters: 1000 DEL bytes in a field stay a short message.
+    std::fs::write(&f, format!("t,x,y,z\n0,1,2,5.{}\n", "\u{7f}".repeat(1000))).unwrap();
+    let e = obstacle_forecaster::bag::csv::read_csv(
+        &f,
+        obstacle_forecaster::bag::csv::TimeUnit::Seconds,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("\\u{7f}"), "{e}");
+    short("convert CSV, control characters", &e);
     // mcap: a chunk compression name of 5 KB.
     let bytes = std::fs::read(common::fixture("hostile/fuzz_long_compression.mcap")).unwrap();
     let c = read_mcap_bytes(&bytes);

@@ -59,7 +59,7 @@ pub enum CsvError {
         found: usize,
     },
     /// A field is not a number.
-    #[error("{}:{line}: column {column}: {text:?} is not a number", path.display())]
+    #[error("{}:{line}: column {column}: {text} is not a number", path.display())]
     BadNumber {
         /// The file.
         path: PathBuf,
@@ -67,7 +67,7 @@ pub enum CsvError {
         line: usize,
         /// 1-based column.
         column: usize,
-        /// The field.
+        /// The field, quoted, escaped and cut to 128 bytes ([`crate::lines::quoted`]).
         text: String,
     },
     /// A field is NaN or infinite.
@@ -204,7 +204,7 @@ impl<'a> Rows<'a> {
                 path: path.to_path_buf(),
                 line,
                 column: c + 1,
-                text: crate::lines::clip(f, crate::lines::MAX_ECHO_BYTES),
+                text: crate::lines::quoted(f),
             })?;
             if !x.is_finite() {
                 return Err(CsvError::NonFinite {

@@ -8,7 +8,7 @@
 
 use super::reader::Bag;
 use crate::engine::Sample;
-use crate::lines::{clip, MAX_ECHO_BYTES};
+use crate::lines::{clip, quoted, MAX_ECHO_BYTES};
 use crate::msgs::builtin_interfaces::Time;
 use crate::msgs::geometry_msgs::{PointStamped, PoseStamped, PoseWithCovarianceStamped};
 use crate::msgs::nav_msgs::Odometry;
@@ -197,9 +197,9 @@ pub fn extract_poses(bag: &Bag, filter: &PoseFilter) -> PoseExtraction {
             }
             (true, Some(_)) if c.message_encoding != "cdr" => {
                 out.notes.push(format!(
-                    "{}: message encoding {:?} is not cdr, skipped",
+                    "{}: message encoding {} is not cdr, skipped",
                     clip(&c.topic, MAX_ECHO_BYTES),
-                    clip(&c.message_encoding, MAX_ECHO_BYTES)
+                    quoted(&c.message_encoding)
                 ));
                 None
             }

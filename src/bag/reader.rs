@@ -22,7 +22,7 @@ use super::framing::{
     OP_CHUNK, OP_FOOTER,
 };
 use super::metadata::relative_file_paths;
-use crate::lines::{clip, MAX_ECHO_BYTES};
+use crate::lines::{clip, quoted, MAX_ECHO_BYTES};
 use mcap::records::Record;
 use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
@@ -439,7 +439,7 @@ impl FileState {
             Some(t) => {
                 let what = match t {
                     ChunkTrouble::Unsupported(c) => {
-                        format!("unsupported compression {:?}", clip(&c, MAX_ECHO_BYTES))
+                        format!("unsupported compression {}", quoted(&c))
                     }
                     ChunkTrouble::TooLarge(n) => {
                         format!("claims {n} uncompressed bytes, more than the {cap} accepted")

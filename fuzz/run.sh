@@ -13,7 +13,8 @@ set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 repo="$(dirname "$here")"
 host="$(rustc -vV | sed -n 's/^host: //p')"
-bin_dir="$here/target/$host/release"
+target_dir="${FUZZ_TARGET_DIR:-$here/target}"   # FUZZ_TARGET_DIR: build elsewhere
+bin_dir="$target_dir/$host/release"
 targets=(csv params_file ros_args cdr mcap)
 
 # The flags cargo-fuzz passes, all stable rustc options (no -Z): libFuzzer's coverage
@@ -33,7 +34,7 @@ flags=(
 # dependency of the project needs (the main build's --locked check stays the project's).
 build() {
   RUSTFLAGS="${flags[*]}" cargo build --release --manifest-path "$here/Cargo.toml" \
-    --target "$host" --target-dir "$here/target" --bins
+    --target "$host" --target-dir "$target_dir" --bins
 }
 
 # Seeds: the repository's own example inputs (nothing is downloaded).

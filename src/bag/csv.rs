@@ -59,7 +59,7 @@ pub enum CsvError {
         found: usize,
     },
     /// A field is not a number.
-    #[error("{}:{line}: column {column}: \"{text}\" is not a number", path.display())]
+    #[error("{}:{line}: column {column}: {text} is not a number", path.display())]
     BadNumber {
         /// The file.
         path: PathBuf,
@@ -67,7 +67,7 @@ pub enum CsvError {
         line: usize,
         /// 1-based column.
         column: usize,
-        /// The field.
+        /// The field, quoted, escaped and cut to 128 bytes ([`crate::lines::quoted`]).
         text: String,
     },
     /// A field is NaN or infinite.
@@ -141,18 +141,6 @@ pub fn read_csv_from(
     rows.finish()
 }
 
-/// `f` with control and other non-printable characters escaped as Rust's `{:?}` writes them,
-/// cut to [`crate::lines::MAX_ECHO_BYTES`] after escaping (an escape can be ten bytes long).
-fn escaped_clip(f: &str) -> String {
-    let max = crate::lines::MAX_ECHO_BYTES;
-    let esc: String = f
-        .chars()
-        .take(max + 1)
-        .flat_map(char::escape_debug)
-        .collect();
-    crate::lines::clip(&esc, max)
-}
-
 /// Parses CSV text; `path` is only used in errors.
 pub fn parse_csv(text: &str, path: &Path, unit: TimeUnit) -> Result<Vec<Sample>, CsvError> {
     let mut rows = Rows::new(path, unit);
@@ -216,7 +204,7 @@ impl<'a> Rows<'a> {
                 path: path.to_path_buf(),
                 line,
                 column: c + 1,
-                text: escaped_clip(f),
+                text: crate::lines::quoted(f),
             })?;
             if !x.is_finite() {
                 return Err(CsvError::NonFinite {

@@ -1043,8 +1043,13 @@ impl Forecaster {
         let turn = self.ladder_turn;
         let fitted = ladder::fit_set(avail, preferred, turn);
         self.ladder_turn = turn.wrapping_add(1);
-        let mut fits: Vec<(Candidates, f64)> = Vec::with_capacity(avail);
+        // a rung neither fitted nor the shortest (whose fallbacks are used) costs nothing
+        let mut fits: Vec<Option<(Candidates, f64)>> = Vec::with_capacity(avail);
         for k in 0..avail {
+            if !fitted[k] && k != 0 {
+                fits.push(None);
+                continue;
+            }
             let (samples, flags, w) = self.window_samples(self.rungs[k]);
             let (samples, flags) = ladder::thin(samples, flags, ladder::MAX_FIT_SAMPLES);
             let plan = FitPlan {
@@ -1065,29 +1070,34 @@ impl Forecaster {
             if plan.model && plan.grid.is_none() {
                 self.rung_grid[k] = c.selected;
             }
-            fits.push((c, w));
+            fits.push(Some((c, w)));
         }
-        let chosen = if fits[preferred].0.model.is_some() {
+        let has_model = |k: usize| fits[k].as_ref().is_some_and(|f| f.0.model.is_some());
+        let chosen = if has_model(preferred) {
             preferred
         } else {
             (0..avail)
-                .filter(|&k| fits[k].0.model.is_some())
+                .filter(|&k| has_model(k))
                 .map(|k| (k, score(k).unwrap_or(f64::INFINITY)))
                 .min_by(by_score)
                 .map_or(preferred, |b| b.0)
         };
         let origin = self.history.last().map_or(0.0, |s| s.t);
         {
-            let c = &fits[chosen].0;
+            let c = &fits[0]
+                .as_ref()
+                .expect("the shortest rung is always fitted")
+                .0;
             let mut paths: Vec<Option<&[[f64; 3]]>> = Vec::with_capacity(n_rungs + 3);
             for k in 0..n_rungs {
                 paths.push(
                     fits.get(k)
+                        .and_then(|f| f.as_ref())
                         .and_then(|f| f.0.model.as_ref())
                         .map(|m| m.median.as_slice()),
                 );
             }
-            let f0 = &fits[0].0;
+            let f0 = c;
             paths.push(f0.cv.as_deref());
             paths.push(f0.ca.as_deref());
             paths.push(f0.still.as_deref());
@@ -1102,7 +1112,10 @@ impl Forecaster {
             score(n_rungs + 2),
         ];
         // the fallbacks of the shortest rung: never thinned, they fit the newest samples densely
-        let shortest = &mut fits[0].0;
+        let shortest = &mut fits[0]
+            .as_mut()
+            .expect("the shortest rung is always fitted")
+            .0;
         let (cv, ca, still, noise, st) = (
             shortest.cv.take(),
             shortest.ca.take(),
@@ -1110,7 +1123,10 @@ impl Forecaster {
             shortest.noise,
             shortest.state,
         );
-        let (mut c, w) = fits.swap_remove(chosen);
+        // `chosen` is the preferred rung (fitted) or one with a model (fitted)
+        let (mut c, w) = fits
+            .swap_remove(chosen)
+            .expect("the chosen rung was fitted");
         (c.cv, c.ca, c.still, c.noise, c.state) = (cv, ca, still, noise, st);
         (c, w, scores)
     }

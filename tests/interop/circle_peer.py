@@ -20,7 +20,7 @@ import rclpy
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Path
 
-from run_interop import stop
+from run_interop import noisy_pose, spin_until, stop
 
 R, W, Z, NOISE, HZ = 3.0, 0.8, 1.0, 0.01, 50.0
 
@@ -71,18 +71,9 @@ def main():
             if t0 is None:
                 t0 = now_ns * 1e-9
             t = now_ns * 1e-9 - t0
-            m = PoseStamped()
-            m.header.frame_id = "map"
-            m.header.stamp.sec, m.header.stamp.nanosec = divmod(now_ns, 1_000_000_000)
-            x, y, z = (c + rng.gauss(0.0, NOISE) for c in truth(t))
-            m.pose.position.x, m.pose.position.y, m.pose.position.z = x, y, z
-            m.pose.orientation.w = 1.0
-            pub.publish(m)
+            pub.publish(noisy_pose(PoseStamped(), now_ns, truth(t), rng, NOISE))
             next_t += 1.0 / HZ
-            while True:
-                rclpy.spin_once(n, timeout_sec=max(0.0, next_t - time.monotonic()))
-                if time.monotonic() >= next_t:
-                    break
+            spin_until(rclpy, n, next_t)
         result = {
             "paths_scored": len(errors),
             "median_end_error_m": statistics.median(errors) if errors else None,

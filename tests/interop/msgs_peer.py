@@ -31,7 +31,7 @@ from geometry_msgs.msg import PoseStamped
 from obstacle_forecaster_msgs.msg import ForecastDebug, ObstacleForecast, ObstacleForecastArray
 from rclpy.qos import QoSProfile
 
-from run_interop import stop
+from run_interop import noisy_pose, spin_until, stop
 
 NS = 1_000_000_000
 SPEED, NOISE, HZ = 0.3, 0.01, 50.0
@@ -199,18 +199,9 @@ def main():
                 t0.append(now_ns)
             t = (now_ns - t0[0]) / NS
             for name, pub in pubs.items():
-                m = PoseStamped()
-                m.header.frame_id = "map"
-                m.header.stamp.sec, m.header.stamp.nanosec = divmod(now_ns, NS)
-                x, y, z = (c + rng.gauss(0.0, NOISE) for c in truth(name, t))
-                m.pose.position.x, m.pose.position.y, m.pose.position.z = x, y, z
-                m.pose.orientation.w = 1.0
-                pub.publish(m)
+                pub.publish(noisy_pose(PoseStamped(), now_ns, truth(name, t), rng, NOISE))
             next_t += 1.0 / HZ
-            while True:
-                rclpy.spin_once(n, timeout_sec=max(0.0, next_t - time.monotonic()))
-                if time.monotonic() >= next_t:
-                    break
+            spin_until(rclpy, n, next_t)
         end = time.monotonic() + 1.0
         while time.monotonic() < end:
             rclpy.spin_once(n, timeout_sec=0.05)

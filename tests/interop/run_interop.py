@@ -27,6 +27,25 @@ def stop(p, grace=10.0):
         return None
 
 
+def noisy_pose(msg, now_ns, xyz, rng, noise, frame="map"):
+    """Fills a geometry_msgs/PoseStamped `msg` stamped `now_ns` at `xyz` plus Gaussian noise of
+    standard deviation `noise` (m) from `rng`, identity orientation; returns it."""
+    msg.header.frame_id = frame
+    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(now_ns, 1_000_000_000)
+    x, y, z = (c + rng.gauss(0.0, noise) for c in xyz)
+    msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = x, y, z
+    msg.pose.orientation.w = 1.0
+    return msg
+
+
+def spin_until(rclpy, node, t):
+    """Spins `node` until `time.monotonic()` reaches `t` (the pacing of a fixed-rate publisher)."""
+    while True:
+        rclpy.spin_once(node, timeout_sec=max(0.0, t - time.monotonic()))
+        if time.monotonic() >= t:
+            break
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--node", required=True)

@@ -12,6 +12,7 @@ pub mod cli;
 pub mod engine;
 pub mod eval;
 pub mod forecast_msgs;
+pub mod input;
 pub mod lines;
 pub mod msgs;
 pub mod node;

@@ -32,12 +32,11 @@ use crate::engine::{
     FallbackKind, Forecast, ForecastRequest, Predictor, PushOutcome, Rejection, Sample, Status,
 };
 use crate::forecast_msgs::{self, MsgContext};
+pub use crate::input::InputSample;
 use crate::msgs::builtin_interfaces::{Duration, Time};
 use crate::msgs::diagnostic_msgs::{DiagnosticStatus, KeyValue};
-use crate::msgs::geometry_msgs::{
-    Point, PointStamped, Pose, PoseStamped, PoseWithCovarianceStamped, Quaternion, Vector3,
-};
-use crate::msgs::nav_msgs::{Odometry, Path};
+use crate::msgs::geometry_msgs::{Point, Pose, PoseStamped, Quaternion, Vector3};
+use crate::msgs::nav_msgs::Path;
 use crate::msgs::obstacle_forecast::{ForecastDebug, ObstacleForecast};
 use crate::msgs::std_msgs::{ColorRGBA, Header};
 use crate::msgs::visualization_msgs::Marker;
@@ -58,6 +57,11 @@ pub fn origin_for(first_stamp_ns: i64) -> i64 {
 
 /// Makes a fresh predictor (with the current engine configuration).
 pub type PredictorFactory = Arc<dyn Fn() -> Box<dyn Predictor> + Send + Sync>;
+
+/// The factory of fresh predictors of `spec`.
+pub fn factory(spec: crate::engine::PredictorSpec) -> PredictorFactory {
+    Arc::new(move || spec.build())
+}
 
 /// Settings of a pipeline that may change at run time (they apply at the next refit).
 #[derive(Clone, Debug, PartialEq)]
@@ -111,47 +115,6 @@ impl Default for PipelineSettings {
             max_speed_mps: 100.0,
             radii: Radii::default(),
         }
-    }
-}
-
-/// One position sample as it arrives: header stamp (ns), frame and position (m).
-#[derive(Clone, Debug, PartialEq)]
-pub struct InputSample {
-    /// `header.stamp`, ns.
-    pub stamp_ns: i64,
-    /// `header.frame_id`.
-    pub frame_id: String,
-    /// Position in `frame_id`, m.
-    pub p: [f64; 3],
-}
-
-impl InputSample {
-    fn new(h: &Header, p: &Point) -> Self {
-        Self {
-            stamp_ns: h.stamp.to_nanos(),
-            frame_id: h.frame_id.clone(),
-            p: [p.x, p.y, p.z],
-        }
-    }
-}
-impl From<&PoseStamped> for InputSample {
-    fn from(m: &PoseStamped) -> Self {
-        Self::new(&m.header, &m.pose.position)
-    }
-}
-impl From<&PoseWithCovarianceStamped> for InputSample {
-    fn from(m: &PoseWithCovarianceStamped) -> Self {
-        Self::new(&m.header, &m.pose.pose.position)
-    }
-}
-impl From<&Odometry> for InputSample {
-    fn from(m: &Odometry) -> Self {
-        Self::new(&m.header, &m.pose.pose.position)
-    }
-}
-impl From<&PointStamped> for InputSample {
-    fn from(m: &PointStamped) -> Self {
-        Self::new(&m.header, &m.point)
     }
 }
 

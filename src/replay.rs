@@ -30,8 +30,8 @@ use crate::eval::metrics::{summarize, Cycle, Step, Summary};
 use crate::eval::protocol::{
     band_at, is_static, path_at, truth_at, KeptForecast, HORIZON_WARMUP_S,
 };
+use crate::input::{decode, InputType};
 use crate::msgs::builtin_interfaces::Time;
-use crate::msgs::decode_cdr;
 use crate::msgs::diagnostic_msgs::DiagnosticArray;
 use crate::msgs::geometry_msgs::{PointStamped, PoseStamped, PoseWithCovarianceStamped};
 use crate::msgs::nav_msgs::{Odometry, Path};
@@ -39,10 +39,9 @@ use crate::msgs::obstacle_forecast::{ForecastDebug, ObstacleForecast, ObstacleFo
 use crate::msgs::std_msgs::Header;
 use crate::msgs::visualization_msgs::MarkerArray;
 use crate::node::diag::obstacle_status;
-use crate::node::params::InputType;
 use crate::node::settings::Settings;
 use crate::node::topics::{self, Discovered};
-use crate::pipeline::{InputSample, Outputs, Pipeline, PredictorFactory};
+use crate::pipeline::{Outputs, Pipeline, PredictorFactory};
 use crate::rounds::ForecastRound;
 use std::collections::BTreeMap;
 use std::path::{Path as FsPath, PathBuf};
@@ -128,17 +127,6 @@ pub fn pose_topics(bag: &crate::bag::Bag) -> Vec<BagObstacle> {
         }
     }
     out
-}
-
-fn decode(ty: InputType, data: &[u8]) -> Option<InputSample> {
-    Some(match ty {
-        InputType::PoseStamped => (&decode_cdr::<PoseStamped>(data).ok()?).into(),
-        InputType::PoseWithCovarianceStamped => {
-            (&decode_cdr::<PoseWithCovarianceStamped>(data).ok()?).into()
-        }
-        InputType::Odometry => (&decode_cdr::<Odometry>(data).ok()?).into(),
-        InputType::PointStamped => (&decode_cdr::<PointStamped>(data).ok()?).into(),
-    })
 }
 
 /// The replay of one obstacle.

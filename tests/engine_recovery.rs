@@ -331,9 +331,9 @@ fn hindcast_ranks_the_candidates_and_steers_the_first_choice() {
     assert!(m < 1e-4 && ca > 10.0 * m && cv > ca, "{m} {cv} {ca}");
 
     // the first forecast of a fresh predictor (nothing scored yet) on a circle is the model's ...
-    use obstacle_forecaster::engine::{make_predictor, Forecast, Status};
+    use obstacle_forecaster::engine::{build, Forecast, Status};
     let first = |cfg: &EngineConfig, s: &[Sample]| -> Forecast {
-        let mut p = make_predictor("wsindy", cfg).unwrap();
+        let mut p = build("wsindy".parse().unwrap(), cfg).unwrap();
         for q in s {
             p.push(*q);
         }

@@ -2,9 +2,7 @@
 //! finite; bad samples are rejected and counted; gaps restart the history.
 
 use obstacle_forecaster::engine::config::EngineConfig;
-use obstacle_forecaster::engine::{
-    make_predictor, ForecastRequest, PushOutcome, Rejection, Sample, Status,
-};
+use obstacle_forecaster::engine::{build, ForecastRequest, PushOutcome, Rejection, Sample, Status};
 use proptest::prelude::*;
 
 const REQ: ForecastRequest = ForecastRequest {
@@ -35,7 +33,7 @@ fn check(f: &obstacle_forecaster::engine::Forecast) {
 #[test]
 fn bad_samples_are_rejected_and_counted() {
     for method in ["wsindy", "sindy", "esindy"] {
-        let mut p = make_predictor(method, &EngineConfig::default()).unwrap();
+        let mut p = build(method.parse().unwrap(), &EngineConfig::default()).unwrap();
         assert_eq!(
             p.push(Sample::new(0.0, [1.0, 2.0, 3.0])),
             PushOutcome::Accepted
@@ -80,7 +78,7 @@ fn bad_samples_are_rejected_and_counted() {
 
 #[test]
 fn no_sample_gives_a_finite_forecast() {
-    let mut p = make_predictor("wsindy", &EngineConfig::default()).unwrap();
+    let mut p = build("wsindy".parse().unwrap(), &EngineConfig::default()).unwrap();
     let f = p.forecast(&REQ);
     check(&f);
     assert_eq!(f.status, Status::InsufficientData);
@@ -92,7 +90,7 @@ fn gap_restarts_the_history() {
         gap_s: 0.5,
         ..EngineConfig::default()
     };
-    let mut p = make_predictor("wsindy", &cfg).unwrap();
+    let mut p = build("wsindy".parse().unwrap(), &cfg).unwrap();
     for i in 0..100 {
         p.push(Sample::new(i as f64 * 0.02, [i as f64 * 0.02, 0.0, 0.0]));
     }
@@ -122,7 +120,7 @@ fn gap_restarts_the_history() {
 #[test]
 fn a_long_run_stays_finite_and_bounded() {
     // a UAV-like path with a turn, forecasts every 0.1 s: the engine scores itself as it goes
-    let mut p = make_predictor("wsindy", &EngineConfig::default()).unwrap();
+    let mut p = build("wsindy".parse().unwrap(), &EngineConfig::default()).unwrap();
     let mut t: f64 = 0.0;
     let mut k = 0u32;
     let mut oks = 0;
@@ -195,7 +193,7 @@ proptest! {
     fn adversarial_windows_never_panic_and_stay_finite(s in window_strategy(), m in 0usize..3) {
         let method = ["wsindy", "sindy", "esindy"][m];
         let cfg = EngineConfig { ensemble_members: 5, ..EngineConfig::default() };
-        let mut p = make_predictor(method, &cfg).unwrap();
+        let mut p = build(method.parse().unwrap(), &cfg).unwrap();
         for x in &s {
             p.push(*x);
         }
@@ -260,7 +258,7 @@ fn outlier_samples_are_left_out_of_the_fits() {
 #[test]
 fn an_outlier_at_the_sample_floor_does_not_switch_the_model_off() {
     let cfg = EngineConfig::default();
-    let mut p = make_predictor("wsindy", &cfg).unwrap();
+    let mut p = build("wsindy".parse().unwrap(), &cfg).unwrap();
     for k in 0..30 {
         let t = k as f64 * 0.1;
         let mut q = [4.0 * t, -1.0, 1.0 + 5.0 * t - 4.905 * t * t];

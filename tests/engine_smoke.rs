@@ -1,11 +1,11 @@
 //! Smoke test of the engine through the public Predictor interface.
 use obstacle_forecaster::engine::config::EngineConfig;
-use obstacle_forecaster::engine::{make_predictor, ForecastRequest, Sample, Status};
+use obstacle_forecaster::engine::{build, ForecastRequest, Sample, Status};
 
 #[test]
-fn ballistic_forecast_through_make_predictor() {
+fn ballistic_forecast_through_build() {
     let cfg = EngineConfig::default();
-    let mut p = make_predictor("wsindy", &cfg).unwrap();
+    let mut p = build("wsindy".parse().unwrap(), &cfg).unwrap();
     assert_eq!(p.name(), "wsindy");
     let req = ForecastRequest {
         horizon_s: 2.0,
@@ -40,5 +40,7 @@ fn ballistic_forecast_through_make_predictor() {
         }
     }
     println!("{}", f.model.unwrap().equations());
-    assert!(make_predictor("nope", &cfg).is_err());
+    assert!("nope"
+        .parse::<obstacle_forecaster::engine::PredictorKind>()
+        .is_err());
 }

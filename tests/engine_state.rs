@@ -4,7 +4,7 @@
 
 use obstacle_forecaster::engine::config::EngineConfig;
 use obstacle_forecaster::engine::state::{PRIOR_SD_M, PRIOR_SPEED_SD_MPS};
-use obstacle_forecaster::engine::{make_predictor, Forecast, ForecastRequest, Sample};
+use obstacle_forecaster::engine::{build, Forecast, ForecastRequest, Sample};
 
 const METHODS: &[&str] = &["wsindy", "sindy", "esindy", "hold", "cv-kf", "ca-kf", "imm"];
 /// The methods whose state is the least-squares line over the recent samples.
@@ -17,7 +17,7 @@ const REQ: ForecastRequest = ForecastRequest {
 
 /// The forecast of `method` after `samples`.
 fn forecast(method: &str, samples: &[Sample]) -> Forecast {
-    let mut p = make_predictor(method, &EngineConfig::default()).unwrap();
+    let mut p = build(method.parse().unwrap(), &EngineConfig::default()).unwrap();
     for s in samples {
         p.push(*s);
     }

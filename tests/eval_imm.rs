@@ -4,8 +4,10 @@
 use obstacle_forecaster::engine::baselines::{CvKalman, KalmanConfig};
 use obstacle_forecaster::engine::imm::{Imm, ImmConfig};
 use obstacle_forecaster::engine::meas_noise::NoiseEstimator;
-use obstacle_forecaster::engine::{Forecast, ForecastRequest, Predictor, Sample, Status};
-use obstacle_forecaster::eval::methods::{Method, Setup};
+use obstacle_forecaster::engine::{
+    Forecast, ForecastRequest, Predictor, PredictorKind, Sample, Status,
+};
+use obstacle_forecaster::eval::methods::{Method, Oracle, Setup};
 use obstacle_forecaster::eval::protocol::{Options, Protocol};
 use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
@@ -167,16 +169,18 @@ fn oracles_are_never_worse_than_their_untuned_methods() {
             .unwrap();
     let engine = obstacle_forecaster::engine::config::EngineConfig::default();
     let setup = Setup {
-        gap_s: engine.gap_s,
-        engine,
         window_s: None,
+        ..Setup::new(engine)
     };
     let pairs = [
-        (Method::CvKf, Method::CvKfTuned),
-        (Method::CaKf, Method::CaKfTuned),
-        (Method::Imm, Method::ImmTuned),
+        (PredictorKind::CvKf, Oracle::CvKf),
+        (PredictorKind::CaKf, Oracle::CaKf),
+        (PredictorKind::Imm, Oracle::Imm),
     ];
-    let methods: Vec<Method> = pairs.iter().flat_map(|&(a, b)| [a, b]).collect();
+    let methods: Vec<Method> = pairs
+        .iter()
+        .flat_map(|&(a, b)| [Method::Predictor(a), Method::Oracle(b)])
+        .collect();
     let rep = obstacle_forecaster::eval::evaluate(
         path,
         &tracks,

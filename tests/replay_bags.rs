@@ -9,9 +9,10 @@ mod common;
 
 use obstacle_forecaster::bag::read_bag;
 use obstacle_forecaster::cli::replay::settings_for;
+use obstacle_forecaster::engine::PredictorKind;
 use obstacle_forecaster::engine::Sample;
 use obstacle_forecaster::eval::data::Track;
-use obstacle_forecaster::eval::methods::{Method, Setup};
+use obstacle_forecaster::eval::methods::Setup;
 use obstacle_forecaster::eval::protocol::{Options, Protocol};
 use obstacle_forecaster::msgs::decode_cdr;
 use obstacle_forecaster::msgs::geometry_msgs::PoseStamped;
@@ -25,7 +26,7 @@ const BAGS: &[&str] = &["uav_takeoff", "uav_takeoff_circle"];
 
 /// The methods checked against eval. `wsindy` is the product; `cv-kf` a baseline through the
 /// same pipeline.
-const METHODS: &[Method] = &[Method::Wsindy, Method::CvKf];
+const METHODS: &[PredictorKind] = &[PredictorKind::Wsindy, PredictorKind::CvKf];
 
 fn bag(name: &str) -> std::path::PathBuf {
     common::repo().join("bags").join(name)
@@ -145,7 +146,7 @@ fn replayed_error_equals_eval_on_the_same_samples() {
             ])
             .unwrap();
             let (settings, auto) = settings_for(&bag(name), &[], &ros).unwrap();
-            let factory = obstacle_forecaster::cli::run::factory_of(method)(&settings);
+            let factory = settings.factory(method).unwrap();
             let opts = ReplayOptions {
                 out: None,
                 pace: Pace::Fast,
@@ -158,15 +159,11 @@ fn replayed_error_equals_eval_on_the_same_samples() {
             assert_eq!(rep.obstacles.len(), 1);
             let r = &rep.obstacles[0];
             assert!(r.all_finite);
-            let setup = Setup {
-                engine: settings.engine.clone(),
-                window_s: None,
-                gap_s: settings.engine.gap_s,
-            };
+            let setup = Setup::new(settings.engine.clone());
             let eval = obstacle_forecaster::eval::evaluate(
                 name,
                 &[bag_track(name)],
-                &[method],
+                &[method.into()],
                 Protocol::Horizon,
                 &Options::default(),
                 &setup,

@@ -7,7 +7,7 @@ mod common;
 
 use obstacle_forecaster::bag::{BagWriter, Qos, WriterOptions};
 use obstacle_forecaster::cli::replay::settings_for;
-use obstacle_forecaster::eval::methods::Method;
+use obstacle_forecaster::engine::PredictorKind;
 use obstacle_forecaster::msgs::builtin_interfaces::Time;
 use obstacle_forecaster::msgs::geometry_msgs::{Point, PointStamped, PoseWithCovarianceStamped};
 use obstacle_forecaster::msgs::nav_msgs::Odometry;
@@ -65,7 +65,7 @@ fn odometry_point_and_pose_with_covariance_inputs_replay() {
 
     let (settings, auto) = settings_for(&bag, &[], &RosArgs::default()).unwrap();
     assert!(auto);
-    let factory = obstacle_forecaster::cli::run::factory_of(Method::CvKf)(&settings);
+    let factory = settings.factory(PredictorKind::CvKf).unwrap();
     let out = dir.path().join("out");
     let opts = ReplayOptions {
         out: Some(out.clone()),

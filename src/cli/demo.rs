@@ -8,7 +8,7 @@
 //! 3. Prints the error table, writes the engine's output bag `DIR/forecast` (inputs, paths,
 //!    forecasts, markers, diagnostics: open it in Foxglove) and `DIR/forecast.svg`.
 
-use crate::eval::methods::Method;
+use crate::engine::PredictorKind;
 use crate::eval::metrics::error_by_lead;
 use crate::eval::protocol::Protocol;
 use crate::eval::table::text_table;
@@ -63,10 +63,15 @@ pub fn main(args: Args) -> anyhow::Result<()> {
     let (settings, auto) = crate::cli::replay::settings_for(&input, &[], &RosArgs::default())?;
     let mut results = Vec::new();
     let mut first_truth = Vec::new();
-    for method in [Method::Wsindy, Method::CvKf, Method::CaKf, Method::Hold] {
-        let factory = crate::cli::run::factory_of(method)(&settings);
+    for kind in [
+        PredictorKind::Wsindy,
+        PredictorKind::CvKf,
+        PredictorKind::CaKf,
+        PredictorKind::Hold,
+    ] {
+        let factory = settings.factory(kind).context("engine parameters")?;
         let opts = ReplayOptions {
-            out: (method == Method::Wsindy).then(|| output.clone()),
+            out: (kind == PredictorKind::Wsindy).then(|| output.clone()),
             pace: Pace::Fast,
             truth: Truth::Auto,
             progress: false,
@@ -77,7 +82,7 @@ pub fn main(args: Args) -> anyhow::Result<()> {
         anyhow::ensure!(
             rep.obstacles.iter().all(|o| o.all_finite),
             "{}: a non-finite forecast",
-            method.name()
+            kind.name()
         );
         for o in rep.obstacles {
             if first_truth.is_empty() {
@@ -85,7 +90,7 @@ pub fn main(args: Args) -> anyhow::Result<()> {
             }
             results.push(MethodResult {
                 file: format!("{}#{}", args.scenario, o.id),
-                method,
+                method: kind.into(),
                 protocol: Protocol::Horizon,
                 noise: 0.0,
                 tracks: 1,

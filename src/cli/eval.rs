@@ -10,48 +10,24 @@ use crate::eval::{evaluate, plot, table};
 use anyhow::{bail, Context};
 use std::path::PathBuf;
 
-/// `--method` values: one method or `all`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub enum MethodArg {
-    /// Weak-form SINDy (the product).
-    Wsindy,
-    /// Finite-difference SINDy.
-    Sindy,
-    /// Finite-difference SINDy with the ensemble.
-    Esindy,
-    /// Constant-velocity Kalman filter.
-    CvKf,
-    /// Constant-acceleration Kalman filter.
-    CaKf,
-    /// Interacting-multiple-model filter (CV, CA, coordinated turn).
-    Imm,
-    /// Hold the last position.
-    Hold,
-    /// Oracle: cv-kf with the noise settings best on this file (grid search on its own ADE@1 s).
-    CvKfTuned,
-    /// Oracle: ca-kf with the noise settings best on this file.
-    CaKfTuned,
-    /// Oracle: imm with the noise settings best on this file.
-    ImmTuned,
-    /// Every method above, on the same forecast times.
-    All,
-}
+/// `--method`: one method's name or `all`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Methods(pub Vec<Method>);
 
-impl MethodArg {
-    fn methods(self) -> Vec<Method> {
-        match self {
-            MethodArg::Wsindy => vec![Method::Wsindy],
-            MethodArg::Sindy => vec![Method::Sindy],
-            MethodArg::Esindy => vec![Method::Esindy],
-            MethodArg::CvKf => vec![Method::CvKf],
-            MethodArg::CaKf => vec![Method::CaKf],
-            MethodArg::Imm => vec![Method::Imm],
-            MethodArg::Hold => vec![Method::Hold],
-            MethodArg::CvKfTuned => vec![Method::CvKfTuned],
-            MethodArg::CaKfTuned => vec![Method::CaKfTuned],
-            MethodArg::ImmTuned => vec![Method::ImmTuned],
-            MethodArg::All => Method::ALL.to_vec(),
+impl std::str::FromStr for Methods {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        if s == "all" {
+            return Ok(Methods(Method::ALL.to_vec()));
         }
+        Method::ALL
+            .into_iter()
+            .find(|m| m.name() == s)
+            .map(|m| Methods(vec![m]))
+            .ok_or_else(|| {
+                let names: Vec<&str> = Method::ALL.iter().map(|m| m.name()).collect();
+                format!("unknown method (one of: all, {})", names.join(", "))
+            })
     }
 }
 
@@ -64,9 +40,11 @@ pub struct Args {
     /// Unit of the file's time column.
     #[arg(long, value_enum, default_value = "s")]
     pub time_unit: TimeUnit,
-    /// Method to score.
-    #[arg(long, value_enum, default_value = "all")]
-    pub method: MethodArg,
+    /// Method to score: `all` (default), `wsindy`, `sindy`, `esindy`, `cv-kf`, `ca-kf`, `imm`,
+    /// `hold`, or an oracle (`cv-kf-tuned`, `ca-kf-tuned`, `imm-tuned`: the filter with the noise
+    /// settings best on this file).
+    #[arg(long, default_value = "all")]
+    pub method: Methods,
     /// Protocol.
     #[arg(long, value_enum, default_value = "horizon")]
     pub protocol: Protocol,
@@ -154,9 +132,8 @@ pub fn main(args: Args) -> anyhow::Result<()> {
     let tracks = data::load(&args.file, args.time_unit)?;
     let window_s = args.protocol.preset().map(|p| (p.wmin, p.wmax));
     let setup = Setup {
-        gap_s: engine.gap_s,
-        engine,
         window_s,
+        ..Setup::new(engine)
     };
     let opts = Options {
         horizon_s: args.horizon,
@@ -167,7 +144,7 @@ pub fn main(args: Args) -> anyhow::Result<()> {
     let report = evaluate(
         &args.file,
         &tracks,
-        &args.method.methods(),
+        &args.method.0,
         args.protocol,
         &opts,
         &setup,

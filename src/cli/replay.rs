@@ -2,7 +2,7 @@
 //! feeds a bag's pose topics through the node's pipeline on bag time, writes inputs and outputs
 //! to a rosbag2 MCAP bag, and scores each obstacle with eval's metrics (see `src/replay.rs`).
 
-use crate::eval::methods::{make, Method, Setup};
+use crate::engine::PredictorKind;
 use crate::eval::protocol::Protocol;
 use crate::eval::table::{json_line, text_table};
 use crate::eval::MethodResult;
@@ -41,9 +41,10 @@ pub struct Args {
     /// with `eval`); default: forecast from the first sample, as the live node does.
     #[arg(long)]
     pub eval_schedule: bool,
-    /// Forecasting method (the engine by default; a baseline for comparison).
-    #[arg(long, value_enum, default_value = "wsindy")]
-    pub method: Method,
+    /// Forecasting method: `wsindy` (default), `sindy`, `esindy`, or a classical peer (`cv-kf`,
+    /// `ca-kf`, `imm`, `hold`) for comparison.
+    #[arg(long, default_value = "wsindy")]
+    pub method: PredictorKind,
     /// Parameter overrides, ROS 2 syntax: `--ros-args -p NAME:=VALUE …`.
     #[arg(
         trailing_var_arg = true,
@@ -100,13 +101,13 @@ pub fn settings_for(
 }
 
 /// Prints a replay report as eval does (table, or JSON lines with `--json`).
-pub fn print_report(report: &ReplayReport, method: Method, json: bool) {
+pub fn print_report(report: &ReplayReport, method: PredictorKind, json: bool) {
     let results: Vec<MethodResult> = report
         .obstacles
         .iter()
         .map(|o| MethodResult {
             file: format!("{}#{}", report.bag.display(), o.id),
-            method,
+            method: method.into(),
             protocol: Protocol::Horizon,
             noise: 0.0,
             tracks: usize::from(o.summary.cycles > 0),
@@ -147,19 +148,13 @@ pub fn main(args: Args) -> anyhow::Result<()> {
     crate::cli::run::init_logging(None, false);
     let ros = RosArgs::parse(&args.ros_args).context("--ros-args")?;
     let (settings, auto) = settings_for(&args.bag, &args.params_file, &ros)?;
-    let setup = Setup {
-        engine: settings.engine.clone(),
-        window_s: None,
-        gap_s: settings.engine.gap_s,
-    };
-    make(args.method, &setup)?;
     anyhow::ensure!(
         args.rate.is_finite() && args.rate > 0.0,
         "--rate {}: must be > 0",
         args.rate
     );
     let method = args.method;
-    let factory = crate::cli::run::factory_of(method)(&settings);
+    let factory = settings.factory(method).context("engine parameters")?;
     let opts = ReplayOptions {
         out: args.out.clone(),
         pace: if args.fast {

@@ -1,18 +1,14 @@
 //! `obstacle_forecaster run [--params-file FILE] [--ros-args -p NAME:=VALUE … -r FROM:=TO …]`:
 //! the live ROS 2 node (see `src/node/runner.rs` and launch_notes.md).
 
-use crate::engine::baselines::{Hold, HoldConfig};
-use crate::engine::Predictor;
-use crate::eval::methods::{make, Method, Setup};
+use crate::engine::PredictorKind;
 use crate::node::discovery::Discovery;
 use crate::node::names::NameContext;
 use crate::node::ros_args::RosArgs;
-use crate::node::runner::{run_blocking, FactoryFromSettings};
+use crate::node::runner::run_blocking;
 use crate::node::settings::Settings;
-use crate::pipeline::PredictorFactory;
 use anyhow::Context as _;
 use std::path::PathBuf;
-use std::sync::Arc;
 
 /// Default node name.
 pub const NODE_NAME: &str = "obstacle_forecaster";
@@ -24,9 +20,10 @@ pub struct Args {
     /// may also be given after --ros-args.
     #[arg(long = "params-file", value_name = "FILE")]
     pub params_file: Vec<PathBuf>,
-    /// Forecasting method: the engine (`wsindy`, default) or a baseline (for comparisons).
-    #[arg(long, value_enum, default_value = "wsindy")]
-    pub method: Method,
+    /// Forecasting method: the engine (`wsindy`, default; `sindy`, `esindy`) or a classical peer
+    /// (`cv-kf`, `ca-kf`, `imm`, `hold`) for comparisons.
+    #[arg(long, default_value = "wsindy")]
+    pub method: PredictorKind,
     /// Stop after this many seconds (default: run until SIGINT / SIGTERM).
     #[arg(long, value_name = "S")]
     pub run_for: Option<f64>,
@@ -44,25 +41,6 @@ pub struct Args {
         value_name = "ROS_ARGS"
     )]
     pub ros_args: Vec<String>,
-}
-
-/// The predictor factory for `method` with the engine settings of `s`.
-pub fn factory_of(method: Method) -> FactoryFromSettings {
-    Arc::new(move |s: &Settings| -> PredictorFactory {
-        let setup = Setup {
-            engine: s.engine.clone(),
-            window_s: None,
-            gap_s: s.engine.gap_s,
-        };
-        Arc::new(move || -> Box<dyn Predictor> {
-            make(method, &setup).unwrap_or_else(|_| {
-                Box::new(Hold::new(HoldConfig {
-                    gap_s: setup.gap_s,
-                    ..HoldConfig::default()
-                }))
-            })
-        })
-    })
 }
 
 /// Sets up logging to stderr from `--log-level` or `RUST_LOG` (default: info for us, warnings
@@ -103,14 +81,7 @@ pub fn main(args: Args) -> anyhow::Result<()> {
     let names = NameContext::new(NODE_NAME, "/", &ros.remaps).context("node name / namespace")?;
     let settings = Settings::load(&args.params_file, &ros, &names.fq_node_name(), NODE_NAME)?;
     // Fail now, not in the first refit, when the method cannot be built.
-    make(
-        args.method,
-        &Setup {
-            engine: settings.engine.clone(),
-            window_s: None,
-            gap_s: settings.engine.gap_s,
-        },
-    )?;
+    settings.factory(args.method).context("engine parameters")?;
     if args.check {
         print!("{}", params_yaml(&settings));
         return Ok(());
@@ -121,7 +92,7 @@ pub fn main(args: Args) -> anyhow::Result<()> {
         Some(s) => anyhow::bail!("--run-for {s}: must be a positive number of seconds"),
         None => None,
     };
-    let summary = run_blocking(settings, names, discovery, factory_of(args.method), run_for)?;
+    let summary = run_blocking(settings, names, discovery, args.method, run_for)?;
     let json = serde_json::to_string_pretty(&summary)?;
     if let Some(p) = &args.summary {
         std::fs::write(p, &json).with_context(|| format!("writing {}", p.display()))?;

@@ -929,13 +929,18 @@ impl Forecaster {
     /// A forecaster; `cfg` must be valid (see [`EngineConfig::validate`]).
     pub fn new(cfg: EngineConfig, method: Method) -> Result<Self, super::config::ConfigError> {
         cfg.validate()?;
+        Ok(Self::from_valid(cfg, method))
+    }
+
+    /// A forecaster for a configuration that [`EngineConfig::validate`] accepted.
+    pub(crate) fn from_valid(cfg: EngineConfig, method: Method) -> Self {
         let limits = HistoryLimits {
             max_age_s: cfg.window_max_s + cfg.fallback_fit_s + 1.0,
             max_samples: cfg.max_samples,
             gap_s: cfg.gap_s,
         };
         let rungs = ladder::rungs(cfg.window_min_s, cfg.window_max_s, cfg.window_ladder_ratio);
-        Ok(Self {
+        Self {
             lib: Library::new(cfg.coupling, cfg.poly_degree),
             window: ElasticWindow::new(
                 cfg.window_min_s,
@@ -957,7 +962,7 @@ impl Forecaster {
             rungs,
             method,
             cfg,
-        })
+        }
     }
 
     /// The configuration in force.

@@ -17,6 +17,7 @@ pub mod forecaster;
 pub mod history;
 pub mod imm;
 pub mod integrate;
+pub mod kind;
 pub mod ladder;
 pub mod library;
 pub mod meas_noise;
@@ -28,6 +29,8 @@ pub mod simd;
 pub mod state;
 pub mod weak;
 pub mod window;
+
+pub use kind::{build, PredictorKind, PredictorSpec, UnknownKind};
 
 /// One position sample.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -300,7 +303,7 @@ pub struct HistoryStats {
 /// learns from how their past forecasts fared (the elastic window scores its own forecasts as the
 /// truth arrives).
 pub trait Predictor: Send {
-    /// Short method name as used by `eval --method` (`wsindy`, `sindy`, `esindy`, `cv-kf`, `ca-kf`, `hold`).
+    /// The method's [`PredictorKind::name`] (`wsindy`, `cv-kf`, …).
     fn name(&self) -> &'static str;
     /// Offers one sample.
     fn push(&mut self, s: Sample) -> PushOutcome;
@@ -311,59 +314,4 @@ pub trait Predictor: Send {
     fn reset(&mut self);
     /// What became of the offered samples.
     fn stats(&self) -> HistoryStats;
-}
-
-/// Why [`make_predictor`] could not build a predictor.
-#[derive(Clone, Debug, PartialEq, thiserror::Error)]
-pub enum MakePredictorError {
-    /// Not a method name this function knows.
-    #[error("unknown method `{0}` (engine methods: wsindy, sindy, esindy)")]
-    UnknownMethod(String),
-    /// The configuration failed validation.
-    #[error(transparent)]
-    Config(#[from] config::ConfigError),
-}
-
-/// A fresh predictor by `--method` name, configured by `cfg`.
-pub fn make_predictor(
-    method: &str,
-    cfg: &config::EngineConfig,
-) -> Result<Box<dyn Predictor>, MakePredictorError> {
-    use forecaster::{Forecaster, Method};
-    let m = match method {
-        "wsindy" => Method::Weak,
-        "sindy" => Method::FiniteDiff,
-        "esindy" => Method::FiniteDiffEnsemble,
-        // Baselines (baselines.rs): their documented default noise settings, the config's gap limit.
-        "hold" => {
-            return Ok(Box::new(baselines::Hold::new(baselines::HoldConfig {
-                gap_s: cfg.gap_s,
-                ..Default::default()
-            })))
-        }
-        "cv-kf" => {
-            return Ok(Box::new(baselines::CvKalman::new(
-                baselines::KalmanConfig {
-                    gap_s: cfg.gap_s,
-                    ..baselines::KalmanConfig::cv()
-                },
-            )))
-        }
-        "imm" => {
-            return Ok(Box::new(imm::Imm::new(imm::ImmConfig {
-                gap_s: cfg.gap_s,
-                ..Default::default()
-            })))
-        }
-        "ca-kf" => {
-            return Ok(Box::new(baselines::CaKalman::new(
-                baselines::KalmanConfig {
-                    gap_s: cfg.gap_s,
-                    ..baselines::KalmanConfig::ca()
-                },
-            )))
-        }
-        other => return Err(MakePredictorError::UnknownMethod(other.to_string())),
-    };
-    Ok(Box::new(Forecaster::new(cfg.clone(), m)?))
 }

@@ -1,32 +1,32 @@
 //! The forecasting methods `eval` compares, by their `--method` names, and how each is built.
 
 use super::EvalError;
-use crate::engine::Predictor;
+use crate::engine::{Predictor, PredictorKind};
 
-/// A forecasting method.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, clap::ValueEnum, serde::Serialize)]
-#[serde(rename_all = "kebab-case")]
+/// A forecasting method `eval` scores: a library predictor, or a filter tuned on the file.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Method {
-    /// Weak-form SINDy with the bragging ensemble and elastic window (the product).
-    Wsindy,
-    /// SINDy on finite-difference derivatives (same library and regression).
-    Sindy,
-    /// `sindy` with the ensemble.
-    Esindy,
-    /// Constant-velocity Kalman filter.
+    /// A predictor as the node builds it ([`crate::engine::build`]).
+    Predictor(PredictorKind),
+    /// An oracle: a filter with the noise settings of [`grid`] best on the file itself.
+    Oracle(Oracle),
+}
+
+/// The filters `eval` tunes per file.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Oracle {
+    /// `cv-kf-tuned`.
     CvKf,
-    /// Constant-acceleration Kalman filter.
+    /// `ca-kf-tuned`.
     CaKf,
-    /// Interacting multiple models (CV, CA, coordinated turn).
+    /// `imm-tuned`.
     Imm,
-    /// Hold the last position.
-    Hold,
-    /// Oracle: `cv-kf` with the process and measurement noise of [`grid`] best on the file.
-    CvKfTuned,
-    /// Oracle: `ca-kf` with the noise of [`grid`] best on the file.
-    CaKfTuned,
-    /// Oracle: `imm` with the noise of [`grid`] best on the file.
-    ImmTuned,
+}
+
+impl serde::Serialize for Method {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.name())
+    }
 }
 
 /// One point of the oracles' noise grid: a factor on the untuned method's process-noise PSDs
@@ -63,82 +63,80 @@ pub fn grid() -> impl Iterator<Item = GridPoint> {
 }
 
 impl Method {
-    /// Every method, in table order.
+    /// Every method, in table order: the predictors, then the oracles.
     pub const ALL: [Method; 10] = [
-        Method::Wsindy,
-        Method::Sindy,
-        Method::Esindy,
-        Method::CvKf,
-        Method::CaKf,
-        Method::Imm,
-        Method::Hold,
-        Method::CvKfTuned,
-        Method::CaKfTuned,
-        Method::ImmTuned,
+        Method::Predictor(PredictorKind::Wsindy),
+        Method::Predictor(PredictorKind::Sindy),
+        Method::Predictor(PredictorKind::Esindy),
+        Method::Predictor(PredictorKind::CvKf),
+        Method::Predictor(PredictorKind::CaKf),
+        Method::Predictor(PredictorKind::Imm),
+        Method::Predictor(PredictorKind::Hold),
+        Method::Oracle(Oracle::CvKf),
+        Method::Oracle(Oracle::CaKf),
+        Method::Oracle(Oracle::Imm),
     ];
 
     /// The `--method` name.
     pub fn name(self) -> &'static str {
         match self {
-            Method::Wsindy => "wsindy",
-            Method::Sindy => "sindy",
-            Method::Esindy => "esindy",
-            Method::CvKf => "cv-kf",
-            Method::CaKf => "ca-kf",
-            Method::Imm => "imm",
-            Method::Hold => "hold",
-            Method::CvKfTuned => "cv-kf-tuned",
-            Method::CaKfTuned => "ca-kf-tuned",
-            Method::ImmTuned => "imm-tuned",
+            Method::Predictor(k) => k.name(),
+            Method::Oracle(Oracle::CvKf) => "cv-kf-tuned",
+            Method::Oracle(Oracle::CaKf) => "ca-kf-tuned",
+            Method::Oracle(Oracle::Imm) => "imm-tuned",
         }
     }
+}
 
-    /// True for the classical baselines (the filters, their oracles and hold).
-    pub fn is_baseline(self) -> bool {
-        !matches!(self, Method::Wsindy | Method::Sindy | Method::Esindy)
-    }
-
-    /// True for the oracles, which pick their noise per file by their own score on it.
-    pub fn is_oracle(self) -> bool {
-        matches!(
-            self,
-            Method::CvKfTuned | Method::CaKfTuned | Method::ImmTuned
-        )
+impl From<PredictorKind> for Method {
+    fn from(k: PredictorKind) -> Self {
+        Method::Predictor(k)
     }
 }
 
 /// What a protocol asks of the methods it builds.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Setup {
-    /// Engine settings (from `--config`, else the engine's defaults), with the protocol's window
-    /// bounds applied.
+    /// Engine settings (from `--config`, else the engine's defaults); its `gap_s` restarts the
+    /// baselines' histories too.
     pub engine: crate::engine::config::EngineConfig,
     /// Window bounds the protocol imposes (s), `None` to keep the engine's.
     pub window_s: Option<(f64, f64)>,
-    /// Gap that restarts a history, s (the engine config's, used for the baselines too).
-    pub gap_s: f64,
 }
 
-/// A fresh predictor for `method` (through [`crate::engine::make_predictor`], as the node builds
-/// them): the engine settings with the protocol's window bounds; the baselines take the settings'
-/// gap limit and their own documented noise defaults.
-/// An oracle is built by [`make_tuned`] instead (this returns [`EvalError::Method`] for it).
-pub fn make(method: Method, setup: &Setup) -> Result<Box<dyn Predictor>, EvalError> {
+impl Setup {
+    /// The engine settings `engine`, with no window bounds imposed.
+    pub fn new(engine: crate::engine::config::EngineConfig) -> Self {
+        Self {
+            engine,
+            window_s: None,
+        }
+    }
+
+    /// Gap that restarts a history, s.
+    pub fn gap_s(&self) -> f64 {
+        self.engine.gap_s
+    }
+}
+
+/// A fresh predictor of `kind` ([`crate::engine::build`], as the node builds them): the engine
+/// settings with the protocol's window bounds.
+pub fn make(kind: PredictorKind, setup: &Setup) -> Result<Box<dyn Predictor>, EvalError> {
     let mut cfg = setup.engine.clone();
     if let Some((lo, hi)) = setup.window_s {
         cfg.window_min_s = lo;
         cfg.window_max_s = hi;
     }
-    crate::engine::make_predictor(method.name(), &cfg).map_err(|source| EvalError::Method {
-        method: method.name().to_string(),
+    crate::engine::build(kind, &cfg).map_err(|source| EvalError::Method {
+        method: kind.name().to_string(),
         source,
     })
 }
 
-/// The predictor of oracle `method` at grid point `g`: the untuned method's settings (and the
-/// setup's gap limit) with its process-noise PSDs times `g.q_scale` and, when `g.r` is set, that
-/// fixed measurement variance. `None` for a method that is not an oracle.
-pub fn make_tuned(method: Method, setup: &Setup, g: GridPoint) -> Option<Box<dyn Predictor>> {
+/// The predictor of `oracle` at grid point `g`: the untuned filter's settings (and the setup's
+/// gap limit) with its process-noise PSDs times `g.q_scale` and, when `g.r` is set, that fixed
+/// measurement variance.
+pub fn make_tuned(oracle: Oracle, setup: &Setup, g: GridPoint) -> Box<dyn Predictor> {
     use crate::engine::baselines::{CaKalman, CvKalman, KalmanConfig, MeasNoise};
     use crate::engine::imm::{Imm, ImmConfig};
     let noise = |base_r: f64| match g.r {
@@ -151,25 +149,24 @@ pub fn make_tuned(method: Method, setup: &Setup, g: GridPoint) -> Option<Box<dyn
             q: base.q * g.q_scale,
             noise,
             r,
-            gap_s: setup.gap_s,
+            gap_s: setup.gap_s(),
             ..base
         }
     };
-    Some(match method {
-        Method::CvKfTuned => Box::new(CvKalman::new(kf(KalmanConfig::cv()))),
-        Method::CaKfTuned => Box::new(CaKalman::new(kf(KalmanConfig::ca()))),
-        Method::ImmTuned => {
+    match oracle {
+        Oracle::CvKf => Box::new(CvKalman::new(kf(KalmanConfig::cv()))),
+        Oracle::CaKf => Box::new(CaKalman::new(kf(KalmanConfig::ca()))),
+        Oracle::Imm => {
             let base = ImmConfig::default().with_q_scale(g.q_scale);
             let (noise, r) = noise(base.r);
             Box::new(Imm::new(ImmConfig {
                 noise,
                 r,
-                gap_s: setup.gap_s,
+                gap_s: setup.gap_s(),
                 ..base
             }))
         }
-        _ => return None,
-    })
+    }
 }
 
 #[cfg(test)]
@@ -180,16 +177,15 @@ mod tests {
     #[test]
     fn a_method_that_cannot_be_built_keeps_the_engine_error_as_its_source() {
         let setup = Setup {
-            engine: crate::engine::config::EngineConfig::default(),
             window_s: Some((5.0, 1.0)),
-            gap_s: 1.0,
+            ..Setup::new(crate::engine::config::EngineConfig::default())
         };
-        let e = make(Method::Wsindy, &setup)
+        let e = make(PredictorKind::Wsindy, &setup)
             .err()
             .expect("inverted window accepted");
         let source = e.source().expect("no source");
         assert!(source
-            .downcast_ref::<crate::engine::MakePredictorError>()
+            .downcast_ref::<crate::engine::config::ConfigError>()
             .is_some());
         assert!(e.to_string().contains(&source.to_string()), "{e}");
     }

@@ -57,7 +57,7 @@ pub enum EvalError {
         /// Method name.
         method: String,
         /// Why.
-        source: crate::engine::MakePredictorError,
+        source: crate::engine::config::ConfigError,
     },
     /// An option is out of range.
     #[error("{0}")]
@@ -185,39 +185,33 @@ pub fn evaluate(
     };
     let mut results = Vec::new();
     for &m in methods {
-        let (cycles, kept, used, oracle) = if m.is_oracle() {
-            // Every grid point on the whole file; the best ADE@1 s wins (the first among equals,
-            // a point without any 1-s score only when no point has one).
-            let mut best: Option<(f64, GridPoint, Vec<metrics::Cycle>, usize)> = None;
-            for g in methods::grid() {
-                let mk = || {
-                    methods::make_tuned(m, setup, g).ok_or_else(|| EvalError::Method {
-                        method: m.name().to_string(),
-                        source: crate::engine::MakePredictorError::UnknownMethod(format!(
-                            "{} (not an oracle)",
-                            m.name()
-                        )),
-                    })
-                };
-                let (cycles, _, used) = run_all(&mk, false)?;
-                let score = summarize(&cycles, horizon, false)
-                    .ade_1
-                    .unwrap_or(f64::INFINITY);
-                if best.as_ref().is_none_or(|b| score < b.0) {
-                    best = Some((score, g, cycles, used));
+        let (cycles, kept, used, oracle) = match m {
+            Method::Oracle(o) => {
+                // Every grid point on the whole file; the best ADE@1 s wins (the first among
+                // equals, a point without any 1-s score only when no point has one).
+                let mut best: Option<(f64, GridPoint, Vec<metrics::Cycle>, usize)> = None;
+                for g in methods::grid() {
+                    let (cycles, _, used) =
+                        run_all(&|| Ok(methods::make_tuned(o, setup, g)), false)?;
+                    let score = summarize(&cycles, horizon, false)
+                        .ade_1
+                        .unwrap_or(f64::INFINITY);
+                    if best.as_ref().is_none_or(|b| score < b.0) {
+                        best = Some((score, g, cycles, used));
+                    }
                 }
+                let (_, g, cycles, used) = best.expect("the grid is not empty");
+                let kept = if keep_first {
+                    run_all(&|| Ok(methods::make_tuned(o, setup, g)), true)?.1
+                } else {
+                    Vec::new()
+                };
+                (cycles, kept, used, Some(g))
             }
-            let (_, g, cycles, used) = best.expect("the grid is not empty");
-            let kept = if keep_first {
-                let mk = || Ok(methods::make_tuned(m, setup, g).expect("an oracle"));
-                run_all(&mk, true)?.1
-            } else {
-                Vec::new()
-            };
-            (cycles, kept, used, Some(g))
-        } else {
-            let (c, k, u) = run_all(&|| methods::make(m, setup), keep_first)?;
-            (c, k, u, None)
+            Method::Predictor(k) => {
+                let (c, k, u) = run_all(&|| methods::make(k, setup), keep_first)?;
+                (c, k, u, None)
+            }
         };
         results.push(MethodResult {
             file: file.to_string(),
@@ -225,7 +219,11 @@ pub fn evaluate(
             protocol,
             noise: opts.noise,
             tracks: used,
-            summary: summarize(&cycles, horizon, m == Method::Hold),
+            summary: summarize(
+                &cycles,
+                horizon,
+                m == Method::Predictor(crate::engine::PredictorKind::Hold),
+            ),
             by_lead: error_by_lead(&cycles, bin),
             kept,
             oracle,

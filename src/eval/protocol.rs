@@ -33,10 +33,9 @@
 //! data's end, or inside a gap longer than the gap limit, are not scored.
 
 use super::data::Track;
-use super::methods::{make, Method, Setup};
+use super::methods::Setup;
 use super::metrics::{Cycle, Step};
 use super::noise::{add_noise, moving_average};
-use super::EvalError;
 use crate::engine::{Forecast, ForecastRequest, Predictor, Sample, Status};
 use std::time::Instant;
 
@@ -393,28 +392,6 @@ fn drive(
     run
 }
 
-/// Runs `method` (a fresh predictor of it) on one prepared track under `protocol`.
-pub fn run_track(
-    method: Method,
-    setup: &Setup,
-    protocol: Protocol,
-    opts: &Options,
-    input: &[Sample],
-    truth: &[Sample],
-    keep: bool,
-) -> Result<TrackRun, EvalError> {
-    let mut pred = make(method, setup)?;
-    Ok(run_predictor(
-        pred.as_mut(),
-        setup,
-        protocol,
-        opts,
-        input,
-        truth,
-        keep,
-    ))
-}
-
 /// Runs `pred` (fresh) on one prepared track under `protocol`.
 pub fn run_predictor(
     pred: &mut dyn Predictor,
@@ -452,7 +429,16 @@ pub fn run_predictor(
                 let i1 = truth.partition_point(|s| s.t <= origin + p.pred);
                 (req, truth[i0..i1].iter().map(|s| s.t).collect())
             };
-            drive(pred, input, truth, origins, &plan, setup.gap_s, false, keep)
+            drive(
+                pred,
+                input,
+                truth,
+                origins,
+                &plan,
+                setup.gap_s(),
+                false,
+                keep,
+            )
         }
         None => {
             let every = opts.every_s;
@@ -479,7 +465,16 @@ pub fn run_predictor(
                     (0..steps).map(|k| t_last + (k + 1) as f64 * dt).collect(),
                 )
             };
-            drive(pred, input, truth, origins, &plan, setup.gap_s, true, keep)
+            drive(
+                pred,
+                input,
+                truth,
+                origins,
+                &plan,
+                setup.gap_s(),
+                true,
+                keep,
+            )
         }
     }
 }

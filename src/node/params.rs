@@ -11,6 +11,7 @@
 //! `ensemble_members`, …; see [`super::engine_params`]); a nested `engine:` map is refused.
 
 use super::shard::{Shard, MAX_SHARDS};
+pub use crate::input::InputType;
 use crate::yaml::Value;
 use ros2_client::parameters::ParameterValue;
 use std::collections::BTreeMap;
@@ -35,45 +36,6 @@ pub enum ParamError {
     /// The parameter cannot change while the node runs.
     #[error("parameter `{0}` is fixed at start; restart the node to change it")]
     ReadOnly(String),
-}
-
-/// Input message type of one obstacle topic.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum InputType {
-    /// geometry_msgs/msg/PoseStamped (default).
-    PoseStamped,
-    /// geometry_msgs/msg/PoseWithCovarianceStamped.
-    PoseWithCovarianceStamped,
-    /// nav_msgs/msg/Odometry.
-    Odometry,
-    /// geometry_msgs/msg/PointStamped.
-    PointStamped,
-}
-
-impl InputType {
-    /// Parses `geometry_msgs/msg/PoseStamped`, `geometry_msgs/PoseStamped` or `PoseStamped`.
-    pub fn parse(s: &str) -> Option<Self> {
-        let short = s.rsplit('/').next().unwrap_or(s);
-        let pkg_ok = |pkg: &str| !s.contains('/') || s.starts_with(pkg);
-        match short {
-            "PoseStamped" if pkg_ok("geometry_msgs") => Some(Self::PoseStamped),
-            "PoseWithCovarianceStamped" if pkg_ok("geometry_msgs") => {
-                Some(Self::PoseWithCovarianceStamped)
-            }
-            "Odometry" if pkg_ok("nav_msgs") => Some(Self::Odometry),
-            "PointStamped" if pkg_ok("geometry_msgs") => Some(Self::PointStamped),
-            _ => None,
-        }
-    }
-    /// The full ROS type name, e.g. `geometry_msgs/msg/PoseStamped`.
-    pub fn ros_name(&self) -> &'static str {
-        match self {
-            Self::PoseStamped => "geometry_msgs/msg/PoseStamped",
-            Self::PoseWithCovarianceStamped => "geometry_msgs/msg/PoseWithCovarianceStamped",
-            Self::Odometry => "nav_msgs/msg/Odometry",
-            Self::PointStamped => "geometry_msgs/msg/PointStamped",
-        }
-    }
 }
 
 /// Reliability asked of the input subscriptions.

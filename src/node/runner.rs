@@ -41,12 +41,14 @@ use super::graph_watch;
 use super::name_check;
 use super::names::NameContext;
 use super::outputs::{NodeOutputs, ObstaclePubs};
-use super::params::{InputType, ObstacleSpec, Reliability};
+use super::params::{ObstacleSpec, Reliability};
 use super::rosout;
 use super::schedule;
 use super::settings::Settings;
 use super::topics::{Change, Counts, TopicPattern, Tracker};
 use super::warn_limit::RateLimited;
+use crate::engine::PredictorKind;
+use crate::input::{InputSample, InputType};
 use crate::msgs::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};
 use crate::msgs::geometry_msgs::{PointStamped, PoseStamped, PoseWithCovarianceStamped};
 use crate::msgs::nav_msgs::Odometry;
@@ -54,7 +56,7 @@ use crate::msgs::rosgraph_msgs::Clock as ClockMsg;
 use crate::msgs::std_msgs::Header;
 use crate::msgs::visualization_msgs::{Marker, MarkerArray};
 use crate::msgs::RosMsg;
-use crate::pipeline::{InputSample, Pipeline, PredictorFactory};
+use crate::pipeline::Pipeline;
 use futures::StreamExt;
 use ros2_client::log::Log;
 use ros2_client::parameters::ParameterValue;
@@ -104,9 +106,6 @@ fn create_err(
         source: Box::new(why),
     }
 }
-
-/// Builds the predictor for the current engine settings.
-pub type FactoryFromSettings = Arc<dyn Fn(&Settings) -> PredictorFactory + Send + Sync>;
 
 /// Counts and latency percentiles of a run (printed as JSON at exit).
 #[derive(Clone, Debug, Default, serde::Serialize)]
@@ -311,7 +310,7 @@ struct ObstacleTask {
     fit_permits: Arc<tokio::sync::Semaphore>,
     diag: Arc<Mutex<DiagnosticStatus>>,
     settings: watch::Receiver<Arc<Settings>>,
-    factory_of: FactoryFromSettings,
+    kind: PredictorKind,
     stats: Arc<Mutex<Stats>>,
     shutdown: watch::Receiver<bool>,
     /// Set when the obstacle is forgotten (see [`super::topics`]): publish `stale` if not yet
@@ -377,7 +376,11 @@ impl ObstacleTask {
                     if changed.is_err() { break; }
                     let new = self.settings.borrow_and_update().clone();
                     if new.engine != cur.engine {
-                        self.pipeline.set_factory((self.factory_of)(&new));
+                        match new.factory(self.kind) {
+                            Ok(f) => self.pipeline.set_factory(f),
+                            // Parameter updates are validated before they are published.
+                            Err(e) => warn!(obstacle = %id, "engine parameters not applied: {e}"),
+                        }
                     }
                     self.pipeline.set_settings(new.pipeline());
                     period_ns = secs_ns(new.node.prediction_period_s);
@@ -574,7 +577,8 @@ struct ObstacleEnv {
     markers_tx: Option<mpsc::Sender<Vec<Marker>>>,
     fit_permits: Arc<tokio::sync::Semaphore>,
     settings: watch::Receiver<Arc<Settings>>,
-    factory_of: FactoryFromSettings,
+    /// The method every obstacle's predictor is built as.
+    kind: PredictorKind,
     /// The node's fully qualified name (diagnostics names).
     node_name: Arc<str>,
     /// `~/debug`, `~/forecasts` and the per-obstacle publishers' factory.
@@ -620,7 +624,9 @@ fn start_obstacle(
     let pipeline = Pipeline::new(
         ob.id.clone(),
         settings.pipeline(),
-        (env.factory_of)(&settings),
+        settings
+            .factory(env.kind)
+            .map_err(|e| create_err("predictor", e))?,
     );
     let diag = Arc::new(Mutex::new(obstacle_status(
         pipeline.diagnostic(vec![]),
@@ -642,7 +648,7 @@ fn start_obstacle(
         fit_permits: env.fit_permits.clone(),
         diag: diag.clone(),
         settings: env.settings.clone(),
-        factory_of: env.factory_of.clone(),
+        kind: env.kind,
         stats: env.stats.clone(),
         shutdown: env.shutdown.clone(),
         retire: retire_rx,
@@ -779,7 +785,7 @@ pub async fn run(
     settings: Settings,
     names: NameContext,
     discovery: Discovery,
-    factory_of: FactoryFromSettings,
+    kind: PredictorKind,
     run_for: Option<Duration>,
 ) -> Result<RunSummary, NodeError> {
     for w in &discovery.warnings {
@@ -948,7 +954,7 @@ pub async fn run(
         markers_tx,
         fit_permits,
         settings: settings_rx.clone(),
-        factory_of,
+        kind,
         node_name: node_name.clone(),
         outputs,
     };
@@ -1120,7 +1126,7 @@ pub fn run_blocking(
     settings: Settings,
     names: NameContext,
     discovery: Discovery,
-    factory_of: FactoryFromSettings,
+    kind: PredictorKind,
     run_for: Option<Duration>,
 ) -> Result<RunSummary, NodeError> {
     let rt = tokio::runtime::Builder::new_current_thread()
@@ -1128,7 +1134,7 @@ pub fn run_blocking(
         .build()
         .map_err(|e| create_err("tokio runtime", e))?;
     let local = tokio::task::LocalSet::new();
-    let result = local.block_on(&rt, run(settings, names, discovery, factory_of, run_for));
+    let result = local.block_on(&rt, run(settings, names, discovery, kind, run_for));
     drop(local);
     // Do not wait for an abandoned fit on the blocking pool.
     rt.shutdown_timeout(Duration::from_millis(500));

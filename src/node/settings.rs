@@ -133,6 +133,15 @@ impl Settings {
         Self::from_values(values)
     }
 
+    /// The factory of fresh `kind` predictors with these engine settings.
+    pub fn factory(
+        &self,
+        kind: crate::engine::PredictorKind,
+    ) -> Result<crate::pipeline::PredictorFactory, crate::engine::config::ConfigError> {
+        let spec = crate::engine::PredictorSpec::new(kind, self.engine.clone())?;
+        Ok(crate::pipeline::factory(spec))
+    }
+
     /// The pipeline settings these parameters give.
     pub fn pipeline(&self) -> PipelineSettings {
         let n = &self.node;

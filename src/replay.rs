@@ -24,7 +24,7 @@
 //! the node's clock during a replay is the bag's log time), `/obstacle_forecaster/markers` and
 //! `/diagnostics`.
 
-use crate::bag::{read_bag, BagError, BagWriter, Qos, TopicId, WriterOptions};
+use crate::bag::{read_bag, Bag, BagError, BagWriter, Qos, TopicId, WriterOptions};
 use crate::engine::{Sample, Status};
 use crate::eval::metrics::{summarize, Cycle, Step, Summary};
 use crate::eval::protocol::{
@@ -325,215 +325,333 @@ pub fn replay(
     opts: &ReplayOptions,
 ) -> Result<ReplayReport, ReplayError> {
     let bag = read_bag(bag_path)?;
-    let found = pose_topics(&bag);
-    let wanted: Vec<(String, String, InputType)> = if auto_topics {
-        found
-            .iter()
-            .map(|o| {
-                (
-                    crate::node::params::default_id(&o.topic),
-                    o.topic.clone(),
-                    o.input_type,
-                )
-            })
-            .collect()
-    } else {
-        let available: Vec<Discovered> = found
-            .iter()
-            .map(|o| Discovered {
-                topic: o.topic.clone(),
-                input_type: o.input_type,
-            })
-            .collect();
-        topics::select(&settings.node, &available)
-            .into_iter()
-            .map(|o| (o.id, o.topic, o.input_type))
-            .collect()
-    };
+    let wanted = wanted_obstacles(&bag, settings, auto_topics);
     if wanted.is_empty() {
         return Err(ReplayError::NoObstacles(bag_path.display().to_string()));
     }
-    let period = settings.node.prediction_period_s;
-    let gap_s = settings.engine.gap_s;
-    let mut writer = match &opts.out {
-        Some(dir) => Some(BagWriter::create(
-            dir,
-            &WriterOptions {
-                overwrite: true,
-                ..Default::default()
-            },
-        )?),
-        None => None,
-    };
-    let q = Qos::reliable(10);
-    let mut input_topics: BTreeMap<String, (usize, Option<TopicId>)> = BTreeMap::new();
-    let mut tracks: Vec<Track> = Vec::new();
+    let mut writer = open_writer(opts)?;
+    let mut tracks = Vec::with_capacity(wanted.len());
     for (id, topic, ty) in wanted {
-        let ch = bag.channels.iter().position(|c| c.topic == topic);
-        let Some(ch) = ch else {
-            return Err(ReplayError::Topic {
-                topic,
-                why: "not in the bag".into(),
-            });
-        };
-        if InputType::parse(&bag.channels[ch].schema_name) != Some(ty) {
-            return Err(ReplayError::Topic {
-                topic,
-                why: format!(
-                    "holds {}, configured as {}",
-                    bag.channels[ch].schema_name,
-                    ty.ros_name()
-                ),
-            });
-        }
-        let truth_name = format!("{topic}_truth");
-        let truth_topic = (opts.truth == Truth::Auto
-            && bag.channels.iter().any(|c| c.topic == truth_name))
-        .then_some(truth_name);
-        let out_topics = match writer.as_mut() {
-            Some(w) => {
-                let in_id = match ty {
-                    InputType::PoseStamped => w.add_topic::<PoseStamped>(&topic, &q)?,
-                    InputType::PoseWithCovarianceStamped => {
-                        w.add_topic::<PoseWithCovarianceStamped>(&topic, &q)?
-                    }
-                    InputType::Odometry => w.add_topic::<Odometry>(&topic, &q)?,
-                    InputType::PointStamped => w.add_topic::<PointStamped>(&topic, &q)?,
-                };
-                input_topics.insert(topic.clone(), (tracks.len(), Some(in_id)));
-                Some((
-                    w.add_topic::<Path>(&format!("/{id}/predicted_path"), &q)?,
-                    w.add_topic::<ObstacleForecast>(&format!("/{id}/forecast"), &q)?,
-                    in_id,
-                ))
-            }
-            None => {
-                input_topics.insert(topic.clone(), (tracks.len(), None));
-                None
-            }
-        };
-        tracks.push(Track {
-            id: id.clone(),
+        tracks.push(open_track(
+            &bag,
+            settings,
+            &factory,
+            opts,
+            writer.as_mut(),
+            (id, topic, ty),
+        )?);
+    }
+    let mut player = Player::new(&bag, settings, opts, tracks, writer)?;
+    player.load_truth();
+    player.play_messages()?;
+    player.refit_to_the_end()?;
+    player.finish(bag_path)
+}
+
+/// `(id, topic, type)` of each obstacle to replay.
+type Wanted = (String, String, InputType);
+
+/// The obstacles to replay: every pose topic of the bag (`auto_topics`), else those
+/// `settings.node` selects among the bag's pose topics.
+fn wanted_obstacles(bag: &Bag, settings: &Settings, auto_topics: bool) -> Vec<Wanted> {
+    let found = pose_topics(bag);
+    if auto_topics {
+        return found
+            .into_iter()
+            .map(|o| {
+                let id = crate::node::params::default_id(&o.topic);
+                (id, o.topic, o.input_type)
+            })
+            .collect();
+    }
+    let available: Vec<Discovered> = found
+        .into_iter()
+        .map(|o| Discovered {
+            topic: o.topic,
+            input_type: o.input_type,
+        })
+        .collect();
+    topics::select(&settings.node, &available)
+        .into_iter()
+        .map(|o| (o.id, o.topic, o.input_type))
+        .collect()
+}
+
+/// The output bag writer, when `opts.out` asks for one.
+fn open_writer(opts: &ReplayOptions) -> Result<Option<BagWriter>, ReplayError> {
+    let Some(dir) = &opts.out else {
+        return Ok(None);
+    };
+    let w = BagWriter::create(
+        dir,
+        &WriterOptions {
+            overwrite: true,
+            ..Default::default()
+        },
+    )?;
+    Ok(Some(w))
+}
+
+/// QoS of every topic of the output bag.
+fn out_qos() -> Qos {
+    Qos::reliable(10)
+}
+
+/// Checks one wanted obstacle against the bag and makes its track (its output topics added to
+/// `writer`).
+fn open_track(
+    bag: &Bag,
+    settings: &Settings,
+    factory: &PredictorFactory,
+    opts: &ReplayOptions,
+    writer: Option<&mut BagWriter>,
+    (id, topic, ty): Wanted,
+) -> Result<Track, ReplayError> {
+    let Some(ch) = bag.channels.iter().find(|c| c.topic == topic) else {
+        return Err(ReplayError::Topic {
             topic,
-            ty,
-            pipeline: Pipeline::new(id, settings.pipeline(), factory.clone()),
-            t0: None,
-            k: 0,
-            truth: Vec::new(),
-            truth_topic,
-            cycles: Vec::new(),
-            forecasts: 0,
-            statuses: BTreeMap::new(),
-            finite: true,
-            undecodable: 0,
-            last_input_t: None,
-            kept: opts.keep.then(Vec::new),
-            out_topics,
+            why: "not in the bag".into(),
+        });
+    };
+    if InputType::parse(&ch.schema_name) != Some(ty) {
+        return Err(ReplayError::Topic {
+            why: format!("holds {}, configured as {}", ch.schema_name, ty.ros_name()),
+            topic,
         });
     }
-    let first_log = bag.messages.first().map(|m| m.log_time).unwrap_or(0);
-    let period_ns = ((period * 1e9).round() as u64).max(1);
-    let (mut rounds, diag_topic, truth_out) = match writer.as_mut() {
-        Some(w) => {
-            let mut truth_ids = BTreeMap::new();
-            for t in &tracks {
-                if let Some(tt) = &t.truth_topic {
-                    truth_ids.insert(tt.clone(), w.add_topic::<PoseStamped>(tt, &q)?);
-                }
-            }
-            let rounds = Rounds {
-                markers: w.add_topic::<MarkerArray>(&format!("{REPLAY_NODE}/markers"), &q)?,
-                debug: w.add_topic::<ForecastDebug>(&format!("{REPLAY_NODE}/debug"), &q)?,
-                topic: w
-                    .add_topic::<ObstacleForecastArray>(&format!("{REPLAY_NODE}/forecasts"), &q)?,
-                round: ForecastRound::default(),
-                end_ns: first_log.saturating_add(period_ns),
-                period_ns,
-            };
-            (
-                Some(rounds),
-                Some(w.add_topic::<DiagnosticArray>("/diagnostics", &q)?),
-                truth_ids,
-            )
-        }
-        None => (None, None, BTreeMap::new()),
+    let truth_name = format!("{topic}_truth");
+    let truth_topic = (opts.truth == Truth::Auto
+        && bag.channels.iter().any(|c| c.topic == truth_name))
+    .then_some(truth_name);
+    let out_topics = match writer {
+        Some(w) => Some(track_topics(w, &id, &topic, ty)?),
+        None => None,
     };
+    Ok(Track {
+        pipeline: Pipeline::new(id.clone(), settings.pipeline(), factory.clone()),
+        id,
+        topic,
+        ty,
+        t0: None,
+        k: 0,
+        truth: Vec::new(),
+        truth_topic,
+        cycles: Vec::new(),
+        forecasts: 0,
+        statuses: BTreeMap::new(),
+        finite: true,
+        undecodable: 0,
+        last_input_t: None,
+        kept: opts.keep.then(Vec::new),
+        out_topics,
+    })
+}
 
-    // Truth samples (pipeline seconds need each obstacle's origin: set it from its first input).
-    for tr in tracks.iter_mut() {
-        let first = bag
-            .messages_on(&tr.topic)
-            .find_map(|m| decode(tr.ty, &m.data));
-        if let Some(f) = first {
-            tr.pipeline.to_secs(f.stamp_ns);
+/// Adds an obstacle's topics to the output bag: `(path, forecast, input)`.
+fn track_topics(
+    w: &mut BagWriter,
+    id: &str,
+    topic: &str,
+    ty: InputType,
+) -> Result<(TopicId, TopicId, TopicId), ReplayError> {
+    let q = out_qos();
+    let in_id = match ty {
+        InputType::PoseStamped => w.add_topic::<PoseStamped>(topic, &q)?,
+        InputType::PoseWithCovarianceStamped => {
+            w.add_topic::<PoseWithCovarianceStamped>(topic, &q)?
         }
-        let source = tr.truth_topic.clone().unwrap_or_else(|| tr.topic.clone());
-        let ty = if tr.truth_topic.is_some() {
-            bag.channels
-                .iter()
-                .find(|c| c.topic == source)
-                .and_then(|c| InputType::parse(&c.schema_name))
-                .unwrap_or(tr.ty)
-        } else {
-            tr.ty
-        };
-        let mut truth: Vec<Sample> = Vec::new();
-        for m in bag.messages_on(&source) {
-            if let Some(s) = decode(ty, &m.data) {
-                let t = tr.pipeline.to_secs(s.stamp_ns);
-                if s.p.iter().all(|v| v.is_finite()) && truth.last().is_none_or(|l| t > l.t) {
-                    truth.push(Sample::new(t, s.p));
-                }
+        InputType::Odometry => w.add_topic::<Odometry>(topic, &q)?,
+        InputType::PointStamped => w.add_topic::<PointStamped>(topic, &q)?,
+    };
+    Ok((
+        w.add_topic::<Path>(&format!("/{id}/predicted_path"), &q)?,
+        w.add_topic::<ObstacleForecast>(&format!("/{id}/forecast"), &q)?,
+        in_id,
+    ))
+}
+
+/// The output bag: its writer, the node-level topics and rounds, and the truth topics copied.
+struct OutBag {
+    writer: BagWriter,
+    rounds: Rounds,
+    diagnostics: TopicId,
+    /// Truth topic → its output topic.
+    truth: BTreeMap<String, TopicId>,
+}
+
+impl OutBag {
+    /// Adds the truth topics of `tracks` and the node-level topics to `writer`.
+    fn new(
+        mut writer: BagWriter,
+        tracks: &[Track],
+        first_log: u64,
+        period_ns: u64,
+    ) -> Result<Self, ReplayError> {
+        let q = out_qos();
+        let mut truth = BTreeMap::new();
+        for t in tracks {
+            if let Some(tt) = &t.truth_topic {
+                truth.insert(tt.clone(), writer.add_topic::<PoseStamped>(tt, &q)?);
             }
         }
-        tr.truth = truth;
+        let rounds = Rounds {
+            markers: writer.add_topic::<MarkerArray>(&format!("{REPLAY_NODE}/markers"), &q)?,
+            debug: writer.add_topic::<ForecastDebug>(&format!("{REPLAY_NODE}/debug"), &q)?,
+            topic: writer
+                .add_topic::<ObstacleForecastArray>(&format!("{REPLAY_NODE}/forecasts"), &q)?,
+            round: ForecastRound::default(),
+            end_ns: first_log.saturating_add(period_ns),
+            period_ns,
+        };
+        let diagnostics = writer.add_topic::<DiagnosticArray>("/diagnostics", &q)?;
+        Ok(Self {
+            writer,
+            rounds,
+            diagnostics,
+            truth,
+        })
     }
 
-    let n = bag.messages.len() as u64;
-    let bar = if opts.progress && n > 5000 {
-        let b = indicatif::ProgressBar::new(n);
-        b.set_style(
-            indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} messages ({eta} left)")
-                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-        );
-        Some(b)
-    } else {
-        None
-    };
-    let started = std::time::Instant::now();
-    let mut last_diag_log: Option<u64> = None;
-    for (i, m) in bag.messages.iter().enumerate() {
-        if let Some(b) = &bar {
-            if i % 1000 == 0 {
-                b.set_position(i as u64);
-            }
+    fn out(&mut self) -> Out<'_> {
+        Out {
+            writer: &mut self.writer,
+            rounds: &mut self.rounds,
         }
-        if let Pace::Rate(r) = opts.pace {
-            let due = std::time::Duration::from_secs_f64(
-                (m.log_time.saturating_sub(first_log)) as f64 * 1e-9 / r,
-            );
-            if let Some(wait) = due.checked_sub(started.elapsed()) {
-                std::thread::sleep(wait);
-            }
-        }
-        if let (Some(w), Some(r)) = (writer.as_mut(), rounds.as_mut()) {
-            r.close_until(w, m.log_time)?;
-        }
-        let topic = &bag.channels[m.channel].topic;
-        if let (Some(w), Some(id)) = (writer.as_mut(), truth_out.get(topic)) {
-            w.write_cdr(*id, m.log_time, m.publish_time, &m.data)?;
-            continue;
-        }
-        let Some(&(ti, in_id)) = input_topics.get(topic) else {
-            continue;
+    }
+}
+
+/// A replay in progress: the bag's messages offered in log-time order to the tracks.
+struct Player<'a> {
+    bag: &'a Bag,
+    settings: &'a Settings,
+    opts: &'a ReplayOptions,
+    tracks: Vec<Track>,
+    /// Input topic → its track.
+    routes: BTreeMap<String, usize>,
+    out: Option<OutBag>,
+    period: f64,
+    first_log: u64,
+    last_diag_log: Option<u64>,
+}
+
+impl<'a> Player<'a> {
+    fn new(
+        bag: &'a Bag,
+        settings: &'a Settings,
+        opts: &'a ReplayOptions,
+        tracks: Vec<Track>,
+        writer: Option<BagWriter>,
+    ) -> Result<Self, ReplayError> {
+        let period = settings.node.prediction_period_s;
+        let first_log = bag.messages.first().map(|m| m.log_time).unwrap_or(0);
+        let period_ns = ((period * 1e9).round() as u64).max(1);
+        let out = match writer {
+            Some(w) => Some(OutBag::new(w, &tracks, first_log, period_ns)?),
+            None => None,
         };
-        if let (Some(w), Some(in_id)) = (writer.as_mut(), in_id) {
-            w.write_cdr(in_id, m.log_time, m.publish_time, &m.data)?;
+        let routes = tracks
+            .iter()
+            .enumerate()
+            .map(|(i, t)| (t.topic.clone(), i))
+            .collect();
+        Ok(Self {
+            bag,
+            settings,
+            opts,
+            tracks,
+            routes,
+            out,
+            period,
+            first_log,
+            last_diag_log: None,
+        })
+    }
+
+    /// Each track's truth samples, in pipeline seconds (the origin set from its first input).
+    fn load_truth(&mut self) {
+        let bag = self.bag;
+        for tr in self.tracks.iter_mut() {
+            let first = bag
+                .messages_on(&tr.topic)
+                .find_map(|m| decode(tr.ty, &m.data));
+            if let Some(f) = first {
+                tr.pipeline.to_secs(f.stamp_ns);
+            }
+            let source = tr.truth_topic.clone().unwrap_or_else(|| tr.topic.clone());
+            let ty = if tr.truth_topic.is_some() {
+                bag.channels
+                    .iter()
+                    .find(|c| c.topic == source)
+                    .and_then(|c| InputType::parse(&c.schema_name))
+                    .unwrap_or(tr.ty)
+            } else {
+                tr.ty
+            };
+            let mut truth: Vec<Sample> = Vec::new();
+            for m in bag.messages_on(&source) {
+                if let Some(s) = decode(ty, &m.data) {
+                    let t = tr.pipeline.to_secs(s.stamp_ns);
+                    if s.p.iter().all(|v| v.is_finite()) && truth.last().is_none_or(|l| t > l.t) {
+                        truth.push(Sample::new(t, s.p));
+                    }
+                }
+            }
+            tr.truth = truth;
         }
-        let tr = &mut tracks[ti];
+    }
+
+    /// Every message of the bag, paced as `opts.pace` asks.
+    fn play_messages(&mut self) -> Result<(), ReplayError> {
+        let bag = self.bag;
+        let bar = progress_bar(self.opts.progress, bag.messages.len() as u64);
+        let started = std::time::Instant::now();
+        for (i, m) in bag.messages.iter().enumerate() {
+            if let Some(b) = &bar {
+                if i % 1000 == 0 {
+                    b.set_position(i as u64);
+                }
+            }
+            if let Pace::Rate(r) = self.opts.pace {
+                let due = std::time::Duration::from_secs_f64(
+                    (m.log_time.saturating_sub(self.first_log)) as f64 * 1e-9 / r,
+                );
+                if let Some(wait) = due.checked_sub(started.elapsed()) {
+                    std::thread::sleep(wait);
+                }
+            }
+            self.play(m)?;
+        }
+        if let Some(b) = bar {
+            b.finish_and_clear();
+        }
+        Ok(())
+    }
+
+    /// One message: closes the rounds before it, copies it to the output, offers it to its
+    /// track after the refits due before it, and writes the diagnostics once per second.
+    fn play(&mut self, m: &crate::bag::Message) -> Result<(), ReplayError> {
+        if let Some(o) = self.out.as_mut() {
+            o.rounds.close_until(&mut o.writer, m.log_time)?;
+        }
+        let topic = &self.bag.channels[m.channel].topic;
+        if let Some(o) = self.out.as_mut() {
+            if let Some(&id) = o.truth.get(topic) {
+                o.writer
+                    .write_cdr(id, m.log_time, m.publish_time, &m.data)?;
+                return Ok(());
+            }
+        }
+        let Some(&ti) = self.routes.get(topic) else {
+            return Ok(());
+        };
+        let tr = &mut self.tracks[ti];
+        if let (Some(o), Some((_, _, in_id))) = (self.out.as_mut(), tr.out_topics) {
+            o.writer
+                .write_cdr(in_id, m.log_time, m.publish_time, &m.data)?;
+        }
         let Some(s) = decode(tr.ty, &m.data) else {
             tr.undecodable += 1;
-            continue;
+            return Ok(());
         };
         let t = tr.pipeline.to_secs(s.stamp_ns);
         if tr.t0.is_none() && s.p.iter().all(|v| v.is_finite()) {
@@ -542,14 +660,12 @@ pub fn replay(
         // Refit instants passed before this sample. Once nothing new is held, the instants
         // left before it would all be skipped: jump past them (work bounded by the samples,
         // not by the length of a gap in the stamps).
+        let (period, gap_s) = (self.period, self.settings.engine.gap_s);
         while tr.t0.is_some() && tr.instant(period, tr.k) < t {
             let at = tr.instant(period, tr.k);
             tr.k += 1;
-            let out = match (writer.as_mut(), rounds.as_mut()) {
-                (Some(writer), Some(rounds)) => Some(Out { writer, rounds }),
-                _ => None,
-            };
-            refit_track(tr, at, gap_s, m.log_time, out, opts.eval_schedule)?;
+            let out = self.out.as_mut().map(OutBag::out);
+            refit_track(tr, at, gap_s, m.log_time, out, self.opts.eval_schedule)?;
             if !tr.pipeline.has_new_samples() {
                 tr.k = tr.first_instant_at_or_after(period, t, tr.k);
             }
@@ -559,77 +675,107 @@ pub fn replay(
         if s.p.iter().all(|v| v.is_finite()) {
             tr.last_input_t = Some(tr.last_input_t.map_or(t, |l: f64| l.max(t)));
         }
-        if let (Some(w), Some(dt)) = (writer.as_mut(), diag_topic) {
-            if last_diag_log.is_none_or(|l| m.log_time >= l + 1_000_000_000) {
-                last_diag_log = Some(m.log_time);
-                let status = tracks
-                    .iter()
-                    .map(|t| {
-                        obstacle_status(
-                            t.pipeline.diagnostic(vec![]),
-                            REPLAY_NODE,
-                            settings.engine.choice,
-                        )
-                    })
-                    .collect();
-                let header = Header::new(
-                    crate::msgs::builtin_interfaces::Time::from_nanos(m.log_time as i64),
-                    "",
-                );
-                w.write(dt, m.log_time, &DiagnosticArray { header, status })?;
+        self.write_diagnostics(m.log_time)
+    }
+
+    /// Every obstacle's diagnostics, at most once per second of log time.
+    fn write_diagnostics(&mut self, log_time: u64) -> Result<(), ReplayError> {
+        let Some(o) = self.out.as_mut() else {
+            return Ok(());
+        };
+        if self
+            .last_diag_log
+            .is_some_and(|l| log_time < l + 1_000_000_000)
+        {
+            return Ok(());
+        }
+        self.last_diag_log = Some(log_time);
+        let choice = self.settings.engine.choice;
+        let status = self
+            .tracks
+            .iter()
+            .map(|t| obstacle_status(t.pipeline.diagnostic(vec![]), REPLAY_NODE, choice))
+            .collect();
+        let header = Header::new(Time::from_nanos(log_time as i64), "");
+        o.writer
+            .write(o.diagnostics, log_time, &DiagnosticArray { header, status })?;
+        Ok(())
+    }
+
+    /// The refit instants up to each obstacle's last sample, then the last round.
+    fn refit_to_the_end(&mut self) -> Result<(), ReplayError> {
+        let last_log = self.bag.messages.last().map(|m| m.log_time).unwrap_or(0);
+        let (period, gap_s) = (self.period, self.settings.engine.gap_s);
+        for tr in self.tracks.iter_mut() {
+            let Some(t_end) = tr.pipeline_last_t() else {
+                continue;
+            };
+            while tr.pipeline.has_new_samples() && tr.instant(period, tr.k) <= t_end + 1e-12 {
+                let at = tr.instant(period, tr.k);
+                tr.k += 1;
+                let out = self.out.as_mut().map(OutBag::out);
+                refit_track(tr, at, gap_s, last_log, out, self.opts.eval_schedule)?;
             }
         }
+        if let Some(o) = self.out.as_mut() {
+            o.rounds.close_until(&mut o.writer, last_log)?;
+            o.rounds.write(&mut o.writer)?;
+        }
+        Ok(())
     }
-    // Refit instants up to each obstacle's last sample.
-    let last_log = bag.messages.last().map(|m| m.log_time).unwrap_or(0);
-    for tr in tracks.iter_mut() {
-        let Some(t_end) = tr.pipeline_last_t() else {
-            continue;
+
+    /// Closes the output bag and reports each obstacle.
+    fn finish(self, bag_path: &FsPath) -> Result<ReplayReport, ReplayError> {
+        let out = match self.out {
+            Some(o) => Some(o.writer.finish()?.dir),
+            None => None,
         };
-        while tr.pipeline.has_new_samples() && tr.instant(period, tr.k) <= t_end + 1e-12 {
-            let at = tr.instant(period, tr.k);
-            tr.k += 1;
-            let out = match (writer.as_mut(), rounds.as_mut()) {
-                (Some(writer), Some(rounds)) => Some(Out { writer, rounds }),
-                _ => None,
-            };
-            refit_track(tr, at, gap_s, last_log, out, opts.eval_schedule)?;
+        let horizon_s = self.settings.node.horizon_s;
+        let obstacles = self
+            .tracks
+            .into_iter()
+            .map(|t| t.report(horizon_s))
+            .collect();
+        Ok(ReplayReport {
+            bag: bag_path.to_path_buf(),
+            obstacles,
+            out,
+            warnings: self.bag.warnings.clone(),
+        })
+    }
+}
+
+/// A progress bar on stderr for bags of more than 5000 messages, when `show`.
+fn progress_bar(show: bool, n: u64) -> Option<indicatif::ProgressBar> {
+    if !show || n <= 5000 {
+        return None;
+    }
+    let b = indicatif::ProgressBar::new(n);
+    b.set_style(
+        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} messages ({eta} left)")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    Some(b)
+}
+
+impl Track {
+    /// This obstacle's part of the report.
+    fn report(self, horizon_s: f64) -> ObstacleReplay {
+        ObstacleReplay {
+            summary: summarize(&self.cycles, Some(horizon_s), false),
+            id: self.id,
+            topic: self.topic,
+            truth_topic: self.truth_topic,
+            forecasts: self.forecasts,
+            statuses: self.statuses,
+            all_finite: self.finite,
+            undecodable: self.undecodable,
+            cycles: self.cycles,
+            counters: self.pipeline.counters(),
+            kept: self.kept.unwrap_or_default(),
+            truth: self.truth,
         }
     }
-    if let (Some(w), Some(r)) = (writer.as_mut(), rounds.as_mut()) {
-        r.close_until(w, last_log)?;
-        r.write(w)?;
-    }
-    if let Some(b) = bar {
-        b.finish_and_clear();
-    }
-    let out = match writer {
-        Some(w) => Some(w.finish()?.dir),
-        None => None,
-    };
-    let obstacles = tracks
-        .into_iter()
-        .map(|t| ObstacleReplay {
-            summary: summarize(&t.cycles, Some(settings.node.horizon_s), false),
-            id: t.id,
-            topic: t.topic,
-            truth_topic: t.truth_topic,
-            forecasts: t.forecasts,
-            statuses: t.statuses,
-            all_finite: t.finite,
-            undecodable: t.undecodable,
-            cycles: t.cycles,
-            counters: t.pipeline.counters(),
-            kept: t.kept.unwrap_or_default(),
-            truth: t.truth,
-        })
-        .collect();
-    Ok(ReplayReport {
-        bag: bag_path.to_path_buf(),
-        obstacles,
-        out,
-        warnings: bag.warnings,
-    })
 }
 
 impl Track {

@@ -797,10 +797,134 @@ pub async fn run(
         .map_err(|e| create_err("DDS participant", e))?;
     let context =
         Context::from_domain_participant(participant).map_err(|e| create_err("ROS context", e))?;
-
-    let shared = Arc::new(Mutex::new(Arc::new(settings.clone())));
     let (settings_tx, settings_rx) = watch::channel(Arc::new(settings.clone()));
-    let settings_tx = Arc::new(settings_tx);
+    let node_name =
+        NodeName::new(&names.namespace, &names.node).map_err(|e| create_err("node name", e))?;
+    let mut node = context
+        .new_node(node_name, node_options(&settings, settings_tx))
+        .map_err(|e| create_err("node", e))?;
+    let spinner = node.spinner().map_err(|e| create_err("spinner", e))?;
+    let spin_task = tokio::task::spawn_local(spinner.spin());
+    refuse_a_taken_name(&mut node, &context, &names, &settings, &discovery).await?;
+
+    let (shutdown_tx, shutdown_rx) = watch::channel(false);
+    let stats = Arc::new(Mutex::new(Stats::default()));
+    let out_qos = output_qos(&settings);
+    let mut tasks = Vec::new();
+    tasks.push(spawn_rosout(
+        &mut node,
+        &context,
+        rosout::logger_name(&names.namespace, &names.node),
+        shutdown_rx.clone(),
+    )?);
+    let clock = if settings.use_sim_time {
+        let (clock, task) = spawn_sim_clock(&mut node, shutdown_rx.clone())?;
+        tasks.push(task);
+        info!("use_sim_time: timers, timeouts and stamps follow /clock");
+        clock
+    } else {
+        Clock::wall()
+    };
+    let front = Front {
+        names: &names,
+        settings: &settings,
+        out_qos: &out_qos,
+        stats: &stats,
+        clock: &clock,
+        shutdown: &shutdown_rx,
+    };
+    let markers_tx = match front.spawn_markers(&mut node)? {
+        Some((tx, task)) => {
+            tasks.push(task);
+            Some(tx)
+        }
+        None => None,
+    };
+    let st = stats.clone();
+    let (outputs, rounds_task) = NodeOutputs::spawn(
+        &mut node,
+        &names,
+        &out_qos,
+        clock.clone(),
+        settings_rx.clone(),
+        shutdown_rx.clone(),
+        move || st.lock().unwrap().publish_errors += 1,
+    )?;
+    tasks.push(rounds_task);
+
+    let cores = std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1);
+    info!("fits run on up to {cores} thread(s) at a time (the CPUs this process may use)");
+    let env = ObstacleEnv {
+        names: names.clone(),
+        in_qos: input_qos(&settings),
+        out_qos: out_qos.clone(),
+        stats: stats.clone(),
+        shutdown: shutdown_rx.clone(),
+        clock: clock.clone(),
+        markers_tx,
+        fit_permits: Arc::new(tokio::sync::Semaphore::new(cores)),
+        settings: settings_rx.clone(),
+        kind,
+        node_name: names.fq_node_name().into(),
+        outputs,
+    };
+    let obstacles: Obstacles = Default::default();
+    let fixed = start_fixed_obstacles(&mut node, &env, &settings, &obstacles)?;
+    let pattern = topic_pattern(&settings, &names)?;
+    let pattern_counts = Arc::new(Mutex::new(Counts::default()));
+    if settings.node.publish_diagnostics {
+        let pattern_text = pattern.as_ref().map(|p| p.as_str().to_string());
+        tasks.push(front.spawn_diagnostics(
+            &mut node,
+            env.node_name.clone(),
+            &obstacles,
+            &pattern_counts,
+            pattern_text,
+        )?);
+    }
+    let node = Rc::new(RefCell::new(node));
+    let watcher = pattern.map(|p| {
+        spawn_graph_watch(
+            p,
+            &node,
+            &context,
+            env,
+            &obstacles,
+            &fixed,
+            pattern_counts,
+            &settings_rx,
+            &shutdown_rx,
+        )
+    });
+
+    info!(
+        "{} running with {} obstacle(s) on domain {}",
+        names.fq_node_name(),
+        obstacles.lock().unwrap().len(),
+        discovery.domain_id
+    );
+    let started = Instant::now();
+    wait_for_stop(run_for).await;
+    info!("shutting down");
+    let _ = shutdown_tx.send(true);
+    stop_tasks(watcher, &obstacles, tasks).await;
+    node.borrow().stop_spinner();
+    if tokio::time::timeout(Duration::from_secs(1), spin_task)
+        .await
+        .is_err()
+    {
+        warn!("spinner did not stop within 1 s");
+    }
+    let summary = stats.lock().unwrap().summary(started.elapsed());
+    Ok(summary)
+}
+
+/// The node's options: every parameter declared, and set requests validated against and applied
+/// to the shared settings (published on `settings_tx` for the obstacles' next refit).
+fn node_options(settings: &Settings, settings_tx: watch::Sender<Arc<Settings>>) -> NodeOptions {
+    let shared = Arc::new(Mutex::new(Arc::new(settings.clone())));
     // /rosout is written by our own publisher (full logger name, source location, deeper
     // history than ros2-client's; see `spawn_rosout`).
     let mut opts = NodeOptions::new()
@@ -819,87 +943,91 @@ pub async fn run(
             .map(|_| ())
             .map_err(|e| e.to_string())
     }));
-    let apply = shared.clone();
-    let tx = settings_tx.clone();
-    opts = opts.parameter_set_action(Box::new(move |name: &str, value: &ParameterValue| {
-        let mut guard = apply.lock().unwrap();
+    opts.parameter_set_action(Box::new(move |name: &str, value: &ParameterValue| {
+        let mut guard = shared.lock().unwrap();
         if guard.values.get(name) == Some(value) {
             return Ok(());
         }
         let new = Arc::new(guard.with_change(name, value).map_err(|e| e.to_string())?);
         info!("parameter `{name}` set to {value:?}: applies at the next refit");
         *guard = new.clone();
-        let _ = tx.send(new);
+        let _ = settings_tx.send(new);
         Ok(())
-    }));
-    let node_name =
-        NodeName::new(&names.namespace, &names.node).map_err(|e| create_err("node name", e))?;
-    let mut node = context
-        .new_node(node_name, opts)
-        .map_err(|e| create_err("node", e))?;
-    let spinner = node.spinner().map_err(|e| create_err("spinner", e))?;
-    let spin_task = tokio::task::spawn_local(spinner.spin());
-    if settings.node.name_check_wait_s > 0.0 {
+    }))
+}
+
+/// Waits `name_check_wait` for another node of the same fully qualified name in the graph and
+/// refuses to start when one is there.
+async fn refuse_a_taken_name(
+    node: &mut Node,
+    context: &Context,
+    names: &NameContext,
+    settings: &Settings,
+    discovery: &Discovery,
+) -> Result<(), NodeError> {
+    let wait_s = settings.node.name_check_wait_s;
+    if wait_s > 0.0 {
         info!(
-            "checking the graph for another `{}` ({} s)",
-            names.fq_node_name(),
-            settings.node.name_check_wait_s
+            "checking the graph for another `{}` ({wait_s} s)",
+            names.fq_node_name()
         );
     }
     let own = context.participant_entities_info().gid();
-    let wait = Duration::from_secs_f64(settings.node.name_check_wait_s);
     let dup = name_check::find_duplicate(
-        &mut node,
-        &context,
+        node,
+        context,
         own,
         &names.namespace,
         &names.node,
-        wait,
+        Duration::from_secs_f64(wait_s),
     )
     .await
     .map_err(|source| NodeError::Create {
         what: "ros_discovery_info reader".into(),
         source,
     })?;
-    if let Some(other) = dup {
-        node.stop_spinner();
-        return Err(NodeError::NameTaken {
-            name: names.fq_node_name(),
-            domain: discovery.domain_id,
-            participant: format!("{other:?}"),
-        });
+    match dup {
+        Some(other) => {
+            node.stop_spinner();
+            Err(NodeError::NameTaken {
+                name: names.fq_node_name(),
+                domain: discovery.domain_id,
+                participant: format!("{other:?}"),
+            })
+        }
+        None => Ok(()),
     }
+}
 
-    let (shutdown_tx, shutdown_rx) = watch::channel(false);
-    let stats = Arc::new(Mutex::new(Stats::default()));
-    let in_qos = input_qos(&settings);
-    let out_qos = output_qos(&settings);
-    let mut tasks = Vec::new();
-    tasks.push(spawn_rosout(
-        &mut node,
-        &context,
-        rosout::logger_name(&names.namespace, &names.node),
-        shutdown_rx.clone(),
-    )?);
-    let clock = if settings.use_sim_time {
-        let (clock, task) = spawn_sim_clock(&mut node, shutdown_rx.clone())?;
-        tasks.push(task);
-        info!("use_sim_time: timers, timeouts and stamps follow /clock");
-        clock
-    } else {
-        Clock::wall()
-    };
+/// What the node-level output tasks share.
+struct Front<'a> {
+    names: &'a NameContext,
+    settings: &'a Settings,
+    out_qos: &'a QosProfile,
+    stats: &'a Arc<Mutex<Stats>>,
+    clock: &'a Clock,
+    shutdown: &'a watch::Receiver<bool>,
+}
 
-    let markers_tx = if settings.node.publish_markers {
-        let topic = names.topic(&settings.node.markers_topic)?;
-        let pubr: Publisher<MarkerArray> = publisher(&mut node, &topic, &out_qos)?;
+impl Front<'_> {
+    /// The markers task (when `publish_markers`): the newest markers of every obstacle, one
+    /// MarkerArray per `prediction_period`; returns the channel the obstacles send them on.
+    fn spawn_markers(
+        &self,
+        node: &mut Node,
+    ) -> Result<Option<(mpsc::Sender<Vec<Marker>>, tokio::task::JoinHandle<()>)>, NodeError> {
+        if !self.settings.node.publish_markers {
+            return Ok(None);
+        }
+        let topic = self.names.topic(&self.settings.node.markers_topic)?;
+        let pubr: Publisher<MarkerArray> = publisher(node, &topic, self.out_qos)?;
         let (tx, mut rx) = mpsc::channel::<Vec<Marker>>(1024);
-        let mut shutdown = shutdown_rx.clone();
-        let period = Duration::from_secs_f64(settings.node.prediction_period_s);
-        let st = stats.clone();
-        let clock = clock.clone();
+        let mut shutdown = self.shutdown.clone();
+        let period = Duration::from_secs_f64(self.settings.node.prediction_period_s);
+        let st = self.stats.clone();
+        let clock = self.clock.clone();
         info!("markers on {topic}");
-        tasks.push(tokio::task::spawn_local(async move {
+        let task = tokio::task::spawn_local(async move {
             let mut tick = clock.interval(period);
             // The newest marker per (namespace, id): bounded by obstacles × markers per obstacle.
             let mut pending: BTreeMap<(String, i32), Marker> = BTreeMap::new();
@@ -919,86 +1047,29 @@ pub async fn run(
                     }
                 }
             }
-        }));
-        Some(tx)
-    } else {
-        None
-    };
-
-    let st = stats.clone();
-    let (outputs, rounds_task) = NodeOutputs::spawn(
-        &mut node,
-        &names,
-        &out_qos,
-        clock.clone(),
-        settings_rx.clone(),
-        shutdown_rx.clone(),
-        move || st.lock().unwrap().publish_errors += 1,
-    )?;
-    tasks.push(rounds_task);
-
-    let cores = std::thread::available_parallelism()
-        .map(|n| n.get())
-        .unwrap_or(1);
-    let fit_permits = Arc::new(tokio::sync::Semaphore::new(cores));
-    info!("fits run on up to {cores} thread(s) at a time (the CPUs this process may use)");
-    let node_name: Arc<str> = names.fq_node_name().into();
-    let obstacles: Obstacles = Default::default();
-    let env = ObstacleEnv {
-        names: names.clone(),
-        in_qos,
-        out_qos: out_qos.clone(),
-        stats: stats.clone(),
-        shutdown: shutdown_rx.clone(),
-        clock: clock.clone(),
-        markers_tx,
-        fit_permits,
-        settings: settings_rx.clone(),
-        kind,
-        node_name: node_name.clone(),
-        outputs,
-    };
-    let shard = settings.node.shard;
-    let mut fixed = Vec::new();
-    for ob in &settings.node.obstacles {
-        let in_topic = names.topic(&ob.topic)?;
-        fixed.push((in_topic.clone(), ob.id.clone()));
-        if shard.owns(&ob.id) {
-            let slot = start_obstacle(&mut node, &env, ob, in_topic)?;
-            obstacles.lock().unwrap().push(slot);
-        }
+        });
+        Ok(Some((tx, task)))
     }
-    let fixed_tracked = obstacles.lock().unwrap().len();
-    if shard.count > 1 {
-        info!(
-            "shard {}: {fixed_tracked} of {} obstacle(s) of obstacle_topics are this instance's",
-            shard.label(),
-            fixed.len()
-        );
-    }
-    let pattern = if settings.node.topic_pattern.is_empty() {
-        None
-    } else {
-        let p = TopicPattern::parse(
-            &settings.node.topic_pattern,
-            &names.namespace,
-            &names.fq_node_name(),
-        )
-        .map_err(|e| create_err("obstacle_topic_pattern", e))?;
-        Some(p)
-    };
-    let pattern_counts = Arc::new(Mutex::new(Counts::default()));
 
-    if settings.node.publish_diagnostics {
-        let topic = names.topic(&settings.node.diagnostics_topic)?;
-        let pubr: Publisher<DiagnosticArray> = publisher(&mut node, &topic, &out_qos)?;
-        let mut shutdown = shutdown_rx.clone();
-        let period = Duration::from_secs_f64(settings.node.diagnostics_period_s);
-        let clock = clock.clone();
+    /// The diagnostics task: every obstacle's status and the node's own, once per
+    /// `diagnostics_period`.
+    fn spawn_diagnostics(
+        &self,
+        node: &mut Node,
+        node_name: Arc<str>,
+        obstacles: &Obstacles,
+        counts: &Arc<Mutex<Counts>>,
+        pattern_text: Option<String>,
+    ) -> Result<tokio::task::JoinHandle<()>, NodeError> {
+        let topic = self.names.topic(&self.settings.node.diagnostics_topic)?;
+        let pubr: Publisher<DiagnosticArray> = publisher(node, &topic, self.out_qos)?;
+        let mut shutdown = self.shutdown.clone();
+        let period = Duration::from_secs_f64(self.settings.node.diagnostics_period_s);
+        let clock = self.clock.clone();
         let obstacles = obstacles.clone();
-        let counts = pattern_counts.clone();
-        let pattern_text = pattern.as_ref().map(|p| p.as_str().to_string());
-        tasks.push(tokio::task::spawn_local(async move {
+        let counts = counts.clone();
+        let shard = self.settings.node.shard;
+        Ok(tokio::task::spawn_local(async move {
             let mut tick = clock.interval(period);
             loop {
                 tokio::select! {
@@ -1012,44 +1083,99 @@ pub async fn run(
                     }
                 }
             }
-        }));
+        }))
     }
+}
 
-    let node = Rc::new(RefCell::new(node));
-    let watcher = pattern.map(|p| {
+/// `obstacle_topics`' obstacles (those of this shard) started; returns every listed
+/// `(resolved topic, id)` and how many of them this instance tracks.
+fn start_fixed_obstacles(
+    node: &mut Node,
+    env: &ObstacleEnv,
+    settings: &Settings,
+    obstacles: &Obstacles,
+) -> Result<(Vec<(String, String)>, usize), NodeError> {
+    let shard = settings.node.shard;
+    let mut fixed = Vec::new();
+    for ob in &settings.node.obstacles {
+        let in_topic = env.names.topic(&ob.topic)?;
+        fixed.push((in_topic.clone(), ob.id.clone()));
+        if shard.owns(&ob.id) {
+            let slot = start_obstacle(node, env, ob, in_topic)?;
+            obstacles.lock().unwrap().push(slot);
+        }
+    }
+    let tracked = obstacles.lock().unwrap().len();
+    if shard.count > 1 {
         info!(
-            "obstacle_topic_pattern `{}`: tracking the matching pose topics as they appear (shard {})",
-            p.as_str(),
-            shard.label()
+            "shard {}: {tracked} of {} obstacle(s) of obstacle_topics are this instance's",
+            shard.label(),
+            fixed.len()
         );
-        let tracker = Tracker::new(p, shard, &names.namespace, &fixed, fixed_tracked);
-        let participant = context.domain_participant();
-        let events = node.borrow().status_receiver().map(Box::pin);
-        let settings = settings_rx.clone();
-        let (node, obstacles) = (node.clone(), obstacles.clone());
-        tokio::task::spawn_local(graph_watch::run(
-            tracker,
-            move || graph_watch::snapshot(&participant),
-            events,
-            move || Duration::from_secs_f64(settings.borrow().node.forget_after_s),
-            move |change| apply_change(&node, &env, &obstacles, change),
-            pattern_counts,
-            shutdown_rx.clone(),
-        ))
-    });
+    }
+    Ok((fixed, tracked))
+}
 
+/// `obstacle_topic_pattern`, parsed (`None` when empty).
+fn topic_pattern(
+    settings: &Settings,
+    names: &NameContext,
+) -> Result<Option<TopicPattern>, NodeError> {
+    if settings.node.topic_pattern.is_empty() {
+        return Ok(None);
+    }
+    let p = TopicPattern::parse(
+        &settings.node.topic_pattern,
+        &names.namespace,
+        &names.fq_node_name(),
+    )
+    .map_err(|e| create_err("obstacle_topic_pattern", e))?;
+    Ok(Some(p))
+}
+
+/// The graph watcher of `obstacle_topic_pattern`: starts and forgets obstacles as matching
+/// topics come and go (see [`graph_watch`]).
+#[allow(clippy::too_many_arguments)]
+fn spawn_graph_watch(
+    pattern: TopicPattern,
+    node: &Rc<RefCell<Node>>,
+    context: &Context,
+    env: ObstacleEnv,
+    obstacles: &Obstacles,
+    (fixed, fixed_tracked): &(Vec<(String, String)>, usize),
+    counts: Arc<Mutex<Counts>>,
+    settings: &watch::Receiver<Arc<Settings>>,
+    shutdown: &watch::Receiver<bool>,
+) -> tokio::task::JoinHandle<()> {
+    let shard = settings.borrow().node.shard;
     info!(
-        "{} running with {} obstacle(s) on domain {}",
-        names.fq_node_name(),
-        obstacles.lock().unwrap().len(),
-        discovery.domain_id
+        "obstacle_topic_pattern `{}`: tracking the matching pose topics as they appear (shard {})",
+        pattern.as_str(),
+        shard.label()
     );
-    let started = Instant::now();
-    wait_for_stop(run_for).await;
-    info!("shutting down");
-    let _ = shutdown_tx.send(true);
-    // Bounded shutdown: tasks get 2 s together (an obstacle in the middle of a fit finishes it
-    // first); whatever is still running then is aborted (a fit in flight is abandoned).
+    let tracker = Tracker::new(pattern, shard, &env.names.namespace, fixed, *fixed_tracked);
+    let participant = context.domain_participant();
+    let events = node.borrow().status_receiver().map(Box::pin);
+    let settings = settings.clone();
+    let (node, obstacles) = (node.clone(), obstacles.clone());
+    tokio::task::spawn_local(graph_watch::run(
+        tracker,
+        move || graph_watch::snapshot(&participant),
+        events,
+        move || Duration::from_secs_f64(settings.borrow().node.forget_after_s),
+        move |change| apply_change(&node, &env, &obstacles, change),
+        counts,
+        shutdown.clone(),
+    ))
+}
+
+/// Bounded shutdown: the tasks get 2 s together (an obstacle in the middle of a fit finishes
+/// it first); whatever is still running then is aborted (a fit in flight is abandoned).
+async fn stop_tasks(
+    watcher: Option<tokio::task::JoinHandle<()>>,
+    obstacles: &Obstacles,
+    mut tasks: Vec<tokio::task::JoinHandle<()>>,
+) {
     let deadline = tokio::time::Instant::now() + Duration::from_secs(2);
     if let Some(w) = watcher {
         // First, so that it adds no obstacle after the ones below are collected.
@@ -1065,27 +1191,25 @@ pub async fn run(
             abort.abort();
         }
     }
-    node.borrow().stop_spinner();
-    if tokio::time::timeout(Duration::from_secs(1), spin_task)
-        .await
-        .is_err()
-    {
-        warn!("spinner did not stop within 1 s");
+}
+
+impl Stats {
+    /// The run's summary after `run` of running.
+    fn summary(&self, run: Duration) -> RunSummary {
+        RunSummary {
+            run_s: run.as_secs_f64(),
+            received: self.received,
+            queue_drops: self.queue_drops,
+            receive_errors: self.receive_errors,
+            published: self.published,
+            stale: self.stale,
+            publish_errors: self.publish_errors,
+            in_node_ms: self.in_node.pct(),
+            pose_to_publish_ms: self.e2e.pct(),
+            fit_ms: self.fit.pct(),
+            obstacles: self.counters.clone(),
+        }
     }
-    let st = stats.lock().unwrap();
-    Ok(RunSummary {
-        run_s: started.elapsed().as_secs_f64(),
-        received: st.received,
-        queue_drops: st.queue_drops,
-        receive_errors: st.receive_errors,
-        published: st.published,
-        stale: st.stale,
-        publish_errors: st.publish_errors,
-        in_node_ms: st.in_node.pct(),
-        pose_to_publish_ms: st.e2e.pct(),
-        fit_ms: st.fit.pct(),
-        obstacles: st.counters.clone(),
-    })
 }
 
 async fn wait_for_stop(run_for: Option<Duration>) {

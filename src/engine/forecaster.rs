@@ -193,6 +193,9 @@ struct FitPlan {
     /// Search only these (τ, ν) (a warm start from the previous fit of the same rung) instead of
     /// the configured grid.
     grid: Option<SelectedGrid>,
+    /// Fit the CV / CA / still fallbacks and the line state (else they are `None` and the prior:
+    /// the ladder uses the shortest rung's only).
+    fallbacks: bool,
 }
 
 impl FitPlan {
@@ -200,6 +203,7 @@ impl FitPlan {
         model: true,
         ensemble: true,
         grid: None,
+        fallbacks: true,
     };
 }
 
@@ -339,12 +343,12 @@ fn candidates_flagged(
         .map(|s| std::array::from_fn(|i| s.p[i] - p_ref[i]))
         .collect();
 
-    let cv_st = if n >= 2 {
+    let cv_st = if n >= 2 && plan.fallbacks {
         motion::recent_fit(&tl, &pl, cfg.fallback_fit_s, 2, 1)
     } else {
         None
     };
-    let ca_st = if n >= 3 {
+    let ca_st = if n >= 3 && plan.fallbacks {
         motion::recent_fit(&tl, &pl, cfg.fallback_fit_s, 3, 2).filter(|s| s.degree == 2)
     } else {
         None
@@ -1057,6 +1061,7 @@ impl Forecaster {
                 ensemble: k == preferred,
                 grid: self.rung_grid[k]
                     .filter(|_| k != preferred && !ladder::full_grid_turn(turn, k)),
+                fallbacks: k == 0,
             };
             let c = candidates_flagged(
                 &samples,

@@ -950,26 +950,57 @@ fn step_lanes<const L: usize>(
 }
 
 /// Weighted least squares of `(p0, v0, a)` of one axis on given rows (positions `r0 p0 + r1 v0 +
-/// a r2`, rows of the generator at `a = 1`): the state, `a` and the weighted residual sum of squares.
-fn linear_fit_rows(rows: &[[f64; 3]], p: &[f64], w: &[f64]) -> Option<(f64, f64, f64, f64)> {
-    let mut n = SMatrix::<f64, 3, 3>::zeros();
-    let mut r = SMatrix::<f64, 3, 1>::zeros();
+/// a r2`, rows of the generator at `a = 1`): the state, `a` and the weighted residual sum of
+/// squares. With `e`, also the residuals scaled by `sw` (`sw[k] = √max(w[k], 0)`, one per row).
+fn linear_fit_rows(
+    rows: &[[f64; 3]],
+    p: &[f64],
+    w: &[f64],
+    e: Option<(&mut Vec<f64>, &[f64])>,
+) -> Option<(f64, f64, f64, f64)> {
+    // the normal matrix's six distinct entries (the products of a symmetric outer product)
+    let (mut n00, mut n01, mut n02, mut n11, mut n12, mut n22) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+    let mut r = [0.0f64; 3];
     for ((row, &y), &wk) in rows.iter().zip(p).zip(w) {
         if wk <= 0.0 {
             continue;
         }
-        let v = SMatrix::<f64, 3, 1>::new(row[0], row[1], row[2]);
-        n += v * v.transpose() * wk;
-        r += v * (y * wk);
+        let v = [row[0], row[1], row[2]];
+        n00 += v[0] * v[0] * wk;
+        n01 += v[0] * v[1] * wk;
+        n02 += v[0] * v[2] * wk;
+        n11 += v[1] * v[1] * wk;
+        n12 += v[1] * v[2] * wk;
+        n22 += v[2] * v[2] * wk;
+        let yw = y * wk;
+        r[0] += v[0] * yw;
+        r[1] += v[1] * yw;
+        r[2] += v[2] * yw;
     }
+    let n = SMatrix::<f64, 3, 3>::new(n00, n01, n02, n01, n11, n12, n02, n12, n22);
+    let r = SMatrix::<f64, 3, 1>::new(r[0], r[1], r[2]);
     let scale = (0..3).map(|i| n[(i, i)]).fold(0.0, f64::max);
     let x = (n + SMatrix::<f64, 3, 3>::identity() * (1e-12 * scale))
         .cholesky()?
         .solve(&r);
     let mut rss = 0.0;
-    for ((row, &y), &wk) in rows.iter().zip(p).zip(w) {
-        if wk > 0.0 {
-            rss += wk * (y - row[0] * x[0] - row[1] * x[1] - row[2] * x[2]).powi(2);
+    match e {
+        Some((e, sw)) => {
+            e.clear();
+            for (((row, &y), &wk), &s) in rows.iter().zip(p).zip(w).zip(sw) {
+                let res = y - row[0] * x[0] - row[1] * x[1] - row[2] * x[2];
+                if wk > 0.0 {
+                    rss += wk * res.powi(2);
+                }
+                e.push(s * res);
+            }
+        }
+        None => {
+            for ((row, &y), &wk) in rows.iter().zip(p).zip(w) {
+                if wk > 0.0 {
+                    rss += wk * (y - row[0] * x[0] - row[1] * x[1] - row[2] * x[2]).powi(2);
+                }
+            }
         }
     }
     (x.iter().all(|v| v.is_finite()) && rss.is_finite()).then_some((x[0], x[1], x[2], rss))
@@ -1006,6 +1037,8 @@ pub fn refine_axes(axes: &[(Axis, &[f64])], t: &[f64], w: &[f64]) -> Vec<Option<
         probes: Vec<(Vec<f64>, f64, bool)>,
     }
     let mut bufs: Vec<Vec<[f64; 3]>> = vec![Vec::new(); MANY];
+    // the residuals' weights
+    let sw: Vec<f64> = w.iter().map(|&x| x.max(0.0).sqrt()).collect();
     // evaluates each (axis, b, c) with its probes; `None` where the point or a probe fails
     let mut eval = |pts: &[(usize, f64, f64)]| -> Vec<Option<Point>> {
         // lanes: (point index, b, c, probe: None for the point itself, else (step, is the b probe))
@@ -1041,19 +1074,11 @@ pub fn refine_axes(axes: &[(Axis, &[f64])], t: &[f64], w: &[f64]) -> Vec<Option<
                 let rows_ok = whole
                     || axis_rows_many(&batch[l..l + 1], t, 0.0, &mut bufs[l..l + 1]).is_some();
                 let p = axes[pts[lane.0].0].1;
+                let mut e = Vec::with_capacity(n);
                 let r = rows_ok
-                    .then(|| linear_fit_rows(&bufs[l], p, w))
+                    .then(|| linear_fit_rows(&bufs[l], p, w, Some((&mut e, &sw))))
                     .flatten()
-                    .map(|fit| {
-                        let e = (0..n)
-                            .map(|k| {
-                                let r = bufs[l][k];
-                                w[k].max(0.0).sqrt()
-                                    * (p[k] - r[0] * fit.0 - r[1] * fit.1 - r[2] * fit.2)
-                            })
-                            .collect();
-                        (fit, e)
-                    });
+                    .map(|fit| (fit, e));
                 res.push(r);
             }
         }
@@ -1288,6 +1313,6 @@ fn taylor_plan(span: f64, norm: f64) -> Option<(usize, f64, usize)> {
     }
     let hs = span / nsub as f64;
     let x = norm * hs.abs();
-    let order = 1 + ORDER_AT.iter().map(|&xk| (x > xk) as usize).sum::<usize>();
+    let order = 1 + ORDER_AT.partition_point(|&xk| x > xk);
     Some((nsub, hs, order))
 }

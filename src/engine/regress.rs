@@ -44,6 +44,20 @@ pub struct NormProblem {
     /// `(constant, anchors)`: the constant column is kept, whatever its size, while any anchor
     /// column (a degree-1 position term) is kept (see [`NormProblem::with_anchor`]).
     anchor: Option<(usize, ColVec<usize>)>,
+    /// Least squares per support (problems of at most [`CACHED`] columns; index: the support's
+    /// bit mask): the grid's thresholds and the pruning solve the same few supports again.
+    ls_cache: [std::cell::OnceCell<LsEntry>; 1 << CACHED],
+}
+
+/// Widest problem whose least-squares solves are cached (the axis library's 3 columns).
+const CACHED: usize = 3;
+
+/// A cached [`NormProblem::lstsq_into`]: whether it solved, `w` and the inverse's diagonal.
+#[derive(Clone, Debug)]
+struct LsEntry {
+    solved: bool,
+    w: [f64; CACHED],
+    invd: [f64; CACHED],
 }
 
 /// `(Ã + I/ν)⁻¹` of one problem (see [`NormProblem::factor`]).
@@ -178,6 +192,7 @@ impl NormProblem {
             active,
             ls_all: ColVec::new(),
             anchor: None,
+            ls_cache: Default::default(),
         };
         let mut ls: ColVec<f64> = smallvec::smallvec![0.0; p];
         let all: ColVec<bool> = smallvec::smallvec![true; p];
@@ -279,7 +294,32 @@ impl NormProblem {
     /// [`NormProblem::lstsq_support`] into `w` (length p); with `invd`, also writes
     /// `[(Ã_SS)⁻¹]_jj` at each supported `j` (for removal costs). False when nothing was solved
     /// (empty support, zero right-hand side or a singular block: `w` is then all zero).
-    fn lstsq_into(&self, support: &[bool], w: &mut [f64], mut invd: Option<&mut [f64]>) -> bool {
+    fn lstsq_into(&self, support: &[bool], w: &mut [f64], invd: Option<&mut [f64]>) -> bool {
+        let p = self.len();
+        if p > CACHED {
+            return self.lstsq_solve(support, w, invd);
+        }
+        let key = (0..p)
+            .filter(|&i| support[i] && self.active[i])
+            .fold(0usize, |k, i| k | 1 << i);
+        let e = self.ls_cache[key].get_or_init(|| {
+            let (mut w, mut invd) = ([0.0; CACHED], [0.0; CACHED]);
+            let mut sup = [false; CACHED];
+            (0..p).for_each(|i| sup[i] = key >> i & 1 == 1);
+            let solved = self.lstsq_solve(&sup[..p], &mut w[..p], Some(&mut invd[..p]));
+            LsEntry { solved, w, invd }
+        });
+        w[..p].copy_from_slice(&e.w[..p]);
+        if let Some(d) = invd {
+            for i in (0..p).filter(|&i| key >> i & 1 == 1) {
+                d[i] = e.invd[i];
+            }
+        }
+        e.solved
+    }
+
+    /// [`NormProblem::lstsq_into`] without the cache.
+    fn lstsq_solve(&self, support: &[bool], w: &mut [f64], mut invd: Option<&mut [f64]>) -> bool {
         let p = self.len();
         w.iter_mut().for_each(|x| *x = 0.0);
         let mut idx = [0usize; SMALL];
@@ -387,6 +427,103 @@ impl NormProblem {
         }
         let support: ColVec<bool> = u.iter().map(|&x| x != 0.0).collect();
         self.prune(support, tau)
+    }
+
+    /// [`NormProblem::sr3`] with L0 thresholding (`l0 = true`) for every τ of `taus` at once:
+    /// the same coefficients, bit for bit, as one call per τ.
+    ///
+    /// With hard thresholding an iterate is `w` or 0 entry by entry, so two thresholds whose
+    /// iterates agree share the rest of their iteration: the τs are carried in groups of equal
+    /// iterates, the product with the factor is computed once per group and iteration, and a
+    /// group splits where its thresholds zero different entries.
+    pub fn sr3_l0_grid(&self, f: &Factor, nu: f64, taus: &[f64], max_iter: usize) -> Vec<Coefs> {
+        let p = self.len();
+        if self.s == 0.0 || f.p != p {
+            return taus.iter().map(|_| smallvec::smallvec![0.0; p]).collect();
+        }
+        let prox = |x: f64, i: usize, tau: f64| -> f64 {
+            if self.active[i] && x.abs() > tau {
+                x
+            } else {
+                0.0
+            }
+        };
+        type Idx = SmallVec<[usize; 16]>;
+        /// A group of thresholds (indices into `taus`) sharing the iterate `u`, its count of
+        /// iterations without a support change and the iterations done.
+        struct Group {
+            taus: Idx,
+            u: ColVec<f64>,
+            stable: usize,
+            done: usize,
+        }
+        let same_bits =
+            |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits());
+        // splits `idx` by the thresholded iterate of `w` (the anchor rule applied)
+        let split = |w: &[f64], idx: &[usize]| -> SmallVec<[(ColVec<f64>, Idx); 4]> {
+            let mut parts: SmallVec<[(ColVec<f64>, Idx); 4]> = SmallVec::new();
+            for &ti in idx {
+                let mut un: ColVec<f64> = (0..p).map(|i| prox(w[i], i, taus[ti])).collect();
+                self.keep_anchored(w, &mut un);
+                match parts.iter_mut().find(|(v, _)| same_bits(v, &un)) {
+                    Some((_, members)) => members.push(ti),
+                    None => parts.push((un, smallvec::smallvec![ti])),
+                }
+            }
+            parts
+        };
+        let mut out: Vec<Coefs> = vec![Coefs::new(); taus.len()];
+        let mut finish = |u: &[f64], idx: &[usize]| {
+            let support: ColVec<bool> = u.iter().map(|&x| x != 0.0).collect();
+            for &ti in idx {
+                out[ti] = self.prune(support.clone(), taus[ti]);
+            }
+        };
+        let all: Idx = (0..taus.len()).collect();
+        let mut stack: Vec<Group> = split(&self.ls_all, &all)
+            .into_iter()
+            .map(|(u, taus)| Group {
+                taus,
+                u,
+                stable: 0,
+                done: 0,
+            })
+            .collect();
+        let mut rhs: ColVec<f64> = smallvec::smallvec![0.0; p];
+        let mut w: ColVec<f64> = smallvec::smallvec![0.0; p];
+        while let Some(g) = stack.pop() {
+            if g.done >= max_iter {
+                finish(&g.u, &g.taus);
+                continue;
+            }
+            for i in 0..p {
+                rhs[i] = self.g[i] + g.u[i] / nu;
+            }
+            for i in 0..p {
+                let row = &f.inv[i * p..(i + 1) * p];
+                w[i] = row.iter().zip(rhs.iter()).map(|(a, b)| a * b).sum();
+            }
+            for (un, idx) in split(&w, &g.taus) {
+                let mut delta = 0.0f64;
+                let mut same = true;
+                for i in 0..p {
+                    delta = delta.max((un[i] - g.u[i]).abs());
+                    same &= (un[i] == 0.0) == (g.u[i] == 0.0);
+                }
+                let stable = if same { g.stable + 1 } else { 0 };
+                if delta < 1e-10 || stable >= 4 {
+                    finish(&un, &idx);
+                } else {
+                    stack.push(Group {
+                        taus: idx,
+                        u: un,
+                        stable,
+                        done: g.done + 1,
+                    });
+                }
+            }
+        }
+        out
     }
 
     /// Least squares on `support` after backward elimination: while some term of the support
@@ -626,6 +763,49 @@ mod tests {
                 (w[0] - 0.1).abs() < 1e-9 && (w[1] + 2.0).abs() < 1e-9,
                 "{opt:?}: {w:?}"
             );
+        }
+    }
+
+    /// The grid SR3 gives every τ the coefficients of its own call, bit for bit, also with an
+    /// anchored constant, collinear columns and noise (whose iterates split on the grid).
+    #[test]
+    fn l0_grid_equals_one_call_per_tau_bit_for_bit() {
+        let taus: Vec<f64> = (0..11).map(|i| 0.02 * i as f64).collect();
+        for (coef, noise) in [
+            (vec![0.0, 2.5, 0.0, -0.3], 0.0),
+            (vec![1.0, 0.0, 0.0, 1e-3], 0.05),
+            (vec![0.2, -1.0, 0.5], 0.3),
+            (vec![0.01, 0.02, 0.0], 1.0),
+        ] {
+            let (a, g, bb) = problem(&coef, noise);
+            for anchored in [false, true] {
+                let mut pr = NormProblem::new(&a, &g, bb);
+                if anchored {
+                    pr = pr.with_anchor(0, vec![1]);
+                }
+                // the cached least squares are the uncached ones, bit for bit
+                let p = coef.len();
+                for mask in 0..1usize << p {
+                    let sup: Vec<bool> = (0..p).map(|i| mask >> i & 1 == 1).collect();
+                    let (mut w1, mut w2, mut d1, mut d2) =
+                        (vec![0.0; p], vec![0.0; p], vec![0.0; p], vec![0.0; p]);
+                    let a = pr.lstsq_into(&sup, &mut w1, Some(&mut d1));
+                    let b = pr.lstsq_solve(&sup, &mut w2, Some(&mut d2));
+                    assert_eq!((a, &w1, &d1), (b, &w2, &d2), "support {sup:?}");
+                }
+                for nu in [1.0 / 30.0, 0.1, 1.0, 10.0 / 3.0] {
+                    let f = pr.factor(nu).unwrap();
+                    for max_iter in [0, 1, 3, 100] {
+                        let grid = pr.sr3_l0_grid(&f, nu, &taus, max_iter);
+                        for (t, got) in taus.iter().zip(&grid) {
+                            let want = pr.sr3(&f, nu, *t, true, max_iter);
+                            let bits =
+                                |v: &Coefs| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                            assert_eq!(bits(got), bits(&want), "tau {t} nu {nu} iters {max_iter}");
+                        }
+                    }
+                }
+            }
         }
     }
 }

@@ -22,7 +22,7 @@
 
 use super::config::{EngineConfig, Optimizer};
 use super::library::Library;
-use super::regress::equation_problem_gated;
+use super::regress::{equation_problem_gated, Coefs};
 use super::weak::LinearSystem;
 use nalgebra::DMatrix;
 
@@ -297,14 +297,26 @@ pub fn select_sim_on(
             .iter()
             .map(|pr| if nu > 0.0 { pr.factor(nu) } else { None })
             .collect();
-        for &tau in taus {
+        // hard-thresholded SR3 of every τ at once (the same coefficients as one call per τ)
+        let l0: Vec<Option<Vec<Coefs>>> = (0..3)
+            .map(|e| match (cfg.optimizer, &chols[e]) {
+                (Optimizer::Sr3L0, Some(ch)) => {
+                    Some(problems[e].sr3_l0_grid(ch, nu, taus, cfg.max_iter))
+                }
+                _ => None,
+            })
+            .collect();
+        for (ti, &tau) in taus.iter().enumerate() {
             let mut k = [0usize; 3];
             let mut idx = [0usize; 3];
             for e in 0..3 {
                 let pr = &problems[e];
-                let wn = match (cfg.optimizer, &chols[e]) {
-                    (Optimizer::Stlsq, _) | (_, None) => pr.stlsq(tau, cfg.max_iter),
-                    (opt, Some(ch)) => pr.sr3(ch, nu, tau, opt == Optimizer::Sr3L0, cfg.max_iter),
+                let wn = match (cfg.optimizer, &chols[e], &l0[e]) {
+                    (_, _, Some(all)) => all[ti].clone(),
+                    (Optimizer::Stlsq, _, _) | (_, None, _) => pr.stlsq(tau, cfg.max_iter),
+                    (opt, Some(ch), _) => {
+                        pr.sr3(ch, nu, tau, opt == Optimizer::Sr3L0, cfg.max_iter)
+                    }
                 };
                 let wv = pr.denormalize(&wn);
                 k[e] = wv.iter().filter(|x| **x != 0.0).count();

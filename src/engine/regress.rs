@@ -60,6 +60,38 @@ struct LsEntry {
     invd: [f64; CACHED],
 }
 
+/// Pruned least squares of one problem per (support, τ index) (see
+/// [`NormProblem::sr3_l0_grid`]).
+#[derive(Clone, Debug)]
+pub struct PruneCache {
+    p: usize,
+    taus: usize,
+    slots: Vec<Option<Coefs>>,
+}
+
+impl PruneCache {
+    /// An empty cache for a problem of `p` columns and a grid of `taus` thresholds (used only
+    /// for `p` ≤ 8 columns and at most 32 thresholds).
+    pub fn new(p: usize, taus: usize) -> Self {
+        let n = if p <= SMALL && taus <= 32 {
+            taus << p
+        } else {
+            0
+        };
+        Self {
+            p,
+            taus,
+            slots: vec![None; n],
+        }
+    }
+
+    fn get(&mut self, mask: u32, ti: usize, f: impl FnOnce() -> Coefs) -> Coefs {
+        self.slots[mask as usize * self.taus + ti]
+            .get_or_insert_with(f)
+            .clone()
+    }
+}
+
 /// `(Ã + I/ν)⁻¹` of one problem (see [`NormProblem::factor`]).
 #[derive(Clone, Debug)]
 pub struct Factor {
@@ -433,67 +465,99 @@ impl NormProblem {
     /// the same coefficients, bit for bit, as one call per τ.
     ///
     /// With hard thresholding an iterate is `w` or 0 entry by entry, so two thresholds whose
-    /// iterates agree share the rest of their iteration: the τs are carried in groups of equal
-    /// iterates, the product with the factor is computed once per group and iteration, and a
-    /// group splits where its thresholds zero different entries.
-    pub fn sr3_l0_grid(&self, f: &Factor, nu: f64, taus: &[f64], max_iter: usize) -> Vec<Coefs> {
+    /// iterates keep the same entries share the rest of their iteration: the τs are carried in
+    /// groups, the product with the factor is computed once per group and iteration, and a group
+    /// splits where its thresholds keep different entries. The pruned result of a (support, τ)
+    /// is kept in `cache` (start it with [`PruneCache::new`] per problem and τ grid; it holds
+    /// across the ν grid, whose supports recur).
+    pub fn sr3_l0_grid(
+        &self,
+        f: &Factor,
+        nu: f64,
+        taus: &[f64],
+        max_iter: usize,
+        cache: &mut PruneCache,
+    ) -> Vec<Coefs> {
         let p = self.len();
         if self.s == 0.0 || f.p != p {
             return taus.iter().map(|_| smallvec::smallvec![0.0; p]).collect();
         }
-        let prox = |x: f64, i: usize, tau: f64| -> f64 {
-            if self.active[i] && x.abs() > tau {
-                x
-            } else {
-                0.0
+        if p > SMALL || taus.len() > 32 || cache.taus != taus.len() || cache.p != p {
+            return taus
+                .iter()
+                .map(|&t| self.sr3(f, nu, t, true, max_iter))
+                .collect();
+        }
+        // the thresholded iterate of `w` for `tau` (the anchor rule applied) and its kept entries
+        let keep = |w: &[f64; SMALL], tau: f64| -> ([f64; SMALL], u32) {
+            let mut un = [0.0; SMALL];
+            for i in 0..p {
+                if self.active[i] && w[i].abs() > tau {
+                    un[i] = w[i];
+                }
             }
+            self.keep_anchored(&w[..p], &mut un[..p]);
+            let mask = (0..p)
+                .filter(|&i| un[i] != 0.0)
+                .fold(0u32, |m, i| m | 1 << i);
+            (un, mask)
         };
-        type Idx = SmallVec<[usize; 16]>;
-        /// A group of thresholds (indices into `taus`) sharing the iterate `u`, its count of
+        /// Thresholds (a bit set of indices into `taus`) sharing the iterate `u`, its count of
         /// iterations without a support change and the iterations done.
+        #[derive(Clone, Copy)]
         struct Group {
-            taus: Idx,
-            u: ColVec<f64>,
+            taus: u32,
+            u: [f64; SMALL],
             stable: usize,
             done: usize,
         }
-        let same_bits =
-            |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits());
-        // splits `idx` by the thresholded iterate of `w` (the anchor rule applied)
-        let split = |w: &[f64], idx: &[usize]| -> SmallVec<[(ColVec<f64>, Idx); 4]> {
-            let mut parts: SmallVec<[(ColVec<f64>, Idx); 4]> = SmallVec::new();
-            for &ti in idx {
-                let mut un: ColVec<f64> = (0..p).map(|i| prox(w[i], i, taus[ti])).collect();
-                self.keep_anchored(w, &mut un);
-                match parts.iter_mut().find(|(v, _)| same_bits(v, &un)) {
-                    Some((_, members)) => members.push(ti),
-                    None => parts.push((un, smallvec::smallvec![ti])),
+        // splits the thresholds `set` by the iterate `w` keeps for them
+        let split = |w: &[f64; SMALL], set: u32, parts: &mut Vec<(u32, u32, [f64; SMALL])>| {
+            parts.clear();
+            let mut rest = set;
+            while rest != 0 {
+                let ti = rest.trailing_zeros() as usize;
+                rest &= rest - 1;
+                let (un, mask) = keep(w, taus[ti]);
+                match parts.iter_mut().find(|(m, _, _)| *m == mask) {
+                    Some(part) => part.1 |= 1 << ti,
+                    None => parts.push((mask, 1 << ti, un)),
                 }
             }
-            parts
         };
         let mut out: Vec<Coefs> = vec![Coefs::new(); taus.len()];
-        let mut finish = |u: &[f64], idx: &[usize]| {
-            let support: ColVec<bool> = u.iter().map(|&x| x != 0.0).collect();
-            for &ti in idx {
-                out[ti] = self.prune(support.clone(), taus[ti]);
+        let mut finish = |mask: u32, set: u32| {
+            let mut rest = set;
+            while rest != 0 {
+                let ti = rest.trailing_zeros() as usize;
+                rest &= rest - 1;
+                out[ti] = cache.get(mask, ti, || {
+                    let support: ColVec<bool> = (0..p).map(|i| mask >> i & 1 == 1).collect();
+                    self.prune(support, taus[ti])
+                });
             }
         };
-        let all: Idx = (0..taus.len()).collect();
-        let mut stack: Vec<Group> = split(&self.ls_all, &all)
-            .into_iter()
-            .map(|(u, taus)| Group {
+        let mut ls = [0.0; SMALL];
+        ls[..p].copy_from_slice(&self.ls_all);
+        let mut parts = Vec::with_capacity(p + 2);
+        split(&ls, (1u32 << taus.len()) - 1, &mut parts);
+        let mut stack: Vec<Group> = parts
+            .iter()
+            .map(|&(_, taus, u)| Group {
                 taus,
                 u,
                 stable: 0,
                 done: 0,
             })
             .collect();
-        let mut rhs: ColVec<f64> = smallvec::smallvec![0.0; p];
-        let mut w: ColVec<f64> = smallvec::smallvec![0.0; p];
+        let mut w = [0.0; SMALL];
+        let mut rhs = [0.0; SMALL];
         while let Some(g) = stack.pop() {
             if g.done >= max_iter {
-                finish(&g.u, &g.taus);
+                let mask = (0..p)
+                    .filter(|&i| g.u[i] != 0.0)
+                    .fold(0u32, |m, i| m | 1 << i);
+                finish(mask, g.taus);
                 continue;
             }
             for i in 0..p {
@@ -501,9 +565,10 @@ impl NormProblem {
             }
             for i in 0..p {
                 let row = &f.inv[i * p..(i + 1) * p];
-                w[i] = row.iter().zip(rhs.iter()).map(|(a, b)| a * b).sum();
+                w[i] = row.iter().zip(rhs[..p].iter()).map(|(a, b)| a * b).sum();
             }
-            for (un, idx) in split(&w, &g.taus) {
+            split(&w, g.taus, &mut parts);
+            for &(mask, set, un) in &parts {
                 let mut delta = 0.0f64;
                 let mut same = true;
                 for i in 0..p {
@@ -512,10 +577,10 @@ impl NormProblem {
                 }
                 let stable = if same { g.stable + 1 } else { 0 };
                 if delta < 1e-10 || stable >= 4 {
-                    finish(&un, &idx);
+                    finish(mask, set);
                 } else {
                     stack.push(Group {
-                        taus: idx,
+                        taus: set,
                         u: un,
                         stable,
                         done: g.done + 1,
@@ -793,10 +858,12 @@ mod tests {
                     let b = pr.lstsq_solve(&sup, &mut w2, Some(&mut d2));
                     assert_eq!((a, &w1, &d1), (b, &w2, &d2), "support {sup:?}");
                 }
+                // one cache across ν and iteration limits, as in the selection
+                let mut cache = PruneCache::new(p, taus.len());
                 for nu in [1.0 / 30.0, 0.1, 1.0, 10.0 / 3.0] {
                     let f = pr.factor(nu).unwrap();
                     for max_iter in [0, 1, 3, 100] {
-                        let grid = pr.sr3_l0_grid(&f, nu, &taus, max_iter);
+                        let grid = pr.sr3_l0_grid(&f, nu, &taus, max_iter, &mut cache);
                         for (t, got) in taus.iter().zip(&grid) {
                             let want = pr.sr3(&f, nu, *t, true, max_iter);
                             let bits =

@@ -22,7 +22,7 @@
 
 use super::config::{EngineConfig, Optimizer};
 use super::library::Library;
-use super::regress::{equation_problem_gated, Coefs};
+use super::regress::{equation_problem_gated, Coefs, PruneCache};
 use super::weak::LinearSystem;
 use nalgebra::DMatrix;
 
@@ -292,6 +292,8 @@ pub fn select_sim_on(
     let mut grid: Vec<(f64, f64, [usize; 3], [usize; 3])> =
         Vec::with_capacity(nus.len() * taus.len());
     let mut distinct: [Vec<Axis>; 3] = Default::default();
+    let mut prune_cache: [PruneCache; 3] =
+        std::array::from_fn(|e| PruneCache::new(problems[e].len(), taus.len()));
     for &nu in nus {
         let chols: Vec<_> = problems
             .iter()
@@ -301,7 +303,7 @@ pub fn select_sim_on(
         let l0: Vec<Option<Vec<Coefs>>> = (0..3)
             .map(|e| match (cfg.optimizer, &chols[e]) {
                 (Optimizer::Sr3L0, Some(ch)) => {
-                    Some(problems[e].sr3_l0_grid(ch, nu, taus, cfg.max_iter))
+                    Some(problems[e].sr3_l0_grid(ch, nu, taus, cfg.max_iter, &mut prune_cache[e]))
                 }
                 _ => None,
             })

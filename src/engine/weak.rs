@@ -564,6 +564,7 @@ fn lagrange_inv_den(t: &[f64], lo: usize, hi: usize) -> [f64; 4] {
 
 /// Lagrange interpolation of positions at `x` through the stencil `lo..hi` of (local) stamps,
 /// with precomputed reciprocal denominators ([`lagrange_inv_den`]).
+#[cfg(test)]
 #[inline(always)]
 fn interp_pre(t: &[f64], p: &[[f64; 3]], lo: usize, hi: usize, inv: &[f64; 4], x: f64) -> [f64; 3] {
     if hi == lo + 4 {
@@ -666,41 +667,124 @@ fn fill_nodes_lanes<const W: usize>(inp: NodeInputs, out: NodeOutputs) {
     if n < 4 {
         return;
     }
+    let [ox, oy, oz] = out.xyz;
     for (j, inv) in invs.iter().enumerate().take(n - 1) {
-        let (a, b) = (t[j], t[j + 1]);
-        let lo = stencil_lo(j, n);
-        let ts = [t[lo], t[lo + 1], t[lo + 2], t[lo + 3]];
-        let ps = [p[lo], p[lo + 1], p[lo + 2], p[lo + 3]];
-        let (mid, half) = (0.5 * (a + b), 0.5 * (b - a));
-        let mut g0 = 0;
-        while g0 < ng {
-            let m = W.min(ng - g0);
-            let x: [f64; W] = std::array::from_fn(|l| mid + half * gx[g0 + l.min(m - 1)]);
-            let d: [[f64; W]; 4] = std::array::from_fn(|s| std::array::from_fn(|l| x[l] - ts[s]));
-            let mut lw = [[0.0; W]; 4];
-            for l in 0..W {
-                lw[0][l] = d[1][l] * d[2][l] * d[3][l] * inv[0];
-                lw[1][l] = d[0][l] * d[2][l] * d[3][l] * inv[1];
-                lw[2][l] = d[0][l] * d[1][l] * d[3][l] * inv[2];
-                lw[3][l] = d[0][l] * d[1][l] * d[2][l] * inv[3];
-            }
-            let k0 = j * ng + g0;
-            for (ax, o) in out.xyz.iter_mut().enumerate() {
-                let v: [f64; W] = std::array::from_fn(|l| {
-                    0.0 + lw[0][l] * ps[0][ax]
-                        + lw[1][l] * ps[1][ax]
-                        + lw[2][l] * ps[2][ax]
-                        + lw[3][l] * ps[3][ax]
-                });
-                o[k0..k0 + m].copy_from_slice(&v[..m]);
-            }
-            out.t[k0..k0 + m].copy_from_slice(&x[..m]);
-            for l in 0..m {
-                out.w[k0 + l] = half * gw[g0 + l];
-            }
-            g0 += m;
+        let k0 = j * ng;
+        let k1 = k0 + ng;
+        interval_nodes::<W>(
+            (t[j], t[j + 1]),
+            Stencil::of(t, p, j, inv),
+            (gx, gw),
+            IntervalOut {
+                t: &mut out.t[k0..k1],
+                w: &mut out.w[k0..k1],
+                xyz: [&mut ox[k0..k1], &mut oy[k0..k1], &mut oz[k0..k1]],
+            },
+        );
+    }
+}
+
+/// The 4-point interpolation stencil of one interval: stamps (s), positions (m) and reciprocal
+/// Lagrange denominators.
+#[derive(Clone, Copy)]
+struct Stencil<'a> {
+    ts: [f64; 4],
+    ps: [[f64; 3]; 4],
+    inv: &'a [f64; 4],
+}
+
+impl<'a> Stencil<'a> {
+    /// The stencil of interval `j` (`n ≥ 4` samples) with its denominators `inv`.
+    #[inline(always)]
+    fn of(t: &[f64], p: &[[f64; 3]], j: usize, inv: &'a [f64; 4]) -> Self {
+        let lo = stencil_lo(j, t.len());
+        Self {
+            ts: [t[lo], t[lo + 1], t[lo + 2], t[lo + 3]],
+            ps: [p[lo], p[lo + 1], p[lo + 2], p[lo + 3]],
+            inv,
         }
     }
+}
+
+/// Where [`interval_nodes`] writes one interval's nodes: times (s), weights, positions per axis
+/// (m), each `gx.len()` long.
+struct IntervalOut<'a> {
+    t: &'a mut [f64],
+    w: &'a mut [f64],
+    xyz: [&'a mut [f64]; 3],
+}
+
+/// The Gauss nodes (rule `(gx, gw)` on [−1, 1]) of `[a, b]`, with the positions interpolated by
+/// `st`, `W` nodes at a time: exactly [`interp_pre`]'s operations in its order.
+#[inline(always)]
+fn interval_nodes<const W: usize>(
+    (a, b): (f64, f64),
+    st: Stencil,
+    (gx, gw): (&[f64], &[f64]),
+    mut out: IntervalOut,
+) {
+    let Stencil { ts, ps, inv } = st;
+    let ng = gx.len();
+    let (mid, half) = (0.5 * (a + b), 0.5 * (b - a));
+    let mut g0 = 0;
+    while g0 < ng {
+        let m = W.min(ng - g0);
+        let x: [f64; W] = std::array::from_fn(|l| mid + half * gx[g0 + l.min(m - 1)]);
+        let d: [[f64; W]; 4] = std::array::from_fn(|s| std::array::from_fn(|l| x[l] - ts[s]));
+        let mut lw = [[0.0; W]; 4];
+        for l in 0..W {
+            lw[0][l] = d[1][l] * d[2][l] * d[3][l] * inv[0];
+            lw[1][l] = d[0][l] * d[2][l] * d[3][l] * inv[1];
+            lw[2][l] = d[0][l] * d[1][l] * d[3][l] * inv[2];
+            lw[3][l] = d[0][l] * d[1][l] * d[2][l] * inv[3];
+        }
+        for (ax, o) in out.xyz.iter_mut().enumerate() {
+            let v: [f64; W] = std::array::from_fn(|l| {
+                0.0 + lw[0][l] * ps[0][ax]
+                    + lw[1][l] * ps[1][ax]
+                    + lw[2][l] * ps[2][ax]
+                    + lw[3][l] * ps[3][ax]
+            });
+            o[g0..g0 + m].copy_from_slice(&v[..m]);
+        }
+        out.t[g0..g0 + m].copy_from_slice(&x[..m]);
+        for l in 0..m {
+            out.w[g0 + l] = half * gw[g0 + l];
+        }
+        g0 += m;
+    }
+}
+
+/// `Σ_i (d_i φ''(t_i))²` for centre `c`, reciprocal half-width `r` and exponent `q` (the noise
+/// gain of a row): φ'' in lanes with [`phi_r`]'s operations, summed in order.
+fn noise_gain(t: &[f64], d: &[f64], c: f64, r: f64, q: i32) -> f64 {
+    const W: usize = 4;
+    let qf = q as f64;
+    let mut gain = 0.0;
+    for (tc, dc) in t.chunks(W).zip(d.chunks(W)) {
+        let m = tc.len().min(dc.len());
+        let mut s = [0.0; W];
+        let mut u = [0.0; W];
+        let mut uq2 = [1.0; W];
+        for l in 0..W {
+            s[l] = (tc[l.min(m - 1)] - c) * r;
+            u[l] = 1.0 - s[l] * s[l];
+        }
+        for _ in 0..(q - 2) {
+            for l in 0..W {
+                uq2[l] *= u[l];
+            }
+        }
+        let mut f2 = [0.0; W];
+        for l in 0..W {
+            let v = -2.0 * qf * uq2[l] * (u[l] - 2.0 * (qf - 1.0) * s[l] * s[l]) * (r * r);
+            f2[l] = if u[l] <= 0.0 { 0.0 } else { v };
+        }
+        for l in 0..m {
+            gain += (dc[l] * f2[l]).powi(2);
+        }
+    }
+    gain
 }
 
 /// Weak-form settings (from the engine config).
@@ -865,6 +949,9 @@ pub fn build(
     let mut bmm = Mat::<f64>::zeros(kk, 3);
     let mut feat = vec![0.0; npos];
     let mut row = vec![0.0; nc];
+    // the nodes of a partial interval (at a support's end)
+    let (mut part_t, mut part_w) = (vec![0.0; ng], vec![0.0; ng]);
+    let mut part_xyz = [vec![0.0; ng], vec![0.0; ng], vec![0.0; ng]];
     let rh = 1.0 / h;
     for (r, (&c, &(lo, hi))) in centers.iter().zip(&spans).enumerate() {
         row.iter_mut().for_each(|v| *v = 0.0);
@@ -911,6 +998,19 @@ pub fn build(
             if full && npos == 4 {
                 continue;
             }
+            if !full {
+                let [px, py, pz] = &mut part_xyz;
+                interval_nodes::<4>(
+                    (a, b),
+                    Stencil::of(&t, &p, j, &invs[j]),
+                    (&gx, &gw),
+                    IntervalOut {
+                        t: &mut part_t,
+                        w: &mut part_w,
+                        xyz: [px, py, pz],
+                    },
+                );
+            }
             for g in 0..ng {
                 let (x, w, pp, ff): (f64, f64, [f64; 3], &[f64]) = if full {
                     let k = j * ng + g;
@@ -921,11 +1021,9 @@ pub fn build(
                         &node_f[k * npos..(k + 1) * npos],
                     )
                 } else {
-                    let x = 0.5 * (a + b) + 0.5 * (b - a) * gx[g];
-                    let (lo, hi) = stencil(j);
-                    let pp = interp_pre(&t, &p, lo, hi, &invs[j], x);
+                    let pp = [part_xyz[0][g], part_xyz[1][g], part_xyz[2][g]];
                     lib.eval_pos(pp, &mut feat);
-                    (x, 0.5 * (b - a) * gw[g], pp, &feat)
+                    (part_t[g], part_w[g], pp, &feat)
                 };
                 let (f0, f1, f2) = phi_r(x, c, rh, q);
                 let (w0, w1, w2) = (w * f0, w * f1, w * f2);
@@ -965,6 +1063,10 @@ pub fn build(
     let mut bnoise: Vec<f64> = Vec::with_capacity(centers.len());
     let mut ncov: Vec<[f64; 5]> = Vec::with_capacity(if want_cov { centers.len() } else { 0 });
     for (&c, &(lo, hi)) in centers.iter().zip(&spans) {
+        if !want_cov {
+            bnoise.push(noise_gain(&t[lo..hi], &trap[lo..hi], c, rh, q).sqrt());
+            continue;
+        }
         let mut gain = 0.0;
         let mut acc = [0.0; 5];
         for i in lo..hi {

@@ -7,7 +7,8 @@
 //! steady state (rung scores exist).
 //!
 //! Run: `cargo bench --bench refit`; `OBSTACLE_FORECASTER_SIMD=avx2 cargo bench --bench refit` takes
-//! the AVX2 path on an AVX-512 CPU (`engine::simd`).
+//! the AVX2 path on an AVX-512 CPU, `OBSTACLE_FORECASTER_SIMD=scalar` the portable one (`engine::simd`).
+//! On a shared machine count instructions instead (`examples/ladder_profile.rs`).
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use obstacle_forecaster::engine::config::EngineConfig;

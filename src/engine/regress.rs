@@ -44,6 +44,52 @@ pub struct NormProblem {
     /// `(constant, anchors)`: the constant column is kept, whatever its size, while any anchor
     /// column (a degree-1 position term) is kept (see [`NormProblem::with_anchor`]).
     anchor: Option<(usize, ColVec<usize>)>,
+    /// Least squares per support (problems of at most [`CACHED`] columns; index: the support's
+    /// bit mask): the grid's thresholds and the pruning solve the same few supports again.
+    ls_cache: [std::cell::OnceCell<LsEntry>; 1 << CACHED],
+}
+
+/// Widest problem whose least-squares solves are cached (the axis library's 3 columns).
+const CACHED: usize = 3;
+
+/// A cached [`NormProblem::lstsq_into`]: whether it solved, `w` and the inverse's diagonal.
+#[derive(Clone, Debug)]
+struct LsEntry {
+    solved: bool,
+    w: [f64; CACHED],
+    invd: [f64; CACHED],
+}
+
+/// Pruned least squares of one problem per (support, τ index) (see
+/// [`NormProblem::sr3_l0_grid`]).
+#[derive(Clone, Debug)]
+pub struct PruneCache {
+    p: usize,
+    taus: usize,
+    slots: Vec<Option<Coefs>>,
+}
+
+impl PruneCache {
+    /// An empty cache for a problem of `p` columns and a grid of `taus` thresholds (used only
+    /// for `p` ≤ 8 columns and at most 32 thresholds).
+    pub fn new(p: usize, taus: usize) -> Self {
+        let n = if p <= SMALL && taus <= 32 {
+            taus << p
+        } else {
+            0
+        };
+        Self {
+            p,
+            taus,
+            slots: vec![None; n],
+        }
+    }
+
+    fn get(&mut self, mask: u32, ti: usize, f: impl FnOnce() -> Coefs) -> Coefs {
+        self.slots[mask as usize * self.taus + ti]
+            .get_or_insert_with(f)
+            .clone()
+    }
 }
 
 /// `(Ã + I/ν)⁻¹` of one problem (see [`NormProblem::factor`]).
@@ -178,6 +224,7 @@ impl NormProblem {
             active,
             ls_all: ColVec::new(),
             anchor: None,
+            ls_cache: Default::default(),
         };
         let mut ls: ColVec<f64> = smallvec::smallvec![0.0; p];
         let all: ColVec<bool> = smallvec::smallvec![true; p];
@@ -279,7 +326,32 @@ impl NormProblem {
     /// [`NormProblem::lstsq_support`] into `w` (length p); with `invd`, also writes
     /// `[(Ã_SS)⁻¹]_jj` at each supported `j` (for removal costs). False when nothing was solved
     /// (empty support, zero right-hand side or a singular block: `w` is then all zero).
-    fn lstsq_into(&self, support: &[bool], w: &mut [f64], mut invd: Option<&mut [f64]>) -> bool {
+    fn lstsq_into(&self, support: &[bool], w: &mut [f64], invd: Option<&mut [f64]>) -> bool {
+        let p = self.len();
+        if p > CACHED {
+            return self.lstsq_solve(support, w, invd);
+        }
+        let key = (0..p)
+            .filter(|&i| support[i] && self.active[i])
+            .fold(0usize, |k, i| k | 1 << i);
+        let e = self.ls_cache[key].get_or_init(|| {
+            let (mut w, mut invd) = ([0.0; CACHED], [0.0; CACHED]);
+            let mut sup = [false; CACHED];
+            (0..p).for_each(|i| sup[i] = key >> i & 1 == 1);
+            let solved = self.lstsq_solve(&sup[..p], &mut w[..p], Some(&mut invd[..p]));
+            LsEntry { solved, w, invd }
+        });
+        w[..p].copy_from_slice(&e.w[..p]);
+        if let Some(d) = invd {
+            for i in (0..p).filter(|&i| key >> i & 1 == 1) {
+                d[i] = e.invd[i];
+            }
+        }
+        e.solved
+    }
+
+    /// [`NormProblem::lstsq_into`] without the cache.
+    fn lstsq_solve(&self, support: &[bool], w: &mut [f64], mut invd: Option<&mut [f64]>) -> bool {
         let p = self.len();
         w.iter_mut().for_each(|x| *x = 0.0);
         let mut idx = [0usize; SMALL];
@@ -387,6 +459,136 @@ impl NormProblem {
         }
         let support: ColVec<bool> = u.iter().map(|&x| x != 0.0).collect();
         self.prune(support, tau)
+    }
+
+    /// [`NormProblem::sr3`] with L0 thresholding (`l0 = true`) for every τ of `taus` at once:
+    /// the same coefficients, bit for bit, as one call per τ.
+    ///
+    /// With hard thresholding an iterate is `w` or 0 entry by entry, so two thresholds whose
+    /// iterates keep the same entries share the rest of their iteration: the τs are carried in
+    /// groups, the product with the factor is computed once per group and iteration, and a group
+    /// splits where its thresholds keep different entries. The pruned result of a (support, τ)
+    /// is kept in `cache` (start it with [`PruneCache::new`] per problem and τ grid; it holds
+    /// across the ν grid, whose supports recur).
+    pub fn sr3_l0_grid(
+        &self,
+        f: &Factor,
+        nu: f64,
+        taus: &[f64],
+        max_iter: usize,
+        cache: &mut PruneCache,
+    ) -> Vec<Coefs> {
+        let p = self.len();
+        if self.s == 0.0 || f.p != p {
+            return taus.iter().map(|_| smallvec::smallvec![0.0; p]).collect();
+        }
+        if p > SMALL || taus.len() > 32 || cache.taus != taus.len() || cache.p != p {
+            return taus
+                .iter()
+                .map(|&t| self.sr3(f, nu, t, true, max_iter))
+                .collect();
+        }
+        // the thresholded iterate of `w` for `tau` (the anchor rule applied) and its kept entries
+        let keep = |w: &[f64; SMALL], tau: f64| -> ([f64; SMALL], u32) {
+            let mut un = [0.0; SMALL];
+            for i in 0..p {
+                if self.active[i] && w[i].abs() > tau {
+                    un[i] = w[i];
+                }
+            }
+            self.keep_anchored(&w[..p], &mut un[..p]);
+            let mask = (0..p)
+                .filter(|&i| un[i] != 0.0)
+                .fold(0u32, |m, i| m | 1 << i);
+            (un, mask)
+        };
+        /// Thresholds (a bit set of indices into `taus`) sharing the iterate `u`, its count of
+        /// iterations without a support change and the iterations done.
+        #[derive(Clone, Copy)]
+        struct Group {
+            taus: u32,
+            u: [f64; SMALL],
+            stable: usize,
+            done: usize,
+        }
+        // splits the thresholds `set` by the iterate `w` keeps for them
+        let split = |w: &[f64; SMALL], set: u32, parts: &mut Vec<(u32, u32, [f64; SMALL])>| {
+            parts.clear();
+            let mut rest = set;
+            while rest != 0 {
+                let ti = rest.trailing_zeros() as usize;
+                rest &= rest - 1;
+                let (un, mask) = keep(w, taus[ti]);
+                match parts.iter_mut().find(|(m, _, _)| *m == mask) {
+                    Some(part) => part.1 |= 1 << ti,
+                    None => parts.push((mask, 1 << ti, un)),
+                }
+            }
+        };
+        let mut out: Vec<Coefs> = vec![Coefs::new(); taus.len()];
+        let mut finish = |mask: u32, set: u32| {
+            let mut rest = set;
+            while rest != 0 {
+                let ti = rest.trailing_zeros() as usize;
+                rest &= rest - 1;
+                out[ti] = cache.get(mask, ti, || {
+                    let support: ColVec<bool> = (0..p).map(|i| mask >> i & 1 == 1).collect();
+                    self.prune(support, taus[ti])
+                });
+            }
+        };
+        let mut ls = [0.0; SMALL];
+        ls[..p].copy_from_slice(&self.ls_all);
+        let mut parts = Vec::with_capacity(p + 2);
+        split(&ls, (1u32 << taus.len()) - 1, &mut parts);
+        let mut stack: Vec<Group> = parts
+            .iter()
+            .map(|&(_, taus, u)| Group {
+                taus,
+                u,
+                stable: 0,
+                done: 0,
+            })
+            .collect();
+        let mut w = [0.0; SMALL];
+        let mut rhs = [0.0; SMALL];
+        while let Some(g) = stack.pop() {
+            if g.done >= max_iter {
+                let mask = (0..p)
+                    .filter(|&i| g.u[i] != 0.0)
+                    .fold(0u32, |m, i| m | 1 << i);
+                finish(mask, g.taus);
+                continue;
+            }
+            for i in 0..p {
+                rhs[i] = self.g[i] + g.u[i] / nu;
+            }
+            for i in 0..p {
+                let row = &f.inv[i * p..(i + 1) * p];
+                w[i] = row.iter().zip(rhs[..p].iter()).map(|(a, b)| a * b).sum();
+            }
+            split(&w, g.taus, &mut parts);
+            for &(mask, set, un) in &parts {
+                let mut delta = 0.0f64;
+                let mut same = true;
+                for i in 0..p {
+                    delta = delta.max((un[i] - g.u[i]).abs());
+                    same &= (un[i] == 0.0) == (g.u[i] == 0.0);
+                }
+                let stable = if same { g.stable + 1 } else { 0 };
+                if delta < 1e-10 || stable >= 4 {
+                    finish(mask, set);
+                } else {
+                    stack.push(Group {
+                        taus: set,
+                        u: un,
+                        stable,
+                        done: g.done + 1,
+                    });
+                }
+            }
+        }
+        out
     }
 
     /// Least squares on `support` after backward elimination: while some term of the support
@@ -626,6 +828,51 @@ mod tests {
                 (w[0] - 0.1).abs() < 1e-9 && (w[1] + 2.0).abs() < 1e-9,
                 "{opt:?}: {w:?}"
             );
+        }
+    }
+
+    /// The grid SR3 gives every τ the coefficients of its own call, bit for bit, also with an
+    /// anchored constant, collinear columns and noise (whose iterates split on the grid).
+    #[test]
+    fn l0_grid_equals_one_call_per_tau_bit_for_bit() {
+        let taus: Vec<f64> = (0..11).map(|i| 0.02 * i as f64).collect();
+        for (coef, noise) in [
+            (vec![0.0, 2.5, 0.0, -0.3], 0.0),
+            (vec![1.0, 0.0, 0.0, 1e-3], 0.05),
+            (vec![0.2, -1.0, 0.5], 0.3),
+            (vec![0.01, 0.02, 0.0], 1.0),
+        ] {
+            let (a, g, bb) = problem(&coef, noise);
+            for anchored in [false, true] {
+                let mut pr = NormProblem::new(&a, &g, bb);
+                if anchored {
+                    pr = pr.with_anchor(0, vec![1]);
+                }
+                // the cached least squares are the uncached ones, bit for bit
+                let p = coef.len();
+                for mask in 0..1usize << p {
+                    let sup: Vec<bool> = (0..p).map(|i| mask >> i & 1 == 1).collect();
+                    let (mut w1, mut w2, mut d1, mut d2) =
+                        (vec![0.0; p], vec![0.0; p], vec![0.0; p], vec![0.0; p]);
+                    let a = pr.lstsq_into(&sup, &mut w1, Some(&mut d1));
+                    let b = pr.lstsq_solve(&sup, &mut w2, Some(&mut d2));
+                    assert_eq!((a, &w1, &d1), (b, &w2, &d2), "support {sup:?}");
+                }
+                // one cache across ν and iteration limits, as in the selection
+                let mut cache = PruneCache::new(p, taus.len());
+                for nu in [1.0 / 30.0, 0.1, 1.0, 10.0 / 3.0] {
+                    let f = pr.factor(nu).unwrap();
+                    for max_iter in [0, 1, 3, 100] {
+                        let grid = pr.sr3_l0_grid(&f, nu, &taus, max_iter, &mut cache);
+                        for (t, got) in taus.iter().zip(&grid) {
+                            let want = pr.sr3(&f, nu, *t, true, max_iter);
+                            let bits =
+                                |v: &Coefs| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                            assert_eq!(bits(got), bits(&want), "tau {t} nu {nu} iters {max_iter}");
+                        }
+                    }
+                }
+            }
         }
     }
 }

@@ -151,7 +151,10 @@ def case_shard(node, obs):
     obs["owners"] = {k: sorted(v) for k, v in owners.items()}
 
 
-COMMON = ["-p", "diagnostics_period:=0.5", "-p", "prediction_period:=0.2", "-p", "horizon:=1.0"]
+# name_check_wait 1 s (default 4 s): the pattern case counts diagnostics of an idle node before its
+# topics appear at 5 s, which a loaded machine would otherwise squeeze into less than a second.
+COMMON = ["-p", "diagnostics_period:=0.5", "-p", "prediction_period:=0.2", "-p", "horizon:=1.0",
+          "-p", "name_check_wait:=1.0"]
 TWENTY = "obstacle_topics:=[%s]" % ", ".join("'/%s/pose'" % i for i in SHARD_IDS)
 CASES = {
     "pattern": (case_pattern, [

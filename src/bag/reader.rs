@@ -311,93 +311,15 @@ impl FileState {
                 return false;
             }
         };
-        let out = &mut self.out;
         match record {
             Record::Header(h) => {
-                out.profile = h.profile;
-                out.library = h.library;
+                self.out.profile = h.profile;
+                self.out.library = h.library;
             }
-            Record::Schema { header, data } => {
-                if header.id == 0 {
-                    out.warnings
-                        .push("schema with the invalid id 0 ignored".into());
-                    return true;
-                }
-                let info = SchemaInfo {
-                    name: header.name,
-                    encoding: header.encoding,
-                    text: String::from_utf8_lossy(&data).into_owned(),
-                };
-                match self.schemas.get(&header.id) {
-                    Some(old) if old.name != info.name || old.text != info.text => {
-                        out.warnings.push(format!(
-                            "schema id {} redefined ({} then {}); first kept",
-                            header.id,
-                            clip(&old.name, MAX_ECHO_BYTES),
-                            clip(&info.name, MAX_ECHO_BYTES)
-                        ));
-                    }
-                    Some(_) => {}
-                    None => {
-                        self.schemas.insert(header.id, info);
-                    }
-                }
-            }
-            Record::Channel(ch) => {
-                if self.channel_ids.contains_key(&ch.id) {
-                    return true; // repeated in the summary, or redefined: first kept
-                }
-                let schema = if ch.schema_id == 0 {
-                    None
-                } else {
-                    let s = self.schemas.get(&ch.schema_id);
-                    if s.is_none() {
-                        out.warnings.push(format!(
-                            "channel {} ({}) refers to unknown schema id {}; its messages are \
-                             kept but cannot be decoded",
-                            ch.id,
-                            clip(&ch.topic, MAX_ECHO_BYTES),
-                            ch.schema_id
-                        ));
-                    }
-                    s
-                };
-                out.channels.push(Channel {
-                    topic: ch.topic,
-                    message_encoding: ch.message_encoding,
-                    schema_name: schema.map(|s| s.name.clone()).unwrap_or_default(),
-                    schema_encoding: schema.map(|s| s.encoding.clone()).unwrap_or_default(),
-                    schema_text: schema.map(|s| s.text.clone()).unwrap_or_default(),
-                    metadata: ch.metadata,
-                });
-                self.channel_ids.insert(ch.id, out.channels.len() - 1);
-            }
-            Record::Message { header, data } => {
-                let Some(&channel) = self.channel_ids.get(&header.channel_id) else {
-                    *self
-                        .unknown_channel_msgs
-                        .entry(header.channel_id)
-                        .or_default() += 1;
-                    return true;
-                };
-                self.total_bytes = self.total_bytes.saturating_add(data.len());
-                if self.total_bytes > MAX_TOTAL_MESSAGE_BYTES {
-                    out.warnings.push(format!(
-                        "message payloads exceed {MAX_TOTAL_MESSAGE_BYTES} bytes; the rest of \
-                         the file is not read"
-                    ));
-                    out.truncated = true;
-                    return false;
-                }
-                out.messages.push(Message {
-                    channel,
-                    sequence: header.sequence,
-                    log_time: header.log_time,
-                    publish_time: header.publish_time,
-                    data: data.into_owned(),
-                });
-            }
-            Record::Metadata(m) => out.metadata_records.push(MetadataRecord {
+            Record::Schema { header, data } => self.schema(header, &data),
+            Record::Channel(ch) => self.channel(ch),
+            Record::Message { header, data } => return self.message(header, data),
+            Record::Metadata(m) => self.out.metadata_records.push(MetadataRecord {
                 name: m.name,
                 metadata: m.metadata,
             }),
@@ -406,6 +328,101 @@ impl FileState {
             Record::Footer(_) => self.footer = true,
             _ => {}
         }
+        true
+    }
+
+    /// Keeps a schema by id (the first of a redefined id, with a warning; id 0 is invalid).
+    fn schema(&mut self, header: mcap::records::SchemaHeader, data: &[u8]) {
+        let out = &mut self.out;
+        if header.id == 0 {
+            out.warnings
+                .push("schema with the invalid id 0 ignored".into());
+            return;
+        }
+        let info = SchemaInfo {
+            name: header.name,
+            encoding: header.encoding,
+            text: String::from_utf8_lossy(data).into_owned(),
+        };
+        match self.schemas.get(&header.id) {
+            Some(old) if old.name != info.name || old.text != info.text => {
+                out.warnings.push(format!(
+                    "schema id {} redefined ({} then {}); first kept",
+                    header.id,
+                    clip(&old.name, MAX_ECHO_BYTES),
+                    clip(&info.name, MAX_ECHO_BYTES)
+                ));
+            }
+            Some(_) => {}
+            None => {
+                self.schemas.insert(header.id, info);
+            }
+        }
+    }
+
+    /// Keeps a channel with its schema's name, encoding and text (the first of a repeated or
+    /// redefined id; a channel of an unknown schema is kept, with a warning, undecodable).
+    fn channel(&mut self, ch: mcap::records::Channel) {
+        if self.channel_ids.contains_key(&ch.id) {
+            return; // repeated in the summary, or redefined: first kept
+        }
+        let out = &mut self.out;
+        let schema = if ch.schema_id == 0 {
+            None
+        } else {
+            let s = self.schemas.get(&ch.schema_id);
+            if s.is_none() {
+                out.warnings.push(format!(
+                    "channel {} ({}) refers to unknown schema id {}; its messages are \
+                     kept but cannot be decoded",
+                    ch.id,
+                    clip(&ch.topic, MAX_ECHO_BYTES),
+                    ch.schema_id
+                ));
+            }
+            s
+        };
+        out.channels.push(Channel {
+            topic: ch.topic,
+            message_encoding: ch.message_encoding,
+            schema_name: schema.map(|s| s.name.clone()).unwrap_or_default(),
+            schema_encoding: schema.map(|s| s.encoding.clone()).unwrap_or_default(),
+            schema_text: schema.map(|s| s.text.clone()).unwrap_or_default(),
+            metadata: ch.metadata,
+        });
+        self.channel_ids.insert(ch.id, out.channels.len() - 1);
+    }
+
+    /// Keeps a message of a known channel (counts one of an unknown channel); false, with the
+    /// output marked truncated, once the payloads exceed [`MAX_TOTAL_MESSAGE_BYTES`].
+    fn message(
+        &mut self,
+        header: mcap::records::MessageHeader,
+        data: std::borrow::Cow<'_, [u8]>,
+    ) -> bool {
+        let Some(&channel) = self.channel_ids.get(&header.channel_id) else {
+            *self
+                .unknown_channel_msgs
+                .entry(header.channel_id)
+                .or_default() += 1;
+            return true;
+        };
+        self.total_bytes = self.total_bytes.saturating_add(data.len());
+        if self.total_bytes > MAX_TOTAL_MESSAGE_BYTES {
+            self.out.warnings.push(format!(
+                "message payloads exceed {MAX_TOTAL_MESSAGE_BYTES} bytes; the rest of \
+                 the file is not read"
+            ));
+            self.out.truncated = true;
+            return false;
+        }
+        self.out.messages.push(Message {
+            channel,
+            sequence: header.sequence,
+            log_time: header.log_time,
+            publish_time: header.publish_time,
+            data: data.into_owned(),
+        });
         true
     }
 

@@ -155,7 +155,7 @@ pub struct Candidates {
 }
 
 /// The (τ, ν) a selection picked for each axis: a rung's next fit can search only these
-/// ([`FitPlan::grid`]) instead of the whole grid.
+/// (`FitPlan::grid`) instead of the whole grid.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SelectedGrid {
     /// τ per axis.

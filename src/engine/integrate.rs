@@ -672,7 +672,7 @@ pub fn is_axis_decoupled(coef: &DMatrix<f64>, lib: &Library) -> bool {
 
 /// Rows `r(t_k) = e₀ᵀ exp(M (t_k − t0))` of one axis for increasing times `t` (any side of `t0`):
 /// the position at `t_k` is `r · (p(t0), v(t0), 1)`. Stepped sample to sample with a Taylor series
-/// truncated at rounding (steps with ‖MΔ‖₁ ≤ 0.25); [`axis_rows_many`] with one axis.
+/// truncated at rounding (steps with ‖MΔ‖₁ ≤ 0.25); `axis_rows_many` with one axis.
 ///
 /// The generator `M = [[0, 1, 0], [b, c, a], [0, 0, 0]]` is applied in its structured form
 /// (`r·M = (r₁b, r₀ + r₁c, r₁a)`). The constant's column never feeds back into the position and
@@ -716,7 +716,7 @@ pub fn axis_state_fit(rows: &[[f64; 3]], p: &[f64], w: &[f64]) -> Option<(f64, f
 }
 
 /// [`axis_state_fit`] of each axis' model on its positions `p[i]` (stamps `t`, weights `w`
-/// shared): the propagations in one batch of [`axis_rows_many`] (≤ 3 axes).
+/// shared): the propagations in one batch of `axis_rows_many` (≤ 3 axes).
 pub fn axis_states(axes: &[Axis], t: &[f64], p: &[&[f64]], w: &[f64]) -> Vec<Option<(f64, f64)>> {
     let k = axes.len().min(MANY);
     let mut bufs: Vec<Vec<[f64; 3]>> = vec![Vec::new(); k];
@@ -754,7 +754,7 @@ pub fn axis_propagators(axes: &[Axis; 3], dt: f64) -> Option<[SMatrix<f64, 3, 3>
     }))
 }
 
-/// [`step_lanes`] with [`MANY`] lanes, compiled for AVX-512F or AVX2 where the CPU has it (lane-wise
+/// [`step_lanes`] with `MANY` lanes, compiled for AVX-512F or AVX2 where the CPU has it (lane-wise
 /// operations only: the same results on every path).
 fn step_lanes_dispatch(
     r: &mut [[f64; MANY]; 3],
@@ -797,10 +797,10 @@ unsafe fn step_lanes_avx512(
     step_lanes::<MANY>(r, m, span)
 }
 
-/// Most axes [`axis_rows_many`] steps at once.
+/// Most axes `axis_rows_many` steps at once.
 pub(crate) const MANY: usize = 8;
 
-/// [`axis_rows`] for up to [`MANY`] axes at once on the same stamps: their Taylor chains are
+/// [`axis_rows`] for up to `MANY` axes at once on the same stamps: their Taylor chains are
 /// independent, so they are stepped side by side in lanes (structure of arrays, 4 or 8 lanes,
 /// unused lanes run a zero model). Steps and orders follow the largest 2 × 2 norm of the batch (so
 /// each row is at least as accurate as alone). On x86-64 the same code compiled for AVX-512F (more
@@ -861,7 +861,7 @@ unsafe fn rows_lanes_avx512<const L: usize>(
     rows_lanes::<L>(axes, t, t0, out)
 }
 
-/// The body of [`axis_rows_many`] with `L ≥ axes.len()` lanes.
+/// The body of `axis_rows_many` with `L ≥ axes.len()` lanes.
 #[inline(always)]
 fn rows_lanes<const L: usize>(
     axes: &[Axis],
@@ -1018,8 +1018,8 @@ fn linear_fit_rows(
 /// axis and state at local time 0, or `None` when the fit fails.
 ///
 /// Every point is evaluated together with its finite-difference probes, and all axes' points of
-/// a step of the iteration are one batch of [`axis_rows_many`] (two when three axes fit both `b`
-/// and `c`: 9 lanes for [`MANY`] = 8), and a batch costs about as much as a single row (a
+/// a step of the iteration are one batch of `axis_rows_many` (two when three axes fit both `b`
+/// and `c`: 9 lanes for `MANY` = 8), and a batch costs about as much as a single row (a
 /// propagation is bound by the latency of its Taylor chain, not by arithmetic).
 /// So an accepted step already carries the Jacobian of the next iteration, and an iteration costs
 /// one batched propagation instead of two per axis.

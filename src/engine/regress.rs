@@ -21,14 +21,14 @@ use super::config::Optimizer;
 use nalgebra::{DMatrix, DVector};
 use smallvec::SmallVec;
 
-/// A vector of one problem's columns, inline up to [`SMALL`] columns.
+/// A vector of one problem's columns, inline up to `SMALL` columns.
 type ColVec<T> = SmallVec<[T; SMALL]>;
 
-/// Coefficients of one equation (normalised or in original units), inline up to [`SMALL`]
+/// Coefficients of one equation (normalised or in original units), inline up to `SMALL`
 /// columns.
 pub type Coefs = ColVec<f64>;
 
-/// A row-major square matrix of one problem, inline up to [`SMALL`] columns.
+/// A row-major square matrix of one problem, inline up to `SMALL` columns.
 type SqMat = SmallVec<[f64; SMALL * SMALL]>;
 
 /// One normalised equation.

@@ -38,7 +38,7 @@ pub const PRIOR_SPEED_SD_MPS: f64 = 10.0;
 /// χ² quantile of 3 degrees of freedom at 90 %.
 pub(crate) const CHI2_3_90: f64 = 6.251_388_6;
 /// Smallest 90 % radius of a forecast step, m.
-pub(crate) const MIN_BAND90_M: f64 = 1e-3;
+pub const MIN_BAND90_M: f64 = 1e-3;
 /// Smallest variance on the diagonal of a per-step covariance, m²: the isotropic covariance whose
 /// 90 % ellipsoid is a sphere of [`MIN_BAND90_M`].
 pub const MIN_STEP_VAR_M2: f64 = MIN_BAND90_M * MIN_BAND90_M / CHI2_3_90;

@@ -166,62 +166,100 @@ fn parse_lines(
             path: path.to_string(),
         });
     };
-    let header = header?;
-    let cols: Vec<String> = header
-        .split(',')
-        .map(|c| c.trim().trim_matches('"').to_ascii_lowercase())
-        .collect();
-    if cols
-        .iter()
-        .all(|c| c.parse::<f64>().is_ok() || c.is_empty())
-    {
-        return Err(bad(
-            path,
-            hline + 1,
-            "expected a header line (e.g. `t,x,y,z`), found numbers",
-        ));
-    }
-    let find = |names: &[&str]| cols.iter().position(|c| names.contains(&c.as_str()));
-    let id_col = find(&["id", "track_id", "ped_id", "obstacle_id"]);
-    let (t_col, xyz) = match id_col {
-        Some(id) => {
-            let t = find(&["t", "time", "times", "timestamp"]).unwrap_or(0);
-            let xyz = match (find(&["x"]), find(&["y"]), find(&["z"])) {
-                (Some(x), Some(y), Some(z)) => [x, y, z],
-                _ => [id + 1, id + 2, id + 3],
-            };
-            (t, xyz)
-        }
-        None => (0, [1, 2, 3]),
-    };
-    let need = [t_col, xyz[0], xyz[1], xyz[2]]
-        .into_iter()
-        .chain(id_col)
-        .max()
-        .unwrap_or(0)
-        + 1;
-    if cols.len() < need {
-        return Err(bad(
-            path,
-            hline + 1,
-            format!(
-                "header has {} columns, need at least {need} (t,x,y,z)",
-                cols.len()
-            ),
-        ));
-    }
-    // (track key, rows) in order of first appearance; `index` finds a key's entry in O(1).
-    let mut tracks: Vec<(String, Vec<Sample>, usize)> = Vec::new();
-    let mut index: std::collections::HashMap<String, usize> = std::collections::HashMap::new();
+    let cols = Columns::of_header(&header?, path, hline + 1)?;
+    let mut tracks = Grouped::default();
     for (i, line) in lines {
-        let line = line?;
-        let lineno = i + 1;
-        let fields: Vec<&str> = line.split(',').map(|f| f.trim()).collect();
-        if fields.len() < need {
+        let (key, t, p) = cols.row(&line?, path, i + 1, unit)?;
+        tracks.add(key, t, p);
+    }
+    tracks.finish(path, name, cols.id.is_some())
+}
+
+/// Where a file's columns are, from its header line.
+struct Columns {
+    /// The header's names (trimmed, unquoted, lower case), for messages.
+    names: Vec<String>,
+    /// Time column.
+    t: usize,
+    /// x, y, z columns.
+    xyz: [usize; 3],
+    /// Track id column (`id`, `track_id`, `ped_id` or `obstacle_id`), if any.
+    id: Option<usize>,
+    /// Fields a row needs.
+    need: usize,
+}
+
+impl Columns {
+    /// Reads the header at line `lineno`: with an id column, `t` / `x` / `y` / `z` by name (the
+    /// three columns after the id without them); without, `t,x,y,z` first.
+    fn of_header(header: &str, path: &str, lineno: usize) -> Result<Self, EvalError> {
+        let names: Vec<String> = header
+            .split(',')
+            .map(|c| c.trim().trim_matches('"').to_ascii_lowercase())
+            .collect();
+        if names
+            .iter()
+            .all(|c| c.parse::<f64>().is_ok() || c.is_empty())
+        {
             return Err(bad(
                 path,
                 lineno,
-                format!("{} fields, need at least {need}", fields.len()),
+                "expected a header line (e.g. `t,x,y,z`), found numbers",
+            ));
+        }
+        let find = |want: &[&str]| names.iter().position(|c| want.contains(&c.as_str()));
+        let id = find(&["id", "track_id", "ped_id", "obstacle_id"]);
+        let (t, xyz) = match id {
+            Some(id) => {
+                let t = find(&["t", "time", "times", "timestamp"]).unwrap_or(0);
+                let xyz = match (find(&["x"]), find(&["y"]), find(&["z"])) {
+                    (Some(x), Some(y), Some(z)) => [x, y, z],
+                    _ => [id + 1, id + 2, id + 3],
+                };
+                (t, xyz)
+            }
+            None => (0, [1, 2, 3]),
+        };
+        let need = [t, xyz[0], xyz[1], xyz[2]]
+            .into_iter()
+            .chain(id)
+            .max()
+            .unwrap_or(0)
+            + 1;
+        if names.len() < need {
+            return Err(bad(
+                path,
+                lineno,
+                format!(
+                    "header has {} columns, need at least {need} (t,x,y,z)",
+                    names.len()
+                ),
+            ));
+        }
+        Ok(Self {
+            names,
+            t,
+            xyz,
+            id,
+            need,
+        })
+    }
+
+    /// One data row at line `lineno`: its track key (empty without an id column), time (s) and
+    /// position (m).
+    fn row(
+        &self,
+        line: &str,
+        path: &str,
+        lineno: usize,
+        unit: TimeUnit,
+    ) -> Result<(String, f64, [f64; 3]), EvalError> {
+        let fields: Vec<&str> = line.split(',').map(|f| f.trim()).collect();
+        if fields.len() < self.need {
+            return Err(bad(
+                path,
+                lineno,
+                format!("{} fields, need at least {}", fields.len(), self.need),
             ));
         }
         let num = |c: usize| -> Result<f64, EvalError> {
@@ -232,15 +270,15 @@ fn parse_lines(
                     format!(
                         "column {} (`{}`): `{}` is not a number",
                         c + 1,
-                        clip(&cols[c], MAX_ECHO_BYTES),
+                        clip(&self.names[c], MAX_ECHO_BYTES),
                         clip(fields[c], MAX_ECHO_BYTES)
                     ),
                 )
             })
         };
-        let t = num(t_col)? / unit.per_second();
-        let p = [num(xyz[0])?, num(xyz[1])?, num(xyz[2])?];
-        let key = id_col.map(|c| fields[c].to_string()).unwrap_or_default();
+        let t = num(self.t)? / unit.per_second();
+        let p = [num(self.xyz[0])?, num(self.xyz[1])?, num(self.xyz[2])?];
+        let key = self.id.map(|c| fields[c].to_string()).unwrap_or_default();
         if key.len() > MAX_ID_BYTES {
             return Err(bad(
                 path,
@@ -248,15 +286,30 @@ fn parse_lines(
                 format!("track id of {} bytes, at most {MAX_ID_BYTES}", key.len()),
             ));
         }
-        let idx = match index.get(&key) {
+        Ok((key, t, p))
+    }
+}
+
+/// Rows grouped by track key, in order of first appearance; `index` finds a key's entry in O(1).
+#[derive(Default)]
+struct Grouped {
+    /// (key, kept rows, rows dropped: non-finite or not after the previous one).
+    tracks: Vec<(String, Vec<Sample>, usize)>,
+    index: std::collections::HashMap<String, usize>,
+}
+
+impl Grouped {
+    /// Adds a row to its track, or counts it dropped.
+    fn add(&mut self, key: String, t: f64, p: [f64; 3]) {
+        let idx = match self.index.get(&key) {
             Some(&j) => j,
             None => {
-                index.insert(key.clone(), tracks.len());
-                tracks.push((key, Vec::new(), 0));
-                tracks.len() - 1
+                self.index.insert(key.clone(), self.tracks.len());
+                self.tracks.push((key, Vec::new(), 0));
+                self.tracks.len() - 1
             }
         };
-        let (_, rows, dropped) = &mut tracks[idx];
+        let (_, rows, dropped) = &mut self.tracks[idx];
         let ok = t.is_finite()
             && p.iter().all(|v| v.is_finite())
             && rows.last().map_or(true, |l: &Sample| t > l.t);
@@ -266,23 +319,28 @@ fn parse_lines(
             *dropped += 1;
         }
     }
-    if tracks.iter().all(|(_, r, _)| r.is_empty()) {
-        return Err(EvalError::Empty {
-            path: path.to_string(),
-        });
+
+    /// The tracks, named `name` or `name#key` (`by_id`); an error when no row was kept.
+    fn finish(self, path: &str, name: &str, by_id: bool) -> Result<Vec<Track>, EvalError> {
+        if self.tracks.iter().all(|(_, r, _)| r.is_empty()) {
+            return Err(EvalError::Empty {
+                path: path.to_string(),
+            });
+        }
+        Ok(self
+            .tracks
+            .into_iter()
+            .map(|(k, samples, dropped)| Track {
+                name: if by_id {
+                    format!("{name}#{k}")
+                } else {
+                    name.to_string()
+                },
+                samples,
+                dropped,
+            })
+            .collect())
     }
-    Ok(tracks
-        .into_iter()
-        .map(|(k, samples, dropped)| Track {
-            name: if id_col.is_some() {
-                format!("{name}#{k}")
-            } else {
-                name.to_string()
-            },
-            samples,
-            dropped,
-        })
-        .collect())
 }
 
 #[cfg(test)]

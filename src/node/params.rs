@@ -481,123 +481,11 @@ impl NodeParams {
     /// checked first ([`MAX_OBSTACLES`], [`MAX_STRING_PARAM_BYTES`]).
     pub fn from_values(v: &Values) -> Result<Self, ParamError> {
         check_sizes(v)?;
-        let topics = sa(v, "obstacle_topics")?;
-        let topic_pattern = st(v, "obstacle_topic_pattern")?;
-        if !topic_pattern.is_empty() {
-            super::topics::TopicPattern::parse(&topic_pattern, "/", "/n")
-                .map_err(|e| invalid("obstacle_topic_pattern", e.to_string()))?;
-        }
-        if topics.is_empty() && topic_pattern.is_empty() {
-            return Err(ParamError::Invalid {
-                key: "obstacle_topics".into(),
-                why:
-                    "must list at least one pose topic, e.g. -p obstacle_topics:=\"['/uav/pose']\", or set obstacle_topic_pattern"
-                        .into(),
-            });
-        }
-        if topics.len() > MAX_OBSTACLES {
-            let n = topics.len();
-            return Err(invalid(
-                "obstacle_topics",
-                format!("lists {n} topics, at most {MAX_OBSTACLES} are supported"),
-            ));
-        }
-        for t in &topics {
-            check_name_len("obstacle_topics", t)?;
-            check_topic_syntax("obstacle_topics", t)?;
-        }
-        let ids = sa(v, "obstacle_ids")?;
-        if !ids.is_empty() && ids.len() != topics.len() {
-            return Err(ParamError::Invalid {
-                key: "obstacle_ids".into(),
-                why: format!(
-                    "has {} entries for {} obstacle_topics (give one per topic or none)",
-                    ids.len(),
-                    topics.len()
-                ),
-            });
-        }
-        let types = sa(v, "obstacle_types")?;
-        if types.len() > 1 && types.len() != topics.len() {
-            return Err(ParamError::Invalid {
-                key: "obstacle_types".into(),
-                why: format!(
-                    "has {} entries for {} obstacle_topics (give one per topic, one for all, or none)",
-                    types.len(),
-                    topics.len()
-                ),
-            });
-        }
-        let mut obstacles = Vec::new();
-        for (i, topic) in topics.iter().enumerate() {
-            let id = if ids.is_empty() {
-                default_id(topic)
-            } else {
-                ids[i].trim_matches('/').to_string()
-            };
-            check_name_len("obstacle_ids", &id)?;
-            check_topic_syntax("obstacle_ids", &format!("/{id}/predicted_path"))?;
-            if obstacles.iter().any(|o: &ObstacleSpec| o.id == id) {
-                return Err(ParamError::Invalid {
-                    key: "obstacle_ids".into(),
-                    why: format!("obstacle id `{id}` occurs twice"),
-                });
-            }
-            let ty = match types.len() {
-                0 => "PoseStamped",
-                1 => types[0].as_str(),
-                _ => types[i].as_str(),
-            };
-            let input_type = InputType::parse(ty).ok_or_else(|| ParamError::Invalid {
-                key: "obstacle_types".into(),
-                why: format!("`{ty}` is not one of PoseStamped, PoseWithCovarianceStamped, Odometry, PointStamped"),
-            })?;
-            obstacles.push(ObstacleSpec {
-                topic: topic.clone(),
-                id,
-                input_type,
-            });
-        }
-        let horizon_s = within(v, "horizon", MIN_PERIOD_S, MAX_HORIZON_S, "s")?;
-        let time_step_s = within(v, "time_step", MIN_PERIOD_S, MAX_HORIZON_S, "s")?;
-        if time_step_s > horizon_s {
-            return Err(ParamError::Invalid {
-                key: "time_step".into(),
-                why: format!("must be ≤ horizon ({horizon_s} s), got {time_step_s}"),
-            });
-        }
-        let steps = (horizon_s / time_step_s - 1e-9).ceil();
-        if steps > 200.0 {
-            return Err(ParamError::Invalid {
-                key: "time_step".into(),
-                why: format!(
-                    "horizon / time_step = {steps} steps; at most 200 keep a forecast message well under 64 KiB"
-                ),
-            });
-        }
-        let input_reliability = match st(v, "input_reliability")?.as_str() {
-            "best_effort" => Reliability::BestEffort,
-            "reliable" => Reliability::Reliable,
-            other => {
-                return Err(ParamError::Invalid {
-                    key: "input_reliability".into(),
-                    why: format!("must be `best_effort` or `reliable`, got `{other}`"),
-                })
-            }
-        };
-        let markers_topic = st(v, "markers_topic")?;
-        check_topic_syntax("markers_topic", &markers_topic)?;
-        let diagnostics_topic = st(v, "diagnostics_topic")?;
-        check_topic_syntax("diagnostics_topic", &diagnostics_topic)?;
+        let (obstacles, topic_pattern) = obstacles(v)?;
+        let (horizon_s, time_step_s) = forecast_grid(v)?;
+        let input_reliability = input_reliability(v)?;
+        let (markers_topic, diagnostics_topic, path_frame_override) = output_names(v)?;
         let marker_lifetime_s = within(v, "marker_lifetime", 0.0, MAX_TIMEOUT_S, "s")?;
-        let path_frame_override = st(v, "path_frame_override")?;
-        if path_frame_override.len() > MAX_FRAME_ID_BYTES {
-            let n = path_frame_override.len();
-            return Err(invalid(
-                "path_frame_override",
-                format!("is {n} bytes long, at most {MAX_FRAME_ID_BYTES}"),
-            ));
-        }
         let shard = shard(v)?;
         Ok(Self {
             obstacles,
@@ -630,6 +518,144 @@ impl NodeParams {
             name_check_wait_s: within(v, "name_check_wait", 0.0, 60.0, "s")?,
         })
     }
+}
+
+/// The obstacles (`obstacle_topics` with their ids and input types) and the topic pattern.
+fn obstacles(v: &Values) -> Result<(Vec<ObstacleSpec>, String), ParamError> {
+    let topics = sa(v, "obstacle_topics")?;
+    let topic_pattern = st(v, "obstacle_topic_pattern")?;
+    if !topic_pattern.is_empty() {
+        super::topics::TopicPattern::parse(&topic_pattern, "/", "/n")
+            .map_err(|e| invalid("obstacle_topic_pattern", e.to_string()))?;
+    }
+    if topics.is_empty() && topic_pattern.is_empty() {
+        return Err(ParamError::Invalid {
+            key: "obstacle_topics".into(),
+            why:
+                "must list at least one pose topic, e.g. -p obstacle_topics:=\"['/uav/pose']\", or set obstacle_topic_pattern"
+                    .into(),
+        });
+    }
+    if topics.len() > MAX_OBSTACLES {
+        let n = topics.len();
+        return Err(invalid(
+            "obstacle_topics",
+            format!("lists {n} topics, at most {MAX_OBSTACLES} are supported"),
+        ));
+    }
+    for t in &topics {
+        check_name_len("obstacle_topics", t)?;
+        check_topic_syntax("obstacle_topics", t)?;
+    }
+    let ids = sa(v, "obstacle_ids")?;
+    if !ids.is_empty() && ids.len() != topics.len() {
+        return Err(ParamError::Invalid {
+            key: "obstacle_ids".into(),
+            why: format!(
+                "has {} entries for {} obstacle_topics (give one per topic or none)",
+                ids.len(),
+                topics.len()
+            ),
+        });
+    }
+    let types = sa(v, "obstacle_types")?;
+    if types.len() > 1 && types.len() != topics.len() {
+        return Err(ParamError::Invalid {
+            key: "obstacle_types".into(),
+            why: format!(
+                "has {} entries for {} obstacle_topics (give one per topic, one for all, or none)",
+                types.len(),
+                topics.len()
+            ),
+        });
+    }
+    let mut obstacles = Vec::new();
+    for (i, topic) in topics.iter().enumerate() {
+        let id = if ids.is_empty() {
+            default_id(topic)
+        } else {
+            ids[i].trim_matches('/').to_string()
+        };
+        check_name_len("obstacle_ids", &id)?;
+        check_topic_syntax("obstacle_ids", &format!("/{id}/predicted_path"))?;
+        if obstacles.iter().any(|o: &ObstacleSpec| o.id == id) {
+            return Err(ParamError::Invalid {
+                key: "obstacle_ids".into(),
+                why: format!("obstacle id `{id}` occurs twice"),
+            });
+        }
+        let ty = match types.len() {
+            0 => "PoseStamped",
+            1 => types[0].as_str(),
+            _ => types[i].as_str(),
+        };
+        let input_type = InputType::parse(ty).ok_or_else(|| ParamError::Invalid {
+            key: "obstacle_types".into(),
+            why: format!("`{ty}` is not one of PoseStamped, PoseWithCovarianceStamped, Odometry, PointStamped"),
+        })?;
+        obstacles.push(ObstacleSpec {
+            topic: topic.clone(),
+            id,
+            input_type,
+        });
+    }
+    Ok((obstacles, topic_pattern))
+}
+
+/// `horizon` and `time_step`, s: each within bounds, the step at most the horizon and at most 200
+/// steps.
+fn forecast_grid(v: &Values) -> Result<(f64, f64), ParamError> {
+    let horizon_s = within(v, "horizon", MIN_PERIOD_S, MAX_HORIZON_S, "s")?;
+    let time_step_s = within(v, "time_step", MIN_PERIOD_S, MAX_HORIZON_S, "s")?;
+    if time_step_s > horizon_s {
+        return Err(ParamError::Invalid {
+            key: "time_step".into(),
+            why: format!("must be ≤ horizon ({horizon_s} s), got {time_step_s}"),
+        });
+    }
+    let steps = (horizon_s / time_step_s - 1e-9).ceil();
+    if steps > 200.0 {
+        return Err(ParamError::Invalid {
+            key: "time_step".into(),
+            why: format!(
+                "horizon / time_step = {steps} steps; at most 200 keep a forecast message well under 64 KiB"
+            ),
+        });
+    }
+    Ok((horizon_s, time_step_s))
+}
+
+/// `input_reliability`.
+fn input_reliability(v: &Values) -> Result<Reliability, ParamError> {
+    let r = match st(v, "input_reliability")?.as_str() {
+        "best_effort" => Reliability::BestEffort,
+        "reliable" => Reliability::Reliable,
+        other => {
+            return Err(ParamError::Invalid {
+                key: "input_reliability".into(),
+                why: format!("must be `best_effort` or `reliable`, got `{other}`"),
+            })
+        }
+    };
+    Ok(r)
+}
+
+/// `markers_topic`, `diagnostics_topic` (valid topic names) and `path_frame_override` (at most
+/// [`MAX_FRAME_ID_BYTES`]).
+fn output_names(v: &Values) -> Result<(String, String, String), ParamError> {
+    let markers_topic = st(v, "markers_topic")?;
+    check_topic_syntax("markers_topic", &markers_topic)?;
+    let diagnostics_topic = st(v, "diagnostics_topic")?;
+    check_topic_syntax("diagnostics_topic", &diagnostics_topic)?;
+    let path_frame_override = st(v, "path_frame_override")?;
+    if path_frame_override.len() > MAX_FRAME_ID_BYTES {
+        let n = path_frame_override.len();
+        return Err(invalid(
+            "path_frame_override",
+            format!("is {n} bytes long, at most {MAX_FRAME_ID_BYTES}"),
+        ));
+    }
+    Ok((markers_topic, diagnostics_topic, path_frame_override))
 }
 
 #[cfg(test)]

@@ -347,209 +347,257 @@ impl ObstacleTask {
         *self.diag.lock().unwrap() = self.status(vec![], cur);
     }
 
+    /// The task: takes samples as they arrive, refits when this obstacle's slot is due (on a
+    /// sample, or on the timer after a pause), publishes, goes stale when its input stops, and
+    /// follows parameter updates.
     async fn run(mut self) {
-        let id = self.pipeline.id().to_string();
-        let mut log = RateLimited::new(Duration::from_secs(5));
-        let mut cur = self.settings.borrow().clone();
-        let secs_ns = |s: f64| (s * 1e9) as i64;
-        let mut period_ns = secs_ns(cur.node.prediction_period_s);
+        let mut lp = Loop::new(self.pipeline.id(), self.settings.borrow().clone());
         let mut tick = self.clock.interval(Duration::from_secs_f64(
-            cur.node
+            lp.cur
+                .node
                 .prediction_period_s
-                .min(cur.node.stale_timeout_s / 4.0),
+                .min(lp.cur.node.stale_timeout_s / 4.0),
         ));
-        // Times on the node's clock, ns.
-        // The next refit slot (see `schedule`): this obstacle's phase of the period.
-        let mut slot: Option<i64> = None;
-        let mut phase_ns = schedule::phase_ns(&id, period_ns);
-        let mut last_accept: Option<i64> = None;
-        // Newest accepted sample's arrival and source time (for latency).
-        let mut newest: Option<(Instant, Option<i64>)> = None;
-        let mut stale = false;
-        let mut lat_recent = Lat::default();
         loop {
-            let mut fit_now = false;
-            tokio::select! {
+            let fit_now = tokio::select! {
                 _ = self.shutdown.changed() => break,
                 _ = self.retire.changed() => break,
                 changed = self.settings.changed() => {
                     if changed.is_err() { break; }
                     let new = self.settings.borrow_and_update().clone();
-                    if new.engine != cur.engine {
-                        match new.factory(self.kind) {
-                            Ok(f) => self.pipeline.set_factory(f),
-                            // Parameter updates are validated before they are published.
-                            Err(e) => warn!(obstacle = %id, "engine parameters not applied: {e}"),
-                        }
-                    }
-                    self.pipeline.set_settings(new.pipeline());
-                    period_ns = secs_ns(new.node.prediction_period_s);
-                    phase_ns = schedule::phase_ns(&id, period_ns);
-                    cur = new;
+                    self.apply_settings(&mut lp, new);
+                    false
                 }
                 msg = self.rx.recv() => {
                     let Some(inc) = msg else { break };
+                    take(&mut self.pipeline, inc, &mut lp);
                     // Take everything queued (samples that arrived during a fit) before deciding.
-                    let mut batch = vec![inc];
-                    while let Ok(more) = self.rx.try_recv() {
-                        batch.push(more);
-                    }
-                    for inc in batch {
-                        take(&mut self.pipeline, inc, &mut log, &mut last_accept, &mut newest, &mut stale, &id);
-                    }
-                    fit_now = schedule::due(slot, self.clock.now_ns(), period_ns);
+                    self.take_queued(&mut lp);
+                    schedule::due(lp.slot, self.clock.now_ns(), lp.period_ns)
                 }
-                _ = tick.tick() => {
-                    let mut took = false;
-                    while let Ok(inc) = self.rx.try_recv() {
-                        take(&mut self.pipeline, inc, &mut log, &mut last_accept, &mut newest, &mut stale, &id);
-                        took = true;
-                    }
-                    let now = self.clock.now_ns();
-                    // The timer refits only samples just taken, or the last ones of an input that
-                    // paused for a period: while samples flow, the next one triggers the refit,
-                    // so that a forecast never starts from a sample held since before the slot.
-                    fit_now = self.pipeline.has_new_samples()
-                        && schedule::due(slot, now, period_ns)
-                        && (took || elapsed_more_than(last_accept, now, period_ns));
-                    let silent = elapsed_more_than(last_accept, now, secs_ns(cur.node.stale_timeout_s));
-                    if silent && !stale {
-                        stale = true;
-                        let why = format!("no sample for {} s", cur.node.stale_timeout_s);
-                        self.go_stale(&cur, &why).await;
-                    }
-                }
-            }
+                _ = tick.tick() => self.on_tick(&mut lp).await,
+            };
             if !fit_now || !self.pipeline.has_new_samples() {
                 continue;
             }
             // Before simulation time is known, one fit, then none until the first /clock.
-            slot = Some(schedule::next_slot(
+            lp.slot = Some(schedule::next_slot(
                 self.clock.now_ns().unwrap_or(0),
-                phase_ns,
-                period_ns,
+                lp.phase_ns,
+                lp.period_ns,
             ));
-            // At most one fit per core at a time: more would only time-slice (longer fits, more
-            // threads and memory) without finishing sooner.
-            let Ok(permit) = self.fit_permits.clone().acquire_owned().await else {
-                break;
-            };
-            let mut pl = self.pipeline;
-            let pubs = self.pubs.clone();
-            let joined = tokio::task::spawn_blocking(move || {
-                let _permit = permit;
-                // Published from the fit's thread as soon as it ends (no hop back to the DDS
-                // thread, which may be busy taking a burst of samples off DDS).
-                let out = pl.refit().map(|o| {
-                    let ok = pubs.publish(o.path, o.forecast, o.debug);
-                    Published {
-                        ok,
-                        done: Instant::now(),
-                        done_ns: system_ns(),
-                        fit_ms: o.fit_time_s * 1e3,
-                        markers: o.markers,
-                    }
-                });
-                (pl, out)
-            })
-            .await;
-            let (pl, out) = match joined {
-                Ok(x) => x,
-                Err(e) => {
-                    // Cannot happen (the pipeline catches engine panics); end this obstacle only.
-                    error!("{id}: refit task failed: {e}; obstacle stopped");
-                    return;
-                }
+            let Some((pl, out)) =
+                refit_off_thread(self.pipeline, self.pubs.clone(), &self.fit_permits, &lp.id).await
+            else {
+                return;
             };
             self.pipeline = pl;
-            let Some(Published {
-                ok,
-                done,
-                done_ns,
-                fit_ms,
-                markers,
-            }) = out
-            else {
-                continue;
-            };
-            if let Some(tx) = &self.markers_tx {
-                // Markers are best effort: dropped (never queued without bound) when behind.
-                let _ = tx.try_send(markers);
+            if let Some(p) = out {
+                self.record(&mut lp, p);
             }
-            let mut st = self.stats.lock().unwrap();
-            if ok {
-                st.published += 1;
-            } else {
-                st.publish_errors += 1;
-            }
-            st.fit.push(fit_ms);
-            if let Some((arrived, src)) = newest {
-                let ms = done.duration_since(arrived).as_secs_f64() * 1e3;
-                st.in_node.push(ms);
-                lat_recent.push(ms);
-                if let Some(src) = src {
-                    st.e2e.push((done_ns - src) as f64 * 1e-6);
-                }
-            }
-            st.counters.insert(id.clone(), self.pipeline.counters());
-            drop(st);
-            if lat_recent.v.len() >= 1000 {
-                lat_recent = Lat::default();
-            }
-            let p = lat_recent.pct().unwrap_or([0.0; 4]);
-            let kv = |k: &str, v: String| KeyValue {
-                key: k.into(),
-                value: v,
-            };
-            *self.diag.lock().unwrap() = self.status(
-                vec![
-                    kv("fit_ms", format!("{fit_ms:.3}")),
-                    kv("latency_ms_p50", format!("{:.3}", p[0])),
-                    kv("latency_ms_p99", format!("{:.3}", p[2])),
-                    kv("latency_ms_max", format!("{:.3}", p[3])),
-                ],
-                &cur,
-            );
         }
-        if *self.retire.borrow() {
-            // Forgotten: its counters go with it (the summary lists the obstacles at exit).
-            if !stale {
-                self.go_stale(&cur, "no publisher left").await;
+        self.finish(lp).await;
+    }
+
+    /// Follows a parameter update: the engine (a new factory), the pipeline's settings and the
+    /// refit period and phase.
+    fn apply_settings(&mut self, lp: &mut Loop, new: Arc<Settings>) {
+        if new.engine != lp.cur.engine {
+            match new.factory(self.kind) {
+                Ok(f) => self.pipeline.set_factory(f),
+                // Parameter updates are validated before they are published.
+                Err(e) => warn!(obstacle = %lp.id, "engine parameters not applied: {e}"),
             }
-            self.stats.lock().unwrap().counters.remove(&id);
-            info!("{id}: unsubscribed and freed");
+        }
+        self.pipeline.set_settings(new.pipeline());
+        lp.period_ns = secs_ns(new.node.prediction_period_s);
+        lp.phase_ns = schedule::phase_ns(&lp.id, lp.period_ns);
+        lp.cur = new;
+    }
+
+    /// Offers every queued sample to the pipeline; whether there was any.
+    fn take_queued(&mut self, lp: &mut Loop) -> bool {
+        let mut took = false;
+        while let Ok(inc) = self.rx.try_recv() {
+            take(&mut self.pipeline, inc, lp);
+            took = true;
+        }
+        took
+    }
+
+    /// The timer: takes what is queued, goes stale after `stale_timeout` without a sample, and
+    /// says whether to refit.
+    async fn on_tick(&mut self, lp: &mut Loop) -> bool {
+        let took = self.take_queued(lp);
+        let now = self.clock.now_ns();
+        // The timer refits only samples just taken, or the last ones of an input that paused for
+        // a period: while samples flow, the next one triggers the refit, so that a forecast never
+        // starts from a sample held since before the slot.
+        let fit_now = self.pipeline.has_new_samples()
+            && schedule::due(lp.slot, now, lp.period_ns)
+            && (took || elapsed_more_than(lp.last_accept, now, lp.period_ns));
+        let timeout = lp.cur.node.stale_timeout_s;
+        if elapsed_more_than(lp.last_accept, now, secs_ns(timeout)) && !lp.stale {
+            lp.stale = true;
+            let cur = lp.cur.clone();
+            self.go_stale(&cur, &format!("no sample for {timeout} s"))
+                .await;
+        }
+        fit_now
+    }
+
+    /// Counts what a refit published, hands its markers on, and updates the diagnostics entry
+    /// (fit time and the recent latency percentiles).
+    fn record(&mut self, lp: &mut Loop, p: Published) {
+        if let Some(tx) = &self.markers_tx {
+            // Markers are best effort: dropped (never queued without bound) when behind.
+            let _ = tx.try_send(p.markers);
+        }
+        let mut st = self.stats.lock().unwrap();
+        if p.ok {
+            st.published += 1;
+        } else {
+            st.publish_errors += 1;
+        }
+        st.fit.push(p.fit_ms);
+        if let Some((arrived, src)) = lp.newest {
+            let ms = p.done.duration_since(arrived).as_secs_f64() * 1e3;
+            st.in_node.push(ms);
+            lp.lat_recent.push(ms);
+            if let Some(src) = src {
+                st.e2e.push((p.done_ns - src) as f64 * 1e-6);
+            }
+        }
+        st.counters.insert(lp.id.clone(), self.pipeline.counters());
+        drop(st);
+        if lp.lat_recent.v.len() >= 1000 {
+            lp.lat_recent = Lat::default();
+        }
+        let q = lp.lat_recent.pct().unwrap_or([0.0; 4]);
+        let kv = |k: &str, v: String| KeyValue {
+            key: k.into(),
+            value: v,
+        };
+        *self.diag.lock().unwrap() = self.status(
+            vec![
+                kv("fit_ms", format!("{:.3}", p.fit_ms)),
+                kv("latency_ms_p50", format!("{:.3}", q[0])),
+                kv("latency_ms_p99", format!("{:.3}", q[2])),
+                kv("latency_ms_max", format!("{:.3}", q[3])),
+            ],
+            &lp.cur,
+        );
+    }
+
+    /// At the end: a forgotten obstacle publishes `stale` (unless it is) and takes its counters
+    /// with it; otherwise its counters stay for the summary at exit.
+    async fn finish(mut self, lp: Loop) {
+        if *self.retire.borrow() {
+            if !lp.stale {
+                self.go_stale(&lp.cur, "no publisher left").await;
+            }
+            self.stats.lock().unwrap().counters.remove(&lp.id);
+            info!("{}: unsubscribed and freed", lp.id);
             return;
         }
         self.stats
             .lock()
             .unwrap()
             .counters
-            .insert(id, self.pipeline.counters());
+            .insert(lp.id, self.pipeline.counters());
+    }
+}
+
+/// Seconds to nanoseconds.
+fn secs_ns(s: f64) -> i64 {
+    (s * 1e9) as i64
+}
+
+/// An obstacle task's state between events (times on the node's clock, ns).
+struct Loop {
+    id: String,
+    log: RateLimited,
+    cur: Arc<Settings>,
+    period_ns: i64,
+    /// This obstacle's phase of the period (see `schedule`).
+    phase_ns: i64,
+    /// The next refit slot.
+    slot: Option<i64>,
+    last_accept: Option<i64>,
+    /// Newest accepted sample's arrival and source time (for latency).
+    newest: Option<(Instant, Option<i64>)>,
+    stale: bool,
+    lat_recent: Lat,
+}
+
+impl Loop {
+    fn new(id: &str, cur: Arc<Settings>) -> Self {
+        let period_ns = secs_ns(cur.node.prediction_period_s);
+        Self {
+            id: id.to_string(),
+            log: RateLimited::new(Duration::from_secs(5)),
+            phase_ns: schedule::phase_ns(id, period_ns),
+            period_ns,
+            cur,
+            slot: None,
+            last_accept: None,
+            newest: None,
+            stale: false,
+            lat_recent: Lat::default(),
+        }
+    }
+}
+
+/// Refits `pl` on the blocking pool, at most one fit per core at a time (more would only
+/// time-slice: longer fits, more threads and memory, none finishing sooner), and publishes from
+/// the fit's thread as soon as it ends (no hop back to the DDS thread, which may be busy taking a
+/// burst of samples off DDS). `None` when the node is shutting down or the fit's thread failed.
+async fn refit_off_thread(
+    mut pl: Pipeline,
+    pubs: ObstaclePubs,
+    permits: &Arc<tokio::sync::Semaphore>,
+    id: &str,
+) -> Option<(Pipeline, Option<Published>)> {
+    let permit = permits.clone().acquire_owned().await.ok()?;
+    let joined = tokio::task::spawn_blocking(move || {
+        let _permit = permit;
+        let out = pl.refit().map(|o| {
+            let ok = pubs.publish(o.path, o.forecast, o.debug);
+            Published {
+                ok,
+                done: Instant::now(),
+                done_ns: system_ns(),
+                fit_ms: o.fit_time_s * 1e3,
+                markers: o.markers,
+            }
+        });
+        (pl, out)
+    })
+    .await;
+    match joined {
+        Ok(x) => Some(x),
+        Err(e) => {
+            // Cannot happen (the pipeline catches engine panics); end this obstacle only.
+            error!("{id}: refit task failed: {e}; obstacle stopped");
+            None
+        }
     }
 }
 
 /// Offers one received sample; updates the arrival of the newest accepted one.
-fn take(
-    pipeline: &mut Pipeline,
-    inc: Incoming,
-    log: &mut RateLimited,
-    last_accept: &mut Option<i64>,
-    newest: &mut Option<(Instant, Option<i64>)>,
-    stale: &mut bool,
-    id: &str,
-) {
+fn take(pipeline: &mut Pipeline, inc: Incoming, lp: &mut Loop) {
     let offer = pipeline.offer_at(&inc.sample, Some(system_ns()));
     if let Some((kind, msg)) = offer.warning(&inc.sample) {
-        crate::warn_limited!(log, kind, id, || msg);
+        crate::warn_limited!(lp.log, kind, &lp.id, || msg);
     }
     if !offer.accepted() {
         return;
     }
-    *last_accept = inc.arrived_ns;
-    *newest = Some((inc.arrived, inc.source_ns));
-    if *stale {
-        info!("{id}: receiving again");
-        *stale = false;
+    lp.last_accept = inc.arrived_ns;
+    lp.newest = Some((inc.arrived, inc.source_ns));
+    if lp.stale {
+        info!("{}: receiving again", lp.id);
+        lp.stale = false;
     }
 }
 

@@ -394,10 +394,11 @@ fn hindcast_ranks_the_candidates_and_steers_the_first_choice() {
     );
 }
 
-/// A hovering obstacle (a fixed point under 1 cm noise) is best forecast by not moving: once
-/// forecasts have been scored, the still candidate (`choice_still`) carries the choice, and the
-/// emitted 1 s error falls below CV's, which extrapolates the noise, and below the emitted error
-/// without still.
+/// A hovering obstacle (a fixed point under 1 cm noise) is best forecast by not moving. Two
+/// candidates do that: still (`choice_still`) and the CV fit, which spans the longest window over
+/// which a line is clean (`Forecaster::poly_rungs`) and so extrapolates almost no noise. The
+/// emitted 1 s error stays within 5 % of the better of the two, with or without still, and
+/// below the 1 cm noise floor of the truth (the noisy samples themselves).
 #[test]
 fn a_hovering_obstacle_is_forecast_still() {
     use obstacle_forecaster::engine::forecaster::{Forecaster, Method};
@@ -441,11 +442,22 @@ fn a_hovering_obstacle_is_forecast_still() {
         "hover, 1 s RMSE m: emitted {e:.4} (without still {e0:.4}), cv {cv:.4}, still {:.4}; last status {status:?}",
         mean(with.candidates[3], with.n_still)
     );
-    // measured 2026-12-13: emitted 0.0114 (0.0122 without still), cv 0.0137, still 0.0093 (the
-    // truth is the noisy samples themselves, so 1 cm noise is a floor for every candidate)
     assert!(with.n_still > 20, "{with:?}");
     let still = mean(with.candidates[3], with.n_still);
-    assert!(still < 0.8 * cv, "still {still}, cv {cv}");
-    assert!(e < cv && e < e0, "emitted {e}, cv {cv}, without still {e0}");
-    assert_eq!(status, Status::Fallback(FallbackKind::Hold));
+    let best = still.min(cv);
+    assert!(
+        e < 1.05 * best && e0 < 1.05 * cv,
+        "emitted {e} / {e0} without still, cv {cv}, still {still}"
+    );
+    assert!(
+        e < 0.0105 && e0 < 0.0105,
+        "emitted {e} / {e0} without still"
+    );
+    assert!(
+        matches!(
+            status,
+            Status::Fallback(FallbackKind::Hold | FallbackKind::ConstantVelocity)
+        ),
+        "{status:?}"
+    );
 }

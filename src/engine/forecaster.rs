@@ -68,6 +68,11 @@ use super::{
 };
 use nalgebra::DMatrix;
 
+/// Largest F statistic (3 numerator degrees of freedom: one extra coefficient per axis; about
+/// the 99 % point of F(3, ∞)) at which a polynomial fit of a rung window is *clean*: one degree
+/// more does not explain significantly more of the samples (see [`Forecaster::poly_rungs`]).
+const CLEAN_F: f64 = 4.0;
+
 /// How the linear system of a window is built.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Method {
@@ -1017,6 +1022,75 @@ impl Forecaster {
         (samples, flags, span)
     }
 
+    /// The constant-velocity and constant-acceleration paths (absolute m, at `t`): least-squares
+    /// fits of the kept samples of the longest rung window over which that polynomial is *clean*
+    /// — the F test of the fit against one of one degree more, `F = ((RSS_d − RSS_{d+1}) / 3) /
+    /// (RSS_{d+1} / (3 (n − d − 2)))` over the three axes, stays at most [`CLEAN_F`] — on that
+    /// rung and every shorter one (so a manoeuvre inside a long window cuts it at once). Rung 0
+    /// gives the shortest rung's own fallbacks `cv0` / `ca0`, the paths when no longer span is
+    /// clean. A rung longer than the history fits all of it. On a steady line or a ballistic arc
+    /// the clean span grows to the ladder's longest window and the fits' noise averages out.
+    fn poly_rungs(
+        &mut self,
+        cv0: Option<Vec<[f64; 3]>>,
+        ca0: Option<Vec<[f64; 3]>>,
+        t: &[f64],
+    ) -> (Option<Vec<[f64; 3]>>, Option<Vec<[f64; 3]>>) {
+        let n_rungs = self.rungs.len();
+        let mut out = [cv0, ca0];
+        if n_rungs < 2 {
+            let [cv, ca] = out;
+            return (cv, ca);
+        }
+        let longest = self.rungs[n_rungs - 1];
+        let (samples, flags, _) = self.window_samples(longest);
+        let kept: Vec<Sample> = samples
+            .iter()
+            .zip(&flags)
+            .filter(|(_, &f)| !f)
+            .map(|(s, _)| *s)
+            .collect();
+        let (t_ref, p_ref) = kept.last().map_or((0.0, [0.0; 3]), |s| (s.t, s.p));
+        let tl: Vec<f64> = kept.iter().map(|s| s.t - t_ref).collect();
+        let pl: Vec<[f64; 3]> = kept
+            .iter()
+            .map(|s| std::array::from_fn(|i| s.p[i] - p_ref[i]))
+            .collect();
+        let lead: Vec<f64> = t.iter().map(|x| x - t_ref).collect();
+        for (slot, deg) in [(0usize, 1usize), (1, 2)] {
+            let mut prev_start = usize::MAX;
+            for k in 1..n_rungs {
+                let start = motion::recent_start(&tl, self.rungs[k], deg + 2);
+                if start == prev_start {
+                    break;
+                }
+                prev_start = start;
+                let n = tl.len() - start;
+                let w = vec![1.0; n];
+                let Some(st) = motion::poly_fit(&tl[start..], &pl[start..], &w, deg)
+                    .filter(|s| s.degree == deg && n > deg + 1)
+                else {
+                    break;
+                };
+                let Some(hi) = motion::poly_fit(&tl[start..], &pl[start..], &w, deg + 1)
+                    .filter(|s| s.degree == deg + 1 && n > deg + 2)
+                else {
+                    break;
+                };
+                // residual sums of squares of both fits (over the axes)
+                let rss = |s: &PolyState, nb: usize| s.rms * s.rms * (3 * (n - nb)) as f64;
+                let (lo_rss, hi_rss) = (rss(&st, deg + 1), rss(&hi, deg + 2));
+                let f = (lo_rss - hi_rss) / 3.0 / (hi_rss / (3 * (n - deg - 2)) as f64).max(1e-300);
+                if !(f <= CLEAN_F) {
+                    break;
+                }
+                out[slot] = Some(abs_path(&motion::path(&st, &lead, deg == 2), p_ref));
+            }
+        }
+        let [cv, ca] = out;
+        (cv, ca)
+    }
+
     /// Forgets the ladder's scores.
     fn clear_ladder(&mut self) {
         self.lead.clear();
@@ -1042,11 +1116,14 @@ impl Forecaster {
             .iter()
             .take_while(|&&r| span >= 0.9 * r)
             .count();
-        let all: Vec<Option<f64>> = (0..n_rungs + 3).map(|k| self.lead.score(k)).collect();
+        // the choice uses the partial scores of the first forecast's slots, the rungs' preference
+        // only full ones (`LeadScorer::score`)
+        let all: Vec<Option<f64>> = (0..n_rungs + 3).map(|k| self.lead.score(k, true)).collect();
+        let full: Vec<Option<f64>> = (0..n_rungs).map(|k| self.lead.score(k, false)).collect();
         let score = |k: usize| all[k];
         let by_score = |a: &(usize, f64), b: &(usize, f64)| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0));
         let preferred = (0..avail)
-            .filter_map(|k| score(k).map(|s| (k, s)))
+            .filter_map(|k| full[k].map(|s| (k, s)))
             .min_by(by_score)
             .map_or(0, |b| b.0);
         let turn = self.ladder_turn;
@@ -1093,6 +1170,14 @@ impl Forecaster {
                 .map_or(preferred, |b| b.0)
         };
         let origin = self.history.last().map_or(0.0, |s| s.t);
+        // the CV and CA fits over their longest clean span
+        let (cv, ca) = {
+            let c0 = &fits[0]
+                .as_ref()
+                .expect("the shortest rung is always fitted")
+                .0;
+            self.poly_rungs(c0.cv.clone(), c0.ca.clone(), &c0.t)
+        };
         {
             let c = &fits[0]
                 .as_ref()
@@ -1107,10 +1192,9 @@ impl Forecaster {
                         .map(|m| m.median.as_slice()),
                 );
             }
-            let f0 = c;
-            paths.push(f0.cv.as_deref());
-            paths.push(f0.ca.as_deref());
-            paths.push(f0.still.as_deref());
+            paths.push(cv.as_deref());
+            paths.push(ca.as_deref());
+            paths.push(c.still.as_deref());
             self.lead
                 .add(origin, &c.t, &paths, self.cfg.score_horizon_s);
         }
@@ -1127,8 +1211,8 @@ impl Forecaster {
             .expect("the shortest rung is always fitted")
             .0;
         let (cv, ca, still, noise, st) = (
-            shortest.cv.take(),
-            shortest.ca.take(),
+            cv,
+            ca,
             shortest.still.take(),
             shortest.noise,
             shortest.state,
@@ -1190,9 +1274,10 @@ impl Forecaster {
         scores: &[Option<f64>; SLOTS],
         f: &mut Forecast,
     ) -> Option<Vec<(Pick, f64)>> {
+        let wt = |s: f64| 1.0 / s.max(1e-12);
         let mut parts: Vec<(&Vec<[f64; 3]>, f64, Pick)> = Vec::with_capacity(4);
         match (c.model.as_ref(), scores[1]) {
-            (Some(m), Some(sm)) => parts.push((&m.median, 1.0 / sm.max(1e-12), Pick::Model)),
+            (Some(m), Some(sm)) => parts.push((&m.median, wt(sm), Pick::Model)),
             // a model without a score is used alone (see `choose`)
             (Some(_), None) => return None,
             // no model: the fallbacks are blended among themselves
@@ -1200,7 +1285,7 @@ impl Forecaster {
         }
         for (path, sc, pick) in fallbacks(c, scores) {
             if let (Some(p), Some(sc)) = (path, sc) {
-                parts.push((p, 1.0 / sc.max(1e-12), pick));
+                parts.push((p, wt(sc), pick));
             }
         }
         let total: f64 = parts.iter().map(|p| p.1).sum();
@@ -1367,6 +1452,66 @@ impl Predictor for Forecaster {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Samples at 50 Hz over `dur` s of `f(t)` plus deterministic ±`noise` m on every axis.
+    fn feed(fc: &mut Forecaster, dur: f64, noise: f64, f: impl Fn(f64) -> [f64; 3]) {
+        let n = (dur * 50.0) as usize;
+        for k in 0..=n {
+            let t = k as f64 / 50.0;
+            let p = f(t);
+            let e = |a: usize| noise * if (k * 7 + a * 3) % 5 < 2 { 1.0 } else { -0.67 };
+            fc.push(Sample::new(t, std::array::from_fn(|a| p[a] + e(a))));
+        }
+    }
+
+    #[test]
+    fn polynomial_candidates_fit_the_longest_clean_span_and_a_turn_cuts_it() {
+        let cfg = EngineConfig::default();
+        let line = |t: f64| [1.0 + 2.0 * t, -0.5 * t, 3.0];
+        let mut fc = Forecaster::new(cfg.clone(), Method::Weak).unwrap();
+        feed(&mut fc, 9.0, 0.01, line);
+        let t: Vec<f64> = (1..=20).map(|k| 9.0 + 0.05 * k as f64).collect();
+        let (cv, ca) = fc.poly_rungs(None, None, &t);
+        let (cv, ca) = (
+            cv.expect("a clean line span"),
+            ca.expect("a clean line span"),
+        );
+        let err = |p: &[[f64; 3]]| {
+            let q = line(t[19]);
+            (0..3)
+                .map(|a| (p[19][a] - q[a]).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        };
+        // 8 s of 1 cm noise: the 1 s extrapolation is within a few mm
+        assert!(
+            err(&cv) < 0.005 && err(&ca) < 0.02,
+            "{} {}",
+            err(&cv),
+            err(&ca)
+        );
+        // the same line, turned by 90 degrees 0.4 s ago: the long spans are not clean any more
+        let turned = |t: f64| {
+            if t < 8.6 {
+                line(t)
+            } else {
+                let p = line(8.6);
+                [p[0] + 0.5 * (t - 8.6), p[1] + 2.0 * (t - 8.6), 3.0]
+            }
+        };
+        let mut fc = Forecaster::new(cfg, Method::Weak).unwrap();
+        feed(&mut fc, 9.0, 0.01, turned);
+        let (cv, _) = fc.poly_rungs(None, None, &t);
+        // without a clean span longer than the shortest rung the caller's (absent) fit stays
+        if let Some(cv) = cv {
+            let q = turned(t[19]);
+            let d = (0..3)
+                .map(|a| (cv[19][a] - q[a]).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            assert!(d < 0.3, "{d}");
+        }
+    }
 
     #[test]
     fn choice_stats_count_complete_scores_and_the_oracle_is_the_best_candidate() {

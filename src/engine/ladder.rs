@@ -229,10 +229,21 @@ impl LeadScorer {
 
     /// The score of `slot`: decayed mean squared error (m²); `None` before enough points, and
     /// before the truth has reached the last lead of the slot's first path (until then only its
-    /// short leads are scored, and its score would not compare with the other slots').
-    pub fn score(&self, slot: usize) -> Option<f64> {
+    /// short leads are scored, and its score would not compare with the other slots'), except
+    /// with `partial` for a slot registered with the first forecast since the last [`clear`]:
+    /// those slots have been scored on the same points from the start.
+    ///
+    /// [`clear`]: LeadScorer::clear
+    pub fn score(&self, slot: usize, partial: bool) -> Option<f64> {
         let (sq, w) = *self.sums.get(slot)?;
-        let full = self.full_from[slot]? <= self.last?.t;
+        let from = self.full_from[slot]?;
+        let first = self
+            .full_from
+            .iter()
+            .flatten()
+            .copied()
+            .fold(f64::INFINITY, f64::min);
+        let full = from <= self.last?.t || (partial && from == first);
         (full && w >= MIN_POINTS).then(|| sq / w)
     }
 }
@@ -263,20 +274,20 @@ mod tests {
         let exact: Vec<[f64; 3]> = t.iter().map(|&x| [x, 0.0, 0.0]).collect();
         let off: Vec<[f64; 3]> = t.iter().map(|&x| [x, 0.1, 0.0]).collect();
         sc.add(0.0, &t, &[Some(&exact), Some(&off)], 1.0);
-        assert_eq!(sc.score(0), None);
+        assert_eq!(sc.score(0, false), None);
         for k in 1..=3 {
             let x = 0.1 * k as f64;
             sc.observe(Sample::new(x, [x, 0.0, 0.0]));
         }
         // a slot's first path counts once the truth reaches its last lead (1 s): until then
         // only its short leads were scored
-        assert_eq!(sc.score(0), None);
+        assert_eq!(sc.score(0, false), None);
         for k in 4..=10 {
             let x = 0.1 * k as f64;
             sc.observe(Sample::new(x, [x, 0.0, 0.0]));
         }
-        assert!(sc.score(0).unwrap() < 1e-20);
-        assert!((sc.score(1).unwrap() - 0.01).abs() < 1e-12);
+        assert!(sc.score(0, false).unwrap() < 1e-20);
+        assert!((sc.score(1, false).unwrap() - 0.01).abs() < 1e-12);
         // a new forecast is scored from its first point on: within samples
         let t2: Vec<f64> = (11..=30).map(|k| 0.1 * k as f64).collect();
         let bad: Vec<[f64; 3]> = t2.iter().map(|&x| [x, 1.0, 0.0]).collect();
@@ -286,7 +297,7 @@ mod tests {
             let x = 0.1 * k as f64;
             sc.observe(Sample::new(x, [x, 0.0, 0.0]));
         }
-        assert!(sc.score(0).unwrap() > sc.score(1).unwrap());
+        assert!(sc.score(0, false).unwrap() > sc.score(1, false).unwrap());
         // points beyond the scored lead (1 s) are not kept
         for k in 14..=30 {
             let x = 0.1 * k as f64;
@@ -295,7 +306,38 @@ mod tests {
         assert_eq!(sc.pending.len(), 0);
         // memory: scores decay away, and a reset forgets them
         sc.clear();
-        assert_eq!(sc.score(1), None);
+        assert_eq!(sc.score(1, false), None);
+    }
+
+    #[test]
+    fn partial_scores_only_for_the_first_forecasts_slots() {
+        let mut sc = LeadScorer::new(2, 1.0);
+        sc.observe(Sample::new(0.0, [0.0; 3]));
+        let t: Vec<f64> = (1..=10).map(|k| 0.1 * k as f64).collect();
+        let exact: Vec<[f64; 3]> = t.iter().map(|&x| [x, 0.0, 0.0]).collect();
+        // slot 1 has no path in the first forecast
+        sc.add(0.0, &t, &[Some(&exact), None], 1.0);
+        for k in 1..=3 {
+            let x = 0.1 * k as f64;
+            sc.observe(Sample::new(x, [x, 0.0, 0.0]));
+        }
+        let t2: Vec<f64> = (4..=13).map(|k| 0.1 * k as f64).collect();
+        let p2: Vec<[f64; 3]> = t2.iter().map(|&x| [x, 0.0, 0.0]).collect();
+        sc.add(0.3, &t2, &[Some(&p2), Some(&p2)], 1.0);
+        for k in 4..=6 {
+            let x = 0.1 * k as f64;
+            sc.observe(Sample::new(x, [x, 0.0, 0.0]));
+        }
+        // truth has reached 0.6 s of the first forecast's 1 s: slot 0 has a partial score,
+        // slot 1 (registered later, scored on fewer and shorter leads) none, and no full scores
+        assert!(sc.score(0, true).unwrap() < 1e-20);
+        assert_eq!(sc.score(0, false), None);
+        assert_eq!(sc.score(1, true), None);
+        for k in 7..=14 {
+            let x = 0.1 * k as f64;
+            sc.observe(Sample::new(x, [x, 0.0, 0.0]));
+        }
+        assert!(sc.score(1, true).is_some() && sc.score(1, false).is_some());
     }
 
     #[test]
@@ -321,7 +363,7 @@ mod tests {
         for k in 1..=3 {
             sc.observe(Sample::new(0.1 * k as f64, [0.0; 3]));
         }
-        assert!((sc.score(0).unwrap() - 1.0).abs() < 1e-12);
+        assert!((sc.score(0, false).unwrap() - 1.0).abs() < 1e-12);
         // new exact forecasts over the next 3 s: the old misses weigh exp(-6) of new points
         for j in 0..30 {
             let o = 0.3 + 0.1 * j as f64;
@@ -329,7 +371,11 @@ mod tests {
             sc.add(o, &t, &[Some(&[[0.0; 3]])], 1.0);
             sc.observe(Sample::new(o + 0.1, [0.0; 3]));
         }
-        assert!(sc.score(0).unwrap() < 0.05, "{:?}", sc.score(0));
+        assert!(
+            sc.score(0, false).unwrap() < 0.05,
+            "{:?}",
+            sc.score(0, false)
+        );
     }
 
     #[test]

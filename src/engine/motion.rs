@@ -22,21 +22,22 @@ pub struct PolyState {
     pub rms: f64,
 }
 
-/// Weighted least-squares polynomial of degree ≤ `degree` (≤ 2) through (`t`, `p`), evaluated at 0.
-/// The degree is lowered to `samples − 1`; `None` without samples or with a singular fit.
+/// Weighted least-squares polynomial of degree ≤ `degree` (≤ 3) through (`t`, `p`), evaluated at 0
+/// (a cubic's third-order term is fitted, for its residual, but not kept in the state). The degree
+/// is lowered to `samples − 1`; `None` without samples or with a singular fit.
 pub fn poly_fit(t: &[f64], p: &[[f64; 3]], w: &[f64], degree: usize) -> Option<PolyState> {
     let n = t.len();
     if n == 0 {
         return None;
     }
-    let deg = degree.min(2).min(n - 1);
+    let deg = degree.min(3).min(n - 1);
     let span = (t[n - 1] - t[0]).abs().max(f64::MIN_POSITIVE);
     let nb = deg + 1;
     let mut nrm = DMatrix::<f64>::zeros(nb, nb);
     let mut rhs = DMatrix::<f64>::zeros(nb, 3);
     for k in 0..n {
         let s = t[k] / span;
-        let basis = [1.0, s, s * s];
+        let basis = [1.0, s, s * s, s * s * s];
         for i in 0..nb {
             for j in 0..nb {
                 nrm[(i, j)] += w[k] * basis[i] * basis[j];
@@ -78,6 +79,9 @@ pub fn poly_fit(t: &[f64], p: &[[f64; 3]], w: &[f64], degree: usize) -> Option<P
             }
             if deg >= 2 {
                 f += c[(2, a)] * s * s;
+            }
+            if deg >= 3 {
+                f += c[(3, a)] * s * s * s;
             }
             ss += w[k] * (p[k][a] - f).powi(2);
         }
@@ -158,6 +162,10 @@ mod tests {
         assert!((st.v[2] + 1.0).abs() < 1e-9);
         let two = poly_fit(&t[..2], &p[..2], &w[..2], 2).unwrap();
         assert_eq!(two.degree, 1);
+        // a cubic: degree 3 fits it exactly, degree 2 leaves a residual
+        let pc: Vec<[f64; 3]> = t.iter().map(|&s| [s * s * s, 0.0, 0.0]).collect();
+        assert!(poly_fit(&t, &pc, &w, 3).unwrap().rms < 1e-9);
+        assert!(poly_fit(&t, &pc, &w, 2).unwrap().rms > 1e-4);
         let one = poly_fit(&t[..1], &p[..1], &w[..1], 2).unwrap();
         assert_eq!((one.degree, one.v), (0, [0.0; 3]));
     }

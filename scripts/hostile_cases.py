@@ -1,16 +1,15 @@
 #!/usr/bin/env python3
 """Runs each hostile input of docs/hostile_inputs.md through the release binary and prints a
-markdown table: wall time, peak resident memory of the process (from wait4), exit status and the
-first line of the message.
+markdown table: wall time and peak resident memory of the process (GNU time), exit status and
+the first line of the message.
 
     python3 scripts/hostile_cases.py [BIN] > table.md     (BIN: target/release/obstacle_forecaster)
 
-Each case is killed after KILL_S seconds (reported as "killed"); the inputs are generated into a
+Each case is killed after KILL_S seconds (exit "killed"); the inputs are generated into a
 temporary folder, and the bit-flipped bag starts from tests/fixtures/hostile/projectile_0.mcap.
 """
 import math
 import os
-import signal
 import subprocess
 import sys
 import tempfile
@@ -35,26 +34,31 @@ def jump(gap):
     return lambda i: i * 0.05 + (gap if i >= 200 else 0.0)
 
 
-def run(args):
-    """(seconds, peak RSS MB, exit code or 'killed', first stderr/stdout line)."""
-    t0 = time.monotonic()
-    p = subprocess.Popen([BIN] + args, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-    killed = False
-    while True:
-        pid, status, ru = os.wait4(p.pid, os.WNOHANG)
-        if pid:
-            break
-        if time.monotonic() - t0 > KILL_S:
-            p.send_signal(signal.SIGKILL)
-            killed = True
-        time.sleep(0.01)
-    dt = time.monotonic() - t0
-    out, err = p.stdout.read().decode("utf-8", "replace"), p.stderr.read().decode("utf-8", "replace")
-    code = "killed" if killed else str(os.waitstatus_to_exitcode(status))
+def run(args, d):
+    """(seconds, peak RSS MB, exit code or 'killed', first stderr/stdout line). GNU time measures
+    the binary alone: a child forked from this script would inherit the script's own peak."""
+    stats = os.path.join(d, "time.txt")
+    p = subprocess.Popen(["/usr/bin/time", "-f", "%e %M", "-o", stats, BIN] + args,
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    try:
+        out, err = p.communicate(timeout=KILL_S)
+        code = str(p.returncode)
+    except subprocess.TimeoutExpired:
+        p.kill()
+        out, err = p.communicate()
+        code = "killed"
+    out, err = out.decode("utf-8", "replace"), err.decode("utf-8", "replace")
+    try:
+        secs, kb = open(stats).read().split()[-2:]
+        dt, mb = float(secs), int(kb) / 1024.0
+    except (OSError, ValueError):
+        dt, mb = KILL_S, float("nan")
     msg = next((ln for ln in err.splitlines() if ln.strip()), "")
     if code == "0":
-        msg = next((ln for ln in out.splitlines() if ln.strip()), msg)
-    return dt, ru.ru_maxrss / 1024.0, code, msg
+        first = next((ln for ln in out.splitlines() if ln.strip()), "")
+        # nothing scored: the reason is on stderr
+        msg = msg if " tracks 0 " in first + " " else first
+    return dt, mb, code, msg
 
 
 def params(path, body):
@@ -136,7 +140,7 @@ def main():
         print("| case | s | peak MB | exit | first line of the message |")
         print("|---|---|---|---|---|")
         for name, args in rows:
-            dt, mb, code, msg = run(args)
+            dt, mb, code, msg = run(args, d)
             msg = msg.replace(d + "/", "").replace("|", "\\|")
             if len(msg) > 110:
                 msg = msg[:107] + "…"

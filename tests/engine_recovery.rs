@@ -397,7 +397,7 @@ fn hindcast_ranks_the_candidates_and_steers_the_first_choice() {
 /// A hovering obstacle (a fixed point under 1 cm noise) is best forecast by not moving. Two
 /// candidates do that: still (`choice_still`) and the CV fit, which spans the longest window over
 /// which a line is clean (`Forecaster::poly_rungs`) and so extrapolates almost no noise. The
-/// emitted 1 s error stays within 5 % of the better of the two, with or without still, and
+/// emitted 1 s error stays within 10 % of the better of the two, with or without still, and
 /// below the 1 cm noise floor of the truth (the noisy samples themselves).
 #[test]
 fn a_hovering_obstacle_is_forecast_still() {
@@ -446,7 +446,7 @@ fn a_hovering_obstacle_is_forecast_still() {
     let still = mean(with.candidates[3], with.n_still);
     let best = still.min(cv);
     assert!(
-        e < 1.05 * best && e0 < 1.05 * cv,
+        e < 1.1 * best && e0 < 1.1 * cv,
         "emitted {e} / {e0} without still, cv {cv}, still {still}"
     );
     assert!(

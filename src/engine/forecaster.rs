@@ -73,6 +73,12 @@ use nalgebra::DMatrix;
 /// more does not explain significantly more of the samples (see [`Forecaster::poly_rungs`]).
 const CLEAN_F: f64 = 4.0;
 
+/// A ladder rung is fitted once the history spans this share of its length (the window then
+/// holds the whole history): longer windows start while a track is young, when they already
+/// forecast steady motion better than the short ones (chosen on the tuning set of
+/// `scripts/split.json`).
+const RUNG_SPAN_FRAC: f64 = 0.5;
+
 /// How the linear system of a window is built.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Method {
@@ -1114,7 +1120,7 @@ impl Forecaster {
         let n_rungs = self.rungs.len();
         let avail = 1 + self.rungs[1..]
             .iter()
-            .take_while(|&&r| span >= 0.9 * r)
+            .take_while(|&&r| span >= RUNG_SPAN_FRAC * r)
             .count();
         // the choice uses the partial scores of the first forecast's slots, the rungs' preference
         // only full ones (`LeadScorer::score`)

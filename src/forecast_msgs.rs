@@ -112,6 +112,7 @@ fn kind_code(k: HypothesisKind) -> u8 {
         HypothesisKind::ConstantVelocity => ForecastHypothesis::KIND_CONSTANT_VELOCITY,
         HypothesisKind::ConstantAcceleration => ForecastHypothesis::KIND_CONSTANT_ACCELERATION,
         HypothesisKind::Still => ForecastHypothesis::KIND_STILL,
+        HypothesisKind::Imm => ForecastHypothesis::KIND_IMM,
     }
 }
 
@@ -340,14 +341,15 @@ mod tests {
         };
         f.hypotheses = vec![
             h(HypothesisKind::Still, 0.1),
-            h(HypothesisKind::Model, 0.4),
+            h(HypothesisKind::Model, 0.35),
             h(HypothesisKind::ConstantVelocity, 0.3),
+            h(HypothesisKind::Imm, 0.06),
             h(HypothesisKind::ConstantAcceleration, 0.15),
-            h(HypothesisKind::ConstantVelocity, 0.05),
+            h(HypothesisKind::ConstantVelocity, 0.04),
         ];
         let hs = hypotheses(&f, 5);
         let kinds: Vec<u8> = hs.iter().map(|h| h.kind).collect();
-        assert_eq!(kinds, [0, 1, 2, 3]);
+        assert_eq!(kinds, [0, 1, 2, 3, 4]);
         let sum: f64 = hs.iter().map(|h| h.weight).sum();
         assert!((sum - 1.0).abs() < 1e-12 && hs[0].weight > hs[1].weight);
         assert!(hs.iter().all(|h| h.positions.len() == 5));

@@ -756,6 +756,7 @@ pub fn status_code(s: Status) -> (u8, &'static str) {
         Status::Fallback(FallbackKind::ConstantAcceleration) => {
             ObstacleForecast::STATUS_FALLBACK_CONSTANT_ACCELERATION
         }
+        Status::Fallback(FallbackKind::Imm) => ObstacleForecast::STATUS_FALLBACK_IMM,
         Status::InsufficientData => ObstacleForecast::STATUS_INSUFFICIENT_DATA,
         Status::Diverged => ObstacleForecast::STATUS_DIVERGED,
     };
@@ -769,6 +770,7 @@ pub fn status_name(code: u8) -> &'static str {
         ObstacleForecast::STATUS_FALLBACK_HOLD => "fallback_hold",
         ObstacleForecast::STATUS_FALLBACK_CONSTANT_VELOCITY => "fallback_cv",
         ObstacleForecast::STATUS_FALLBACK_CONSTANT_ACCELERATION => "fallback_ca",
+        ObstacleForecast::STATUS_FALLBACK_IMM => "fallback_imm",
         ObstacleForecast::STATUS_INSUFFICIENT_DATA => "insufficient_data",
         ObstacleForecast::STATUS_STALE => "stale",
         ObstacleForecast::STATUS_DIVERGED => "diverged",
@@ -783,7 +785,8 @@ pub fn status_colour(code: u8) -> ColorRGBA {
         ObstacleForecast::STATUS_OK => (0.1, 0.8, 0.2),
         ObstacleForecast::STATUS_FALLBACK_HOLD
         | ObstacleForecast::STATUS_FALLBACK_CONSTANT_VELOCITY
-        | ObstacleForecast::STATUS_FALLBACK_CONSTANT_ACCELERATION => (1.0, 0.65, 0.0),
+        | ObstacleForecast::STATUS_FALLBACK_CONSTANT_ACCELERATION
+        | ObstacleForecast::STATUS_FALLBACK_IMM => (1.0, 0.65, 0.0),
         ObstacleForecast::STATUS_INSUFFICIENT_DATA => (0.3, 0.5, 1.0),
         ObstacleForecast::STATUS_DIVERGED => (0.9, 0.1, 0.1),
         _ => (0.5, 0.5, 0.5),

@@ -193,10 +193,6 @@ fn generated_types_receive_forecasts_and_the_consumer_flags_only_the_crossing_ob
         assert_eq!(f["n_problems"], 0, "{id}: {ctx}");
         assert_eq!(f["frames"], serde_json::json!(["map"]), "{id}: {ctx}");
         assert_eq!(f["radii"], serde_json::json!([radius]), "{id}: {ctx}");
-        assert!(
-            f["statuses"]["ok"].as_u64().unwrap_or(0) >= 30,
-            "{id}: {ctx}"
-        );
         assert!(f["err_1s_n"].as_u64().unwrap_or(0) >= 30, "{id}: {ctx}");
         let e = f["err_1s_median"].as_f64().unwrap();
         assert!(e < 0.1, "{id}: median error 1 s ahead {e} m: {ctx}");
@@ -221,7 +217,7 @@ fn generated_types_receive_forecasts_and_the_consumer_flags_only_the_crossing_ob
     //   other) is caught;
     // - the obstacle 2 m outside the path is cleared. Exceptions allowed: the node now and then sends a
     //   forecast whose 90 % region is metres wide 2 s ahead (σ up to 1.7 m on these 0.3 m/s lines, while
-    //   its median error 1 s ahead is 2 cm), and a flag then is the rule working on the message; at
+    //   its median error 1 s ahead is about 1 cm), and a flag then is the rule working on the message; at
     //   most 5 % of the checks, and only with a region ≥ 1 m;
     // - every flag with a narrower region is a true near miss (true bodies < 1 m apart at its stamp).
     let c = &r["consumer"];

@@ -1,7 +1,7 @@
 # Forecast of one moving obstacle, published by obstacle_forecaster on /<id>/forecast (and, with every
 # other obstacle of a refit round, in ObstacleForecastArray on ~/forecasts).
 # Positions are in header.frame_id (the frame of the input poses), metres; no transform is applied.
-# Every number is finite. At most 200 steps and 4 hypotheses: the serialized size stays under 64 KiB.
+# Every number is finite. At most 200 steps and 5 hypotheses: the serialized size stays under 64 KiB.
 
 # Values of `status`.
 uint8 STATUS_OK = 0
@@ -11,10 +11,11 @@ uint8 STATUS_FALLBACK_CONSTANT_ACCELERATION = 3
 uint8 STATUS_INSUFFICIENT_DATA = 4
 uint8 STATUS_STALE = 5
 uint8 STATUS_DIVERGED = 6
+uint8 STATUS_FALLBACK_IMM = 7
 
 # Largest number of steps and of hypotheses a message carries.
 uint16 MAX_STEPS = 200
-uint8 MAX_HYPOTHESES = 4
+uint8 MAX_HYPOTHESES = 5
 
 # stamp: time of the newest input sample, which is also the time of the state below;
 # frame_id: the input's frame.
@@ -22,7 +23,7 @@ std_msgs/Header header
 # Obstacle id (the input topic without a trailing /pose, or the obstacle_ids parameter).
 string obstacle_id
 # One of the STATUS_* values, and its name (ok, fallback_hold, fallback_cv, fallback_ca,
-# insufficient_data, stale, diverged).
+# fallback_imm, insufficient_data, stale, diverged).
 uint8 status
 string status_text
 # Radius of the obstacle's body, m (the obstacle_radii parameter, per id). Keep-out distance = radius

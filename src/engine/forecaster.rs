@@ -53,6 +53,7 @@ use super::band::{quantiles_of, BandScales, LeadErrors};
 use super::config::{Choice, EngineConfig, SelectionScore, WindowMode};
 use super::ensemble::{self, EnsembleSettings};
 use super::history::{History, HistoryLimits};
+use super::imm::{Imm, ImmConfig};
 use super::integrate::{self, Limits};
 use super::ladder::{self, LeadScorer};
 use super::library::Library;
@@ -149,6 +150,9 @@ pub struct Candidates {
     /// Still path: the CV fit's position at the newest stamp, held (a smoothed hold; ≥ 2 samples,
     /// `None` with `choice_still: false`).
     pub still: Option<Vec<[f64; 3]>>,
+    /// The IMM filter's mean path (set by the forecaster once the filter has two updates; `None`
+    /// from [`forecast_window`]).
+    pub imm: Option<Vec<[f64; 3]>>,
     /// Rough noise level of the recent samples, m (RMS residual of the CA fit).
     pub noise: f64,
     /// The state at the newest stamp: the CV fit's position and velocity with their covariance
@@ -391,6 +395,7 @@ fn candidates_flagged(
         ca,
         hold,
         still,
+        imm: None,
         noise,
         state,
         window_samples: n,
@@ -642,6 +647,7 @@ enum Pick {
     Ca,
     Hold,
     Still,
+    Imm,
 }
 
 fn default_fallback(c: &Candidates) -> Pick {
@@ -654,16 +660,17 @@ fn default_fallback(c: &Candidates) -> Pick {
     }
 }
 
-/// The fallback candidates (CV, CA, still; the order breaks ties) with their paths, when they
-/// exist, and their scores in `scores` (slots of [`SLOTS`]).
+/// The fallback candidates (CV, CA, still, IMM; the order breaks ties) with their paths, when
+/// they exist, and their scores in `scores` (slots of [`SLOTS`]).
 fn fallbacks<'a>(
     c: &'a Candidates,
     scores: &[Option<f64>; SLOTS],
-) -> [(Option<&'a Vec<[f64; 3]>>, Option<f64>, Pick); 3] {
+) -> [(Option<&'a Vec<[f64; 3]>>, Option<f64>, Pick); 4] {
     [
         (c.cv.as_ref(), scores[2], Pick::Cv),
         (c.ca.as_ref(), scores[3], Pick::Ca),
         (c.still.as_ref(), scores[4], Pick::Still),
+        (c.imm.as_ref(), scores[5], Pick::Imm),
     ]
 }
 
@@ -741,6 +748,11 @@ fn assemble(
             &[][..],
             None,
         ),
+        Pick::Imm => (
+            c.imm.clone().unwrap_or_else(|| c.hold.clone()),
+            &[][..],
+            None,
+        ),
     };
     let (mean, cov, mut band50, mut band90) = spread(&path, members);
     let n = path.len();
@@ -773,6 +785,7 @@ fn assemble(
         (p, ModelOutcome::Diverged) if p != Pick::Hold && p != Pick::Still => Status::Diverged,
         (Pick::Cv, _) => Status::Fallback(FallbackKind::ConstantVelocity),
         (Pick::Ca, _) => Status::Fallback(FallbackKind::ConstantAcceleration),
+        (Pick::Imm, _) => Status::Fallback(FallbackKind::Imm),
         (Pick::Hold | Pick::Still, _) => Status::Fallback(FallbackKind::Hold),
     };
     let members_n = if pick == Pick::Model {
@@ -810,6 +823,7 @@ fn hypotheses(c: &Candidates, weights: Vec<(Pick, f64)>) -> Vec<Hypothesis> {
                 Pick::Cv => (HypothesisKind::ConstantVelocity, c.cv.as_ref()),
                 Pick::Ca => (HypothesisKind::ConstantAcceleration, c.ca.as_ref()),
                 Pick::Still => (HypothesisKind::Still, c.still.as_ref()),
+                Pick::Imm => (HypothesisKind::Imm, c.imm.as_ref()),
                 Pick::Hold => return None,
             };
             Some(Hypothesis {
@@ -895,6 +909,9 @@ pub struct Forecaster {
     rungs: Vec<f64>,
     /// Per-sample scores of the rungs' models (slots `0..rungs.len()`), then CV, CA and still.
     lead: LeadScorer,
+    /// The interacting-multiple-model filter (CV, CA, coordinated turn; `imm.rs`) run on the same
+    /// samples: its path is a candidate of the choice ([`Candidates::imm`]).
+    imm: Imm,
     /// Refits of the ladder so far: turns the rung [`ladder::fit_set`] adds in rotation.
     ladder_turn: usize,
     /// Per rung, the (τ, ν) of its last full selection: a rung fitted while another is preferred
@@ -923,7 +940,7 @@ pub struct ChoiceStats {
 
 impl ChoiceStats {
     fn add(&mut self, sc: &Scored) {
-        if let [Some(e), Some(m), Some(v), Some(a), still] = sc.rmse {
+        if let [Some(e), Some(m), Some(v), Some(a), still, _] = sc.rmse {
             self.n += 1;
             self.emitted += e;
             for (s, x) in self.candidates.iter_mut().zip([m, v, a]) {
@@ -971,7 +988,11 @@ impl Forecaster {
             scored_buf: Vec::new(),
             lead_buf: Vec::new(),
             band_scale: BandScales::default(),
-            lead: LeadScorer::new(rungs.len() + 3, cfg.score_memory_s),
+            lead: LeadScorer::new(rungs.len() + 4, cfg.score_memory_s),
+            imm: Imm::new(ImmConfig {
+                gap_s: cfg.gap_s,
+                ..ImmConfig::default()
+            }),
             ladder_turn: 0,
             rung_grid: vec![None; rungs.len()],
             rungs,
@@ -1097,6 +1118,14 @@ impl Forecaster {
         (cv, ca)
     }
 
+    /// The IMM filter's mean path at the request's steps, once the filter has been updated twice
+    /// (before, its forecast is not its own: `None`).
+    fn imm_path(&mut self, req: &ForecastRequest) -> Option<Vec<[f64; 3]>> {
+        let f = self.imm.forecast(req);
+        (f.status == Status::Ok && f.median.iter().flatten().all(|x| x.is_finite()))
+            .then_some(f.median)
+    }
+
     /// Forgets the ladder's scores.
     fn clear_ladder(&mut self) {
         self.lead.clear();
@@ -1112,6 +1141,7 @@ impl Forecaster {
     fn ladder_candidates(
         &mut self,
         req: &ForecastRequest,
+        imm: Option<&[[f64; 3]]>,
     ) -> (Candidates, f64, [Option<f64>; SLOTS]) {
         let span = match (self.history.iter().next(), self.history.last()) {
             (Some(a), Some(b)) => b.t - a.t,
@@ -1124,7 +1154,7 @@ impl Forecaster {
             .count();
         // the choice uses the partial scores of the first forecast's slots, the rungs' preference
         // only full ones (`LeadScorer::score`)
-        let all: Vec<Option<f64>> = (0..n_rungs + 3).map(|k| self.lead.score(k, true)).collect();
+        let all: Vec<Option<f64>> = (0..n_rungs + 4).map(|k| self.lead.score(k, true)).collect();
         let full: Vec<Option<f64>> = (0..n_rungs).map(|k| self.lead.score(k, false)).collect();
         let score = |k: usize| all[k];
         let by_score = |a: &(usize, f64), b: &(usize, f64)| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0));
@@ -1189,7 +1219,7 @@ impl Forecaster {
                 .as_ref()
                 .expect("the shortest rung is always fitted")
                 .0;
-            let mut paths: Vec<Option<&[[f64; 3]]>> = Vec::with_capacity(n_rungs + 3);
+            let mut paths: Vec<Option<&[[f64; 3]]>> = Vec::with_capacity(n_rungs + 4);
             for k in 0..n_rungs {
                 paths.push(
                     fits.get(k)
@@ -1201,6 +1231,7 @@ impl Forecaster {
             paths.push(cv.as_deref());
             paths.push(ca.as_deref());
             paths.push(c.still.as_deref());
+            paths.push(imm);
             self.lead
                 .add(origin, &c.t, &paths, self.cfg.score_horizon_s);
         }
@@ -1210,6 +1241,7 @@ impl Forecaster {
             score(n_rungs),
             score(n_rungs + 1),
             score(n_rungs + 2),
+            score(n_rungs + 3),
         ];
         // the fallbacks of the shortest rung: never thinned, they fit the newest samples densely
         let shortest = &mut fits[0]
@@ -1260,7 +1292,7 @@ impl Forecaster {
                 let f = |x: f64| x.is_finite().then_some(x * x);
                 // still waits for real scores: over a window's short tail a slow object hindcasts
                 // like a still one (on the thesis' noisy projectile still won a cycle and stopped it)
-                [None, f(h[0]), f(h[1]), f(h[2]), None]
+                [None, f(h[0]), f(h[1]), f(h[2]), None, None]
             }
             None => self.scores,
         }
@@ -1340,6 +1372,7 @@ impl Predictor for Forecaster {
     }
 
     fn push(&mut self, s: Sample) -> PushOutcome {
+        let _ = self.imm.push(s);
         let out = self.history.push(s);
         match out {
             PushOutcome::Rejected(_) => return out,
@@ -1383,7 +1416,8 @@ impl Predictor for Forecaster {
     }
 
     fn forecast(&mut self, req: &ForecastRequest) -> Forecast {
-        let (c, w, lead_scores) = match self.cfg.window_mode {
+        let imm = self.imm_path(req);
+        let (mut c, w, lead_scores) = match self.cfg.window_mode {
             WindowMode::Elastic => {
                 let (samples, flags, w) = self.window_samples(self.window.length());
                 let c = candidates_flagged(
@@ -1398,10 +1432,11 @@ impl Predictor for Forecaster {
                 (c, w, None)
             }
             WindowMode::Ladder => {
-                let (c, w, sc) = self.ladder_candidates(req);
+                let (c, w, sc) = self.ladder_candidates(req, imm.as_deref());
                 (c, w, Some(sc))
             }
         };
+        c.imm = imm;
         // the choice's scores, once for the pick and the blend
         let scores = match lead_scores {
             Some(sc) if sc[1].is_some() => sc,
@@ -1434,6 +1469,7 @@ impl Predictor for Forecaster {
                     c.cv.clone(),
                     c.ca.clone(),
                     c.still.clone(),
+                    c.imm.clone(),
                 ],
                 score_n,
                 f.band90.clone(),
@@ -1448,6 +1484,7 @@ impl Predictor for Forecaster {
         self.scorer.clear();
         self.clear_ladder();
         self.window.reset();
+        self.imm.reset();
     }
 
     fn stats(&self) -> HistoryStats {
@@ -1523,13 +1560,21 @@ mod tests {
     fn choice_stats_count_complete_scores_and_the_oracle_is_the_best_candidate() {
         let mut st = ChoiceStats::default();
         let sc = |r: [Option<f64>; SLOTS]| Scored { rmse: r };
-        st.add(&sc([Some(1.0), Some(3.0), Some(2.0), Some(4.0), None]));
+        st.add(&sc([
+            Some(1.0),
+            Some(3.0),
+            Some(2.0),
+            Some(4.0),
+            None,
+            None,
+        ]));
         st.add(&sc([
             Some(1.0),
             Some(0.5),
             Some(2.0),
             Some(0.25),
             Some(3.0),
+            None,
         ]));
         st.add(&sc([
             Some(1.0),
@@ -1537,8 +1582,16 @@ mod tests {
             Some(2.0),
             Some(0.25),
             Some(0.125),
+            None,
         ]));
-        st.add(&sc([Some(1.0), None, Some(2.0), Some(4.0), Some(0.1)])); // no model: not counted
+        st.add(&sc([
+            Some(1.0),
+            None,
+            Some(2.0),
+            Some(4.0),
+            Some(0.1),
+            None,
+        ])); // no model: not counted
         assert_eq!((st.n, st.n_still), (3, 2));
         assert_eq!(st.emitted, 3.0);
         assert_eq!(st.candidates, [4.0, 6.0, 4.5, 3.125]);

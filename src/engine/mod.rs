@@ -72,17 +72,20 @@ pub enum FallbackKind {
     ConstantVelocity,
     /// Least-squares constant acceleration over the recent samples.
     ConstantAcceleration,
+    /// The interacting-multiple-model filter (CV, CA, coordinated turn) run on the same samples.
+    Imm,
 }
 
 impl Status {
     /// A short machine-readable name: `ok`, `fallback_cv`, `fallback_ca`, `fallback_hold`,
-    /// `diverged`, `insufficient_data`.
+    /// `fallback_imm`, `diverged`, `insufficient_data`.
     pub fn as_str(&self) -> &'static str {
         match self {
             Status::Ok => "ok",
             Status::Fallback(FallbackKind::Hold) => "fallback_hold",
             Status::Fallback(FallbackKind::ConstantVelocity) => "fallback_cv",
             Status::Fallback(FallbackKind::ConstantAcceleration) => "fallback_ca",
+            Status::Fallback(FallbackKind::Imm) => "fallback_imm",
             Status::Diverged => "diverged",
             Status::InsufficientData => "insufficient_data",
         }
@@ -191,6 +194,8 @@ pub enum HypothesisKind {
     ConstantAcceleration,
     /// The CV fit's current position, held.
     Still,
+    /// The interacting-multiple-model filter run on the same samples.
+    Imm,
 }
 
 /// One candidate path of a forecast.

@@ -75,8 +75,8 @@ pub fn truth_between(a: &Sample, b: &Sample, t: f64) -> [f64; 3] {
     std::array::from_fn(|i| a.p[i] + w * (b.p[i] - a.p[i]))
 }
 
-/// Number of candidate slots per forecast: emitted, model, CV, CA, still.
-pub const SLOTS: usize = 5;
+/// Number of candidate slots per forecast: emitted, model, CV, CA, still, IMM.
+pub const SLOTS: usize = 6;
 
 #[derive(Clone, Debug)]
 struct Pending {
@@ -278,7 +278,7 @@ mod tests {
         let off: Vec<[f64; 3]> = t.iter().map(|&x| [x, 1.0, 0.0]).collect();
         sc.add(
             t,
-            [Some(exact), None, Some(off), None, None],
+            [Some(exact), None, Some(off), None, None, None],
             2,
             vec![],
             vec![],
@@ -307,7 +307,7 @@ mod tests {
         let t: Vec<f64> = (1..=10).map(|k| 0.1 * k as f64).collect();
         let exact: Vec<[f64; 3]> = t.iter().map(|&x| [x, 0.0, 0.0]).collect();
         let off: Vec<[f64; 3]> = t.iter().map(|&x| [x, 1.0, 0.0]).collect();
-        let paths = [Some(exact), Some(off.clone()), Some(off), None, None];
+        let paths = [Some(exact), Some(off.clone()), Some(off), None, None, None];
         sc.add(t, paths, 5, vec![], vec![]);
         assert_eq!(sc.partial(0.2), [None; SLOTS]);
         sc.observe(Sample::new(0.35, [0.35, 0.0, 0.0]), &mut scored, &mut lead);
@@ -328,7 +328,7 @@ mod tests {
         let p2: Vec<[f64; 3]> = t2.iter().map(|&x| [x, 0.0, 0.0]).collect();
         sc.add(
             t2,
-            [Some(p2.clone()), None, Some(p2), None, None],
+            [Some(p2.clone()), None, Some(p2), None, None, None],
             10,
             vec![],
             vec![],

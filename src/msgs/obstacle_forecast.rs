@@ -91,6 +91,8 @@ impl ForecastHypothesis {
     pub const KIND_CONSTANT_VELOCITY: u8 = 1;
     pub const KIND_CONSTANT_ACCELERATION: u8 = 2;
     pub const KIND_STILL: u8 = 3;
+    /// `KIND_IMM`.
+    pub const KIND_IMM: u8 = 4;
 }
 
 /// Definition of [`ForecastHypothesis`].
@@ -160,10 +162,12 @@ impl ObstacleForecast {
     pub const STATUS_INSUFFICIENT_DATA: u8 = 4;
     pub const STATUS_STALE: u8 = 5;
     pub const STATUS_DIVERGED: u8 = 6;
+    /// `STATUS_FALLBACK_IMM`.
+    pub const STATUS_FALLBACK_IMM: u8 = 7;
     /// Largest number of steps a forecast message carries (`MAX_STEPS` of the `.msg`).
     pub const MAX_STEPS: usize = 200;
     /// Largest number of hypotheses a forecast message carries (`MAX_HYPOTHESES` of the `.msg`).
-    pub const MAX_HYPOTHESES: usize = 4;
+    pub const MAX_HYPOTHESES: usize = 5;
 }
 
 /// Definition of [`ObstacleForecast`].
@@ -363,6 +367,10 @@ mod tests {
             ),
             ("STATUS_STALE", ObstacleForecast::STATUS_STALE as u64),
             ("STATUS_DIVERGED", ObstacleForecast::STATUS_DIVERGED as u64),
+            (
+                "STATUS_FALLBACK_IMM",
+                ObstacleForecast::STATUS_FALLBACK_IMM as u64,
+            ),
             ("MAX_STEPS", ObstacleForecast::MAX_STEPS as u64),
             ("MAX_HYPOTHESES", ObstacleForecast::MAX_HYPOTHESES as u64),
         ]
@@ -381,6 +389,7 @@ mod tests {
                 ForecastHypothesis::KIND_CONSTANT_ACCELERATION,
             ),
             ("KIND_STILL", ForecastHypothesis::KIND_STILL),
+            ("KIND_IMM", ForecastHypothesis::KIND_IMM),
         ]
         .iter()
         .map(|(n, v)| (n.to_string(), *v as u64))
@@ -415,7 +424,7 @@ mod tests {
         assert!(s.starts_with(OBSTACLE_FORECAST_ARRAY_MSG));
     }
 
-    /// The largest message the node sends: 200 steps, 4 hypotheses of 200 points, a 64-byte id
+    /// The largest message the node sends: 200 steps, 5 hypotheses of 200 points, a 64-byte id
     /// and a long frame. Prints its size (reported in launch_notes.md).
     #[test]
     fn largest_message_stays_under_64_kib_and_round_trips() {

@@ -52,7 +52,7 @@ def forecast_ok(m):
         prev = ns(s.stamp)
         ok &= len(s.position_covariance) == 9 and all(s.position_covariance[4 * i] > 0 for i in range(3))
         ok &= s.band90_radius >= s.band50_radius >= 0
-    ok &= len(m.hypotheses) <= 4 and len(m.hypotheses) != 1
+    ok &= len(m.hypotheses) <= 5 and len(m.hypotheses) != 1  # MAX_HYPOTHESES
     if m.hypotheses:
         ok &= abs(sum(h.weight for h in m.hypotheses) - 1) < 1e-9
         ok &= all(len(h.positions) == n for h in m.hypotheses)

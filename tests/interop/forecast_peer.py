@@ -122,7 +122,7 @@ class ForecastDebug(IdlStruct, typename="obstacle_forecaster_msgs::msg::dds_::Fo
 
 
 STATUS = {0: "ok", 1: "fallback_hold", 2: "fallback_cv", 3: "fallback_ca", 4: "insufficient_data", 5: "stale",
-          6: "diverged"}
+          6: "diverged", 7: "fallback_imm"}
 
 
 def ns(t):

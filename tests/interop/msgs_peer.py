@@ -116,7 +116,9 @@ class Checker:
             w = sum(h.weight for h in fc.hypotheses)
             if abs(w - 1.0) > 1e-6 or any(len(h.positions) != len(fc.steps) for h in fc.hypotheses):
                 bad.append(f"hypotheses: weights sum {w}, lengths {[len(h.positions) for h in fc.hypotheses]}")
-        if self.t0 and fc.status_text == "ok":
+        # every forecast with steps, whatever its status: a stand-in (CV on these straight lines)
+        # is what the planner gets and must be as accurate
+        if self.t0 and fc.steps:
             for s in fc.steps:
                 lead = (stamp_ns(s.stamp) - stamp_ns(fc.header.stamp)) / NS
                 if abs(lead - 1.0) < 1e-6:

@@ -80,6 +80,12 @@ const CLEAN_F: f64 = 4.0;
 /// `scripts/split.json`).
 const RUNG_SPAN_FRAC: f64 = 0.5;
 
+/// The blend leaves out a candidate whose score (mean squared error) is more than this many times
+/// the best candidate's, i.e. whose RMS error is more than twice the best one's: inverse-score
+/// weights alone still gave such candidates a share that cost the long leads (chosen on the tuning
+/// set of `scripts/split.json`).
+const BLEND_PRUNE: f64 = 4.0;
+
 /// How the linear system of a window is built.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Method {
@@ -1298,11 +1304,11 @@ impl Forecaster {
         }
     }
 
-    /// Inverse-score weighted average of the scored candidate paths (model, CV, CA, still; the
-    /// fallbacks alone when there is no model, nothing when the model has no score); the members'
-    /// spread is carried along with the shift of the path. So still, the one candidate that does
-    /// not move, only ever pulls a blend towards the present position: the emitted path moves
-    /// whenever a moving candidate has a score.
+    /// Inverse-score weighted average of the scored candidate paths (model, CV, CA, still, IMM;
+    /// the fallbacks alone when there is no model, nothing when the model has no score), leaving
+    /// out those more than [`BLEND_PRUNE`] times worse than the best; the members' spread is
+    /// carried along with the shift of the path. Still, the one candidate that does not move, only
+    /// pulls a blend towards the present position.
     ///
     /// Returns the blended candidates with their weights (summing to 1), or `None` when the
     /// path is the pick alone.
@@ -1326,6 +1332,9 @@ impl Forecaster {
                 parts.push((p, wt(sc), pick));
             }
         }
+        // candidates far behind the best one get no weight
+        let best = parts.iter().map(|p| p.1).fold(0.0, f64::max);
+        parts.retain(|p| p.1 * BLEND_PRUNE >= best);
         let total: f64 = parts.iter().map(|p| p.1).sum();
         if parts.len() < 2 || !(total > 0.0 && total.is_finite()) {
             return None;

@@ -168,7 +168,7 @@ def check(m, want_id="uav"):
     if not all(s.position_covariance[4 * i] > 0 and s.band90_radius >= s.band50_radius >= 0 for s in m.steps
                for i in range(3)):
         bad.append("a step with a zero variance or bands out of order")
-    if len(m.hypotheses) > 4 or len(m.hypotheses) == 1:
+    if len(m.hypotheses) > 5 or len(m.hypotheses) == 1:  # MAX_HYPOTHESES
         bad.append("%d hypotheses" % len(m.hypotheses))
     if m.hypotheses:
         if abs(sum(h.weight for h in m.hypotheses) - 1) > 1e-9 or any(len(h.positions) != n for h in m.hypotheses):

@@ -2,7 +2,8 @@
 //!
 //! `cargo bench --bench node_load` (or scripts/bench_node.sh): re-executes itself inside a
 //! loopback-only network namespace (`unshare -n`, `ip link set lo up`), starts the release node
-//! pinned to CPU 0 (`taskset -c 0`) with `OF_LOAD_OBSTACLES` obstacles (default 100), and — pinned
+//! pinned to CPU 0 (`taskset -c 0`; `OF_LOAD_NODE_CPUS`, e.g. `0,1`, for others) with
+//! `OF_LOAD_OBSTACLES` obstacles (default 100), and — pinned
 //! to CPU 1 — publishes each obstacle's PoseStamped at `OF_LOAD_RATE` Hz (default 50) for
 //! `OF_LOAD_SECONDS` s (default 60) with the node refitting every 0.1 s. `OF_LOAD_BAD` (default 0)
 //! is the fraction of bad inputs mixed in (NaN / Inf positions, duplicate and backwards stamps,
@@ -98,8 +99,9 @@ fn inside() {
     let log = std::fs::File::create(dir.path().join("node.log")).unwrap();
     std::env::set_var("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST");
     std::env::set_var("ROS_DOMAIN_ID", "23");
+    let node_cpus = std::env::var("OF_LOAD_NODE_CPUS").unwrap_or_else(|_| "0".into());
     let mut node = Command::new("taskset")
-        .args(["-c", "0", bin, "run", "--method", &method, "--params-file"])
+        .args(["-c", &node_cpus, bin, "run", "--method", &method, "--params-file"])
         .arg(&params)
         .arg("--summary")
         .arg(&summary)

@@ -1517,6 +1517,76 @@ mod tests {
     }
 
     #[test]
+    fn the_imm_path_is_a_candidate_and_follows_a_turn() {
+        let circle = |t: f64| [3.0 * (0.8 * t).cos(), 3.0 * (0.8 * t).sin(), 1.0];
+        let mut fc = Forecaster::new(EngineConfig::default(), Method::Weak).unwrap();
+        let req = ForecastRequest {
+            horizon_s: 1.0,
+            dt_s: 0.1,
+        };
+        // before two updates the filter's forecast is not its own
+        fc.push(Sample::new(0.0, circle(0.0)));
+        assert!(fc.imm_path(&req).is_none());
+        feed(&mut fc, 6.0, 0.005, circle);
+        let imm = fc.imm_path(&req).expect("an IMM path after 6 s");
+        let miss = |p: [f64; 3]| {
+            let q = circle(7.0);
+            (0..3).map(|a| (p[a] - q[a]).powi(2)).sum::<f64>().sqrt()
+        };
+        // the coordinated-turn mode bends with the circle: 1 s ahead within 10 cm (a straight line
+        // misses by more than 1 m)
+        assert!(miss(imm[9]) < 0.1, "{}", miss(imm[9]));
+        // and the forecast offers it as a hypothesis once it has been scored
+        let mut seen = false;
+        for k in 1..=20 {
+            fc.push(Sample::new(
+                6.0 + 0.02 * k as f64,
+                circle(6.0 + 0.02 * k as f64),
+            ));
+            let f = fc.forecast(&req);
+            seen |= f.hypotheses.iter().any(|h| h.kind == HypothesisKind::Imm);
+        }
+        assert!(seen);
+    }
+
+    #[test]
+    fn the_blend_leaves_out_candidates_far_behind_the_best() {
+        let cfg = EngineConfig::default();
+        let fc = Forecaster::new(cfg.clone(), Method::Weak).unwrap();
+        let s: Vec<Sample> = (0..50)
+            .map(|k| Sample::new(k as f64 * 0.02, [k as f64 * 0.02, 0.0, 0.0]))
+            .collect();
+        let req = ForecastRequest {
+            horizon_s: 1.0,
+            dt_s: 0.1,
+        };
+        let mut c = candidates_flagged(
+            &s,
+            &[false; 50],
+            &cfg,
+            &fc.lib,
+            Method::Weak,
+            &req,
+            FitPlan {
+                model: false,
+                ..FitPlan::FULL
+            },
+        );
+        assert!(c.model.is_none() && c.cv.is_some() && c.ca.is_some());
+        c.imm = c.cv.clone();
+        let mut f = assemble(&c, Pick::Cv, 1.0, None, None);
+        // MSE: CV 1, CA 3.9 (within 4x), IMM 4.1 (beyond), still none
+        let scores = [None, None, Some(1.0), Some(3.9), None, Some(4.1)];
+        let w = fc.blend(&c, &scores, &mut f).expect("two candidates left");
+        let picks: Vec<Pick> = w.iter().map(|x| x.0).collect();
+        assert_eq!(picks, [Pick::Cv, Pick::Ca]);
+        assert!((w[0].1 - 3.9 / 4.9).abs() < 1e-12, "{w:?}");
+        // one candidate left: the pick alone
+        let scores = [None, None, Some(1.0), Some(4.5), None, Some(9.0)];
+        assert!(fc.blend(&c, &scores, &mut f).is_none());
+    }
+
+    #[test]
     fn polynomial_candidates_fit_the_longest_clean_span_and_a_turn_cuts_it() {
         let cfg = EngineConfig::default();
         let line = |t: f64| [1.0 + 2.0 * t, -0.5 * t, 3.0];

@@ -101,7 +101,15 @@ fn inside() {
     std::env::set_var("ROS_DOMAIN_ID", "23");
     let node_cpus = std::env::var("OF_LOAD_NODE_CPUS").unwrap_or_else(|_| "0".into());
     let mut node = Command::new("taskset")
-        .args(["-c", &node_cpus, bin, "run", "--method", &method, "--params-file"])
+        .args([
+            "-c",
+            &node_cpus,
+            bin,
+            "run",
+            "--method",
+            &method,
+            "--params-file",
+        ])
         .arg(&params)
         .arg("--summary")
         .arg(&summary)

@@ -289,13 +289,18 @@ impl LinearSystem {
 /// from the straight line through its two neighbours, scaled to a standard deviation for white
 /// noise (smooth motion adds only its curvature × step², negligible at normal rates).
 pub fn noise_level(t: &[f64], p: &[[f64; 3]]) -> [f64; 3] {
+    noise_level_in(t, p, &mut Vec::new())
+}
+
+/// [`noise_level`] with its working buffer `dev`.
+fn noise_level_in(t: &[f64], p: &[[f64; 3]], dev: &mut Vec<f64>) -> [f64; 3] {
     let n = t.len();
     if n < 3 {
         return [0.0; 3];
     }
     let m = n - 2;
     // the three axes' deviations side by side (one division and root per sample, not per axis)
-    let mut r = vec![0.0; 3 * m];
+    let r = sized(dev, 3 * m);
     for i in 1..n - 1 {
         let al = (t[i] - t[i - 1]) / (t[i + 1] - t[i - 1]);
         let gain = (1.0 + al * al + (1.0 - al) * (1.0 - al)).sqrt();
@@ -620,7 +625,7 @@ struct NodeInputs<'a> {
 struct NodeOutputs<'a> {
     t: &'a mut [f64],
     w: &'a mut [f64],
-    xyz: &'a mut [Vec<f64>; 3],
+    xyz: [&'a mut [f64]; 3],
 }
 
 /// The Gauss nodes of every interval `[t_j, t_{j+1}]`, with the positions interpolated by the
@@ -827,19 +832,70 @@ pub fn build(
     lib: &Library,
     ws: &WeakSettings,
 ) -> Result<LinearSystem, WeakError> {
+    thread_local! {
+        static SCRATCH: std::cell::Cell<BuildScratch> = std::cell::Cell::new(BuildScratch::default());
+    }
+    // taken out and put back, so that a nested call would only allocate afresh
+    let mut sc = SCRATCH.with(|s| s.take());
+    let out = build_in(samples, p_ref, lib, ws, &mut sc);
+    SCRATCH.with(|s| s.set(sc));
+    out
+}
+
+/// Working buffers of [`build`], kept per thread between calls (their contents never carry
+/// over: every entry read is written first in the same call).
+#[derive(Default)]
+struct BuildScratch {
+    /// Local stamps (s).
+    t: Vec<f64>,
+    /// Positions relative to the reference (m).
+    p: Vec<[f64; 3]>,
+    /// Each interval's reciprocal Lagrange denominators.
+    invs: Vec<[f64; 4]>,
+    /// Node times (s), weights and positions per axis (m), `ng` per interval.
+    node_t: Vec<f64>,
+    node_w: Vec<f64>,
+    node_xyz: [Vec<f64>; 3],
+    /// Per sample, its trapezoid weight (s).
+    trap: Vec<f64>,
+    /// [`noise_level`]'s deviations.
+    dev: Vec<f64>,
+}
+
+/// Makes `v` exactly `len` long without clearing what it held (the caller writes every entry).
+fn sized<T: Copy + Default>(v: &mut Vec<T>, len: usize) -> &mut [T] {
+    if v.len() < len {
+        v.resize(len, T::default());
+    }
+    &mut v[..len]
+}
+
+/// [`build`] with its working buffers.
+fn build_in(
+    samples: &[Sample],
+    p_ref: [f64; 3],
+    lib: &Library,
+    ws: &WeakSettings,
+    sc: &mut BuildScratch,
+) -> Result<LinearSystem, WeakError> {
     let n = samples.len();
     if n < 5 {
         return Err(WeakError::TooFewSamples { have: n, need: 5 });
     }
     let t_ref = samples[n - 1].t;
-    let t: Vec<f64> = samples.iter().map(|s| s.t - t_ref).collect();
+    sc.t.clear();
+    sc.t.extend(samples.iter().map(|s| s.t - t_ref));
+    let t: &[f64] = &sc.t;
     if !t.windows(2).all(|w| w[1] > w[0]) || !(t[n - 1] - t[0] > 0.0) {
         return Err(WeakError::DegenerateTime);
     }
-    let p: Vec<[f64; 3]> = samples
-        .iter()
-        .map(|s| std::array::from_fn(|a| s.p[a] - p_ref[a]))
-        .collect();
+    sc.p.clear();
+    sc.p.extend(
+        samples
+            .iter()
+            .map(|s| -> [f64; 3] { std::array::from_fn(|a| s.p[a] - p_ref[a]) }),
+    );
+    let p: &[[f64; 3]] = &sc.p;
     let h = half_width(&t, ws.support_frac, ws.support_min_steps);
     if !(h > 0.0 && h.is_finite()) {
         return Err(WeakError::DegenerateTime);
@@ -852,7 +908,7 @@ pub fn build(
     let mut centers: Vec<f64> = Vec::new();
     let mut spans: Vec<(usize, usize)> = Vec::new();
     let (mut lo, mut hi) = (0usize, 0usize);
-    for &c in &t {
+    for &c in t {
         if c - h < t[0] - tol || c + h > t[n - 1] + tol {
             continue;
         }
@@ -896,30 +952,31 @@ pub fn build(
         (lo, lo + 4)
     };
     let nint = n - 1;
-    let mut node_t = vec![0.0; nint * ng];
-    let mut node_w = vec![0.0; nint * ng];
+    let node_t = sized(&mut sc.node_t, nint * ng);
+    let node_w = sized(&mut sc.node_w, nint * ng);
     // positions as rows only where the library needs more than the affine columns' sums
     let mut node_p = if npos != 4 {
         vec![[0.0; 3]; nint * ng]
     } else {
         Vec::new()
     };
+    let [sx, sy, sz] = &mut sc.node_xyz;
     let mut node_xyz = [
-        vec![0.0; nint * ng],
-        vec![0.0; nint * ng],
-        vec![0.0; nint * ng],
+        sized(sx, nint * ng),
+        sized(sy, nint * ng),
+        sized(sz, nint * ng),
     ];
     let mut node_f = if npos != 4 {
         vec![0.0; nint * ng * npos]
     } else {
         Vec::new()
     };
-    let invs: Vec<[f64; 4]> = (0..nint)
-        .map(|j| {
-            let (lo, hi) = stencil(j);
-            lagrange_inv_den(&t, lo, hi)
-        })
-        .collect();
+    sc.invs.clear();
+    sc.invs.extend((0..nint).map(|j| {
+        let (lo, hi) = stencil(j);
+        lagrange_inv_den(t, lo, hi)
+    }));
+    let invs: &[[f64; 4]] = &sc.invs;
     fill_nodes(
         NodeInputs {
             t: &t,
@@ -929,9 +986,12 @@ pub fn build(
             gw: &gw,
         },
         NodeOutputs {
-            t: &mut node_t,
-            w: &mut node_w,
-            xyz: &mut node_xyz,
+            t: node_t,
+            w: node_w,
+            xyz: {
+                let [x, y, z] = &mut node_xyz;
+                [&mut **x, &mut **y, &mut **z]
+            },
         },
     );
     if npos != 4 {
@@ -1056,9 +1116,10 @@ pub fn build(
     // per row, over the samples in its support (Δ_i the sample's trapezoid weight):
     // - the noise gain ‖β_k‖ ≈ sqrt(Σ_i (Δ_i φ_k''(t_i))²);
     // - with the noise correction, the expected noise products Σ Δ_i² (φφ, φφ', φφ'', φ'φ', φ'φ'')
-    let trap: Vec<f64> = (0..n)
-        .map(|i| 0.5 * (t[(i + 1).min(n - 1)] - t[i.saturating_sub(1)]))
-        .collect();
+    sc.trap.clear();
+    sc.trap
+        .extend((0..n).map(|i| 0.5 * (t[(i + 1).min(n - 1)] - t[i.saturating_sub(1)])));
+    let trap: &[f64] = &sc.trap;
     let want_cov = ws.noise_correction && lib.degree() == 1;
     let mut bnoise: Vec<f64> = Vec::with_capacity(centers.len());
     let mut ncov: Vec<[f64; 5]> = Vec::with_capacity(if want_cov { centers.len() } else { 0 });
@@ -1086,7 +1147,7 @@ pub fn build(
             ncov.push(acc);
         }
     }
-    let noise = noise_level(&t, &p);
+    let noise = noise_level_in(t, p, &mut sc.dev);
     Ok(LinearSystem {
         products: Default::default(),
         ncov,
@@ -1186,7 +1247,10 @@ mod tests {
                 let out = NodeOutputs {
                     t: &mut nt,
                     w: &mut nw,
-                    xyz: &mut xyz,
+                    xyz: {
+                        let [x, y, z] = &mut xyz;
+                        [&mut x[..], &mut y[..], &mut z[..]]
+                    },
                 };
                 match lanes {
                     0 => fill_nodes(inp, out),

@@ -86,6 +86,11 @@ const RUNG_SPAN_FRAC: f64 = 0.5;
 /// set of `scripts/split.json`).
 const BLEND_PRUNE: f64 = 4.0;
 
+/// Process-noise scales of the IMM filters run beside the fits (multiples of the in-project
+/// peer's fixed set, `ImmConfig::default`): the peer's own, and one for manoeuvring flight;
+/// the better-scored one is the candidate (chosen on the tuning set of `scripts/split.json`).
+const IMM_Q_SCALES: [f64; 2] = [1.0, 100.0];
+
 /// How the linear system of a window is built.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Method {
@@ -915,9 +920,10 @@ pub struct Forecaster {
     rungs: Vec<f64>,
     /// Per-sample scores of the rungs' models (slots `0..rungs.len()`), then CV, CA and still.
     lead: LeadScorer,
-    /// The interacting-multiple-model filter (CV, CA, coordinated turn; `imm.rs`) run on the same
-    /// samples: its path is a candidate of the choice ([`Candidates::imm`]).
-    imm: Imm,
+    /// The interacting-multiple-model filters (CV, CA, coordinated turn; `imm.rs`) run on the same
+    /// samples, one per process-noise scale of [`IMM_Q_SCALES`]: the better-scored one's path is a
+    /// candidate of the choice ([`Candidates::imm`]; the elastic window uses the first).
+    imm: [Imm; 2],
     /// Refits of the ladder so far: turns the rung [`ladder::fit_set`] adds in rotation.
     ladder_turn: usize,
     /// Per rung, the (τ, ν) of its last full selection: a rung fitted while another is preferred
@@ -994,10 +1000,15 @@ impl Forecaster {
             scored_buf: Vec::new(),
             lead_buf: Vec::new(),
             band_scale: BandScales::default(),
-            lead: LeadScorer::new(rungs.len() + 4, cfg.score_memory_s),
-            imm: Imm::new(ImmConfig {
-                gap_s: cfg.gap_s,
-                ..ImmConfig::default()
+            lead: LeadScorer::new(rungs.len() + 5, cfg.score_memory_s),
+            imm: IMM_Q_SCALES.map(|k| {
+                Imm::new(
+                    ImmConfig {
+                        gap_s: cfg.gap_s,
+                        ..ImmConfig::default()
+                    }
+                    .with_q_scale(k),
+                )
             }),
             ladder_turn: 0,
             rung_grid: vec![None; rungs.len()],
@@ -1124,12 +1135,14 @@ impl Forecaster {
         (cv, ca)
     }
 
-    /// The IMM filter's mean path at the request's steps, once the filter has been updated twice
+    /// The IMM filters' mean paths at the request's steps, once a filter has been updated twice
     /// (before, its forecast is not its own: `None`).
-    fn imm_path(&mut self, req: &ForecastRequest) -> Option<Vec<[f64; 3]>> {
-        let f = self.imm.forecast(req);
-        (f.status == Status::Ok && f.median.iter().flatten().all(|x| x.is_finite()))
-            .then_some(f.median)
+    fn imm_paths(&mut self, req: &ForecastRequest) -> [Option<Vec<[f64; 3]>>; 2] {
+        self.imm.each_mut().map(|imm| {
+            let f = imm.forecast(req);
+            (f.status == Status::Ok && f.median.iter().flatten().all(|x| x.is_finite()))
+                .then_some(f.median)
+        })
     }
 
     /// Forgets the ladder's scores.
@@ -1147,8 +1160,8 @@ impl Forecaster {
     fn ladder_candidates(
         &mut self,
         req: &ForecastRequest,
-        imm: Option<&[[f64; 3]]>,
-    ) -> (Candidates, f64, [Option<f64>; SLOTS]) {
+        imm: [Option<&[[f64; 3]]>; 2],
+    ) -> (Candidates, f64, [Option<f64>; SLOTS], usize) {
         let span = match (self.history.iter().next(), self.history.last()) {
             (Some(a), Some(b)) => b.t - a.t,
             _ => 0.0,
@@ -1160,7 +1173,7 @@ impl Forecaster {
             .count();
         // the choice uses the partial scores of the first forecast's slots, the rungs' preference
         // only full ones (`LeadScorer::score`)
-        let all: Vec<Option<f64>> = (0..n_rungs + 4).map(|k| self.lead.score(k, true)).collect();
+        let all: Vec<Option<f64>> = (0..n_rungs + 5).map(|k| self.lead.score(k, true)).collect();
         let full: Vec<Option<f64>> = (0..n_rungs).map(|k| self.lead.score(k, false)).collect();
         let score = |k: usize| all[k];
         let by_score = |a: &(usize, f64), b: &(usize, f64)| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0));
@@ -1225,7 +1238,7 @@ impl Forecaster {
                 .as_ref()
                 .expect("the shortest rung is always fitted")
                 .0;
-            let mut paths: Vec<Option<&[[f64; 3]]>> = Vec::with_capacity(n_rungs + 4);
+            let mut paths: Vec<Option<&[[f64; 3]]>> = Vec::with_capacity(n_rungs + 5);
             for k in 0..n_rungs {
                 paths.push(
                     fits.get(k)
@@ -1237,17 +1250,23 @@ impl Forecaster {
             paths.push(cv.as_deref());
             paths.push(ca.as_deref());
             paths.push(c.still.as_deref());
-            paths.push(imm);
+            paths.extend(imm);
             self.lead
                 .add(origin, &c.t, &paths, self.cfg.score_horizon_s);
         }
+        // the better-scored IMM filter (the first while neither has a score)
+        let imm_k = match (score(n_rungs + 3), score(n_rungs + 4)) {
+            (Some(a), Some(b)) if b < a => 1,
+            (None, Some(_)) => 1,
+            _ => 0,
+        };
         let scores = [
             None,
             score(chosen),
             score(n_rungs),
             score(n_rungs + 1),
             score(n_rungs + 2),
-            score(n_rungs + 3),
+            score(n_rungs + 3 + imm_k),
         ];
         // the fallbacks of the shortest rung: never thinned, they fit the newest samples densely
         let shortest = &mut fits[0]
@@ -1266,7 +1285,7 @@ impl Forecaster {
             .swap_remove(chosen)
             .expect("the chosen rung was fitted");
         (c.cv, c.ca, c.still, c.noise, c.state) = (cv, ca, still, noise, st);
-        (c, w, scores)
+        (c, w, scores, imm_k)
     }
 
     /// The scores `choice` uses: the recent scored errors once the model has one; before that the
@@ -1381,7 +1400,9 @@ impl Predictor for Forecaster {
     }
 
     fn push(&mut self, s: Sample) -> PushOutcome {
-        let _ = self.imm.push(s);
+        for imm in &mut self.imm {
+            let _ = imm.push(s);
+        }
         let out = self.history.push(s);
         match out {
             PushOutcome::Rejected(_) => return out,
@@ -1425,8 +1446,8 @@ impl Predictor for Forecaster {
     }
 
     fn forecast(&mut self, req: &ForecastRequest) -> Forecast {
-        let imm = self.imm_path(req);
-        let (mut c, w, lead_scores) = match self.cfg.window_mode {
+        let [imm0, imm1] = self.imm_paths(req);
+        let (mut c, w, lead_scores, imm_k) = match self.cfg.window_mode {
             WindowMode::Elastic => {
                 let (samples, flags, w) = self.window_samples(self.window.length());
                 let c = candidates_flagged(
@@ -1438,14 +1459,14 @@ impl Predictor for Forecaster {
                     req,
                     FitPlan::FULL,
                 );
-                (c, w, None)
+                (c, w, None, 0)
             }
             WindowMode::Ladder => {
-                let (c, w, sc) = self.ladder_candidates(req, imm.as_deref());
-                (c, w, Some(sc))
+                let (c, w, sc, k) = self.ladder_candidates(req, [imm0.as_deref(), imm1.as_deref()]);
+                (c, w, Some(sc), k)
             }
         };
-        c.imm = imm;
+        c.imm = if imm_k == 0 { imm0 } else { imm1 };
         // the choice's scores, once for the pick and the blend
         let scores = match lead_scores {
             Some(sc) if sc[1].is_some() => sc,
@@ -1493,7 +1514,7 @@ impl Predictor for Forecaster {
         self.scorer.clear();
         self.clear_ladder();
         self.window.reset();
-        self.imm.reset();
+        self.imm.iter_mut().for_each(|imm| imm.reset());
     }
 
     fn stats(&self) -> HistoryStats {
@@ -1526,9 +1547,11 @@ mod tests {
         };
         // before two updates the filter's forecast is not its own
         fc.push(Sample::new(0.0, circle(0.0)));
-        assert!(fc.imm_path(&req).is_none());
+        assert!(fc.imm_paths(&req).iter().all(|p| p.is_none()));
         feed(&mut fc, 6.0, 0.005, circle);
-        let imm = fc.imm_path(&req).expect("an IMM path after 6 s");
+        let imm = fc.imm_paths(&req)[0]
+            .clone()
+            .expect("an IMM path after 6 s");
         let miss = |p: [f64; 3]| {
             let q = circle(7.0);
             (0..3).map(|a| (p[a] - q[a]).powi(2)).sum::<f64>().sqrt()

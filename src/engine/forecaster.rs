@@ -918,7 +918,8 @@ pub struct Forecaster {
     band_scale: BandScales,
     /// Window lengths of the ladder, s (`window_mode: ladder`).
     rungs: Vec<f64>,
-    /// Per-sample scores of the rungs' models (slots `0..rungs.len()`), then CV, CA and still.
+    /// Per-sample scores of the rungs' models (slots `0..rungs.len()`), then CV, CA, still and the
+    /// two IMM filters.
     lead: LeadScorer,
     /// The interacting-multiple-model filters (CV, CA, coordinated turn; `imm.rs`) run on the same
     /// samples, one per process-noise scale of [`IMM_Q_SCALES`]: the better-scored one's path is a
@@ -1101,6 +1102,7 @@ impl Forecaster {
             .map(|s| std::array::from_fn(|i| s.p[i] - p_ref[i]))
             .collect();
         let lead: Vec<f64> = t.iter().map(|x| x - t_ref).collect();
+        let ones = vec![1.0; tl.len()];
         for (slot, deg) in [(0usize, 1usize), (1, 2)] {
             let mut prev_start = usize::MAX;
             for k in 1..n_rungs {
@@ -1110,13 +1112,13 @@ impl Forecaster {
                 }
                 prev_start = start;
                 let n = tl.len() - start;
-                let w = vec![1.0; n];
-                let Some(st) = motion::poly_fit(&tl[start..], &pl[start..], &w, deg)
+                let w = &ones[start..];
+                let Some(st) = motion::poly_fit(&tl[start..], &pl[start..], w, deg)
                     .filter(|s| s.degree == deg && n > deg + 1)
                 else {
                     break;
                 };
-                let Some(hi) = motion::poly_fit(&tl[start..], &pl[start..], &w, deg + 1)
+                let Some(hi) = motion::poly_fit(&tl[start..], &pl[start..], w, deg + 1)
                     .filter(|s| s.degree == deg + 1 && n > deg + 2)
                 else {
                     break;
@@ -1135,14 +1137,20 @@ impl Forecaster {
         (cv, ca)
     }
 
-    /// The IMM filters' mean paths at the request's steps, once a filter has been updated twice
-    /// (before, its forecast is not its own: `None`).
-    fn imm_paths(&mut self, req: &ForecastRequest) -> [Option<Vec<[f64; 3]>>; 2] {
-        self.imm.each_mut().map(|imm| {
-            let f = imm.forecast(req);
-            (f.status == Status::Ok && f.median.iter().flatten().all(|x| x.is_finite()))
-                .then_some(f.median)
-        })
+    /// IMM filter `k`'s mean path at the request's steps, once it has been updated twice (before,
+    /// its forecast is not its own: `None`).
+    fn imm_path(&mut self, k: usize, req: &ForecastRequest) -> Option<Vec<[f64; 3]>> {
+        let f = self.imm[k].forecast(req);
+        (f.status == Status::Ok && f.median.iter().flatten().all(|x| x.is_finite()))
+            .then_some(f.median)
+    }
+
+    /// The IMM filters this window mode uses: both for the ladder, the first for the elastic window.
+    fn imm_used(&self) -> usize {
+        match self.cfg.window_mode {
+            WindowMode::Ladder => self.imm.len(),
+            WindowMode::Elastic => 1,
+        }
     }
 
     /// Forgets the ladder's scores.
@@ -1153,15 +1161,16 @@ impl Forecaster {
 
     /// The window ladder (`ladder.rs`): every rung the history spans is fitted (the best-scored
     /// one with the ensemble, the others as single fits), every rung's model path and the
-    /// fallbacks are registered with the per-sample scorer, and the best-scored rung with a model
-    /// (the shortest before any score) gives the candidates. Returns them, the window span (s)
+    /// fallbacks and the IMM filters' paths `imm` are registered with the per-sample scorer, and
+    /// the best-scored rung with a model (the shortest before any score) gives the candidates,
+    /// with the better-scored IMM path as [`Candidates::imm`]. Returns them, the window span (s)
     /// and the choice's per-sample scores (slots of [`SLOTS`]; the model's is `None` before it
     /// has one).
     fn ladder_candidates(
         &mut self,
         req: &ForecastRequest,
-        imm: [Option<&[[f64; 3]]>; 2],
-    ) -> (Candidates, f64, [Option<f64>; SLOTS], usize) {
+        imm: [Option<Vec<[f64; 3]>>; 2],
+    ) -> (Candidates, f64, [Option<f64>; SLOTS]) {
         let span = match (self.history.iter().next(), self.history.last()) {
             (Some(a), Some(b)) => b.t - a.t,
             _ => 0.0,
@@ -1250,7 +1259,7 @@ impl Forecaster {
             paths.push(cv.as_deref());
             paths.push(ca.as_deref());
             paths.push(c.still.as_deref());
-            paths.extend(imm);
+            paths.extend(imm.iter().map(|p| p.as_deref()));
             self.lead
                 .add(origin, &c.t, &paths, self.cfg.score_horizon_s);
         }
@@ -1285,7 +1294,9 @@ impl Forecaster {
             .swap_remove(chosen)
             .expect("the chosen rung was fitted");
         (c.cv, c.ca, c.still, c.noise, c.state) = (cv, ca, still, noise, st);
-        (c, w, scores, imm_k)
+        let [imm0, imm1] = imm;
+        c.imm = if imm_k == 0 { imm0 } else { imm1 };
+        (c, w, scores)
     }
 
     /// The scores `choice` uses: the recent scored errors once the model has one; before that the
@@ -1400,7 +1411,8 @@ impl Predictor for Forecaster {
     }
 
     fn push(&mut self, s: Sample) -> PushOutcome {
-        for imm in &mut self.imm {
+        let used = self.imm_used();
+        for imm in &mut self.imm[..used] {
             let _ = imm.push(s);
         }
         let out = self.history.push(s);
@@ -1446,8 +1458,8 @@ impl Predictor for Forecaster {
     }
 
     fn forecast(&mut self, req: &ForecastRequest) -> Forecast {
-        let [imm0, imm1] = self.imm_paths(req);
-        let (mut c, w, lead_scores, imm_k) = match self.cfg.window_mode {
+        let imm0 = self.imm_path(0, req);
+        let (c, w, lead_scores) = match self.cfg.window_mode {
             WindowMode::Elastic => {
                 let (samples, flags, w) = self.window_samples(self.window.length());
                 let c = candidates_flagged(
@@ -1459,14 +1471,14 @@ impl Predictor for Forecaster {
                     req,
                     FitPlan::FULL,
                 );
-                (c, w, None, 0)
+                (Candidates { imm: imm0, ..c }, w, None)
             }
             WindowMode::Ladder => {
-                let (c, w, sc, k) = self.ladder_candidates(req, [imm0.as_deref(), imm1.as_deref()]);
-                (c, w, Some(sc), k)
+                let imm1 = self.imm_path(1, req);
+                let (c, w, sc) = self.ladder_candidates(req, [imm0, imm1]);
+                (c, w, Some(sc))
             }
         };
-        c.imm = if imm_k == 0 { imm0 } else { imm1 };
         // the choice's scores, once for the pick and the blend
         let scores = match lead_scores {
             Some(sc) if sc[1].is_some() => sc,
@@ -1547,11 +1559,9 @@ mod tests {
         };
         // before two updates the filter's forecast is not its own
         fc.push(Sample::new(0.0, circle(0.0)));
-        assert!(fc.imm_paths(&req).iter().all(|p| p.is_none()));
+        assert!((0..2).all(|k| fc.imm_path(k, &req).is_none()));
         feed(&mut fc, 6.0, 0.005, circle);
-        let imm = fc.imm_paths(&req)[0]
-            .clone()
-            .expect("an IMM path after 6 s");
+        let imm = fc.imm_path(0, &req).expect("an IMM path after 6 s");
         let miss = |p: [f64; 3]| {
             let q = circle(7.0);
             (0..3).map(|a| (p[a] - q[a]).powi(2)).sum::<f64>().sqrt()

@@ -44,6 +44,8 @@ pub mod sim;
 #[doc(hidden)]
 pub mod cli;
 #[doc(hidden)]
+pub mod driver;
+#[doc(hidden)]
 pub mod eval;
 #[doc(hidden)]
 pub mod forecast_msgs;

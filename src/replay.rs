@@ -1,35 +1,39 @@
 //! Bag in → the node's per-obstacle [`Pipeline`] → bag out, on bag time.
 //!
 //! Every pose message of an obstacle topic (PoseStamped, PoseWithCovarianceStamped, Odometry,
-//! PointStamped) is offered to that obstacle's pipeline in log-time order. Refits happen on the
-//! bag's header-stamp clock, as the node's timer would: at `t₀ + k·prediction_period` for
-//! `k·prediction_period < 1 s`, then at `t₀ + 1 s + j·prediction_period` (`t₀` = the obstacle's first
-//! stamp), each with the samples stamped at or before it, skipped when no new sample arrived —
-//! the same instants as `eval --protocol horizon --every <prediction_period>`.
+//! PointStamped) is pushed, in log-time order, into that obstacle's [`Driver`] — the same
+//! per-obstacle loop the live node runs — with the bag's log time as the clock (the node's clock
+//! when a bag is played into it with `/clock`). The driver's timer ticks are simulated on log
+//! time at `first log time + j·tick` (ticks that cannot matter, in a gap, are skipped), and
+//! continue for `stale_timeout` after the last message, so refit slots, the refit of a paused
+//! input and `stale` forecasts come out as the live node would publish them.
+//! With [`ReplayOptions::eval_schedule`] (`replay --eval-schedule`) the driver refits on eval's
+//! horizon instants instead: `t₀ + 1 s + j·prediction_period` on the header stamps (`t₀` = the
+//! obstacle's first stamp), each with the samples stamped at or before it, skipped when no new
+//! sample arrived — the instants of `eval --protocol horizon --every <prediction_period>`.
 //!
 //! Scoring uses `eval`'s own functions ([`crate::eval::protocol::truth_at`],
-//! [`crate::eval::protocol::path_at`], [`crate::eval::metrics::summarize`]): each forecast made at
-//! or after `t₀ + 1 s` (the horizon protocol's warm-up) is scored at its own step times against
+//! [`crate::eval::protocol::path_at`], [`crate::eval::metrics::summarize`]): each forecast from a
+//! sample at or after `t₀ + 1 s` (the horizon protocol's warm-up) is scored at its own step times against
 //! the truth — the `<topic>_truth` topic when the bag has one (and [`Truth::Auto`]), else the
 //! obstacle's own later samples — interpolated linearly, skipping steps past the data or inside
 //! gaps. With `time_step` = eval's grid (`min(0.05 s, horizon/10)`) and
-//! [`ReplayOptions::eval_schedule`] (no forecast during the warm-up, `replay --eval-schedule`), the
-//! replayed error equals `eval`'s on the same samples; without it, the forecasts of the first
-//! second (made, published, not scored) also feed the engine's self-scoring, as in the live node.
+//! [`ReplayOptions::eval_schedule`], the replayed error equals `eval`'s on the same samples;
+//! without it, the forecasts of the first second (made, published, not scored) also feed the
+//! engine's self-scoring, as in the live node.
 //!
 //! The output bag holds the node's topics: the inputs, `/<id>/predicted_path`, `/<id>/forecast`,
 //! `/obstacle_forecaster/debug` (ForecastDebug), `/obstacle_forecaster/forecasts`
 //! (ObstacleForecastArray: one per round of `prediction_period` of bag log time, from the bag's
 //! first message, holding each obstacle's newest forecast of that round and stamped at its end —
-//! the node's clock during a replay is the bag's log time), `/obstacle_forecaster/markers` and
-//! `/diagnostics`.
+//! the node's clock during a replay is the bag's log time), `markers_topic` (one MarkerArray per
+//! refit) and `diagnostics_topic` (every `diagnostics_period`), with the node's output QoS depth.
 
 use crate::bag::{read_bag, Bag, BagError, BagWriter, Qos, TopicId, WriterOptions};
+use crate::driver::{Action, Driver, Event, Schedule};
 use crate::engine::{Sample, Status};
-use crate::eval::metrics::{summarize, Cycle, Step, Summary};
-use crate::eval::protocol::{
-    band_at, is_static, path_at, truth_at, KeptForecast, HORIZON_WARMUP_S,
-};
+use crate::eval::metrics::{summarize, Cycle, Summary};
+use crate::eval::protocol::{is_static, score_steps, KeptForecast, HORIZON_WARMUP_S};
 use crate::input::{decode, InputType};
 use crate::msgs::builtin_interfaces::Time;
 use crate::msgs::diagnostic_msgs::DiagnosticArray;
@@ -41,7 +45,7 @@ use crate::msgs::visualization_msgs::MarkerArray;
 use crate::node::diag::obstacle_status;
 use crate::node::settings::Settings;
 use crate::node::topics::{self, Discovered};
-use crate::pipeline::{Outputs, Pipeline, PredictorFactory};
+use crate::pipeline::{Outputs, Pipeline, PredictorFactory, StaleOutputs};
 use crate::rounds::ForecastRound;
 use std::collections::BTreeMap;
 use std::path::{Path as FsPath, PathBuf};
@@ -93,9 +97,10 @@ pub struct ReplayOptions {
     pub truth: Truth,
     /// Show a progress bar (on a terminal, for bags with many messages).
     pub progress: bool,
-    /// Make no forecast before the 1 s warm-up (exactly `eval --protocol horizon`'s schedule;
-    /// the engine scores its own forecasts, so earlier forecasts change its later state).
-    /// Off: forecasts from the first sample on, as the live node does (scored after 1 s).
+    /// Refit on `eval --protocol horizon`'s instants on the header stamps, none before the 1 s
+    /// warm-up (the engine scores its own forecasts, so earlier forecasts change its later
+    /// state), and no staleness. Off: the live node's schedule on log time, from the first
+    /// sample on (forecasts scored after 1 s).
     pub eval_schedule: bool,
     /// Keep every forecast path in the report (for plots).
     pub keep: bool,
@@ -173,25 +178,9 @@ pub struct ReplayReport {
 
 /// Scores one forecast against `truth` at its step times (eval's horizon rule).
 fn score(out: &Outputs, truth: &[Sample], gap_s: f64) -> Cycle {
-    let (f, last) = (&out.raw, out.last);
-    let mut steps = Vec::new();
-    for &t in &f.t {
-        let (Some(tr), Some(fp)) = (truth_at(truth, t, gap_s), path_at(f, last.t, last.p, t))
-        else {
-            continue;
-        };
-        let err = [fp[0] - tr[0], fp[1] - tr[1], fp[2] - tr[2]];
-        if err.iter().all(|e| e.is_finite()) {
-            steps.push(Step {
-                lead: t - last.t,
-                err,
-                band90: band_at(f, last.t, t),
-                in_ellipsoid90: crate::eval::protocol::in_ellipsoid90(f, t, err),
-            });
-        }
-    }
+    let f = &out.raw;
     Cycle {
-        steps,
+        steps: score_steps(f, out.last, &f.t, truth, gap_s),
         fallback: f.status != Status::Ok,
         static_path: is_static(f),
         refit_ms: out.fit_time_s * 1e3,
@@ -220,9 +209,11 @@ struct Track {
     id: String,
     topic: String,
     ty: InputType,
-    pipeline: Pipeline,
+    driver: Driver,
+    /// The first finite sample's time, pipeline s (the scoring warm-up's start).
     t0: Option<f64>,
-    k: u64,
+    /// The next simulated timer tick, ns of log time ([`Schedule::Slots`]).
+    next_tick: i64,
     truth: Vec<Sample>,
     truth_topic: Option<String>,
     cycles: Vec<Cycle>,
@@ -230,7 +221,6 @@ struct Track {
     statuses: BTreeMap<String, usize>,
     finite: bool,
     undecodable: usize,
-    last_input_t: Option<f64>,
     kept: Option<Vec<KeptForecast>>,
     out_topics: Option<(TopicId, TopicId, TopicId)>,
 }
@@ -238,7 +228,8 @@ struct Track {
 /// The node-level output topics of a replay and its `~/forecasts` rounds: one per `period_ns`
 /// of log time (see the module doc).
 struct Rounds {
-    markers: TopicId,
+    /// `markers_topic`, unless `publish_markers` is off.
+    markers: Option<TopicId>,
     debug: TopicId,
     topic: TopicId,
     round: ForecastRound,
@@ -278,42 +269,6 @@ struct Out<'a> {
     rounds: &'a mut Rounds,
 }
 
-impl Track {
-    /// The k-th refit instant (see the module doc).
-    fn instant(&self, period: f64, k: u64) -> f64 {
-        let t0 = self.t0.unwrap_or(0.0);
-        let warm = (HORIZON_WARMUP_S / period - 1e-9).ceil() as u64;
-        if k < warm {
-            t0 + k as f64 * period
-        } else {
-            t0 + HORIZON_WARMUP_S + (k - warm) as f64 * period
-        }
-    }
-
-    /// The smallest `k ≥ from` whose instant is at or after `t`, in O(1) whatever the distance.
-    fn first_instant_at_or_after(&self, period: f64, t: f64, from: u64) -> u64 {
-        let t0 = self.t0.unwrap_or(0.0);
-        let warm = (HORIZON_WARMUP_S / period - 1e-9).ceil() as u64;
-        let guess = if t < t0 + HORIZON_WARMUP_S {
-            ((t - t0) / period).floor()
-        } else {
-            warm as f64 + ((t - t0 - HORIZON_WARMUP_S) / period).floor()
-        };
-        let mut k = if guess.is_finite() && guess > 0.0 {
-            (guess as u64).max(from)
-        } else {
-            from
-        };
-        while k > from && self.instant(period, k - 1) >= t {
-            k -= 1;
-        }
-        while self.instant(period, k) < t {
-            k += 1;
-        }
-        k
-    }
-}
-
 /// Replays `bag_path` with `settings` (its `obstacle_topics` and the bag's topics that
 /// `obstacle_topic_pattern` matches, of its shard, or every pose topic of the bag when
 /// `auto_topics`), forecasting with predictors from `factory`.
@@ -344,7 +299,7 @@ pub fn replay(
     let mut player = Player::new(&bag, settings, opts, tracks, writer)?;
     player.load_truth();
     player.play_messages()?;
-    player.refit_to_the_end()?;
+    player.play_to_the_end()?;
     player.finish(bag_path)
 }
 
@@ -392,9 +347,19 @@ fn open_writer(opts: &ReplayOptions) -> Result<Option<BagWriter>, ReplayError> {
     Ok(Some(w))
 }
 
-/// QoS of every topic of the output bag.
-fn out_qos() -> Qos {
-    Qos::reliable(10)
+/// QoS of every topic of the output bag: the node's output QoS (reliable, `output_depth`).
+fn out_qos(settings: &Settings) -> Qos {
+    Qos::reliable(u32::try_from(settings.node.output_depth).unwrap_or(u32::MAX))
+}
+
+/// A node-level topic parameter resolved as the node resolves it.
+fn node_topic(name: &str) -> Result<String, ReplayError> {
+    crate::node::names::resolve(name, "/", REPLAY_NODE.trim_start_matches('/')).map_err(|e| {
+        ReplayError::Topic {
+            topic: name.into(),
+            why: e.to_string(),
+        }
+    })
 }
 
 /// Checks one wanted obstacle against the bag and makes its track (its output topics added to
@@ -424,16 +389,22 @@ fn open_track(
         && bag.channels.iter().any(|c| c.topic == truth_name))
     .then_some(truth_name);
     let out_topics = match writer {
-        Some(w) => Some(track_topics(w, &id, &topic, ty)?),
+        Some(w) => Some(track_topics(w, &out_qos(settings), &id, &topic, ty)?),
         None => None,
     };
+    let schedule = if opts.eval_schedule {
+        Schedule::Instants
+    } else {
+        Schedule::Slots
+    };
+    let pipeline = Pipeline::new(id.clone(), settings.pipeline(), factory.clone());
     Ok(Track {
-        pipeline: Pipeline::new(id.clone(), settings.pipeline(), factory.clone()),
+        driver: Driver::new(pipeline, settings.driver(), schedule),
         id,
         topic,
         ty,
         t0: None,
-        k: 0,
+        next_tick: 0,
         truth: Vec::new(),
         truth_topic,
         cycles: Vec::new(),
@@ -441,7 +412,6 @@ fn open_track(
         statuses: BTreeMap::new(),
         finite: true,
         undecodable: 0,
-        last_input_t: None,
         kept: opts.keep.then(Vec::new),
         out_topics,
     })
@@ -450,22 +420,22 @@ fn open_track(
 /// Adds an obstacle's topics to the output bag: `(path, forecast, input)`.
 fn track_topics(
     w: &mut BagWriter,
+    q: &Qos,
     id: &str,
     topic: &str,
     ty: InputType,
 ) -> Result<(TopicId, TopicId, TopicId), ReplayError> {
-    let q = out_qos();
     let in_id = match ty {
-        InputType::PoseStamped => w.add_topic::<PoseStamped>(topic, &q)?,
+        InputType::PoseStamped => w.add_topic::<PoseStamped>(topic, q)?,
         InputType::PoseWithCovarianceStamped => {
-            w.add_topic::<PoseWithCovarianceStamped>(topic, &q)?
+            w.add_topic::<PoseWithCovarianceStamped>(topic, q)?
         }
-        InputType::Odometry => w.add_topic::<Odometry>(topic, &q)?,
-        InputType::PointStamped => w.add_topic::<PointStamped>(topic, &q)?,
+        InputType::Odometry => w.add_topic::<Odometry>(topic, q)?,
+        InputType::PointStamped => w.add_topic::<PointStamped>(topic, q)?,
     };
     Ok((
-        w.add_topic::<Path>(&format!("/{id}/predicted_path"), &q)?,
-        w.add_topic::<ObstacleForecast>(&format!("/{id}/forecast"), &q)?,
+        w.add_topic::<Path>(&format!("/{id}/predicted_path"), q)?,
+        w.add_topic::<ObstacleForecast>(&format!("/{id}/forecast"), q)?,
         in_id,
     ))
 }
@@ -474,20 +444,23 @@ fn track_topics(
 struct OutBag {
     writer: BagWriter,
     rounds: Rounds,
-    diagnostics: TopicId,
+    /// `diagnostics_topic`, unless `publish_diagnostics` is off.
+    diagnostics: Option<TopicId>,
     /// Truth topic → its output topic.
     truth: BTreeMap<String, TopicId>,
 }
 
 impl OutBag {
-    /// Adds the truth topics of `tracks` and the node-level topics to `writer`.
+    /// Adds the truth topics of `tracks` and the node-level topics `settings` name to `writer`.
     fn new(
         mut writer: BagWriter,
         tracks: &[Track],
         first_log: u64,
-        period_ns: u64,
+        settings: &Settings,
     ) -> Result<Self, ReplayError> {
-        let q = out_qos();
+        let q = out_qos(settings);
+        let n = &settings.node;
+        let period_ns = ((n.prediction_period_s * 1e9).round() as u64).max(1);
         let mut truth = BTreeMap::new();
         for t in tracks {
             if let Some(tt) = &t.truth_topic {
@@ -495,7 +468,10 @@ impl OutBag {
             }
         }
         let rounds = Rounds {
-            markers: writer.add_topic::<MarkerArray>(&format!("{REPLAY_NODE}/markers"), &q)?,
+            markers: match n.publish_markers {
+                true => Some(writer.add_topic::<MarkerArray>(&node_topic(&n.markers_topic)?, &q)?),
+                false => None,
+            },
             debug: writer.add_topic::<ForecastDebug>(&format!("{REPLAY_NODE}/debug"), &q)?,
             topic: writer
                 .add_topic::<ObstacleForecastArray>(&format!("{REPLAY_NODE}/forecasts"), &q)?,
@@ -503,7 +479,12 @@ impl OutBag {
             end_ns: first_log.saturating_add(period_ns),
             period_ns,
         };
-        let diagnostics = writer.add_topic::<DiagnosticArray>("/diagnostics", &q)?;
+        let diagnostics = match n.publish_diagnostics {
+            true => {
+                Some(writer.add_topic::<DiagnosticArray>(&node_topic(&n.diagnostics_topic)?, &q)?)
+            }
+            false => None,
+        };
         Ok(Self {
             writer,
             rounds,
@@ -529,8 +510,9 @@ struct Player<'a> {
     /// Input topic → its track.
     routes: BTreeMap<String, usize>,
     out: Option<OutBag>,
-    period: f64,
     first_log: u64,
+    /// The simulated timer's period, ns.
+    tick_ns: i64,
     last_diag_log: Option<u64>,
 }
 
@@ -542,13 +524,16 @@ impl<'a> Player<'a> {
         tracks: Vec<Track>,
         writer: Option<BagWriter>,
     ) -> Result<Self, ReplayError> {
-        let period = settings.node.prediction_period_s;
+        let tick_ns = settings.driver().tick_ns();
         let first_log = bag.messages.first().map(|m| m.log_time).unwrap_or(0);
-        let period_ns = ((period * 1e9).round() as u64).max(1);
         let out = match writer {
-            Some(w) => Some(OutBag::new(w, &tracks, first_log, period_ns)?),
+            Some(w) => Some(OutBag::new(w, &tracks, first_log, settings)?),
             None => None,
         };
+        let mut tracks = tracks;
+        for t in tracks.iter_mut() {
+            t.next_tick = i64::try_from(first_log).unwrap_or(i64::MAX);
+        }
         let routes = tracks
             .iter()
             .enumerate()
@@ -561,8 +546,8 @@ impl<'a> Player<'a> {
             tracks,
             routes,
             out,
-            period,
             first_log,
+            tick_ns,
             last_diag_log: None,
         })
     }
@@ -575,7 +560,7 @@ impl<'a> Player<'a> {
                 .messages_on(&tr.topic)
                 .find_map(|m| decode(tr.ty, &m.data));
             if let Some(f) = first {
-                tr.pipeline.to_secs(f.stamp_ns);
+                tr.driver.pipeline_mut().to_secs(f.stamp_ns);
             }
             let source = tr.truth_topic.clone().unwrap_or_else(|| tr.topic.clone());
             let ty = if tr.truth_topic.is_some() {
@@ -590,7 +575,7 @@ impl<'a> Player<'a> {
             let mut truth: Vec<Sample> = Vec::new();
             for m in bag.messages_on(&source) {
                 if let Some(s) = decode(ty, &m.data) {
-                    let t = tr.pipeline.to_secs(s.stamp_ns);
+                    let t = tr.driver.pipeline_mut().to_secs(s.stamp_ns);
                     if s.p.iter().all(|v| v.is_finite()) && truth.last().is_none_or(|l| t > l.t) {
                         truth.push(Sample::new(t, s.p));
                     }
@@ -653,39 +638,64 @@ impl<'a> Player<'a> {
             tr.undecodable += 1;
             return Ok(());
         };
-        let t = tr.pipeline.to_secs(s.stamp_ns);
         if tr.t0.is_none() && s.p.iter().all(|v| v.is_finite()) {
-            tr.t0 = Some(t);
+            tr.t0 = Some(tr.driver.pipeline_mut().to_secs(s.stamp_ns));
         }
-        // Refit instants passed before this sample. Once nothing new is held, the instants
-        // left before it would all be skipped: jump past them (work bounded by the samples,
-        // not by the length of a gap in the stamps).
-        let (period, gap_s) = (self.period, self.settings.engine.gap_s);
-        while tr.t0.is_some() && tr.instant(period, tr.k) < t {
-            let at = tr.instant(period, tr.k);
-            tr.k += 1;
-            let out = self.out.as_mut().map(OutBag::out);
-            refit_track(tr, at, gap_s, m.log_time, out, self.opts.eval_schedule)?;
-            if !tr.pipeline.has_new_samples() {
-                tr.k = tr.first_instant_at_or_after(period, t, tr.k);
-            }
-        }
-        // The node's clock during a replay is the bag's log time.
-        tr.pipeline.offer_at(&s, i64::try_from(m.log_time).ok());
-        if s.p.iter().all(|v| v.is_finite()) {
-            tr.last_input_t = Some(tr.last_input_t.map_or(t, |l: f64| l.max(t)));
-        }
+        self.tick_until(m.log_time)?;
+        let tr = &mut self.tracks[ti];
+        tr.driver.push(Event::Sample {
+            sample: s,
+            now_ns: i64::try_from(m.log_time).ok(),
+            tag: (),
+        });
+        let out = self.out.as_mut().map(OutBag::out);
+        tr.drain(m.log_time, out)?;
         self.write_diagnostics(m.log_time)
     }
 
-    /// Every obstacle's diagnostics, at most once per second of log time.
+    /// Every track's simulated timer ticks before `log_time` (the ticks no driver needs
+    /// skipped: work bounded by the messages, not by the length of a gap).
+    fn tick_until(&mut self, log_time: u64) -> Result<(), ReplayError> {
+        let until = i64::try_from(log_time).unwrap_or(i64::MAX);
+        let (first, tick) = (i64::try_from(self.first_log).unwrap_or(0), self.tick_ns);
+        // The first tick of the grid `first + j·tick` at or after `t`.
+        let grid = |t: i64| first + (t.saturating_sub(first).max(0) + tick - 1) / tick * tick;
+        for tr in self.tracks.iter_mut() {
+            while tr.next_tick < until {
+                match tr.driver.next_wake_ns() {
+                    None => {
+                        tr.next_tick = grid(until);
+                        break;
+                    }
+                    Some(w) if w > tr.next_tick => {
+                        tr.next_tick = grid(w);
+                        continue;
+                    }
+                    Some(_) => {}
+                }
+                let now = tr.next_tick;
+                tr.next_tick = now.saturating_add(tick);
+                tr.driver.push(Event::Tick { now_ns: Some(now) });
+                let out = self.out.as_mut().map(OutBag::out);
+                tr.drain(now as u64, out)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Every obstacle's diagnostics, at most once per `diagnostics_period` of log time.
     fn write_diagnostics(&mut self, log_time: u64) -> Result<(), ReplayError> {
-        let Some(o) = self.out.as_mut() else {
+        let Some((o, topic)) = self
+            .out
+            .as_mut()
+            .and_then(|o| o.diagnostics.map(|d| (o, d)))
+        else {
             return Ok(());
         };
+        let every = (self.settings.node.diagnostics_period_s * 1e9).round() as u64;
         if self
             .last_diag_log
-            .is_some_and(|l| log_time < l + 1_000_000_000)
+            .is_some_and(|l| log_time < l.saturating_add(every))
         {
             return Ok(());
         }
@@ -694,31 +704,30 @@ impl<'a> Player<'a> {
         let status = self
             .tracks
             .iter()
-            .map(|t| obstacle_status(t.pipeline.diagnostic(vec![]), REPLAY_NODE, choice))
+            .map(|t| obstacle_status(t.driver.pipeline().diagnostic(vec![]), REPLAY_NODE, choice))
             .collect();
         let header = Header::new(Time::from_nanos(log_time as i64), "");
         o.writer
-            .write(o.diagnostics, log_time, &DiagnosticArray { header, status })?;
+            .write(topic, log_time, &DiagnosticArray { header, status })?;
         Ok(())
     }
 
-    /// The refit instants up to each obstacle's last sample, then the last round.
-    fn refit_to_the_end(&mut self) -> Result<(), ReplayError> {
+    /// After the last message: the ticks of `stale_timeout` more log time (the last refit and
+    /// the `stale` forecasts of the live node; [`Schedule::Instants`]: the instants up to each
+    /// obstacle's last sample), then the last round.
+    fn play_to_the_end(&mut self) -> Result<(), ReplayError> {
         let last_log = self.bag.messages.last().map(|m| m.log_time).unwrap_or(0);
-        let (period, gap_s) = (self.period, self.settings.engine.gap_s);
+        let mut end = last_log;
         for tr in self.tracks.iter_mut() {
-            let Some(t_end) = tr.pipeline_last_t() else {
-                continue;
-            };
-            while tr.pipeline.has_new_samples() && tr.instant(period, tr.k) <= t_end + 1e-12 {
-                let at = tr.instant(period, tr.k);
-                tr.k += 1;
-                let out = self.out.as_mut().map(OutBag::out);
-                refit_track(tr, at, gap_s, last_log, out, self.opts.eval_schedule)?;
-            }
+            tr.driver.push(Event::End);
+            let out = self.out.as_mut().map(OutBag::out);
+            tr.drain(last_log, out)?;
+            let after = tr.driver.settings().stale_timeout_ns + 2 * self.tick_ns;
+            end = end.max(last_log.saturating_add(after.max(0) as u64));
         }
+        self.tick_until(end)?;
         if let Some(o) = self.out.as_mut() {
-            o.rounds.close_until(&mut o.writer, last_log)?;
+            o.rounds.close_until(&mut o.writer, end)?;
             o.rounds.write(&mut o.writer)?;
         }
         Ok(())
@@ -771,7 +780,7 @@ impl Track {
             all_finite: self.finite,
             undecodable: self.undecodable,
             cycles: self.cycles,
-            counters: self.pipeline.counters(),
+            counters: self.driver.pipeline().counters(),
             kept: self.kept.unwrap_or_default(),
             truth: self.truth,
         }
@@ -779,59 +788,89 @@ impl Track {
 }
 
 impl Track {
-    fn pipeline_last_t(&self) -> Option<f64> {
-        self.t0?;
-        self.last_input_t
+    /// Acts on what the driver asks after an event at `log_time`: refits inline, writes the
+    /// forecasts and stale notices.
+    fn drain(&mut self, log_time: u64, mut out: Option<Out>) -> Result<(), ReplayError> {
+        while let Some(a) = self.driver.poll() {
+            match a {
+                Action::Fit => {
+                    if let Some(o) = self.driver.fit() {
+                        self.record(o, log_time, out.as_mut())?;
+                    }
+                }
+                Action::Stale { outputs, .. } => {
+                    self.write_stale(outputs, log_time, out.as_mut())?
+                }
+                Action::Accepted(()) | Action::Warn { .. } | Action::Receiving => {}
+            }
+        }
+        Ok(())
     }
-}
 
-fn refit_track(
-    tr: &mut Track,
-    at: f64,
-    gap_s: f64,
-    log_time: u64,
-    out: Option<Out>,
-    eval_schedule: bool,
-) -> Result<(), ReplayError> {
-    if !tr.pipeline.has_new_samples() {
-        return Ok(());
-    }
-    let warm = at < tr.t0.unwrap_or(0.0) + HORIZON_WARMUP_S - 1e-9;
-    if warm && eval_schedule {
-        return Ok(());
-    }
-    let bag_out = out;
-    let Some(out) = tr.pipeline.refit() else {
-        return Ok(());
-    };
-    tr.forecasts += 1;
-    *tr.statuses
-        .entry(out.forecast.status_text.clone())
-        .or_default() += 1;
-    tr.finite &= all_finite(&out);
-    if !warm {
-        tr.cycles.push(score(&out, &tr.truth, gap_s));
-    }
-    if let Some(k) = tr.kept.as_mut() {
-        let mut t = vec![out.last.t];
-        t.extend(&out.raw.t);
-        let mut p = vec![out.last.p];
-        p.extend(&out.raw.median);
-        k.push(KeptForecast { t, p });
-    }
-    if let (Some(o), Some((path_id, fc_id, _))) = (bag_out, tr.out_topics) {
-        let w = o.writer;
-        w.write(path_id, log_time, &out.path)?;
-        w.write(fc_id, log_time, &out.forecast)?;
-        w.write(o.rounds.debug, log_time, &out.debug)?;
-        w.write(
-            o.rounds.markers,
-            log_time,
-            &MarkerArray {
+    /// Counts, scores (after the warm-up), keeps and writes one forecast.
+    fn record(
+        &mut self,
+        out: Outputs,
+        log_time: u64,
+        bag: Option<&mut Out>,
+    ) -> Result<(), ReplayError> {
+        self.forecasts += 1;
+        *self
+            .statuses
+            .entry(out.forecast.status_text.clone())
+            .or_default() += 1;
+        self.finite &= all_finite(&out);
+        let warm_until = self.t0.unwrap_or(0.0) + HORIZON_WARMUP_S - 1e-9;
+        let instants = self.driver.schedule() == Schedule::Instants;
+        if instants || out.last.t >= warm_until {
+            let gap_s = self.driver.settings().pipeline.gap_s;
+            self.cycles.push(score(&out, &self.truth, gap_s));
+        }
+        if let Some(k) = self.kept.as_mut() {
+            let mut t = vec![out.last.t];
+            t.extend(&out.raw.t);
+            let mut p = vec![out.last.p];
+            p.extend(&out.raw.median);
+            k.push(KeptForecast { t, p });
+        }
+        if let (Some(o), Some((path_id, fc_id, _))) = (bag, self.out_topics) {
+            o.writer.write(path_id, log_time, &out.path)?;
+            o.writer.write(fc_id, log_time, &out.forecast)?;
+            o.writer.write(o.rounds.debug, log_time, &out.debug)?;
+            let markers = MarkerArray {
                 markers: out.markers,
-            },
-        )?;
-        o.rounds.round.add(out.forecast);
+            };
+            if let Some(id) = o.rounds.markers {
+                o.writer.write(id, log_time, &markers)?;
+            }
+            o.rounds.round.add(out.forecast);
+        }
+        Ok(())
     }
-    Ok(())
+
+    /// Writes a `stale` notice as the node publishes it: the forecast, its debug entry, the
+    /// DELETE markers, and its place in the round.
+    fn write_stale(
+        &mut self,
+        st: StaleOutputs,
+        log_time: u64,
+        bag: Option<&mut Out>,
+    ) -> Result<(), ReplayError> {
+        *self
+            .statuses
+            .entry(st.forecast.status_text.clone())
+            .or_default() += 1;
+        if let (Some(o), Some((_, fc_id, _))) = (bag, self.out_topics) {
+            o.writer.write(fc_id, log_time, &st.forecast)?;
+            o.writer.write(o.rounds.debug, log_time, &st.debug)?;
+            let markers = MarkerArray {
+                markers: st.markers,
+            };
+            if let Some(id) = o.rounds.markers {
+                o.writer.write(id, log_time, &markers)?;
+            }
+            o.rounds.round.add(st.forecast);
+        }
+        Ok(())
+    }
 }

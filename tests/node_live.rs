@@ -5,7 +5,9 @@
 //!   refits follow `prediction_period` in simulation time;
 //! - `/rosout`: a frame switch is a warning there, with the node's name, file, function and line;
 //! - two instances with different names publish distinct diagnostics;
-//! - a name already in the graph (an rclpy node, or a running instance) is refused at start.
+//! - a name already in the graph (an rclpy node, or a running instance) is refused at start;
+//! - a bag played into the node at its rate (with `/clock`) and the same bag through `replay`,
+//!   with the same parameters, publish the same forecasts on the same topics.
 //!
 //! The peer script (tests/interop/live_checks.py) stops every process it starts by PID; this test
 //! stops the namespace's process by PID on timeout. Needs root (`unshare -n`), `ip`, python3 with
@@ -208,4 +210,94 @@ fn a_node_name_already_in_the_graph_is_refused_at_start() {
         !p["first_log"].as_str().unwrap().contains("already running"),
         "{ctx}"
     );
+}
+
+#[test]
+fn a_bag_played_live_and_replayed_publishes_the_same_forecasts_on_the_same_topics() {
+    use obstacle_forecaster::msgs::decode_cdr;
+    use obstacle_forecaster::msgs::nav_msgs::Path;
+    use std::collections::{BTreeMap, BTreeSet};
+
+    let (r, work) = common::run_live_case("live_checks.py", "replay_live");
+    let ctx = short(&r);
+    let p = &r["peer"];
+    assert_eq!(p["simulate_exit"], 0, "{ctx}");
+    assert_eq!(p["matched"], true, "{ctx}");
+    assert_eq!(r["exit_replay"], 0, "{ctx}");
+    // The same bag through `replay`, with the node's parameters.
+    let out = work.path().join("replayed");
+    let params: Vec<String> = p["params"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_str().unwrap().to_string())
+        .collect();
+    let st = std::process::Command::new(common::bin())
+        .arg("replay")
+        .arg(work.path().join("bag"))
+        .arg("--fast")
+        .arg("--out")
+        .arg(&out)
+        .arg("--ros-args")
+        .args(&params)
+        .output()
+        .unwrap();
+    assert!(
+        st.status.success(),
+        "{}",
+        String::from_utf8_lossy(&st.stderr)
+    );
+    let bag = obstacle_forecaster::bag::read_bag(&out).unwrap();
+    let replayed: BTreeMap<i64, Vec<[f64; 3]>> = bag
+        .messages_on("/uav/predicted_path")
+        .map(|m| {
+            let path = decode_cdr::<Path>(&m.data).unwrap();
+            let pts = path
+                .poses
+                .iter()
+                .map(|q| [q.pose.position.x, q.pose.position.y, q.pose.position.z])
+                .collect();
+            (path.header.stamp.to_nanos(), pts)
+        })
+        .collect();
+    // Every live path: its stamp among the replayed ones, with the same positions.
+    let live = p["paths"].as_array().unwrap();
+    assert!(live.len() >= 100, "{} live paths\n{ctx}", live.len());
+    let (mut found, mut same) = (0, 0);
+    for l in live {
+        let Some(rp) = replayed.get(&l["stamp"].as_i64().unwrap()) else {
+            continue;
+        };
+        found += 1;
+        let lp = l["p"].as_array().unwrap();
+        let close = lp.len() == rp.len()
+            && lp
+                .iter()
+                .zip(rp)
+                .all(|(a, b)| (0..3).all(|i| (a[i].as_f64().unwrap() - b[i]).abs() <= 1e-6));
+        same += close as usize;
+    }
+    let n = live.len();
+    assert!(
+        found * 10 >= n * 9 && same * 10 >= n * 9,
+        "{found} of {n} live path stamps replayed, {same} with the same positions \
+         ({} replayed)\n{ctx}",
+        replayed.len()
+    );
+    // The same output topics, with the same types.
+    let inputs = ["/uav/pose", "/uav/pose_truth"];
+    let out_topics: BTreeSet<(String, String)> = bag
+        .channels
+        .iter()
+        .filter(|c| !inputs.contains(&c.topic.as_str()))
+        .map(|c| (c.topic.clone(), c.schema_name.clone()))
+        .collect();
+    let live_topics: BTreeSet<(String, String)> = p["topics"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|t| (t[0].as_str().unwrap().into(), t[1].as_str().unwrap().into()))
+        .filter(|(t, _): &(String, String)| t != "/rosout" && t != "/parameter_events")
+        .collect();
+    assert_eq!(out_topics, live_topics, "{ctx}");
 }

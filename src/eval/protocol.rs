@@ -274,6 +274,35 @@ pub fn is_static(f: &Forecast) -> bool {
         .all(|p| (0..3).all(|a| (p[a] - p0[a]).abs() <= 1e-9 * scale))
 }
 
+/// The scored steps of forecast `f` from sample `last` at `times` (s) against `truth`,
+/// interpolated linearly (steps past the data, inside gaps longer than `gap_s` or not finite are
+/// left out). Eval's and replay's one scoring rule.
+pub fn score_steps(
+    f: &Forecast,
+    last: Sample,
+    times: &[f64],
+    truth: &[Sample],
+    gap_s: f64,
+) -> Vec<Step> {
+    let mut steps = Vec::new();
+    for &t in times {
+        let (Some(tr), Some(fp)) = (truth_at(truth, t, gap_s), path_at(f, last.t, last.p, t))
+        else {
+            continue;
+        };
+        let err = [fp[0] - tr[0], fp[1] - tr[1], fp[2] - tr[2]];
+        if err.iter().all(|e| e.is_finite()) {
+            steps.push(Step {
+                lead: t - last.t,
+                err,
+                band90: band_at(f, last.t, t),
+                in_ellipsoid90: in_ellipsoid90(f, t, err),
+            });
+        }
+    }
+    steps
+}
+
 /// Evenly spaced forecast times `base + k·step`, `k < n` (s).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Schedule {
@@ -357,22 +386,7 @@ fn drive(
         let t0 = Instant::now();
         let f = pred.forecast(&req);
         let refit_ms = t0.elapsed().as_secs_f64() * 1e3;
-        let mut steps = Vec::new();
-        for &t in &times {
-            let (Some(tr), Some(fp)) = (truth_at(truth, t, gap_s), path_at(&f, last.t, last.p, t))
-            else {
-                continue;
-            };
-            let err = [fp[0] - tr[0], fp[1] - tr[1], fp[2] - tr[2]];
-            if err.iter().all(|e| e.is_finite()) {
-                steps.push(Step {
-                    lead: t - last.t,
-                    err,
-                    band90: band_at(&f, last.t, t),
-                    in_ellipsoid90: in_ellipsoid90(&f, t, err),
-                });
-            }
-        }
+        let steps = score_steps(&f, last, &times, truth, gap_s);
         if keep {
             let mut kt = vec![last.t];
             kt.extend(&f.t);

@@ -5,15 +5,17 @@
 //! - a rosout task publishing the log lines (see [`rosout`]) on `/rosout`;
 //! - per obstacle, a **subscription task** that takes messages off DDS, converts them to
 //!   [`InputSample`]s and hands them over a bounded channel (never blocking DDS);
-//! - per obstacle, an **obstacle task** owning its [`Pipeline`]: it offers the samples and
-//!   refits on the first sample at or after its next refit slot (its own phase of
-//!   `prediction_period`, a stable hash of its id: [`schedule`]; also on a timer of the same
-//!   period when samples arrived during a fit). The fit runs on tokio's blocking pool, at most
+//! - per obstacle, an **obstacle task**, a thin front on the obstacle's [`Driver`] (the
+//!   I/O-free loop `replay` runs too, [`crate::driver`]): it pushes the samples with their
+//!   arrival on the node's clock, the ticks of a timer and parameter updates, and carries out the
+//!   driver's actions. The driver refits on the first sample at or after the obstacle's next
+//!   refit slot (its own phase of `prediction_period`, a stable hash of its id: [`super::schedule`]), or
+//!   on a tick once the input paused for a period. The fit runs on tokio's blocking pool, at most
 //!   one per CPU this process may use at a time (`available_parallelism`, i.e. its
 //!   `sched_getaffinity` mask and cgroup quota), and at most one per obstacle (the task waits for
-//!   its fit); the fit's thread publishes `<id>/predicted_path`, `<id>/forecast` and the
-//!   `~/debug` entry as soon as it ends. After `stale_timeout` without an accepted sample the task
-//!   publishes one `stale` forecast and resets;
+//!   its fit, then takes the samples that arrived meanwhile as one burst); the fit's thread
+//!   publishes `<id>/predicted_path`, `<id>/forecast` and the `~/debug` entry as soon as it ends.
+//!   After `stale_timeout` without an accepted sample the driver asks for one `stale` forecast;
 //! - a rounds task publishing every obstacle's newest forecast of each `prediction_period` on
 //!   `~/forecasts` ([`super::outputs`]);
 //! - a markers task publishing one MarkerArray per `prediction_period` with what changed;
@@ -34,7 +36,7 @@
 //! when the writer sent a source timestamp, from that timestamp ("pose-to-publish", same host
 //! clock).
 
-use super::clock::{elapsed_more_than, system_ns, Clock};
+use super::clock::{system_ns, Clock};
 use super::diag::{node_status, obstacle_status};
 use super::discovery::Discovery;
 use super::graph_watch;
@@ -43,10 +45,10 @@ use super::names::NameContext;
 use super::outputs::{NodeOutputs, ObstaclePubs};
 use super::params::{ObstacleSpec, Reliability};
 use super::rosout;
-use super::schedule;
 use super::settings::Settings;
 use super::topics::{Change, Counts, TopicPattern, Tracker};
 use super::warn_limit::RateLimited;
+use crate::driver::{Action, Driver, Event, Schedule};
 use crate::engine::PredictorKind;
 use crate::input::{InputSample, InputType};
 use crate::msgs::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};
@@ -56,7 +58,7 @@ use crate::msgs::rosgraph_msgs::Clock as ClockMsg;
 use crate::msgs::std_msgs::Header;
 use crate::msgs::visualization_msgs::{Marker, MarkerArray};
 use crate::msgs::RosMsg;
-use crate::pipeline::Pipeline;
+use crate::pipeline::{Pipeline, StaleOutputs};
 use futures::StreamExt;
 use ros2_client::log::Log;
 use ros2_client::parameters::ParameterValue;
@@ -301,9 +303,13 @@ struct Published {
     markers: Vec<Marker>,
 }
 
-/// Everything one obstacle task needs.
+/// A sample's tag through the [`Driver`]: its arrival and the writer's source time, ns since
+/// the epoch (latency).
+type Tag = (Instant, Option<i64>);
+
+/// Everything one obstacle task needs (its [`Driver`] travels beside it, to the fit's thread
+/// and back).
 struct ObstacleTask {
-    pipeline: Pipeline,
     rx: mpsc::Receiver<Incoming>,
     pubs: ObstaclePubs,
     markers_tx: Option<mpsc::Sender<Vec<Marker>>>,
@@ -323,132 +329,127 @@ struct ObstacleTask {
 
 impl ObstacleTask {
     /// This obstacle's diagnostics entry now, with node-level values `extra`.
-    fn status(&self, extra: Vec<KeyValue>, cur: &Settings) -> DiagnosticStatus {
+    fn status(&self, d: &Driver<Tag>, extra: Vec<KeyValue>, cur: &Settings) -> DiagnosticStatus {
         obstacle_status(
-            self.pipeline.diagnostic(extra),
+            d.pipeline().diagnostic(extra),
             &self.node_name,
             cur.engine.choice,
         )
     }
 
-    /// Publishes the `stale` forecast and deletes the markers, warning `why` (nothing if no
-    /// sample was kept since the last one).
-    async fn go_stale(&mut self, cur: &Settings, why: &str) {
-        if let Some(st) = self.pipeline.stale() {
-            warn!("{}: {why}: stale", self.pipeline.id());
-            if !self.pubs.publish_stale(st.forecast, st.debug).await {
-                self.stats.lock().unwrap().publish_errors += 1;
-            }
-            if let Some(tx) = &self.markers_tx {
-                let _ = tx.try_send(st.markers);
-            }
-            self.stats.lock().unwrap().stale += 1;
+    /// Publishes the `stale` forecast and deletes the markers, warning `why`.
+    async fn publish_stale(
+        &mut self,
+        d: &Driver<Tag>,
+        st: StaleOutputs,
+        why: &str,
+        cur: &Settings,
+    ) {
+        warn!("{}: {why}: stale", d.pipeline().id());
+        if !self.pubs.publish_stale(st.forecast, st.debug).await {
+            self.stats.lock().unwrap().publish_errors += 1;
         }
-        *self.diag.lock().unwrap() = self.status(vec![], cur);
+        if let Some(tx) = &self.markers_tx {
+            let _ = tx.try_send(st.markers);
+        }
+        self.stats.lock().unwrap().stale += 1;
+        *self.diag.lock().unwrap() = self.status(d, vec![], cur);
     }
 
-    /// The task: takes samples as they arrive, refits when this obstacle's slot is due (on a
-    /// sample, or on the timer after a pause), publishes, goes stale when its input stops, and
-    /// follows parameter updates.
-    async fn run(mut self) {
-        let mut lp = Loop::new(self.pipeline.id(), self.settings.borrow().clone());
-        let mut tick = self.clock.interval(Duration::from_secs_f64(
-            lp.cur
-                .node
-                .prediction_period_s
-                .min(lp.cur.node.stale_timeout_s / 4.0),
-        ));
+    /// The task: a thin front on the obstacle's [`Driver`]. It pushes the samples as they
+    /// arrive (with everything queued behind them, so a burst that arrived during a fit is
+    /// taken whole), the ticks of a timer on the node's clock and parameter updates, and carries
+    /// out what the driver asks (refit and publish, go stale, warn).
+    async fn run(mut self, mut d: Driver<Tag>) {
+        let mut lp = Loop::new(d.pipeline().id(), self.settings.borrow().clone());
+        let tick_ns = d.settings().tick_ns();
+        let mut tick = self.clock.interval(Duration::from_nanos(tick_ns as u64));
         loop {
-            let fit_now = tokio::select! {
+            tokio::select! {
                 _ = self.shutdown.changed() => break,
                 _ = self.retire.changed() => break,
                 changed = self.settings.changed() => {
                     if changed.is_err() { break; }
                     let new = self.settings.borrow_and_update().clone();
-                    self.apply_settings(&mut lp, new);
-                    false
+                    self.apply_settings(&mut d, &mut lp, new);
                 }
                 msg = self.rx.recv() => {
                     let Some(inc) = msg else { break };
-                    take(&mut self.pipeline, inc, &mut lp);
-                    // Take everything queued (samples that arrived during a fit) before deciding.
-                    self.take_queued(&mut lp);
-                    schedule::due(lp.slot, self.clock.now_ns(), lp.period_ns)
+                    push_sample(&mut d, inc);
+                    self.push_queued(&mut d);
                 }
-                _ = tick.tick() => self.on_tick(&mut lp).await,
-            };
-            if !fit_now || !self.pipeline.has_new_samples() {
-                continue;
+                _ = tick.tick() => {
+                    self.push_queued(&mut d);
+                    d.push(Event::Tick { now_ns: self.clock.now_ns() });
+                }
             }
-            // Before simulation time is known, one fit, then none until the first /clock.
-            lp.slot = Some(schedule::next_slot(
-                self.clock.now_ns().unwrap_or(0),
-                lp.phase_ns,
-                lp.period_ns,
-            ));
-            let Some((pl, out)) =
-                refit_off_thread(self.pipeline, self.pubs.clone(), &self.fit_permits, &lp.id).await
-            else {
-                return;
-            };
-            self.pipeline = pl;
-            if let Some(p) = out {
-                self.record(&mut lp, p);
+            match self.act(d, &mut lp).await {
+                Some(back) => d = back,
+                None => return,
             }
         }
-        self.finish(lp).await;
+        self.finish(d, lp).await;
+    }
+
+    /// Carries out what the driver asks until it has nothing more; `None` when the node is
+    /// shutting down or a fit's thread failed.
+    async fn act(&mut self, mut d: Driver<Tag>, lp: &mut Loop) -> Option<Driver<Tag>> {
+        while let Some(a) = d.poll() {
+            match a {
+                Action::Accepted(tag) => lp.newest = Some(tag),
+                Action::Warn { kind, message } => {
+                    crate::warn_limited!(lp.log, kind, &lp.id, || message.clone())
+                }
+                Action::Receiving => info!("{}: receiving again", lp.id),
+                Action::Stale { outputs, why } => {
+                    let cur = lp.cur.clone();
+                    self.publish_stale(&d, outputs, &why, &cur).await;
+                }
+                Action::Fit => {
+                    let (back, out) =
+                        refit_off_thread(d, self.pubs.clone(), &self.fit_permits, &lp.id).await?;
+                    d = back;
+                    if let Some(p) = out {
+                        self.record(&d, lp, p);
+                    }
+                }
+            }
+        }
+        Some(d)
     }
 
     /// Follows a parameter update: the engine (a new factory), the pipeline's settings and the
-    /// refit period and phase.
-    fn apply_settings(&mut self, lp: &mut Loop, new: Arc<Settings>) {
-        if new.engine != lp.cur.engine {
+    /// refit period and phase (applied by the driver before its next event).
+    fn apply_settings(&mut self, d: &mut Driver<Tag>, lp: &mut Loop, new: Arc<Settings>) {
+        let factory = if new.engine != lp.cur.engine {
             match new.factory(self.kind) {
-                Ok(f) => self.pipeline.set_factory(f),
+                Ok(f) => Some(f),
                 // Parameter updates are validated before they are published.
-                Err(e) => warn!(obstacle = %lp.id, "engine parameters not applied: {e}"),
+                Err(e) => {
+                    warn!(obstacle = %lp.id, "engine parameters not applied: {e}");
+                    None
+                }
             }
-        }
-        self.pipeline.set_settings(new.pipeline());
-        lp.period_ns = secs_ns(new.node.prediction_period_s);
-        lp.phase_ns = schedule::phase_ns(&lp.id, lp.period_ns);
+        } else {
+            None
+        };
+        d.push(Event::Settings {
+            settings: new.driver(),
+            factory,
+        });
         lp.cur = new;
     }
 
-    /// Offers every queued sample to the pipeline; whether there was any.
-    fn take_queued(&mut self, lp: &mut Loop) -> bool {
-        let mut took = false;
+    /// Pushes every queued sample into the driver.
+    fn push_queued(&mut self, d: &mut Driver<Tag>) {
         while let Ok(inc) = self.rx.try_recv() {
-            take(&mut self.pipeline, inc, lp);
-            took = true;
+            push_sample(d, inc);
         }
-        took
-    }
-
-    /// The timer: takes what is queued, goes stale after `stale_timeout` without a sample, and
-    /// says whether to refit.
-    async fn on_tick(&mut self, lp: &mut Loop) -> bool {
-        let took = self.take_queued(lp);
-        let now = self.clock.now_ns();
-        // The timer refits only samples just taken, or the last ones of an input that paused for
-        // a period: while samples flow, the next one triggers the refit, so that a forecast never
-        // starts from a sample held since before the slot.
-        let fit_now = self.pipeline.has_new_samples()
-            && schedule::due(lp.slot, now, lp.period_ns)
-            && (took || elapsed_more_than(lp.last_accept, now, lp.period_ns));
-        let timeout = lp.cur.node.stale_timeout_s;
-        if elapsed_more_than(lp.last_accept, now, secs_ns(timeout)) && !lp.stale {
-            lp.stale = true;
-            let cur = lp.cur.clone();
-            self.go_stale(&cur, &format!("no sample for {timeout} s"))
-                .await;
-        }
-        fit_now
     }
 
     /// Counts what a refit published, hands its markers on, and updates the diagnostics entry
     /// (fit time and the recent latency percentiles).
-    fn record(&mut self, lp: &mut Loop, p: Published) {
+    fn record(&mut self, d: &Driver<Tag>, lp: &mut Loop, p: Published) {
         if let Some(tx) = &self.markers_tx {
             // Markers are best effort: dropped (never queued without bound) when behind.
             let _ = tx.try_send(p.markers);
@@ -468,7 +469,7 @@ impl ObstacleTask {
                 st.e2e.push((p.done_ns - src) as f64 * 1e-6);
             }
         }
-        st.counters.insert(lp.id.clone(), self.pipeline.counters());
+        st.counters.insert(lp.id.clone(), d.pipeline().counters());
         drop(st);
         if lp.lat_recent.v.len() >= 1000 {
             lp.lat_recent = Lat::default();
@@ -479,6 +480,7 @@ impl ObstacleTask {
             value: v,
         };
         *self.diag.lock().unwrap() = self.status(
+            d,
             vec![
                 kv("fit_ms", format!("{:.3}", p.fit_ms)),
                 kv("latency_ms_p50", format!("{:.3}", q[0])),
@@ -491,10 +493,13 @@ impl ObstacleTask {
 
     /// At the end: a forgotten obstacle publishes `stale` (unless it is) and takes its counters
     /// with it; otherwise its counters stay for the summary at exit.
-    async fn finish(mut self, lp: Loop) {
+    async fn finish(mut self, mut d: Driver<Tag>, lp: Loop) {
         if *self.retire.borrow() {
-            if !lp.stale {
-                self.go_stale(&lp.cur, "no publisher left").await;
+            if !d.is_stale() {
+                if let Some(st) = d.pipeline_mut().stale() {
+                    self.publish_stale(&d, st, "no publisher left", &lp.cur)
+                        .await;
+                }
             }
             self.stats.lock().unwrap().counters.remove(&lp.id);
             info!("{}: unsubscribed and freed", lp.id);
@@ -504,64 +509,46 @@ impl ObstacleTask {
             .lock()
             .unwrap()
             .counters
-            .insert(lp.id, self.pipeline.counters());
+            .insert(lp.id, d.pipeline().counters());
     }
 }
 
-/// Seconds to nanoseconds.
-fn secs_ns(s: f64) -> i64 {
-    (s * 1e9) as i64
-}
-
-/// An obstacle task's state between events (times on the node's clock, ns).
+/// An obstacle task's state between events.
 struct Loop {
     id: String,
     log: RateLimited,
     cur: Arc<Settings>,
-    period_ns: i64,
-    /// This obstacle's phase of the period (see `schedule`).
-    phase_ns: i64,
-    /// The next refit slot.
-    slot: Option<i64>,
-    last_accept: Option<i64>,
     /// Newest accepted sample's arrival and source time (for latency).
-    newest: Option<(Instant, Option<i64>)>,
-    stale: bool,
+    newest: Option<Tag>,
     lat_recent: Lat,
 }
 
 impl Loop {
     fn new(id: &str, cur: Arc<Settings>) -> Self {
-        let period_ns = secs_ns(cur.node.prediction_period_s);
         Self {
             id: id.to_string(),
             log: RateLimited::new(Duration::from_secs(5)),
-            phase_ns: schedule::phase_ns(id, period_ns),
-            period_ns,
             cur,
-            slot: None,
-            last_accept: None,
             newest: None,
-            stale: false,
             lat_recent: Lat::default(),
         }
     }
 }
 
-/// Refits `pl` on the blocking pool, at most one fit per core at a time (more would only
+/// Refits on the blocking pool, at most one fit per core at a time (more would only
 /// time-slice: longer fits, more threads and memory, none finishing sooner), and publishes from
 /// the fit's thread as soon as it ends (no hop back to the DDS thread, which may be busy taking a
 /// burst of samples off DDS). `None` when the node is shutting down or the fit's thread failed.
 async fn refit_off_thread(
-    mut pl: Pipeline,
+    mut d: Driver<Tag>,
     pubs: ObstaclePubs,
     permits: &Arc<tokio::sync::Semaphore>,
     id: &str,
-) -> Option<(Pipeline, Option<Published>)> {
+) -> Option<(Driver<Tag>, Option<Published>)> {
     let permit = permits.clone().acquire_owned().await.ok()?;
     let joined = tokio::task::spawn_blocking(move || {
         let _permit = permit;
-        let out = pl.refit().map(|o| {
+        let out = d.fit().map(|o| {
             let ok = pubs.publish(o.path, o.forecast, o.debug);
             Published {
                 ok,
@@ -571,7 +558,7 @@ async fn refit_off_thread(
                 markers: o.markers,
             }
         });
-        (pl, out)
+        (d, out)
     })
     .await;
     match joined {
@@ -584,21 +571,13 @@ async fn refit_off_thread(
     }
 }
 
-/// Offers one received sample; updates the arrival of the newest accepted one.
-fn take(pipeline: &mut Pipeline, inc: Incoming, lp: &mut Loop) {
-    let offer = pipeline.offer_at(&inc.sample, Some(system_ns()));
-    if let Some((kind, msg)) = offer.warning(&inc.sample) {
-        crate::warn_limited!(lp.log, kind, &lp.id, || msg);
-    }
-    if !offer.accepted() {
-        return;
-    }
-    lp.last_accept = inc.arrived_ns;
-    lp.newest = Some((inc.arrived, inc.source_ns));
-    if lp.stale {
-        info!("{}: receiving again", lp.id);
-        lp.stale = false;
-    }
+/// Pushes one received sample, on the node's clock at its arrival.
+fn push_sample(d: &mut Driver<Tag>, inc: Incoming) {
+    d.push(Event::Sample {
+        sample: inc.sample,
+        now_ns: inc.arrived_ns,
+        tag: (inc.arrived, inc.source_ns),
+    });
 }
 
 /// One tracked obstacle: its subscription and obstacle tasks, diagnostics entry and retire
@@ -676,8 +655,9 @@ fn start_obstacle(
             .factory(env.kind)
             .map_err(|e| create_err("predictor", e))?,
     );
+    let driver = Driver::new(pipeline, settings.driver(), Schedule::Slots);
     let diag = Arc::new(Mutex::new(obstacle_status(
-        pipeline.diagnostic(vec![]),
+        driver.pipeline().diagnostic(vec![]),
         &env.node_name,
         settings.engine.choice,
     )));
@@ -689,7 +669,6 @@ fn start_obstacle(
     );
     let (retire, retire_rx) = watch::channel(false);
     let task = ObstacleTask {
-        pipeline,
         rx,
         pubs,
         markers_tx: env.markers_tx.clone(),
@@ -708,7 +687,7 @@ fn start_obstacle(
         diag,
         retire,
         sub,
-        task: tokio::task::spawn_local(task.run()),
+        task: tokio::task::spawn_local(task.run(driver)),
     })
 }
 

@@ -142,6 +142,16 @@ impl Settings {
         Ok(crate::pipeline::factory(spec))
     }
 
+    /// The per-obstacle driver's settings these parameters give.
+    pub fn driver(&self) -> crate::driver::DriverSettings {
+        let ns = |s: f64| (s * 1e9).round() as i64;
+        crate::driver::DriverSettings {
+            pipeline: self.pipeline(),
+            period_ns: ns(self.node.prediction_period_s).max(1),
+            stale_timeout_ns: ns(self.node.stale_timeout_s).max(1),
+        }
+    }
+
     /// The pipeline settings these parameters give.
     pub fn pipeline(&self) -> PipelineSettings {
         let n = &self.node;

@@ -35,6 +35,7 @@ pub const LIVE_PEERS: &[&str] = &[
     "ros-jazzy-diagnostic-msgs==5.3.6",
     "ros-jazzy-rosgraph-msgs==2.0.3",
     "ros-jazzy-rmw-fastrtps-cpp==8.4.3",
+    "mcap==1.6.0",
 ];
 
 /// Runs case `case` of the peer script `tests/interop/<script>` (live_checks.py's command line)

@@ -15,6 +15,13 @@ Cases:
   that name; then two of our nodes are started as /live/fc_dup, 4 s apart. Records the exit codes,
   how long the refused starts took, and the logs.
 
+- `replay_live`: the peer records a bag with `obstacle_forecaster simulate` (uav_takeoff_circle, 12 s,
+  50 Hz, 1 cm noise) into the work directory and plays it into the node (use_sim_time) as `ros2 bag
+  play --clock` would: before each message, /clock at its log time, then the recorded CDR bytes on
+  their topic at the bag's rate; after the last one the clock runs on at real time for 2 s.
+  Records every path on /uav/predicted_path (stamp, positions) and the node's published topics;
+  tests/node_live.rs replays the same bag with the same parameters and compares.
+
 Every process this script starts it stops by its PID (`run_interop.stop`: SIGTERM, then SIGKILL).
 Writes one JSON object to --out: the peer's observations, each node's exit code, summary and log tail.
 """
@@ -170,6 +177,61 @@ def case_two_names(node, obs):
     obs["arrays"] = arrays
 
 
+REPLAY_LIVE_PARAMS = ["-p", "obstacle_topics:=['/uav/pose']", "-p", "use_sim_time:=true",
+                      "-p", "prediction_period:=0.1", "-p", "stale_timeout:=1.0", "-p", "horizon:=2.0"]
+
+
+def case_replay_live(node, obs):
+    from mcap.reader import make_reader
+
+    bag = os.path.join(ARGS.work, "bag")
+    sim = subprocess.run([ARGS.node, "simulate", "--scenario", "uav_takeoff_circle", "--out", bag,
+                          "--duration", "12", "--rate", "50", "--noise", "0.01", "--seed", "7"],
+                         capture_output=True, text=True, timeout=60)
+    obs["simulate_exit"] = sim.returncode
+    obs["simulate_err"] = sim.stderr[-1000:]
+    files = [f for f in os.listdir(bag) if f.endswith(".mcap")]
+    with open(os.path.join(bag, files[0]), "rb") as f:
+        msgs = [(m.log_time, c.topic, bytes(m.data)) for _, c, m in make_reader(f).iter_messages(log_time_order=True)
+                if c.topic == "/uav/pose"]
+    obs["bag_messages"] = len(msgs)
+    obs["params"] = REPLAY_LIVE_PARAMS
+    clock_pub = node.create_publisher(Clock, "/clock", QoSProfile(depth=10))
+    pose_pub = node.create_publisher(PoseStamped, "/uav/pose", QoSProfile(depth=100))
+    paths = record(node, Path, "/uav/predicted_path",
+                   lambda m: {"stamp": stamp_ns(m.header.stamp),
+                              "p": [[q.pose.position.x, q.pose.position.y, q.pose.position.z] for q in m.poses]})
+    obs["matched"] = wait_matched(node, [pose_pub, clock_pub], 20)
+
+    def clock(ns):
+        c = Clock()
+        set_stamp(c.clock, ns)
+        clock_pub.publish(c)
+
+    first = msgs[0][0]
+    clock(first - NS // 2)
+    spin_for(node, 0.5)
+    t0 = time.monotonic()
+    for log_ns, _, data in msgs:
+        due = t0 + (log_ns - first) / NS
+        while time.monotonic() < due:
+            rclpy.spin_once(node, timeout_sec=max(0.0, min(0.005, due - time.monotonic())))
+        clock(log_ns)
+        # Let the /clock sample reach the node before the message it stamps.
+        time.sleep(0.004)
+        pose_pub.publish(data)
+    last = msgs[-1][0]
+    t1 = time.monotonic()
+    while time.monotonic() - t1 < 2.0:
+        clock(last + int((time.monotonic() - t1) * NS))
+        spin_for(node, 0.01)
+    spin_for(node, 0.5)
+    obs["paths"] = paths
+    obs["topics"] = sorted([t, ty] for t, tys in node.get_topic_names_and_types() for ty in tys
+                           if any(n == "obstacle_forecaster" for n in
+                                  [i.node_name for i in node.get_publishers_info_by_topic(t)]))
+
+
 def start_node(name, ros_args):
     """Starts one more node process (its log in the work directory); `stop` it by PID."""
     log = open(os.path.join(ARGS.work, f"node_{name}.log"), "w")
@@ -229,6 +291,7 @@ CASES = {
     "rosout": (case_rosout, [
         ("rosout", ["-p", "obstacle_topics:=['/fr/pose']", "-r", "__node:=fc_rosout", "-r", "__ns:=/live"])]),
     "same_name": (case_same_name, []),
+    "replay_live": (case_replay_live, [("replay", REPLAY_LIVE_PARAMS)]),
     "two_names": (case_two_names, [
         ("a", ["-p", "obstacle_topics:=['/uav/pose']", "-p", "diagnostics_period:=0.5", "-p", "stale_timeout:=5.0", "-r", "__node:=fc_a"]),
         ("b", ["-p", "obstacle_topics:=['/uav/pose']", "-p", "diagnostics_period:=0.5", "-p", "stale_timeout:=5.0", "-r", "__node:=fc_b"])]),

@@ -278,6 +278,10 @@ fn a_bag_played_live_and_replayed_publishes_the_same_forecasts_on_the_same_topic
         same += close as usize;
     }
     let n = live.len();
+    eprintln!(
+        "{n} live paths: {found} stamps replayed, {same} with the same positions; {} replayed",
+        replayed.len()
+    );
     assert!(
         found * 10 >= n * 9 && same * 10 >= n * 9,
         "{found} of {n} live path stamps replayed, {same} with the same positions \

@@ -81,9 +81,12 @@ fn replay_output_decodes_in_python_and_is_finite() {
         );
         let n_fc = counts["/uav/forecast"].as_u64().unwrap();
         assert!(n_fc > 20, "{name}: {d}");
+        // Once the input ends the obstacle goes stale, as in the live node: one `stale`
+        // forecast (no path) beside the paths.
+        assert_eq!(d["statuses"]["stale"], 1, "{name}: {d}");
         assert_eq!(
             counts["/uav/predicted_path"].as_u64(),
-            Some(n_fc),
+            Some(n_fc - 1),
             "{name}: {d}"
         );
         assert_eq!(

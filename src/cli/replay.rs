@@ -1,5 +1,5 @@
 //! `obstacle_forecaster replay BAG [--params-file FILE] [--out DIR] [--rate R | --fast] [--json]`:
-//! feeds a bag's pose topics through the node's pipeline on bag time, writes inputs and outputs
+//! feeds a bag's pose topics through the node's per-obstacle loop on the bag's clock, writes inputs and outputs
 //! to a rosbag2 MCAP bag, and scores each obstacle with eval's metrics (see `src/replay.rs`).
 
 use crate::engine::PredictorKind;
@@ -37,8 +37,8 @@ pub struct Args {
     /// Score against `<topic>_truth` when present (`auto`) or the obstacle's own samples (`input`).
     #[arg(long, value_enum, default_value = "auto")]
     pub truth: Truth,
-    /// No forecast during the first second (eval's horizon-protocol schedule, for comparing
-    /// with `eval`); default: forecast from the first sample, as the live node does.
+    /// Refit on eval's horizon-protocol instants on the header stamps, none during the first
+    /// second (for comparing with `eval`); default: the live node's schedule on log time.
     #[arg(long)]
     pub eval_schedule: bool,
     /// Forecasting method: `wsindy` (default), `sindy`, `esindy`, or a classical peer (`cv-kf`,

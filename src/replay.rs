@@ -27,7 +27,8 @@
 //! (ObstacleForecastArray: one per round of `prediction_period` of bag log time, from the bag's
 //! first message, holding each obstacle's newest forecast of that round and stamped at its end —
 //! the node's clock during a replay is the bag's log time), `markers_topic` (one MarkerArray per
-//! refit) and `diagnostics_topic` (every `diagnostics_period`), with the node's output QoS depth.
+//! round, the newest marker of each namespace and id, as the node's markers task merges them) and
+//! `diagnostics_topic` (every `diagnostics_period`), with the node's output QoS depth.
 
 use crate::bag::{read_bag, Bag, BagError, BagWriter, Qos, TopicId, WriterOptions};
 use crate::driver::{Action, Driver, Event, Schedule};
@@ -41,7 +42,7 @@ use crate::msgs::geometry_msgs::{PointStamped, PoseStamped, PoseWithCovarianceSt
 use crate::msgs::nav_msgs::{Odometry, Path};
 use crate::msgs::obstacle_forecast::{ForecastDebug, ObstacleForecast, ObstacleForecastArray};
 use crate::msgs::std_msgs::Header;
-use crate::msgs::visualization_msgs::MarkerArray;
+use crate::msgs::visualization_msgs::{Marker, MarkerArray};
 use crate::node::diag::obstacle_status;
 use crate::node::settings::Settings;
 use crate::node::topics::{self, Discovered};
@@ -230,6 +231,8 @@ struct Track {
 struct Rounds {
     /// `markers_topic`, unless `publish_markers` is off.
     markers: Option<TopicId>,
+    /// The newest marker per (namespace, id) of the round in progress (the node's markers task).
+    pending_markers: BTreeMap<(String, i32), Marker>,
     debug: TopicId,
     topic: TopicId,
     round: ForecastRound,
@@ -253,13 +256,27 @@ impl Rounds {
         Ok(())
     }
 
-    /// Writes the round in progress at its end, if it holds a forecast.
+    /// Writes the round in progress at its end: its forecasts, if it holds one, and its markers
+    /// merged into one MarkerArray, if any.
     fn write(&mut self, w: &mut BagWriter) -> Result<(), ReplayError> {
         let end = i64::try_from(self.end_ns).unwrap_or(i64::MAX);
         if let Some(m) = self.round.take(Time::from_nanos(end)) {
             w.write::<ObstacleForecastArray>(self.topic, self.end_ns, &m)?;
         }
+        if let Some(id) = self.markers.filter(|_| !self.pending_markers.is_empty()) {
+            let markers = std::mem::take(&mut self.pending_markers)
+                .into_values()
+                .collect();
+            w.write(id, self.end_ns, &MarkerArray { markers })?;
+        }
         Ok(())
+    }
+
+    /// Adds a refit's (or a stale notice's) markers to the round in progress.
+    fn add_markers(&mut self, markers: Vec<Marker>) {
+        for m in markers {
+            self.pending_markers.insert((m.ns.clone(), m.id), m);
+        }
     }
 }
 
@@ -475,6 +492,7 @@ impl OutBag {
             debug: writer.add_topic::<ForecastDebug>(&format!("{REPLAY_NODE}/debug"), &q)?,
             topic: writer
                 .add_topic::<ObstacleForecastArray>(&format!("{REPLAY_NODE}/forecasts"), &q)?,
+            pending_markers: BTreeMap::new(),
             round: ForecastRound::default(),
             end_ns: first_log.saturating_add(period_ns),
             period_ns,
@@ -837,12 +855,7 @@ impl Track {
             o.writer.write(path_id, log_time, &out.path)?;
             o.writer.write(fc_id, log_time, &out.forecast)?;
             o.writer.write(o.rounds.debug, log_time, &out.debug)?;
-            let markers = MarkerArray {
-                markers: out.markers,
-            };
-            if let Some(id) = o.rounds.markers {
-                o.writer.write(id, log_time, &markers)?;
-            }
+            o.rounds.add_markers(out.markers);
             o.rounds.round.add(out.forecast);
         }
         Ok(())
@@ -863,12 +876,7 @@ impl Track {
         if let (Some(o), Some((_, fc_id, _))) = (bag, self.out_topics) {
             o.writer.write(fc_id, log_time, &st.forecast)?;
             o.writer.write(o.rounds.debug, log_time, &st.debug)?;
-            let markers = MarkerArray {
-                markers: st.markers,
-            };
-            if let Some(id) = o.rounds.markers {
-                o.writer.write(id, log_time, &markers)?;
-            }
+            o.rounds.add_markers(st.markers);
             o.rounds.round.add(st.forecast);
         }
         Ok(())

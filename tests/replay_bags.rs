@@ -89,11 +89,6 @@ fn replay_output_decodes_in_python_and_is_finite() {
             Some(n_fc - 1),
             "{name}: {d}"
         );
-        assert_eq!(
-            counts["/obstacle_forecaster/markers"].as_u64(),
-            Some(n_fc),
-            "{name}: {d}"
-        );
         assert!(counts["/diagnostics"].as_u64().unwrap() >= 1, "{name}: {d}");
         // ~/debug beside every forecast; ~/forecasts once per round holding the round's newest
         // forecast (one obstacle: at most one per round; a round can hold two refits, so some
@@ -106,6 +101,13 @@ fn replay_output_decodes_in_python_and_is_finite() {
         let n_arr = counts["/obstacle_forecaster/forecasts"].as_u64().unwrap();
         assert_eq!(d["array_forecasts"].as_u64(), Some(n_arr), "{name}: {d}");
         assert!(n_arr <= n_fc && n_arr * 10 >= n_fc * 8, "{name}: {d}");
+        // Markers as the node's markers task publishes them: one MarkerArray per round that
+        // drew (or deleted) something, i.e. per round with a forecast.
+        assert_eq!(
+            counts["/obstacle_forecaster/markers"].as_u64(),
+            Some(n_arr),
+            "{name}: {d}"
+        );
         assert_eq!(d["arrays_unique"], true, "{name}: {d}");
         assert_eq!(d["arrays_match"], true, "{name}: {d}");
         assert_eq!(d["debug_ids"], serde_json::json!(["uav"]), "{name}: {d}");

@@ -11,7 +11,8 @@
 //!
 //! Two refit schedules ([`Schedule`]):
 //! - [`Schedule::Slots`] (the node's): each obstacle refits on its own phase of
-//!   `prediction_period` ([`crate::node::schedule`]), on the first sample at or after the slot
+//!   `prediction_period` ([`crate::node::schedule`]; [`Event::Stagger`] spreads the phases of the
+//!   obstacles tracked together), on the first sample at or after the slot
 //!   (with the samples that arrived with it), or on a tick when the input paused for a period;
 //!   after `stale_timeout` without a sample it goes stale. Times are the front's clock. While
 //!   samples flow only samples trigger refits, so which refits happen depends on the samples'
@@ -72,6 +73,9 @@ pub enum Event<T> {
         settings: DriverSettings,
         factory: Option<PredictorFactory>,
     },
+    /// The obstacle is ranked `rank` of `of` tracked together: its refit phase becomes
+    /// [`schedule::staggered_phase_ns`] (from the next refit on).
+    Stagger { rank: usize, of: usize },
     /// The input ended (a bag's last message): [`Schedule::Instants`] fits at the instants up to
     /// the last sample; nothing for [`Schedule::Slots`] (push ticks instead, as time passes).
     End,
@@ -104,6 +108,8 @@ pub struct Driver<T = ()> {
     now_ns: Option<i64>,
     /// This obstacle's phase of the period, ns.
     phase_ns: i64,
+    /// Its rank among the obstacles tracked together, and their number ([`Event::Stagger`]).
+    stagger: Option<(usize, usize)>,
     /// The next refit slot ([`Schedule::Slots`]).
     slot: Option<i64>,
     /// The newest accepted sample's arrival, ns.
@@ -126,6 +132,7 @@ impl<T> Driver<T> {
         pipeline.set_settings(settings.pipeline.clone());
         Self {
             phase_ns: schedule::phase_ns(pipeline.id(), settings.period_ns),
+            stagger: None,
             pipeline,
             settings,
             schedule,
@@ -249,6 +256,10 @@ impl<T> Driver<T> {
                 self.on_tick();
             }
             Event::Settings { settings, factory } => self.apply(settings, factory),
+            Event::Stagger { rank, of } => {
+                self.stagger = Some((rank, of));
+                self.phase_ns = self.phase();
+            }
             Event::End => {
                 if self.schedule == Schedule::Instants {
                     self.instants_to_the_end();
@@ -326,8 +337,17 @@ impl<T> Driver<T> {
             self.pipeline.set_factory(f);
         }
         self.pipeline.set_settings(settings.pipeline.clone());
-        self.phase_ns = schedule::phase_ns(self.pipeline.id(), settings.period_ns);
         self.settings = settings;
+        self.phase_ns = self.phase();
+    }
+
+    /// This obstacle's phase of the period, ns: staggered once ranked, else its id's hash.
+    fn phase(&self) -> i64 {
+        let period = self.settings.period_ns;
+        match self.stagger {
+            Some((rank, of)) => schedule::staggered_phase_ns(rank, of, period),
+            None => schedule::phase_ns(self.pipeline.id(), period),
+        }
     }
 
     /// The period, s.
@@ -462,6 +482,24 @@ mod tests {
             assert!((80..=120).contains(&(w[1] - w[0])), "{fits:?}");
         }
         assert_eq!(stale, 0);
+    }
+
+    #[test]
+    fn a_stagger_moves_the_refit_phase() {
+        let mut d = driver(Schedule::Slots);
+        // Alone: rank 0 of 1, the middle of the period (50 ms of 100).
+        d.push(Event::Stagger { rank: 0, of: 1 });
+        let (mut fits, mut stale) = (vec![], 0);
+        for t in (0..400).step_by(20) {
+            run(&mut d, at(t), &mut fits, &mut stale);
+        }
+        assert_eq!(fits, [0, 60, 160, 260, 360]);
+        // Ranked 3 of 4: slots at 87.5 ms of each period, from the next refit on.
+        d.push(Event::Stagger { rank: 3, of: 4 });
+        for t in (400..700).step_by(20) {
+            run(&mut d, at(t), &mut fits, &mut stale);
+        }
+        assert_eq!(&fits[5..], [460, 500, 600]);
     }
 
     #[test]

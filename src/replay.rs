@@ -549,8 +549,13 @@ impl<'a> Player<'a> {
             None => None,
         };
         let mut tracks = tracks;
-        for t in tracks.iter_mut() {
+        // The node spreads the refit phases of the obstacles it tracks together.
+        let ranks =
+            crate::node::schedule::ranks(&tracks.iter().map(|t| t.id.as_str()).collect::<Vec<_>>());
+        let of = tracks.len();
+        for (t, rank) in tracks.iter_mut().zip(ranks) {
             t.next_tick = i64::try_from(first_log).unwrap_or(i64::MAX);
+            t.driver.push(Event::Stagger { rank, of });
         }
         let routes = tracks
             .iter()

@@ -9,7 +9,9 @@
 //!   I/O-free loop `replay` runs too, [`crate::driver`]): it pushes the samples with their
 //!   arrival on the node's clock, the ticks of a timer and parameter updates, and carries out the
 //!   driver's actions. The driver refits on the first sample at or after the obstacle's next
-//!   refit slot (its own phase of `prediction_period`, a stable hash of its id: [`super::schedule`]), or
+//!   refit slot (its own phase of `prediction_period`: the tracked obstacles' phases spread evenly
+//!   in the order of a stable hash of their ids and re-spread as they come and go,
+//!   [`super::schedule`]), or
 //!   on a tick once the input paused for a period. The fit runs on tokio's blocking pool, at most
 //!   one per CPU this process may use at a time (`available_parallelism`, i.e. its
 //!   `sched_getaffinity` mask and cgroup quota), and at most one per obstacle (the task waits for
@@ -136,27 +138,40 @@ pub struct RunSummary {
     pub obstacles: BTreeMap<String, crate::pipeline::Counters>,
 }
 
-/// Reservoir of latencies (bounded memory): the newest `CAP` values.
-#[derive(Default)]
+/// Reservoir of latencies, ms: the newest `cap` values, allocated and written once up front
+/// (the resident size does not creep as it fills).
 struct Lat {
     v: Vec<f64>,
+    len: usize,
     next: usize,
 }
+
 impl Lat {
-    const CAP: usize = 200_000;
-    fn push(&mut self, x: f64) {
-        if self.v.len() < Self::CAP {
-            self.v.push(x);
-        } else {
-            self.v[self.next] = x;
-            self.next = (self.next + 1) % Self::CAP;
+    /// The node-wide reservoirs' size (the exit summary's percentiles).
+    const NODE: usize = 1 << 16;
+    /// An obstacle's recent latencies (its diagnostics entry).
+    const RECENT: usize = 1000;
+
+    fn new(cap: usize) -> Self {
+        Self {
+            v: vec![f64::NAN; cap.max(1)],
+            len: 0,
+            next: 0,
         }
     }
+
+    fn push(&mut self, x: f64) {
+        self.v[self.next] = x;
+        self.next = (self.next + 1) % self.v.len();
+        self.len = (self.len + 1).min(self.v.len());
+    }
+
+    /// p50, p90, p99 and max of what it holds.
     fn pct(&self) -> Option<[f64; 4]> {
-        if self.v.is_empty() {
+        if self.len == 0 {
             return None;
         }
-        let mut s = self.v.clone();
+        let mut s = self.v[..self.len].to_vec();
         s.sort_by(f64::total_cmp);
         let q =
             |p: f64| s[((p / 100.0 * s.len() as f64).ceil().max(1.0) as usize).min(s.len()) - 1];
@@ -164,7 +179,6 @@ impl Lat {
     }
 }
 
-#[derive(Default)]
 struct Stats {
     received: u64,
     queue_drops: u64,
@@ -176,6 +190,23 @@ struct Stats {
     e2e: Lat,
     fit: Lat,
     counters: BTreeMap<String, crate::pipeline::Counters>,
+}
+
+impl Default for Stats {
+    fn default() -> Self {
+        Self {
+            received: 0,
+            queue_drops: 0,
+            receive_errors: 0,
+            published: 0,
+            stale: 0,
+            publish_errors: 0,
+            in_node: Lat::new(Lat::NODE),
+            e2e: Lat::new(Lat::NODE),
+            fit: Lat::new(Lat::NODE),
+            counters: BTreeMap::new(),
+        }
+    }
 }
 
 /// One received sample with its arrival time.
@@ -325,6 +356,8 @@ struct ObstacleTask {
     clock: Clock,
     /// The node's fully qualified name (diagnostics names).
     node_name: Arc<str>,
+    /// This obstacle's rank among the tracked ones and their number ([`restagger`]).
+    stagger: watch::Receiver<(usize, usize)>,
 }
 
 impl ObstacleTask {
@@ -372,6 +405,11 @@ impl ObstacleTask {
                     if changed.is_err() { break; }
                     let new = self.settings.borrow_and_update().clone();
                     self.apply_settings(&mut d, &mut lp, new);
+                }
+                changed = self.stagger.changed() => {
+                    if changed.is_err() { break; }
+                    let (rank, of) = *self.stagger.borrow_and_update();
+                    d.push(Event::Stagger { rank, of });
                 }
                 msg = self.rx.recv() => {
                     let Some(inc) = msg else { break };
@@ -471,9 +509,12 @@ impl ObstacleTask {
         }
         st.counters.insert(lp.id.clone(), d.pipeline().counters());
         drop(st);
-        if lp.lat_recent.v.len() >= 1000 {
-            lp.lat_recent = Lat::default();
+        // The entry is read once per `diagnostics_period`: refresh it at most every 0.25 s (the
+        // percentiles sort the recent latencies) and after the first fit.
+        if lp.diag_at.is_some_and(|t| t.elapsed() < DIAG_REFRESH) {
+            return;
         }
+        lp.diag_at = Some(Instant::now());
         let q = lp.lat_recent.pct().unwrap_or([0.0; 4]);
         let kv = |k: &str, v: String| KeyValue {
             key: k.into(),
@@ -521,7 +562,12 @@ struct Loop {
     /// Newest accepted sample's arrival and source time (for latency).
     newest: Option<Tag>,
     lat_recent: Lat,
+    /// When the diagnostics entry was last refreshed after a fit.
+    diag_at: Option<Instant>,
 }
+
+/// How often a fit refreshes its obstacle's diagnostics entry at most.
+const DIAG_REFRESH: Duration = Duration::from_millis(250);
 
 impl Loop {
     fn new(id: &str, cur: Arc<Settings>) -> Self {
@@ -530,7 +576,8 @@ impl Loop {
             log: RateLimited::new(Duration::from_secs(5)),
             cur,
             newest: None,
-            lat_recent: Lat::default(),
+            lat_recent: Lat::new(Lat::RECENT),
+            diag_at: None,
         }
     }
 }
@@ -586,6 +633,8 @@ struct Slot {
     id: String,
     diag: Arc<Mutex<DiagnosticStatus>>,
     retire: watch::Sender<bool>,
+    /// Its rank among the tracked obstacles and their number ([`restagger`]).
+    stagger: watch::Sender<(usize, usize)>,
     sub: tokio::task::JoinHandle<()>,
     task: tokio::task::JoinHandle<()>,
 }
@@ -668,6 +717,8 @@ fn start_obstacle(
         ob.input_type.ros_name()
     );
     let (retire, retire_rx) = watch::channel(false);
+    // Never a real rank: the first `restagger` always reaches the task.
+    let (stagger, stagger_rx) = watch::channel((usize::MAX, 0));
     let task = ObstacleTask {
         rx,
         pubs,
@@ -681,11 +732,13 @@ fn start_obstacle(
         retire: retire_rx,
         clock: env.clock.clone(),
         node_name: env.node_name.clone(),
+        stagger: stagger_rx,
     };
     Ok(Slot {
         id: ob.id.clone(),
         diag,
         retire,
+        stagger,
         sub,
         task: tokio::task::spawn_local(task.run(driver)),
     })
@@ -711,6 +764,20 @@ fn apply_change(node: &RefCell<Node>, env: &ObstacleEnv, obstacles: &Obstacles, 
                 o.sub.abort();
             }
         }
+    }
+    restagger(obstacles);
+}
+
+/// Spreads the refit phases of the tracked obstacles evenly over the period, in the order of
+/// their ids' stable hash ([`super::schedule::ranks`]): sent to every obstacle task.
+fn restagger(obstacles: &Obstacles) {
+    let obs = obstacles.lock().unwrap();
+    let ranks = super::schedule::ranks(&obs.iter().map(|o| o.id.as_str()).collect::<Vec<_>>());
+    for (o, rank) in obs.iter().zip(ranks) {
+        o.stagger.send_if_modified(|v| {
+            let new = (rank, obs.len());
+            std::mem::replace(v, new) != new
+        });
     }
 }
 
@@ -1132,6 +1199,7 @@ fn start_fixed_obstacles(
             obstacles.lock().unwrap().push(slot);
         }
     }
+    restagger(obstacles);
     let tracked = obstacles.lock().unwrap().len();
     if shard.count > 1 {
         info!(

@@ -682,7 +682,11 @@ impl<'a> Player<'a> {
         let until = i64::try_from(log_time).unwrap_or(i64::MAX);
         let (first, tick) = (i64::try_from(self.first_log).unwrap_or(0), self.tick_ns);
         // The first tick of the grid `first + j·tick` at or after `t`.
-        let grid = |t: i64| first + (t.saturating_sub(first).max(0) + tick - 1) / tick * tick;
+        let grid = |t: i64| {
+            let (f, d) = (first as i128, tick.max(1) as i128);
+            let j = ((t as i128 - f).max(0) + d - 1) / d;
+            i64::try_from(f + j * d).unwrap_or(i64::MAX)
+        };
         for tr in self.tracks.iter_mut() {
             while tr.next_tick < until {
                 match tr.driver.next_wake_ns() {

@@ -632,7 +632,7 @@ struct NodeOutputs<'a> {
 /// interval's 4-point stencil.
 ///
 /// The nodes of an interval are computed side by side in lanes (they share the stencil), with
-/// exactly [`interp_pre`]'s operations in its order: the same bits on every path. On x86-64 the
+/// exactly `interp_pre`'s operations in its order: the same bits on every path. On x86-64 the
 /// same code compiled for AVX-512F or AVX2 is chosen at run time where the CPU has it.
 fn fill_nodes(inp: NodeInputs, out: NodeOutputs) {
     #[cfg(target_arch = "x86_64")]
@@ -720,7 +720,7 @@ struct IntervalOut<'a> {
 }
 
 /// The Gauss nodes (rule `(gx, gw)` on [−1, 1]) of `[a, b]`, with the positions interpolated by
-/// `st`, `W` nodes at a time: exactly [`interp_pre`]'s operations in its order.
+/// `st`, `W` nodes at a time: exactly `interp_pre`'s operations in its order.
 #[inline(always)]
 fn interval_nodes<const W: usize>(
     (a, b): (f64, f64),

@@ -238,7 +238,7 @@ impl<T> Driver<T> {
                 now_ns,
                 tag,
             } => {
-                self.now_ns = now_ns.or(self.now_ns);
+                self.observe_clock(now_ns);
                 if self.schedule == Schedule::Instants && self.instant_before(&sample) {
                     // Fit first; the sample is handled after the fit.
                     self.events.push_front(Event::Sample {
@@ -252,7 +252,7 @@ impl<T> Driver<T> {
                 self.take(sample, now_ns, tag);
             }
             Event::Tick { now_ns } => {
-                self.now_ns = now_ns.or(self.now_ns);
+                self.observe_clock(now_ns);
                 self.on_tick();
             }
             Event::Settings { settings, factory } => self.apply(settings, factory),
@@ -264,6 +264,29 @@ impl<T> Driver<T> {
                 if self.schedule == Schedule::Instants {
                     self.instants_to_the_end();
                 }
+            }
+        }
+    }
+
+    /// Takes the front's clock reading. [`Schedule::Slots`]: a clock that went back by more than
+    /// a period (a bag played in a loop with `--clock`, a stepped host clock) leaves the history
+    /// in another time, where the new samples would be dropped as backwards: the obstacle goes
+    /// stale (its history reset) and its slots restart.
+    fn observe_clock(&mut self, now_ns: Option<i64>) {
+        self.now_ns = now_ns.or(self.now_ns);
+        let (Some(last), Some(now)) = (self.last_accept, now_ns) else {
+            return;
+        };
+        if self.schedule != Schedule::Slots || now >= last.saturating_sub(self.settings.period_ns) {
+            return;
+        }
+        self.last_accept = None;
+        self.slot = None;
+        if !self.stale {
+            self.stale = true;
+            if let Some(outputs) = self.pipeline.stale() {
+                let why = format!("the clock went back by {:.3} s", (last - now) as f64 * 1e-9);
+                self.actions.push_back(Action::Stale { outputs, why });
             }
         }
     }
@@ -556,6 +579,24 @@ mod tests {
         }
         run(&mut d, Event::Tick { now_ns: None }, &mut fits, &mut stale);
         assert_eq!(stale, 0);
+    }
+
+    #[test]
+    fn a_clock_that_jumps_back_resets_the_history_once_and_refits_again() {
+        // A bag played in a loop with `--clock`: the stamps and the clock restart.
+        let mut d = driver(Schedule::Slots);
+        let (mut fits, mut stale) = (vec![], 0);
+        for lap in 0..2 {
+            for t in (0..1000).step_by(20) {
+                run(&mut d, at(t), &mut fits, &mut stale);
+                let now_ns = Some(sample(t + 10).stamp_ns);
+                run(&mut d, Event::Tick { now_ns }, &mut fits, &mut stale);
+            }
+            assert!(fits.len() >= 9 * (lap + 1), "{fits:?}");
+        }
+        // The jump back: one stale notice (the history reset), then the second lap refits.
+        assert_eq!(stale, 1);
+        assert_eq!(fits.iter().filter(|&&t| t == 0).count(), 2, "{fits:?}");
     }
 
     #[test]

@@ -148,17 +148,6 @@ fn sim_due(next: &mut Option<i64>, now: i64, period_ns: i64) -> bool {
     }
 }
 
-/// Whether at least `period_ns` passed from `last` to `now` (a refit is due). `last` `None`:
-/// nothing done yet, always due; `now` `None` (simulation time unknown): due only if nothing
-/// was done yet. A clock that went backwards makes it due.
-pub fn elapsed_at_least(last: Option<i64>, now: Option<i64>, period_ns: i64) -> bool {
-    match (last, now) {
-        (None, _) => true,
-        (Some(l), Some(n)) => n < l || n - l >= period_ns,
-        (Some(_), None) => false,
-    }
-}
-
 /// Whether more than `timeout_ns` passed from `last` to `now` (staleness). False when either
 /// is unknown or the clock went backwards.
 pub fn elapsed_more_than(last: Option<i64>, now: Option<i64>, timeout_ns: i64) -> bool {
@@ -186,11 +175,6 @@ mod tests {
 
     #[test]
     fn timeouts_need_a_known_clock() {
-        assert!(elapsed_at_least(None, None, 10));
-        assert!(!elapsed_at_least(Some(0), None, 10));
-        assert!(!elapsed_at_least(Some(100), Some(105), 10));
-        assert!(elapsed_at_least(Some(100), Some(110), 10));
-        assert!(elapsed_at_least(Some(100), Some(50), 10));
         assert!(!elapsed_more_than(Some(100), None, 10));
         assert!(!elapsed_more_than(None, Some(1_000), 10));
         assert!(!elapsed_more_than(Some(100), Some(110), 10));

@@ -6,6 +6,8 @@
 //! - `/rosout`: a frame switch is a warning there, with the node's name, file, function and line;
 //! - two instances with different names publish distinct diagnostics;
 //! - a name already in the graph (an rclpy node, or a running instance) is refused at start;
+//! - a clock that starts again (a bag played in a loop with `--clock`): one `stale`, and the second
+//!   lap is forecast as the first;
 //! - a bag played into the node at its rate (with `/clock`) and the same bag through `replay`,
 //!   with the same parameters, publish the same forecasts on the same topics.
 //!
@@ -304,4 +306,21 @@ fn a_bag_played_live_and_replayed_publishes_the_same_forecasts_on_the_same_topic
         .filter(|(t, _): &(String, String)| t != "/rosout" && t != "/parameter_events")
         .collect();
     assert_eq!(out_topics, live_topics, "{ctx}");
+}
+
+#[test]
+fn a_bag_played_in_a_loop_is_forecast_on_every_lap() {
+    let r = run_case("clock_loop");
+    let ctx = short(&r);
+    let p = &r["peer"];
+    assert_eq!(p["matched"], true, "{ctx}");
+    assert_eq!(r["exit_loop"], 0, "{ctx}");
+    let paths = p["paths"].as_array().unwrap();
+    let lap = |k: i64| paths.iter().filter(|x| x["lap"] == k).count();
+    eprintln!("paths: lap 1 {}, lap 2 {}", lap(1), lap(2));
+    // About 10 paths per second of each 4 s lap: the second lap's samples (stamps that start
+    // again) are taken after one stale notice resets the history.
+    assert!(lap(1) >= 30, "{ctx}");
+    assert!(lap(2) >= 30, "{ctx}");
+    assert_eq!(r["summary_loop"]["stale"], 1, "{ctx}");
 }

@@ -15,6 +15,9 @@ Cases:
   that name; then two of our nodes are started as /live/fc_dup, 4 s apart. Records the exit codes,
   how long the refused starts took, and the logs.
 
+- `clock_loop`: as `ros2 bag play --loop --clock`: /clock from 100 s at real time with the circling
+  PoseStamped stamped on it at 50 Hz for 4 s, then the clock and the stamps start again at 100 s for
+  a second lap of 4 s. Records every predicted path with the lap it arrived in.
 - `replay_live`: the peer records a bag with `obstacle_forecaster simulate` (uav_takeoff_circle, 12 s,
   50 Hz, 1 cm noise) into the work directory and plays it into the node (use_sim_time) as `ros2 bag
   play --clock` would: before each message, /clock at its log time, then the recorded CDR bytes on
@@ -177,6 +180,31 @@ def case_two_names(node, obs):
     obs["arrays"] = arrays
 
 
+def case_clock_loop(node, obs):
+    clock_pub = node.create_publisher(Clock, "/clock", QoSProfile(depth=10))
+    pose_pub = node.create_publisher(PoseStamped, "/loop/pose", QoSProfile(depth=10))
+    lap = [0]
+    paths = record(node, Path, "/loop/predicted_path",
+                   lambda m: {"stamp": stamp_ns(m.header.stamp), "lap": lap[0]})
+    obs["matched"] = wait_matched(node, [pose_pub, clock_pub], 20)
+    start_ns = 100 * NS
+    for k in (1, 2):
+        lap[0] = k
+        t0, next_pose = time.monotonic(), start_ns
+        while time.monotonic() - t0 < 4.0:
+            sim_ns = start_ns + int((time.monotonic() - t0) * NS)
+            c = Clock()
+            set_stamp(c.clock, sim_ns)
+            clock_pub.publish(c)
+            while next_pose <= sim_ns:
+                pose_pub.publish(pose_at((next_pose - start_ns) / NS, "map", next_pose))
+                next_pose += NS // 50
+            rclpy.spin_once(node, timeout_sec=0.005)
+    lap[0] = 3
+    spin_for(node, 0.5)
+    obs["paths"] = paths
+
+
 REPLAY_LIVE_PARAMS = ["-p", "obstacle_topics:=['/uav/pose']", "-p", "use_sim_time:=true",
                       "-p", "prediction_period:=0.1", "-p", "stale_timeout:=1.0", "-p", "horizon:=2.0"]
 
@@ -291,6 +319,9 @@ CASES = {
     "rosout": (case_rosout, [
         ("rosout", ["-p", "obstacle_topics:=['/fr/pose']", "-r", "__node:=fc_rosout", "-r", "__ns:=/live"])]),
     "same_name": (case_same_name, []),
+    "clock_loop": (case_clock_loop, [
+        ("loop", ["-p", "obstacle_topics:=['/loop/pose']", "-p", "use_sim_time:=true", "-p", "stale_timeout:=1.0",
+                  "-p", "prediction_period:=0.1"])]),
     "replay_live": (case_replay_live, [("replay", REPLAY_LIVE_PARAMS)]),
     "two_names": (case_two_names, [
         ("a", ["-p", "obstacle_topics:=['/uav/pose']", "-p", "diagnostics_period:=0.5", "-p", "stale_timeout:=5.0", "-r", "__node:=fc_a"]),

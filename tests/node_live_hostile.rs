@@ -20,6 +20,9 @@
 
 mod common;
 
+use obstacle_forecaster::msgs::encode_cdr;
+use obstacle_forecaster::msgs::geometry_msgs::Point;
+use obstacle_forecaster::msgs::obstacle_forecast::{ForecastHypothesis, ObstacleForecast};
 use serde_json::Value;
 use std::time::Duration;
 
@@ -95,7 +98,22 @@ fn hostile_samples_on_one_topic_leave_the_wire_bounded_and_the_other_obstacle_ac
     assert!(med <= 0.15, "median end-point error {med} m");
     assert!(med <= med0 + 0.05, "median {med} m, clean {med0} m");
     assert!(p90 <= p900 + 0.10, "p90 {p90} m, clean {p900} m");
-    // No message grows by more than 1 KB over its clean size.
+    // No message grows by more than 1 KB over its clean size, beyond the candidate paths a
+    // forecast carries when the engine blends (up to MAX_HYPOTHESES of them, each one position
+    // per step: 20 at the default horizon 2 s and time_step 0.1 s), whose number varies with the
+    // timing of the fits also for a clean obstacle.
+    let hypothesis = encode_cdr(&ForecastHypothesis {
+        kind: ForecastHypothesis::KIND_MODEL,
+        weight: 1.0,
+        positions: vec![Point::default(); 20],
+    })
+    .len()
+        - 4;
+    let hypotheses = |ty: &Value, per_message: usize| match ty.as_str() {
+        Some("obstacle_forecaster_msgs/msg/ObstacleForecast") => per_message,
+        Some("obstacle_forecaster_msgs/msg/ObstacleForecastArray") => 2 * per_message,
+        _ => 0,
+    };
     let topics = hostile["topics"].as_object().unwrap();
     for (topic, h) in topics {
         let c = &clean["topics"][topic];
@@ -111,9 +129,10 @@ fn hostile_samples_on_one_topic_leave_the_wire_bounded_and_the_other_obstacle_ac
             h["max_bytes"].as_u64().unwrap(),
             c["max_bytes"].as_u64().unwrap(),
         );
+        let slack = hypotheses(&h["type"], ObstacleForecast::MAX_HYPOTHESES * hypothesis) as u64;
         assert!(
-            hb <= cb + 1024,
-            "{topic}: largest message {hb} bytes, clean {cb} bytes"
+            hb <= cb + 1024 + slack,
+            "{topic}: largest message {hb} bytes, clean {cb} bytes (+ {slack} for hypotheses)"
         );
     }
     // The log stays readable.

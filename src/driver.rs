@@ -117,8 +117,9 @@ pub struct Driver<T = ()> {
     /// Samples were taken since the last refit decision.
     decide: bool,
     stale: bool,
-    /// [`Schedule::Instants`]: the first finite sample's time and the next instant's index.
+    /// The first accepted sample's time, pipeline s (the warm-up's start).
     t0: Option<f64>,
+    /// [`Schedule::Instants`]: the next instant's index.
     k: u64,
     /// The newest accepted sample's time, pipeline s.
     last_t: Option<f64>,
@@ -168,6 +169,11 @@ impl<T> Driver<T> {
     /// The refit schedule.
     pub fn schedule(&self) -> Schedule {
         self.schedule
+    }
+
+    /// The first accepted sample's time, pipeline s (the warm-up's start).
+    pub fn first_t(&self) -> Option<f64> {
+        self.t0
     }
 
     /// True once the input went stale (until a sample arrives).
@@ -285,7 +291,8 @@ impl<T> Driver<T> {
         if !self.stale {
             self.stale = true;
             if let Some(outputs) = self.pipeline.stale() {
-                let why = format!("the clock went back by {:.3} s", (last - now) as f64 * 1e-9);
+                let back = last.saturating_sub(now) as f64 * 1e-9;
+                let why = format!("the clock went back by {back:.3} s");
                 self.actions.push_back(Action::Stale { outputs, why });
             }
         }

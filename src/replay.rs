@@ -211,8 +211,6 @@ struct Track {
     topic: String,
     ty: InputType,
     driver: Driver,
-    /// The first finite sample's time, pipeline s (the scoring warm-up's start).
-    t0: Option<f64>,
     /// The next simulated timer tick, ns of log time ([`Schedule::Slots`]).
     next_tick: i64,
     truth: Vec<Sample>,
@@ -420,7 +418,6 @@ fn open_track(
         id,
         topic,
         ty,
-        t0: None,
         next_tick: 0,
         truth: Vec::new(),
         truth_topic,
@@ -477,7 +474,7 @@ impl OutBag {
     ) -> Result<Self, ReplayError> {
         let q = out_qos(settings);
         let n = &settings.node;
-        let period_ns = ((n.prediction_period_s * 1e9).round() as u64).max(1);
+        let period_ns = settings.driver().period_ns as u64;
         let mut truth = BTreeMap::new();
         for t in tracks {
             if let Some(tt) = &t.truth_topic {
@@ -661,9 +658,6 @@ impl<'a> Player<'a> {
             tr.undecodable += 1;
             return Ok(());
         };
-        if tr.t0.is_none() && s.p.iter().all(|v| v.is_finite()) {
-            tr.t0 = Some(tr.driver.pipeline_mut().to_secs(s.stamp_ns));
-        }
         self.tick_until(m.log_time)?;
         let tr = &mut self.tracks[ti];
         tr.driver.push(Event::Sample {
@@ -847,7 +841,7 @@ impl Track {
             .entry(out.forecast.status_text.clone())
             .or_default() += 1;
         self.finite &= all_finite(&out);
-        let warm_until = self.t0.unwrap_or(0.0) + HORIZON_WARMUP_S - 1e-9;
+        let warm_until = self.driver.first_t().unwrap_or(0.0) + HORIZON_WARMUP_S - 1e-9;
         let instants = self.driver.schedule() == Schedule::Instants;
         if instants || out.last.t >= warm_until {
             let gap_s = self.driver.settings().pipeline.gap_s;

@@ -234,20 +234,16 @@ fn a_bag_played_live_and_replayed_publishes_the_same_forecasts_on_the_same_topic
         .iter()
         .map(|v| v.as_str().unwrap().to_string())
         .collect();
-    let st = std::process::Command::new(common::bin())
-        .arg("replay")
-        .arg(work.path().join("bag"))
-        .arg("--fast")
-        .arg("--out")
-        .arg(&out)
-        .arg("--ros-args")
-        .args(&params)
-        .output()
-        .unwrap();
-    assert!(
-        st.status.success(),
-        "{}",
-        String::from_utf8_lossy(&st.stderr)
+    common::run_ok(
+        std::process::Command::new(common::bin())
+            .arg("replay")
+            .arg(work.path().join("bag"))
+            .arg("--fast")
+            .arg("--out")
+            .arg(&out)
+            .arg("--ros-args")
+            .args(&params),
+        "replay",
     );
     let bag = obstacle_forecaster::bag::read_bag(&out).unwrap();
     let replayed: BTreeMap<i64, Vec<[f64; 3]>> = bag

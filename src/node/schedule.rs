@@ -5,9 +5,9 @@
 //! the obstacles tracked together are spread evenly over the period in the order of a stable hash
 //! of their ids ([`staggered_phase_ns`], re-spread as obstacles come and go), so that every burst
 //! of samples finds the same number of obstacles due; an obstacle on its own (before it is
-//! ranked) takes the hash scaled into the period ([`phase_ns`]). A refit runs on the first sample at or after the next slot; the slot
-//! after it is the first one after the refit's start, so one obstacle refits at most once per
-//! period and, with samples in every slot, exactly once.
+//! ranked) takes the hash scaled into the period ([`phase_ns`]). A refit runs on the first
+//! sample at or after the next slot; the slot after it is the first one after the refit's start,
+//! so one obstacle refits at most once per period and, with samples in every slot, exactly once.
 
 /// The refit phase of obstacle `id` in `[0, period_ns)`.
 pub fn phase_ns(id: &str, period_ns: i64) -> i64 {

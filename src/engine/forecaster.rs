@@ -143,6 +143,28 @@ pub struct ModelPaths {
     pub x0: [f64; 6],
 }
 
+impl ModelPaths {
+    /// Mean over the first `n` steps of the members' mean squared distance from the median (m²,
+    /// summed over the axes); 0 with fewer than two members.
+    pub fn members_msd(&self, n: usize) -> f64 {
+        let n = n.min(self.median.len());
+        if self.members.len() < 2 || n == 0 {
+            return 0.0;
+        }
+        let (mut sum, mut count) = (0.0, 0usize);
+        for p in &self.members {
+            for (q, m) in p.iter().zip(&self.median).take(n) {
+                sum += (0..3).map(|i| (q[i] - m[i]).powi(2)).sum::<f64>();
+                count += 1;
+            }
+        }
+        if count == 0 {
+            return 0.0;
+        }
+        sum / count as f64
+    }
+}
+
 /// Everything one window yields: the model's paths (if any) and the fallbacks.
 #[derive(Clone, Debug)]
 pub struct Candidates {
@@ -587,6 +609,34 @@ fn candidates_flagged(
     });
     out.outcome = ModelOutcome::Ok;
     out
+}
+
+/// The model's score as the choice uses it (m², the scorer's unit: squared error summed over the
+/// axes). A score is the recent error of the *earlier* fits of the model's rung; this fit may be
+/// less certain than they were (on a short window early in a throw, one fit forecast 5.7 m off
+/// at 1 s while its rung scored like CA), so the mean squared distance of this fit's ensemble
+/// members from its median over the first `score_n` steps (the scored leads) is added: the
+/// expected squared error is the rung's error plus this fit's variance. A model with no score
+/// takes the worst score of the scored fallbacks, so that it is blended with them rather than used
+/// alone; with no fallback scored either it stays unscored (used alone, see `Forecaster::choose`).
+fn priced_model_score(
+    mut scores: [Option<f64>; SLOTS],
+    c: &Candidates,
+    score_n: usize,
+) -> [Option<f64>; SLOTS] {
+    let Some(m) = c.model.as_ref() else {
+        return scores;
+    };
+    scores[1] = match scores[1] {
+        Some(s) => Some(s + m.members_msd(score_n)),
+        None => scores[2..]
+            .iter()
+            .flatten()
+            .copied()
+            .filter(|x| x.is_finite())
+            .reduce(f64::max),
+    };
+    scores
 }
 
 /// Member statistics around a path: mean, covariance, 50 % and 90 % radii per step.
@@ -1479,13 +1529,15 @@ impl Predictor for Forecaster {
                 (c, w, Some(sc))
             }
         };
+        let n = c.t.len();
+        let score_n = ((self.cfg.score_horizon_s / req.dt_s - 1e-9).ceil() as usize).clamp(1, n.max(1));
         // the choice's scores, once for the pick and the blend
         let scores = match lead_scores {
             Some(sc) if sc[1].is_some() => sc,
             _ => self.effective_scores(&c),
         };
+        let scores = priced_model_score(scores, &c, score_n);
         let pick = self.choose(&c, &scores);
-        let n = c.t.len();
         self.band.prepare(req.dt_s, n);
         let scale = self.cfg.band_normalized.then(|| difficulty(&c));
         let mut f = assemble(&c, pick, w, Some(&self.band), scale.as_deref());
@@ -1500,8 +1552,6 @@ impl Predictor for Forecaster {
         }
         f.cov = calibrated_cov(&mut f.band90);
         if n > 0 && c.window_samples > 0 {
-            let score_n =
-                ((self.cfg.score_horizon_s / req.dt_s - 1e-9).ceil() as usize).clamp(1, n);
             let model = c.model.as_ref().map(|m| m.median.clone());
             self.scorer.add(
                 c.t.clone(),

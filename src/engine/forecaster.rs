@@ -1760,3 +1760,53 @@ mod tests {
         assert_eq!(st.oracle, 2.0 + 0.25 + 0.125);
     }
 }
+
+#[cfg(test)]
+mod priced_score_tests {
+    use super::*;
+
+    /// The candidates of one noisy circle window (a model with a full ensemble).
+    fn circle_candidates() -> Candidates {
+        let s: Vec<Sample> = (0..200)
+            .map(|k| {
+                let t = k as f64 * 0.02;
+                let e = 0.005 * if k % 3 == 0 { 1.0 } else { -0.5 };
+                Sample::new(t, [3.0 * (0.8 * t).cos() + e, 3.0 * (0.8 * t).sin() - e, 1.0])
+            })
+            .collect();
+        let cfg = EngineConfig::default();
+        let lib = Library::new(cfg.coupling, cfg.poly_degree);
+        let req = ForecastRequest {
+            horizon_s: 2.0,
+            dt_s: 0.1,
+        };
+        candidates(&s, &cfg, &lib, Method::Weak, &req)
+    }
+
+    #[test]
+    fn a_fit_whose_members_disagree_scores_worse_and_an_unscored_model_scores_as_the_worst_fallback()
+    {
+        let mut c = circle_candidates();
+        let m = c.model.as_mut().expect("the circle window gives a model");
+        assert!(m.members.len() >= 2);
+        // members 1 m either side of the median along x over the whole path
+        let median = m.median.clone();
+        for (j, p) in m.members.iter_mut().enumerate() {
+            let d = if j % 2 == 0 { 1.0 } else { -1.0 };
+            *p = median.iter().map(|q| [q[0] + d, q[1], q[2]]).collect();
+        }
+        assert!((m.members_msd(10) - 1.0).abs() < 1e-12);
+        let scored = [None, Some(0.01), Some(0.02), Some(0.5), None, Some(0.04)];
+        let priced = priced_model_score(scored, &c, 10);
+        assert!((priced[1].unwrap() - 1.01).abs() < 1e-12, "{priced:?}");
+        assert_eq!(priced[2..], scored[2..], "the fallbacks' scores are untouched");
+        // a model without a score takes the worst scored fallback's
+        let unscored = [None, None, Some(0.02), Some(0.5), None, Some(f64::NAN)];
+        assert_eq!(priced_model_score(unscored, &c, 10)[1], Some(0.5));
+        // and stays unscored when nothing is scored
+        assert_eq!(priced_model_score([None; SLOTS], &c, 10)[1], None);
+        // without a model nothing changes
+        c.model = None;
+        assert_eq!(priced_model_score(scored, &c, 10), scored);
+    }
+}

@@ -80,7 +80,6 @@ obstacle_forecaster:
     choice_forget: 0.95               # forgetting factor of the recent-error scores (0..1)
     band_history: 60                 # scored errors kept per lead step for calibrated bands
     band_adapt: 0.02                 # step of the adaptive 90 % band scale (0 = off)
-    noise_correction: false          # bias-corrected weak Gram sums (experimental)
     refine: true                     # output-error refinement of the median model's coefficients
     refine_weight_tau_s: 0.0         # s, time constant of the refinement weights (0 = uniform)
     selection_per_axis: true         # one (tau, nu) per axis, each by its own AICc

@@ -152,10 +152,6 @@ pub struct EngineConfig {
     /// Noise gate: an acceleration equation whose weak right-hand side carries at most this many
     /// times the energy the estimated position noise alone would give is fitted as zero (0 = off).
     pub signal_gate: f64,
-    /// Remove the expected products of the position noise from the weak Gram sums
-    /// (bias-corrected least squares; see `weak.rs`). Experimental, off by default: it did not
-    /// measurably change the noisy recovery tests.
-    pub noise_correction: bool,
     /// Most SR3 / STLSQ iterations.
     pub max_iter: usize,
 
@@ -244,7 +240,6 @@ impl Default for EngineConfig {
             selection_per_axis: true,
             enumerate_supports: false,
             signal_gate: 2.0,
-            noise_correction: false,
             max_iter: 100,
             ensemble_members: 20,
             seed: 0,

@@ -91,9 +91,7 @@ pub fn build(
         half_width: 0.0,
         bnoise,
         noise,
-        ncov: Vec::new(),
         products: Default::default(),
-        cols: (lib.pos_col(0), lib.vel_col(0)),
     })
 }
 

@@ -74,13 +74,6 @@ pub struct LinearSystem {
     pub bnoise: Vec<f64>,
     /// Per-axis noise level of the window's positions, m ([`noise_level`]).
     pub noise: [f64; 3],
-    /// Per row, the noise covariance factors `[Σφ², Σφφ', Σφφ'', Σφ'², Σφ'φ'']` (each term
-    /// weighted by the squared trapezoid weight of its sample): with white position noise σ, the
-    /// weak columns `∫φ p`, `−∫φ' p` and the right-hand side `∫φ'' p` of the same axis share noise
-    /// with these covariances / σ². Empty when not computed (pointwise systems).
-    pub ncov: Vec<[f64; 5]>,
-    /// Index of the `x` column and of the `vx` column (the noise correction's targets).
-    pub cols: (usize, usize),
     /// Per-row products for [`LinearSystem::gram_weighted`], computed on first use from `g`, `b`
     /// and `bmag` (so those must not change once it is filled; only the builders set it).
     pub(crate) products: std::sync::OnceLock<Vec<f64>>,
@@ -137,40 +130,6 @@ impl LinearSystem {
         bb <= ROUNDING * ROUNDING * mm
     }
 
-    /// Removes the expected noise products from Gram sums (bias-corrected least squares):
-    /// `GᵀG` and `Gᵀb` of the same noisy positions carry `σ² Σ_k cov_k` on the own-axis position
-    /// and velocity entries, which biases an identified spring constant (errors in variables).
-    /// Each corrected diagonal entry keeps at least half its value.
-    fn correct(&self, g: &mut Gram, weight: impl Fn(usize) -> f64) {
-        if self.ncov.is_empty() {
-            return;
-        }
-        let (x0, v0) = self.cols;
-        let mut sum = [0.0; 5];
-        for (k, c) in self.ncov.iter().enumerate() {
-            let w = weight(k);
-            if w != 0.0 {
-                for j in 0..5 {
-                    sum[j] += w * c[j];
-                }
-            }
-        }
-        for e in 0..3 {
-            let s2 = self.noise[e] * self.noise[e];
-            if !(s2 > 0.0) {
-                continue;
-            }
-            let (x, v) = (x0 + e, v0 + e);
-            g.a[(x, x)] = (g.a[(x, x)] - s2 * sum[0]).max(0.5 * g.a[(x, x)]);
-            g.a[(v, v)] = (g.a[(v, v)] - s2 * sum[3]).max(0.5 * g.a[(v, v)]);
-            let xv = g.a[(x, v)] + s2 * sum[1];
-            g.a[(x, v)] = xv;
-            g.a[(v, x)] = xv;
-            g.gb[(x, e)] -= s2 * sum[2];
-            g.gb[(v, e)] += s2 * sum[4];
-        }
-    }
-
     /// Gram sums over the contiguous rows `start..start + n` (dense product with faer).
     pub fn gram_range(&self, start: usize, n: usize) -> Gram {
         let nc = self.g.ncols();
@@ -187,21 +146,13 @@ impl LinearSystem {
         let bb = std::array::from_fn(|j| p[(nc + j, nc + j)]);
         let bmag2 =
             std::array::from_fn(|j| (start..start + n).map(|r| self.bmag[(r, j)].powi(2)).sum());
-        let mut g = Gram {
+        Gram {
             a,
             gb,
             bb,
             bmag2,
             rows: n,
-        };
-        self.correct(&mut g, |k| {
-            if k >= start && k < start + n {
-                1.0
-            } else {
-                0.0
-            }
-        });
-        g
+        }
     }
 
     /// Length of one row's block in [`Self::row_products`].
@@ -273,15 +224,13 @@ impl LinearSystem {
         at += 3 * nc;
         let bb = std::array::from_fn(|e| acc[at + e]);
         let bmag2 = std::array::from_fn(|e| acc[at + 3 + e]);
-        let mut g = Gram {
+        Gram {
             a,
             gb,
             bb,
             bmag2,
             rows,
-        };
-        self.correct(&mut g, |k| counts[k] as f64);
-        g
+        }
     }
 }
 
@@ -805,8 +754,6 @@ pub struct WeakSettings {
     pub max_test_functions: usize,
     /// Fewest test functions accepted.
     pub min_test_functions: usize,
-    /// Remove the expected noise products from the Gram sums (degree-1 libraries).
-    pub noise_correction: bool,
 }
 
 impl WeakSettings {
@@ -818,7 +765,6 @@ impl WeakSettings {
             support_min_steps: cfg.support_min_steps,
             max_test_functions: cfg.test_functions_max,
             min_test_functions: 6,
-            noise_correction: cfg.noise_correction,
         }
     }
 }
@@ -1113,45 +1059,20 @@ fn build_in(
             bmm[(r, a)] = rm[a];
         }
     }
-    // per row, over the samples in its support (Δ_i the sample's trapezoid weight):
-    // - the noise gain ‖β_k‖ ≈ sqrt(Σ_i (Δ_i φ_k''(t_i))²);
-    // - with the noise correction, the expected noise products Σ Δ_i² (φφ, φφ', φφ'', φ'φ', φ'φ'')
+    // per row, the noise gain ‖β_k‖ ≈ sqrt(Σ_i (Δ_i φ_k''(t_i))²) over the samples in its support
+    // (Δ_i the sample's trapezoid weight)
     sc.trap.clear();
     sc.trap
         .extend((0..n).map(|i| 0.5 * (t[(i + 1).min(n - 1)] - t[i.saturating_sub(1)])));
     let trap: &[f64] = &sc.trap;
-    let want_cov = ws.noise_correction && lib.degree() == 1;
-    let mut bnoise: Vec<f64> = Vec::with_capacity(centers.len());
-    let mut ncov: Vec<[f64; 5]> = Vec::with_capacity(if want_cov { centers.len() } else { 0 });
-    for (&c, &(lo, hi)) in centers.iter().zip(&spans) {
-        if !want_cov {
-            bnoise.push(noise_gain(&t[lo..hi], &trap[lo..hi], c, rh, q).sqrt());
-            continue;
-        }
-        let mut gain = 0.0;
-        let mut acc = [0.0; 5];
-        for i in lo..hi {
-            let (f0, f1, f2) = phi_r(t[i], c, rh, q);
-            gain += (trap[i] * f2).powi(2);
-            if want_cov {
-                let d2 = trap[i] * trap[i];
-                acc[0] += d2 * f0 * f0;
-                acc[1] += d2 * f0 * f1;
-                acc[2] += d2 * f0 * f2;
-                acc[3] += d2 * f1 * f1;
-                acc[4] += d2 * f1 * f2;
-            }
-        }
-        bnoise.push(gain.sqrt());
-        if want_cov {
-            ncov.push(acc);
-        }
-    }
+    let bnoise: Vec<f64> = centers
+        .iter()
+        .zip(&spans)
+        .map(|(&c, &(lo, hi))| noise_gain(&t[lo..hi], &trap[lo..hi], c, rh, q).sqrt())
+        .collect();
     let noise = noise_level_in(t, p, &mut sc.dev);
     Ok(LinearSystem {
         products: Default::default(),
-        ncov,
-        cols: (lib.pos_col(0), lib.vel_col(0)),
         bnoise,
         noise,
         g: gm,
@@ -1198,7 +1119,6 @@ mod tests {
             support_min_steps: 4.0,
             max_test_functions: 64,
             min_test_functions: 4,
-            noise_correction: true,
         };
         let sys = build(&s, s[59].p, &lib, &ws).unwrap();
         assert!(sys.rows() >= 20);
@@ -1343,7 +1263,6 @@ mod tests {
             support_min_steps: 4.0,
             max_test_functions: 64,
             min_test_functions: 4,
-            noise_correction: true,
         };
         let s: Vec<Sample> = (0..5)
             .map(|i| Sample::new(i as f64 * 0.1, [i as f64, 0.0, 0.0]))

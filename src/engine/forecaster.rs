@@ -1189,10 +1189,8 @@ impl Forecaster {
 
     /// IMM filter `k`'s mean path at the request's steps, once it has been updated twice (before,
     /// its forecast is not its own: `None`).
-    fn imm_path(&mut self, k: usize, req: &ForecastRequest) -> Option<Vec<[f64; 3]>> {
-        let f = self.imm[k].forecast(req);
-        (f.status == Status::Ok && f.median.iter().flatten().all(|x| x.is_finite()))
-            .then_some(f.median)
+    fn imm_path(&self, k: usize, req: &ForecastRequest) -> Option<Vec<[f64; 3]>> {
+        self.imm[k].mean_path(req)
     }
 
     /// The IMM filters this window mode uses: both for the ladder, the first for the elastic window.

@@ -177,6 +177,24 @@ fn add_white_noise(qm: &mut M, axis: usize, n: usize, q: f64, dt: f64) {
     }
 }
 
+/// The position part of [`stage`]'s mean (the same operations, so the same bits), without its
+/// Jacobian and process noise.
+fn stage_position(mode: Mode, x: &X, dt: f64) -> [f64; 3] {
+    match mode {
+        Mode::Cv => std::array::from_fn(|a| x[a] + dt * x[V + a]),
+        Mode::Ca => std::array::from_fn(|a| x[a] + dt * x[V + a] + 0.5 * dt * dt * x[A + a]),
+        Mode::Ct => {
+            let (vx, vy, w) = (x[V], x[V + 1], x[W]);
+            let [sa, sb, _, _] = turn_terms(w, dt);
+            [
+                x[0] + (sa * vx - sb * vy),
+                x[1] + (sb * vx + sa * vy),
+                x[2] + dt * x[V + 2],
+            ]
+        }
+    }
+}
+
 /// One mode's first stage over `dt`: the mean, its Jacobian and the process noise. For CT, the
 /// centripetal acceleration is set afterwards by [`centripetal`].
 fn stage(mode: Mode, cfg: &ImmConfig, x: &X, dt: f64) -> (X, M, M) {
@@ -305,6 +323,27 @@ pub struct Imm {
 }
 
 impl Imm {
+    /// The mixture's mean positions at the steps of `req` (absolute m, what the forecast's
+    /// `median` holds), without the covariances a full [`Predictor::forecast`] propagates; `None`
+    /// before two updates (the forecast is not the filter's own yet) or when a mean is not finite.
+    pub fn mean_path(&self, req: &ForecastRequest) -> Option<Vec<[f64; 3]>> {
+        if self.updates < 2 || self.hist.last().is_none() {
+            return None;
+        }
+        let n = super::baselines::steps_of(req);
+        let mut out = Vec::with_capacity(n);
+        for k in 0..n {
+            let tau = (k + 1) as f64 * req.dt_s;
+            let modes: [[f64; 3]; 3] = std::array::from_fn(|j| stage_position(MODES[j], &self.x[j], tau));
+            let mean: [f64; 3] =
+                std::array::from_fn(|a| (0..3).map(|j| self.mu[j] * modes[j][a]).sum());
+            if !mean.iter().all(|v| v.is_finite()) {
+                return None;
+            }
+            out.push(mean);
+        }
+        Some(out)
+    }
     /// An IMM with the given settings.
     pub fn new(cfg: ImmConfig) -> Self {
         Self {
@@ -532,5 +571,24 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn the_mean_path_is_the_forecasts_median() {
+        let mut imm = Imm::new(ImmConfig::default());
+        let req = ForecastRequest {
+            horizon_s: 2.0,
+            dt_s: 0.05,
+        };
+        imm.push(Sample::new(0.0, [3.0, 0.0, 1.0]));
+        assert!(imm.mean_path(&req).is_none(), "one update: not the filter's own yet");
+        for k in 1..300 {
+            let t = k as f64 * 0.02;
+            let e = 0.005 * if k % 3 == 0 { 1.0 } else { -0.5 };
+            imm.push(Sample::new(t, [3.0 * (0.8 * t).cos() + e, 3.0 * (0.8 * t).sin(), 1.0 - e]));
+        }
+        let f = imm.forecast(&req);
+        assert_eq!(f.status, crate::engine::Status::Ok);
+        assert_eq!(imm.mean_path(&req), Some(f.median), "the same bits");
     }
 }

@@ -1528,7 +1528,8 @@ impl Predictor for Forecaster {
             }
         };
         let n = c.t.len();
-        let score_n = ((self.cfg.score_horizon_s / req.dt_s - 1e-9).ceil() as usize).clamp(1, n.max(1));
+        let score_n =
+            ((self.cfg.score_horizon_s / req.dt_s - 1e-9).ceil() as usize).clamp(1, n.max(1));
         // the choice's scores, once for the pick and the blend
         let scores = match lead_scores {
             Some(sc) if sc[1].is_some() => sc,
@@ -1769,7 +1770,10 @@ mod priced_score_tests {
             .map(|k| {
                 let t = k as f64 * 0.02;
                 let e = 0.005 * if k % 3 == 0 { 1.0 } else { -0.5 };
-                Sample::new(t, [3.0 * (0.8 * t).cos() + e, 3.0 * (0.8 * t).sin() - e, 1.0])
+                Sample::new(
+                    t,
+                    [3.0 * (0.8 * t).cos() + e, 3.0 * (0.8 * t).sin() - e, 1.0],
+                )
             })
             .collect();
         let cfg = EngineConfig::default();
@@ -1782,8 +1786,8 @@ mod priced_score_tests {
     }
 
     #[test]
-    fn a_fit_whose_members_disagree_scores_worse_and_an_unscored_model_scores_as_the_worst_fallback()
-    {
+    fn a_fit_whose_members_disagree_scores_worse_and_an_unscored_model_scores_as_the_worst_fallback(
+    ) {
         let mut c = circle_candidates();
         let m = c.model.as_mut().expect("the circle window gives a model");
         assert!(m.members.len() >= 2);
@@ -1797,7 +1801,11 @@ mod priced_score_tests {
         let scored = [None, Some(0.01), Some(0.02), Some(0.5), None, Some(0.04)];
         let priced = priced_model_score(scored, &c, 10);
         assert!((priced[1].unwrap() - 1.01).abs() < 1e-12, "{priced:?}");
-        assert_eq!(priced[2..], scored[2..], "the fallbacks' scores are untouched");
+        assert_eq!(
+            priced[2..],
+            scored[2..],
+            "the fallbacks' scores are untouched"
+        );
         // a model without a score takes the worst scored fallback's
         let unscored = [None, None, Some(0.02), Some(0.5), None, Some(f64::NAN)];
         assert_eq!(priced_model_score(unscored, &c, 10)[1], Some(0.5));

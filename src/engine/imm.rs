@@ -334,7 +334,8 @@ impl Imm {
         let mut out = Vec::with_capacity(n);
         for k in 0..n {
             let tau = (k + 1) as f64 * req.dt_s;
-            let modes: [[f64; 3]; 3] = std::array::from_fn(|j| stage_position(MODES[j], &self.x[j], tau));
+            let modes: [[f64; 3]; 3] =
+                std::array::from_fn(|j| stage_position(MODES[j], &self.x[j], tau));
             let mean: [f64; 3] =
                 std::array::from_fn(|a| (0..3).map(|j| self.mu[j] * modes[j][a]).sum());
             if !mean.iter().all(|v| v.is_finite()) {
@@ -344,6 +345,7 @@ impl Imm {
         }
         Some(out)
     }
+
     /// An IMM with the given settings.
     pub fn new(cfg: ImmConfig) -> Self {
         Self {
@@ -581,11 +583,17 @@ mod tests {
             dt_s: 0.05,
         };
         imm.push(Sample::new(0.0, [3.0, 0.0, 1.0]));
-        assert!(imm.mean_path(&req).is_none(), "one update: not the filter's own yet");
+        assert!(
+            imm.mean_path(&req).is_none(),
+            "one update: not the filter's own yet"
+        );
         for k in 1..300 {
             let t = k as f64 * 0.02;
             let e = 0.005 * if k % 3 == 0 { 1.0 } else { -0.5 };
-            imm.push(Sample::new(t, [3.0 * (0.8 * t).cos() + e, 3.0 * (0.8 * t).sin(), 1.0 - e]));
+            imm.push(Sample::new(
+                t,
+                [3.0 * (0.8 * t).cos() + e, 3.0 * (0.8 * t).sin(), 1.0 - e],
+            ));
         }
         let f = imm.forecast(&req);
         assert_eq!(f.status, crate::engine::Status::Ok);

@@ -145,7 +145,8 @@ pub struct ModelPaths {
 
 impl ModelPaths {
     /// Mean over the first `n` steps of the members' mean squared distance from the median (m²,
-    /// summed over the axes); 0 with fewer than two members.
+    /// summed over the axes); 0 with fewer than two members, infinite when a position is not
+    /// finite (a spread that cannot be measured prices the model out of the choice).
     pub fn members_msd(&self, n: usize) -> f64 {
         let n = n.min(self.median.len());
         if self.members.len() < 2 || n == 0 {
@@ -161,7 +162,12 @@ impl ModelPaths {
         if count == 0 {
             return 0.0;
         }
-        sum / count as f64
+        let msd = sum / count as f64;
+        if msd.is_finite() {
+            msd
+        } else {
+            f64::INFINITY
+        }
     }
 }
 
@@ -613,8 +619,8 @@ fn candidates_flagged(
 
 /// The model's score as the choice uses it (m², the scorer's unit: squared error summed over the
 /// axes). A score is the recent error of the *earlier* fits of the model's rung; this fit may be
-/// less certain than they were (on a short window early in a throw, one fit forecast 5.7 m off
-/// at 1 s while its rung scored like CA), so the mean squared distance of this fit's ensemble
+/// less certain than they were (on a short window early in a throw a fit can forecast metres off
+/// at 1 s while its rung still scores like CA), so the mean squared distance of this fit's ensemble
 /// members from its median over the first `score_n` steps (the scored leads) is added: the
 /// expected squared error is the rung's error plus this fit's variance. A model with no score
 /// takes the worst score of the scored fallbacks, so that it is blended with them rather than used
@@ -1798,6 +1804,13 @@ mod priced_score_tests {
             *p = median.iter().map(|q| [q[0] + d, q[1], q[2]]).collect();
         }
         assert!((m.members_msd(10) - 1.0).abs() < 1e-12);
+        let mut broken = m.clone();
+        broken.members[0][3][1] = f64::NAN;
+        assert_eq!(
+            broken.members_msd(10),
+            f64::INFINITY,
+            "an unmeasurable spread is no spread of 0"
+        );
         let scored = [None, Some(0.01), Some(0.02), Some(0.5), None, Some(0.04)];
         let priced = priced_model_score(scored, &c, 10);
         assert!((priced[1].unwrap() - 1.01).abs() < 1e-12, "{priced:?}");

@@ -6,6 +6,10 @@
 //! same window (every rung the 6 s history spans fitted, the best-scored one with the ensemble), in
 //! steady state (rung scores exist).
 //!
+//! `ladder_forecast_installed_300_samples`: one `Predictor::forecast_installed` there — the forecast
+//! from the models installed by the last identification, without identifying (the part of a refit
+//! on the node's latency path).
+//!
 //! Run: `cargo bench --bench refit`; `OBSTACLE_FORECASTER_SIMD=avx2 cargo bench --bench refit` takes
 //! the AVX2 path on an AVX-512 CPU, `OBSTACLE_FORECASTER_SIMD=scalar` the portable one (`engine::simd`).
 //! On a shared machine count instructions instead (`examples/ladder_profile.rs`).
@@ -48,5 +52,16 @@ fn ladder_refit(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, refit, ladder_refit);
+fn ladder_forecast_installed(c: &mut Criterion) {
+    let (mut f, req) = ladder_in_steady_state();
+    let job = f.identification().expect("the forecaster identifies");
+    f.install(job.run());
+    let fc = f.forecast_installed(&req);
+    assert!(fc.model.is_some(), "the installed model is forecast");
+    c.bench_function("ladder_forecast_installed_300_samples", |b| {
+        b.iter(|| f.forecast_installed(black_box(&req)))
+    });
+}
+
+criterion_group!(benches, refit, ladder_refit, ladder_forecast_installed);
 criterion_main!(benches);

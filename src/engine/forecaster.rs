@@ -50,18 +50,15 @@
 //! `insufficient_data` (< 2 samples: the last position is held, or the origin with no sample).
 
 use super::band::{quantiles_of, BandScales, LeadErrors};
-use super::config::{Choice, EngineConfig, SelectionScore, WindowMode};
-use super::ensemble::{self, EnsembleSettings};
+use super::config::{Choice, EngineConfig, WindowMode};
 use super::history::{History, HistoryLimits};
+use super::identify::{identify_window, model_paths, Identified, Job, Plan, RungFit, WindowData};
 use super::imm::{Imm, ImmConfig};
-use super::integrate::{self, Limits};
 use super::ladder::{self, LeadScorer};
 use super::library::Library;
 use super::motion::{self, PolyState};
 use super::outliers;
-use super::select;
 use super::state::{self, StateEstimate, CHI2_3_90, MIN_BAND90_M};
-use super::weak::{self, WeakSettings};
 use super::window::{ElasticWindow, Scored, Scorer, SLOTS};
 use super::{
     FallbackKind, Forecast, ForecastRequest, HistoryStats, Hypothesis, HypothesisKind,
@@ -209,7 +206,7 @@ pub struct Candidates {
 }
 
 /// The (τ, ν) a selection picked for each axis: a rung's next fit can search only these
-/// (`FitPlan::grid`) instead of the whole grid.
+/// (`identify::Plan::grid`) instead of the whole grid.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SelectedGrid {
     /// τ per axis.
@@ -219,10 +216,10 @@ pub struct SelectedGrid {
 }
 
 impl SelectedGrid {
-    fn taus(&self) -> Vec<f64> {
+    pub(crate) fn taus(&self) -> Vec<f64> {
         distinct(&self.tau)
     }
-    fn nus(&self) -> Vec<f64> {
+    pub(crate) fn nus(&self) -> Vec<f64> {
         distinct(&self.nu)
     }
 }
@@ -235,30 +232,6 @@ fn distinct(v: &[f64; 3]) -> Vec<f64> {
         }
     }
     out
-}
-
-/// What one fit of a window does beyond the fallbacks.
-#[derive(Clone, Copy, Debug)]
-struct FitPlan {
-    /// Identify a model at all.
-    model: bool,
-    /// With the bragging ensemble (else one fit on all rows).
-    ensemble: bool,
-    /// Search only these (τ, ν) (a warm start from the previous fit of the same rung) instead of
-    /// the configured grid.
-    grid: Option<SelectedGrid>,
-    /// Fit the CV / CA / still fallbacks and the line state (else they are `None` and the prior:
-    /// the ladder uses the shortest rung's only).
-    fallbacks: bool,
-}
-
-impl FitPlan {
-    const FULL: FitPlan = FitPlan {
-        model: true,
-        ensemble: true,
-        grid: None,
-        fallbacks: true,
-    };
 }
 
 /// Number of forecast steps for a request (0 for an invalid request; at most 100 000).
@@ -343,12 +316,12 @@ pub fn candidates(
     req: &ForecastRequest,
 ) -> Candidates {
     let flags = outliers::flag(samples, cfg.outlier_gate, cfg.max_accel_mps2);
-    candidates_flagged(samples, &flags, cfg, lib, method, req, FitPlan::FULL)
+    candidates_flagged(samples, &flags, cfg, lib, method, req, true)
 }
 
 /// [`candidates`] with the window's outlier flags already computed (one per sample, from
-/// [`outliers::flag`] with `cfg`'s `outlier_gate` and `max_accel_mps2`); without `ensemble` the
-/// model is a single fit on all rows (no members: the ladder's other rungs).
+/// [`outliers::flag`] with `cfg`'s `outlier_gate` and `max_accel_mps2`); without `model` only the
+/// fallbacks.
 fn candidates_flagged(
     samples: &[Sample],
     flags: &[bool],
@@ -356,54 +329,40 @@ fn candidates_flagged(
     lib: &Library,
     method: Method,
     req: &ForecastRequest,
-    plan: FitPlan,
+    model: bool,
 ) -> Candidates {
+    let wd = WindowData::new(samples, flags);
+    let mut out = fallback_candidates(&wd, cfg, req);
+    if model {
+        let plan = Plan {
+            ensemble: true,
+            grid: None,
+        };
+        let fit = identify_window(&wd, cfg, lib, method, plan);
+        with_model(&mut out, &fit, &wd, cfg, lib, req);
+    }
+    out
+}
+
+/// The candidates of window `wd` without a model: CV, CA, still and hold, the noise level and the
+/// line state.
+fn fallback_candidates(wd: &WindowData, cfg: &EngineConfig, req: &ForecastRequest) -> Candidates {
     let n_out = steps(req);
-    // the forecast times count from the newest stamp even when that sample is an outlier
-    let t_ref = samples.last().map(|s| s.t).unwrap_or(0.0);
-    let n_outliers = flags.iter().filter(|&&f| f).count();
-    let kept: Vec<Sample>;
-    let samples: &[Sample] = if n_outliers > 0 {
-        kept = samples
-            .iter()
-            .zip(flags)
-            .filter(|(_, &f)| !f)
-            .map(|(s, _)| *s)
-            .collect();
-        &kept
-    } else {
-        samples
-    };
+    let (samples, tl, pl, p_ref) = (&wd.kept, &wd.tl, &wd.pl, wd.p_ref);
     let n = samples.len();
-    let p_ref = samples.last().map(|s| s.p).unwrap_or([0.0; 3]);
+    // the forecast times count from the newest stamp even when that sample is an outlier
     let t: Vec<f64> = (0..n_out)
-        .map(|k| t_ref + (k + 1) as f64 * req.dt_s)
+        .map(|k| wd.t_ref + (k + 1) as f64 * req.dt_s)
         .collect();
     let lead: Vec<f64> = (0..n_out).map(|k| (k + 1) as f64 * req.dt_s).collect();
-    let hold = vec![p_ref; n_out];
-    // positions relative to the window's mean: decorrelates the constant and position columns
-    // (and a circle's centre then needs almost no constant term)
-    let p_ref: [f64; 3] = if n > 0 {
-        std::array::from_fn(|i| {
-            let last = p_ref[i];
-            last + samples.iter().map(|s| s.p[i] - last).sum::<f64>() / n as f64
-        })
-    } else {
-        p_ref
-    };
-    let tl: Vec<f64> = samples.iter().map(|s| s.t - t_ref).collect();
-    let pl: Vec<[f64; 3]> = samples
-        .iter()
-        .map(|s| std::array::from_fn(|i| s.p[i] - p_ref[i]))
-        .collect();
-
-    let cv_st = if n >= 2 && plan.fallbacks {
-        motion::recent_fit(&tl, &pl, cfg.fallback_fit_s, 2, 1)
+    let hold = vec![wd.p_last; n_out];
+    let cv_st = if n >= 2 {
+        motion::recent_fit(tl, pl, cfg.fallback_fit_s, 2, 1)
     } else {
         None
     };
-    let ca_st = if n >= 3 && plan.fallbacks {
-        motion::recent_fit(&tl, &pl, cfg.fallback_fit_s, 3, 2).filter(|s| s.degree == 2)
+    let ca_st = if n >= 3 {
+        motion::recent_fit(tl, pl, cfg.fallback_fit_s, 3, 2).filter(|s| s.degree == 2)
     } else {
         None
     };
@@ -418,7 +377,7 @@ fn candidates_flagged(
         vec![at; n_out]
     });
     let noise = ca_st.map(|s| s.rms).or(cv_st.map(|s| s.rms)).unwrap_or(0.0);
-    let start = motion::recent_start(&tl, cfg.fallback_fit_s, 2);
+    let start = motion::recent_start(tl, cfg.fallback_fit_s, 2);
     let state = cv_st
         .as_ref()
         .and_then(|st| state::line_state(st, &tl[start..], samples))
@@ -426,7 +385,7 @@ fn candidates_flagged(
             || StateEstimate::prior(samples.last().map_or([0.0; 3], |s| s.p)),
             |s| s.shifted(p_ref),
         );
-    let mut out = Candidates {
+    Candidates {
         t,
         model: None,
         outcome: ModelOutcome::Absent,
@@ -438,183 +397,34 @@ fn candidates_flagged(
         noise,
         state,
         window_samples: n,
-        outliers: n_outliers,
+        outliers: wd.n_outliers,
         hindcast: None,
         selected: None,
-    };
-    if n < cfg.min_samples || n_out == 0 || !plan.model {
-        return out;
     }
+}
 
-    let sys = match method {
-        Method::Weak => weak::build(samples, p_ref, lib, &WeakSettings::from_config(cfg)),
-        Method::FiniteDiff | Method::FiniteDiffEnsemble => super::fd::build(samples, p_ref, lib, 6),
-    };
-    let Ok(sys) = sys else { return out };
-    let sel = match (cfg.selection_score, plan.grid) {
-        (SelectionScore::Simulation, None) => select::select_sim(&sys, &tl, &pl, lib, cfg),
-        (SelectionScore::Simulation, Some(g)) => {
-            select::select_sim_on(&sys, &tl, &pl, lib, cfg, &g.taus(), &g.nus())
-        }
-        (SelectionScore::WeakResidual, _) => None,
+/// Takes the identified model `fit` of a window into `c`, simulated from the newest sample of
+/// window `wd` (nothing for a request of no steps).
+fn with_model(
+    c: &mut Candidates,
+    fit: &RungFit,
+    wd: &WindowData,
+    cfg: &EngineConfig,
+    lib: &Library,
+    req: &ForecastRequest,
+) {
+    if steps(req) == 0 {
+        return;
     }
-    .unwrap_or_else(|| select::select(&sys, lib, cfg));
-    out.hindcast = sel.hindcast;
-    out.selected = Some(SelectedGrid {
-        tau: sel.tau_axes,
-        nu: sel.nu_axes,
-    });
-    let members = if method == Method::FiniteDiff || !plan.ensemble {
-        1
-    } else {
-        cfg.ensemble_members
-    };
-    let es = EnsembleSettings::from_selection(&sel, &sys, cfg, members);
-    let ens = ensemble::fit(&sys, lib, &es);
-    let mut coef = ens.median;
-    // an axis-decoupled model whose axis grows too fast loses that axis' terms (constant velocity
-    // on that axis) instead of the whole model
-    if integrate::is_axis_decoupled(&coef, lib) {
-        for e in 0..3 {
-            let ax = integrate::Axis::of(&coef, lib, e);
-            if !(ax.growth_rate() <= cfg.max_growth_rate_per_s) {
-                for c in 0..lib.n_cols() {
-                    coef[(e, c)] = 0.0;
-                }
-            }
+    c.hindcast = fit.hindcast;
+    c.selected = fit.selected;
+    c.outcome = fit.outcome.clone();
+    if let Some(m) = &fit.model {
+        match model_paths(m, wd, cfg, lib, req) {
+            Ok(p) => c.model = Some(p),
+            Err(o) => c.outcome = o,
         }
     }
-    if coef.iter().all(|&c| c == 0.0) {
-        out.outcome = ModelOutcome::Empty;
-        return out;
-    }
-    if !coef.iter().all(|c| c.is_finite()) {
-        out.outcome = ModelOutcome::Diverged;
-        return out;
-    }
-    let rate = integrate::growth_rate(&coef, lib);
-    if !(rate <= cfg.max_growth_rate_per_s) {
-        out.outcome = ModelOutcome::Rejected(rate);
-        return out;
-    }
-    // initial state at the newest stamp
-    let w = integrate::recency_weights(&tl, 0.0, cfg.ic_weight_tau_s);
-    let x0 = integrate::fit_initial_state(&coef, lib, &tl, &pl, &w).or_else(|| {
-        motion::poly_fit(&tl, &pl, &w, 2)
-            .map(|s: PolyState| [s.p[0], s.p[1], s.p[2], s.v[0], s.v[1], s.v[2]])
-    });
-    let mut x0 = x0;
-    if cfg.refine && integrate::is_axis_decoupled(&coef, lib) {
-        if let Some(x) = x0.as_mut() {
-            let wr = integrate::recency_weights(&tl, 0.0, cfg.refine_weight_tau_s);
-            let first = wr.iter().position(|&v| v > 0.0).unwrap_or(0);
-            let same = cfg.refine_weight_tau_s == cfg.ic_weight_tau_s;
-            // the axes with a model: (axis index, its model)
-            let active: Vec<(usize, integrate::Axis)> = (0..3)
-                .map(|e| (e, integrate::Axis::of(&coef, lib, e)))
-                .filter(|(_, ax)| !(ax.a == 0.0 && ax.b == 0.0 && ax.c == 0.0))
-                .collect();
-            let axes: Vec<usize> = active.iter().map(|&(e, _)| e).collect();
-            let pa: Vec<Vec<f64>> = axes
-                .iter()
-                .map(|&e| pl[first..].iter().map(|q| q[e]).collect())
-                .collect();
-            let jobs: Vec<(integrate::Axis, &[f64])> = active
-                .iter()
-                .zip(&pa)
-                .map(|(&(_, ax), p)| (ax, p.as_slice()))
-                .collect();
-            // all axes in lockstep (one batch of propagations per step of the refinement)
-            let refined = integrate::refine_axes(&jobs, &tl[first..], &wr[first..]);
-            // the state at the newest stamp with the initial-state weights (one batch)
-            let fw = w.iter().position(|&v| v > 0.0).unwrap_or(0);
-            let restated: Vec<Option<(f64, f64)>> = if same {
-                Vec::new()
-            } else {
-                let ok: Vec<integrate::Axis> = refined
-                    .iter()
-                    .map(|r| {
-                        r.map_or(
-                            integrate::Axis {
-                                a: 0.0,
-                                b: 0.0,
-                                c: 0.0,
-                            },
-                            |r| r.0,
-                        )
-                    })
-                    .collect();
-                let pw: Vec<Vec<f64>> = axes
-                    .iter()
-                    .map(|&e| pl[fw..].iter().map(|q| q[e]).collect())
-                    .collect();
-                let pr: Vec<&[f64]> = pw.iter().map(|v| v.as_slice()).collect();
-                integrate::axis_states(&ok, &tl[fw..], &pr, &w[fw..])
-            };
-            for (k, (&e, refined)) in axes.iter().zip(refined).enumerate() {
-                let refined = refined.and_then(|(r, p0, v0)| {
-                    if same {
-                        return Some((r, p0, v0));
-                    }
-                    let (p0, v0) = restated.get(k).copied().flatten()?;
-                    Some((r, p0, v0))
-                });
-                if let Some((r, p0, v0)) = refined {
-                    if r.growth_rate() <= cfg.max_growth_rate_per_s
-                        && p0.is_finite()
-                        && v0.is_finite()
-                    {
-                        coef[(e, 0)] = r.a;
-                        coef[(e, lib.pos_col(e))] = r.b;
-                        coef[(e, lib.vel_col(e))] = r.c;
-                        x[e] = p0;
-                        x[3 + e] = v0;
-                    }
-                }
-            }
-        }
-    }
-    let Some(x0) = x0 else {
-        out.outcome = ModelOutcome::Absent;
-        return out;
-    };
-    let lim = Limits {
-        max_speed: cfg.max_speed_mps,
-        max_accel: cfg.max_accel_mps2,
-    };
-    let med = match integrate::simulate(&coef, lib, x0, req.dt_s, n_out, &lim) {
-        Ok(xs) => xs,
-        Err(_) => {
-            out.outcome = ModelOutcome::Diverged;
-            return out;
-        }
-    };
-    let to_abs = |xs: &[[f64; 6]]| -> Vec<[f64; 3]> {
-        xs.iter()
-            .map(|x| std::array::from_fn(|i| x[i] + p_ref[i]))
-            .collect()
-    };
-    let median = to_abs(&med);
-    let mut paths = Vec::with_capacity(ens.members.len());
-    for m in &ens.members {
-        if m.iter().all(|c| c.is_finite())
-            && integrate::growth_rate(m, lib) <= cfg.max_growth_rate_per_s
-        {
-            if let Ok(xs) = integrate::simulate(m, lib, x0, req.dt_s, n_out, &lim) {
-                paths.push(to_abs(&xs));
-            }
-        }
-    }
-    let summary = summary(&coef, lib, p_ref, sel.tau, sel.nu);
-    out.model = Some(ModelPaths {
-        median,
-        members: paths,
-        summary,
-        coef,
-        x0,
-    });
-    out.outcome = ModelOutcome::Ok;
-    out
 }
 
 /// The model's score as the choice uses it (m², the scorer's unit: squared error summed over the
@@ -986,6 +796,10 @@ pub struct Forecaster {
     /// Per rung, the (τ, ν) of its last full selection: a rung fitted while another is preferred
     /// searches only these.
     rung_grid: Vec<Option<SelectedGrid>>,
+    /// The newest installed identification (`identify.rs`): the models the forecasts simulate.
+    installed: Option<Identified>,
+    /// Counts the resets of the history: an identification of an earlier history is not installed.
+    epoch: u64,
 }
 
 /// Running sums of the engine's own scores (RMSE over `score_horizon_s`, m) of the forecasts in
@@ -1069,6 +883,8 @@ impl Forecaster {
             }),
             ladder_turn: 0,
             rung_grid: vec![None; rungs.len()],
+            installed: None,
+            epoch: 0,
             rungs,
             method,
             cfg,
@@ -1207,115 +1023,161 @@ impl Forecaster {
         }
     }
 
+    /// Forgets the installed models; an identification taken before is dropped when it comes
+    /// back ([`Forecaster::install`]).
+    fn forget_models(&mut self) {
+        self.installed = None;
+        self.epoch = self.epoch.wrapping_add(1);
+    }
+
     /// Forgets the ladder's scores.
     fn clear_ladder(&mut self) {
         self.lead.clear();
         self.rung_grid.iter_mut().for_each(|g| *g = None);
     }
 
-    /// The window ladder (`ladder.rs`): every rung the history spans is fitted (the best-scored
-    /// one with the ensemble, the others as single fits), every rung's model path and the
-    /// fallbacks and the IMM filters' paths `imm` are registered with the per-sample scorer, and
-    /// the best-scored rung with a model (the shortest before any score) gives the candidates,
-    /// with the better-scored IMM path as [`Candidates::imm`]. Returns them, the window span (s)
-    /// and the choice's per-sample scores (slots of [`SLOTS`]; the model's is `None` before it
-    /// has one).
+    /// The identification of the history as it is now (`identify.rs`), as owned data. The window
+    /// ladder (`ladder.rs`): the rungs the history spans that [`ladder::fit_set`] picks this turn
+    /// (the best-scored one, the preferred, with the ensemble; the others as single fits, searching
+    /// only their last full search's (τ, ν) between full searches). The elastic window: its one
+    /// window.
+    pub fn identification_job(&mut self) -> Job {
+        let mut windows = Vec::new();
+        let preferred = match self.cfg.window_mode {
+            WindowMode::Elastic => {
+                let (samples, flags, _) = self.window_samples(self.window.length());
+                let plan = Plan {
+                    ensemble: true,
+                    grid: None,
+                };
+                windows.push((0, WindowData::new(&samples, &flags), plan));
+                0
+            }
+            WindowMode::Ladder => {
+                let span = match (self.history.iter().next(), self.history.last()) {
+                    (Some(a), Some(b)) => b.t - a.t,
+                    _ => 0.0,
+                };
+                let avail = 1 + self.rungs[1..]
+                    .iter()
+                    .take_while(|&&r| span >= RUNG_SPAN_FRAC * r)
+                    .count();
+                // the rungs' preference uses only full scores (`LeadScorer::score`)
+                let preferred = (0..avail)
+                    .filter_map(|k| self.lead.score(k, false).map(|s| (k, s)))
+                    .min_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)))
+                    .map_or(0, |b| b.0);
+                let turn = self.ladder_turn;
+                let fitted = ladder::fit_set(avail, preferred, turn);
+                self.ladder_turn = turn.wrapping_add(1);
+                for k in (0..avail).filter(|&k| fitted[k]) {
+                    let (samples, flags, _) = self.window_samples(self.rungs[k]);
+                    let (samples, flags) = ladder::thin(samples, flags, ladder::MAX_FIT_SAMPLES);
+                    let plan = Plan {
+                        ensemble: k == preferred,
+                        grid: self.rung_grid[k]
+                            .filter(|_| k != preferred && !ladder::full_grid_turn(turn, k)),
+                    };
+                    windows.push((k, WindowData::new(&samples, &flags), plan));
+                }
+                preferred
+            }
+        };
+        Job {
+            epoch: self.epoch,
+            preferred,
+            cfg: self.cfg.clone(),
+            lib: self.lib.clone(),
+            method: self.method,
+            windows,
+        }
+    }
+
+    /// Installs what a job of [`Forecaster::identification_job`] found: the forecasts from now on
+    /// simulate its models. A job taken before the history was reset (a gap, a reset) is
+    /// dropped.
+    pub fn install(&mut self, id: Identified) {
+        if id.epoch != self.epoch {
+            return;
+        }
+        if self.cfg.window_mode == WindowMode::Ladder {
+            for f in id.fits.iter().filter(|f| f.full_grid) {
+                self.rung_grid[f.rung] = f.fit.selected;
+            }
+        }
+        self.installed = Some(id);
+    }
+
+    /// The window ladder's candidates: the fallbacks of the shortest rung's window, the model of
+    /// every rung of the installed identification simulated from the newest samples, every rung's
+    /// model path and the fallbacks and the IMM filters' paths `imm` registered with the per-sample
+    /// scorer; the installed preferred rung (or, without a model, the best-scored rung with one)
+    /// gives the model, the better-scored IMM path is [`Candidates::imm`]. Returns them, the
+    /// window span (s) and the choice's per-sample scores (slots of [`SLOTS`]; the model's is
+    /// `None` before it has one).
     fn ladder_candidates(
         &mut self,
         req: &ForecastRequest,
         imm: [Option<Vec<[f64; 3]>>; 2],
     ) -> (Candidates, f64, [Option<f64>; SLOTS]) {
-        let span = match (self.history.iter().next(), self.history.last()) {
-            (Some(a), Some(b)) => b.t - a.t,
-            _ => 0.0,
-        };
         let n_rungs = self.rungs.len();
-        let avail = 1 + self.rungs[1..]
-            .iter()
-            .take_while(|&&r| span >= RUNG_SPAN_FRAC * r)
-            .count();
-        // the choice uses the partial scores of the first forecast's slots, the rungs' preference
-        // only full ones (`LeadScorer::score`)
+        // the choice uses the partial scores of the first forecast's slots
         let all: Vec<Option<f64>> = (0..n_rungs + 5).map(|k| self.lead.score(k, true)).collect();
-        let full: Vec<Option<f64>> = (0..n_rungs).map(|k| self.lead.score(k, false)).collect();
         let score = |k: usize| all[k];
         let by_score = |a: &(usize, f64), b: &(usize, f64)| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0));
-        let preferred = (0..avail)
-            .filter_map(|k| full[k].map(|s| (k, s)))
-            .min_by(by_score)
-            .map_or(0, |b| b.0);
-        let turn = self.ladder_turn;
-        let fitted = ladder::fit_set(avail, preferred, turn);
-        self.ladder_turn = turn.wrapping_add(1);
-        // a rung neither fitted nor the shortest (whose fallbacks are used) costs nothing
-        let mut fits: Vec<Option<(Candidates, f64)>> = Vec::with_capacity(avail);
-        for k in 0..avail {
-            if !fitted[k] && k != 0 {
-                fits.push(None);
-                continue;
-            }
-            let (samples, flags, w) = self.window_samples(self.rungs[k]);
-            let (samples, flags) = ladder::thin(samples, flags, ladder::MAX_FIT_SAMPLES);
-            let plan = FitPlan {
-                model: fitted[k],
-                ensemble: k == preferred,
-                grid: self.rung_grid[k]
-                    .filter(|_| k != preferred && !ladder::full_grid_turn(turn, k)),
-                fallbacks: k == 0,
+        // the fallbacks of the shortest rung (it fits the newest samples densely)
+        let (samples, flags, w0) = self.window_samples(self.rungs[0]);
+        let (samples, flags) = ladder::thin(samples, flags, ladder::MAX_FIT_SAMPLES);
+        let wd0 = WindowData::new(&samples, &flags);
+        let base = fallback_candidates(&wd0, &self.cfg, req);
+        // every installed rung's model, from the newest samples: (rung, its candidates, span)
+        let installed = self.installed.take();
+        let mut fits: Vec<(usize, Candidates, f64)> = Vec::new();
+        for f in installed.iter().flat_map(|id| &id.fits) {
+            let k = f.rung;
+            let mut c = Candidates {
+                model: None,
+                ..base.clone()
             };
-            let c = candidates_flagged(
-                &samples,
-                &flags,
-                &self.cfg,
-                &self.lib,
-                self.method,
-                req,
-                plan,
-            );
-            if plan.model && plan.grid.is_none() {
-                self.rung_grid[k] = c.selected;
-            }
-            fits.push(Some((c, w)));
+            let w = if k == 0 {
+                with_model(&mut c, &f.fit, &wd0, &self.cfg, &self.lib, req);
+                w0
+            } else {
+                let (samples, flags, w) = self.window_samples(self.rungs[k]);
+                let (samples, flags) = ladder::thin(samples, flags, ladder::MAX_FIT_SAMPLES);
+                let wd = WindowData::new(&samples, &flags);
+                (c.window_samples, c.outliers) = (wd.kept.len(), wd.n_outliers);
+                with_model(&mut c, &f.fit, &wd, &self.cfg, &self.lib, req);
+                w
+            };
+            fits.push((k, c, w));
         }
-        let has_model = |k: usize| fits[k].as_ref().is_some_and(|f| f.0.model.is_some());
+        let preferred = installed.as_ref().map_or(0, |id| id.preferred);
+        self.installed = installed;
+        let has_model = |k: usize| fits.iter().any(|f| f.0 == k && f.1.model.is_some());
         let chosen = if has_model(preferred) {
             preferred
         } else {
-            (0..avail)
-                .filter(|&k| has_model(k))
-                .map(|k| (k, score(k).unwrap_or(f64::INFINITY)))
+            fits.iter()
+                .filter(|f| f.1.model.is_some())
+                .map(|f| (f.0, score(f.0).unwrap_or(f64::INFINITY)))
                 .min_by(by_score)
                 .map_or(preferred, |b| b.0)
         };
         let origin = self.history.last().map_or(0.0, |s| s.t);
         // the CV and CA fits over their longest clean span
-        let (cv, ca) = {
-            let c0 = &fits[0]
-                .as_ref()
-                .expect("the shortest rung is always fitted")
-                .0;
-            self.poly_rungs(c0.cv.clone(), c0.ca.clone(), &c0.t)
-        };
+        let (cv, ca) = self.poly_rungs(base.cv.clone(), base.ca.clone(), &base.t);
         {
-            let c = &fits[0]
-                .as_ref()
-                .expect("the shortest rung is always fitted")
-                .0;
-            let mut paths: Vec<Option<&[[f64; 3]]>> = Vec::with_capacity(n_rungs + 5);
-            for k in 0..n_rungs {
-                paths.push(
-                    fits.get(k)
-                        .and_then(|f| f.as_ref())
-                        .and_then(|f| f.0.model.as_ref())
-                        .map(|m| m.median.as_slice()),
-                );
+            let mut paths: Vec<Option<&[[f64; 3]]>> = vec![None; n_rungs];
+            for (k, c, _) in &fits {
+                paths[*k] = c.model.as_ref().map(|m| m.median.as_slice());
             }
             paths.push(cv.as_deref());
             paths.push(ca.as_deref());
-            paths.push(c.still.as_deref());
+            paths.push(base.still.as_deref());
             paths.extend(imm.iter().map(|p| p.as_deref()));
             self.lead
-                .add(origin, &c.t, &paths, self.cfg.score_horizon_s);
+                .add(origin, &base.t, &paths, self.cfg.score_horizon_s);
         }
         // the better-scored IMM filter (the first while neither has a score)
         let imm_k = match (score(n_rungs + 3), score(n_rungs + 4)) {
@@ -1331,23 +1193,15 @@ impl Forecaster {
             score(n_rungs + 2),
             score(n_rungs + 3 + imm_k),
         ];
-        // the fallbacks of the shortest rung: never thinned, they fit the newest samples densely
-        let shortest = &mut fits[0]
-            .as_mut()
-            .expect("the shortest rung is always fitted")
-            .0;
-        let (cv, ca, still, noise, st) = (
-            cv,
-            ca,
-            shortest.still.take(),
-            shortest.noise,
-            shortest.state,
-        );
-        // `chosen` is the preferred rung (fitted) or one with a model (fitted)
-        let (mut c, w) = fits
-            .swap_remove(chosen)
-            .expect("the chosen rung was fitted");
-        (c.cv, c.ca, c.still, c.noise, c.state) = (cv, ca, still, noise, st);
+        let (mut c, w) = match fits.iter().position(|f| f.0 == chosen) {
+            Some(i) => {
+                let (_, c, w) = fits.swap_remove(i);
+                (c, w)
+            }
+            // nothing installed yet: the fallbacks alone
+            None => (base.clone(), w0),
+        };
+        (c.cv, c.ca, c.still, c.noise, c.state) = (cv, ca, base.still, base.noise, base.state);
         let [imm0, imm1] = imm;
         c.imm = if imm_k == 0 { imm0 } else { imm1 };
         (c, w, scores)
@@ -1476,6 +1330,7 @@ impl Predictor for Forecaster {
                 self.scorer.clear();
                 self.clear_ladder();
                 self.window.reset();
+                self.forget_models();
             }
             PushOutcome::Accepted => {}
         }
@@ -1512,19 +1367,29 @@ impl Predictor for Forecaster {
     }
 
     fn forecast(&mut self, req: &ForecastRequest) -> Forecast {
+        let job = self.identification_job();
+        self.install(job.run());
+        self.forecast_installed(req)
+    }
+
+    fn identification(&mut self) -> Option<Job> {
+        Some(self.identification_job())
+    }
+
+    fn install(&mut self, id: Identified) {
+        Forecaster::install(self, id)
+    }
+
+    fn forecast_installed(&mut self, req: &ForecastRequest) -> Forecast {
         let imm0 = self.imm_path(0, req);
         let (c, w, lead_scores) = match self.cfg.window_mode {
             WindowMode::Elastic => {
                 let (samples, flags, w) = self.window_samples(self.window.length());
-                let c = candidates_flagged(
-                    &samples,
-                    &flags,
-                    &self.cfg,
-                    &self.lib,
-                    self.method,
-                    req,
-                    FitPlan::FULL,
-                );
+                let wd = WindowData::new(&samples, &flags);
+                let mut c = fallback_candidates(&wd, &self.cfg, req);
+                if let Some(fit) = self.installed.as_ref().and_then(|id| id.fit(0)) {
+                    with_model(&mut c, fit, &wd, &self.cfg, &self.lib, req);
+                }
                 (Candidates { imm: imm0, ..c }, w, None)
             }
             WindowMode::Ladder => {
@@ -1581,6 +1446,7 @@ impl Predictor for Forecaster {
         self.scorer.clear();
         self.clear_ladder();
         self.window.reset();
+        self.forget_models();
         self.imm.iter_mut().for_each(|imm| imm.reset());
     }
 
@@ -1648,18 +1514,7 @@ mod tests {
             horizon_s: 1.0,
             dt_s: 0.1,
         };
-        let mut c = candidates_flagged(
-            &s,
-            &[false; 50],
-            &cfg,
-            &fc.lib,
-            Method::Weak,
-            &req,
-            FitPlan {
-                model: false,
-                ..FitPlan::FULL
-            },
-        );
+        let mut c = candidates_flagged(&s, &[false; 50], &cfg, &fc.lib, Method::Weak, &req, false);
         assert!(c.model.is_none() && c.cv.is_some() && c.ca.is_some());
         c.imm = c.cv.clone();
         let mut f = assemble(&c, Pick::Cv, 1.0, None, None);

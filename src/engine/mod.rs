@@ -15,6 +15,7 @@ pub mod ensemble;
 pub mod fd;
 pub mod forecaster;
 pub mod history;
+pub mod identify;
 pub mod imm;
 pub mod integrate;
 pub mod kind;
@@ -313,8 +314,26 @@ pub trait Predictor: Send {
     /// Offers one sample.
     fn push(&mut self, s: Sample) -> PushOutcome;
     /// Forecasts from the latest accepted sample. Always returns a forecast of the requested
-    /// length, all finite; `status` says how it was made.
+    /// length, all finite; `status` says how it was made. For the methods that identify models
+    /// this is [`Predictor::identification`] run at once, installed, and
+    /// [`Predictor::forecast_installed`].
     fn forecast(&mut self, req: &ForecastRequest) -> Forecast;
+    /// The identification of the history as it is now, as owned data a front may run on another
+    /// thread ([`identify::Job::run`]) and hand back with [`Predictor::install`]; `None` for the
+    /// methods with nothing to identify.
+    fn identification(&mut self) -> Option<identify::Job> {
+        None
+    }
+    /// Installs what a job of [`Predictor::identification`] found (dropped when the history was
+    /// reset since the job was taken).
+    fn install(&mut self, _found: identify::Identified) {}
+    /// [`Predictor::forecast`] from the models installed last, without identifying: the cheap
+    /// part of a forecast (the models' initial states refitted on the newest samples and
+    /// simulated, the motion models, the choice and the bands). Methods with nothing to identify
+    /// forecast in full.
+    fn forecast_installed(&mut self, req: &ForecastRequest) -> Forecast {
+        self.forecast(req)
+    }
     /// Forgets all samples (keeps configuration and counters).
     fn reset(&mut self);
     /// What became of the offered samples.

@@ -25,7 +25,10 @@ use crate::eval::protocol::HORIZON_WARMUP_S;
 use crate::input::InputSample;
 use crate::node::clock::elapsed_more_than;
 use crate::node::schedule;
-use crate::pipeline::{Outputs, Pipeline, PipelineSettings, PredictorFactory, StaleOutputs};
+use crate::engine::identify::Ahead;
+use crate::pipeline::{
+    Found, Identification, Outputs, Pipeline, PipelineSettings, PredictorFactory, StaleOutputs,
+};
 use std::collections::VecDeque;
 
 /// When an obstacle refits (see the module doc).
@@ -94,6 +97,11 @@ pub enum Action<T> {
     Stale { outputs: StaleOutputs, why: String },
     /// A refit is due: call [`Driver::fit`] before polling again.
     Fit,
+    /// Identify now ([`crate::engine::identify::Ahead`]): take [`Driver::identification`], run
+    /// it where you like (the node: on its identification threads; replay: inline) and hand
+    /// what it found to [`Driver::install`]. Forecasts due meanwhile use the models installed
+    /// before; no other identification is asked for while one is out.
+    Identify,
 }
 
 /// One obstacle's loop (see the module doc). `T` is the front's tag on samples (arrival
@@ -125,6 +133,15 @@ pub struct Driver<T = ()> {
     last_t: Option<f64>,
     /// A [`Action::Fit`] was handed out and [`Driver::fit`] not called yet.
     fit_owed: bool,
+    /// When to identify between the refits.
+    ahead: Ahead,
+    /// The newest taken sample's time for [`Ahead::sample`] (the front's clock, ns, with
+    /// [`Schedule::Slots`]; its stamp, pipeline s, with [`Schedule::Instants`]), until checked.
+    ahead_t: Option<f64>,
+    /// The newest taken sample's time, in [`Driver::ahead_t`]'s unit.
+    newest_t: Option<f64>,
+    /// An identification is out (handed out, not installed yet).
+    identifying: bool,
 }
 
 impl<T> Driver<T> {
@@ -148,6 +165,10 @@ impl<T> Driver<T> {
             k: 0,
             last_t: None,
             fit_owed: false,
+            ahead: Ahead::default(),
+            ahead_t: None,
+            newest_t: None,
+            identifying: false,
         }
     }
 
@@ -204,10 +225,17 @@ impl<T> Driver<T> {
             match self.events.pop_front() {
                 Some(ev) => self.handle(ev),
                 None => {
-                    if !std::mem::take(&mut self.decide) || !self.slot_due() {
-                        return None;
+                    if std::mem::take(&mut self.decide) && self.slot_due() {
+                        self.start_fit();
+                        continue;
                     }
-                    self.start_fit();
+                    // after the refit a sample may have made due: the next refit's time
+                    let Some(t) = self.ahead_t.take() else {
+                        return None;
+                    };
+                    if self.ahead.sample(t, self.next_refit()) {
+                        self.ask_identify();
+                    }
                 }
             }
         }
@@ -217,7 +245,46 @@ impl<T> Driver<T> {
     /// sample).
     pub fn fit(&mut self) -> Option<Outputs> {
         self.fit_owed = false;
-        self.pipeline.refit()
+        let out = self.pipeline.refit();
+        if self.newest_t.is_some_and(|t| self.ahead.forecast(t)) {
+            self.ask_identify();
+        }
+        out
+    }
+
+    /// The identification [`Action::Identify`] asked for (`None`: nothing to identify).
+    pub fn identification(&mut self) -> Option<Identification> {
+        let id = self.pipeline.identification();
+        self.identifying = id.is_some();
+        id
+    }
+
+    /// Installs what the identification found (see [`Pipeline::install`]).
+    pub fn install(&mut self, found: Found) {
+        self.identifying = false;
+        self.pipeline.install(found);
+    }
+
+    /// The identification handed out will not come back (the front lost it): the driver may
+    /// ask for another.
+    pub fn identification_lost(&mut self) {
+        self.identifying = false;
+    }
+
+    /// Queues [`Action::Identify`] unless an identification is out.
+    fn ask_identify(&mut self) {
+        if !self.identifying {
+            self.actions.push_back(Action::Identify);
+        }
+    }
+
+    /// The time of the next refit, in [`Driver::ahead_t`]'s unit: the next slot, or the next
+    /// instant.
+    fn next_refit(&self) -> Option<f64> {
+        match self.schedule {
+            Schedule::Slots => self.slot.map(|s| s as f64),
+            Schedule::Instants => self.t0.map(|_| self.instant(self.k)),
+        }
     }
 
     /// The earliest time on the front's clock at which a tick can do anything (refit the last
@@ -290,6 +357,7 @@ impl<T> Driver<T> {
         self.slot = None;
         if !self.stale {
             self.stale = true;
+            self.ahead.reset();
             if let Some(outputs) = self.pipeline.stale() {
                 let back = last.saturating_sub(now) as f64 * 1e-9;
                 let why = format!("the clock went back by {back:.3} s");
@@ -312,6 +380,11 @@ impl<T> Driver<T> {
         self.last_t = Some(self.last_t.map_or(t, |l: f64| l.max(t)));
         self.last_accept = now_ns;
         self.decide = true;
+        self.ahead_t = match self.schedule {
+            Schedule::Slots => now_ns.map(|n| n as f64),
+            Schedule::Instants => Some(t),
+        };
+        self.newest_t = self.ahead_t;
         if self.stale {
             self.stale = false;
             self.actions.push_back(Action::Receiving);
@@ -329,6 +402,7 @@ impl<T> Driver<T> {
         let timeout = self.settings.stale_timeout_ns;
         if !self.stale && elapsed_more_than(self.last_accept, now, timeout) {
             self.stale = true;
+            self.ahead.reset();
             if let Some(outputs) = self.pipeline.stale() {
                 let why = format!("no sample for {} s", timeout as f64 * 1e-9);
                 self.actions.push_back(Action::Stale { outputs, why });

@@ -300,6 +300,33 @@ pub struct Pipeline {
     last_status: Option<u8>,
     /// The state of the newest forecast and the stamp (ns) it is at.
     last_state: Option<(i64, StateEstimate)>,
+    /// Counts the predictors built: an identification of an earlier one is not installed.
+    generation: u64,
+}
+
+/// An identification taken from the pipeline's predictor ([`Pipeline::identification`]), to run
+/// anywhere ([`Identification::run`]) and hand back with [`Pipeline::install`].
+pub struct Identification {
+    generation: u64,
+    job: crate::engine::identify::Job,
+}
+
+impl Identification {
+    /// Runs the identification; an engine panic is caught (and counted at install).
+    pub fn run(self) -> Found {
+        let job = self.job;
+        let found = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| job.run())).ok();
+        Found {
+            generation: self.generation,
+            found,
+        }
+    }
+}
+
+/// What an [`Identification`] found (`None`: the engine panicked).
+pub struct Found {
+    generation: u64,
+    found: Option<crate::engine::identify::Identified>,
 }
 
 /// The outputs of an obstacle that fell silent (see [`Pipeline::stale`]).
@@ -336,6 +363,7 @@ impl Pipeline {
             markers_out: 0,
             last_status: None,
             last_state: None,
+            generation: 0,
         }
     }
 
@@ -394,6 +422,7 @@ impl Pipeline {
 
     fn rebuild(&mut self) {
         self.predictor = (self.factory)();
+        self.generation += 1;
         for s in self.recent.iter() {
             self.predictor.push(*s);
         }
@@ -519,7 +548,39 @@ impl Pipeline {
         (n.max(1.0) as usize).min(ObstacleForecast::MAX_STEPS)
     }
 
-    /// Forecasts from the newest sample and builds the outputs; `None` before any sample.
+    /// The identification of the history as it is now (see
+    /// [`crate::engine::Predictor::identification`]); `None` for a method with nothing to
+    /// identify, or when the engine panicked (counted; the predictor is rebuilt).
+    pub fn identification(&mut self) -> Option<Identification> {
+        let taken = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            self.predictor.identification()
+        }));
+        match taken {
+            Ok(job) => job.map(|job| Identification {
+                generation: self.generation,
+                job,
+            }),
+            Err(_) => {
+                self.counters.engine_panics += 1;
+                self.rebuild();
+                None
+            }
+        }
+    }
+
+    /// Installs what an identification found, unless the predictor was rebuilt since it was
+    /// taken; an identification that panicked is counted and leaves the models as they were.
+    pub fn install(&mut self, found: Found) {
+        match found.found {
+            _ if found.generation != self.generation => {}
+            Some(id) => self.predictor.install(id),
+            None => self.counters.engine_panics += 1,
+        }
+    }
+
+    /// Forecasts from the newest sample with the models installed last
+    /// ([`crate::engine::Predictor::forecast_installed`]; the first forecast of a history
+    /// identifies first) and builds the outputs; `None` before any sample.
     pub fn refit(&mut self) -> Option<Outputs> {
         let (last_ns, last) = self.last_kept?;
         self.new_since_fit = false;
@@ -533,7 +594,7 @@ impl Pipeline {
         };
         let t0 = Instant::now();
         let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-            self.predictor.forecast(&req)
+            self.predictor.forecast_installed(&req)
         }));
         let fit_time_s = t0.elapsed().as_secs_f64();
         self.counters.refits += 1;

@@ -819,6 +819,13 @@ impl Track {
                         self.record(o, log_time, out.as_mut())?;
                     }
                 }
+                // inline, before the next message: as the live node's identification threads
+                // finish well within a sample's interval
+                Action::Identify => {
+                    if let Some(id) = self.driver.identification() {
+                        self.driver.install(id.run());
+                    }
+                }
                 Action::Stale { outputs, .. } => {
                     self.write_stale(outputs, log_time, out.as_mut())?
                 }

@@ -1368,7 +1368,7 @@ impl Predictor for Forecaster {
 
     fn forecast(&mut self, req: &ForecastRequest) -> Forecast {
         let job = self.identification_job();
-        self.install(job.run());
+        Forecaster::install(self, job.run());
         self.forecast_installed(req)
     }
 
@@ -1381,6 +1381,11 @@ impl Predictor for Forecaster {
     }
 
     fn forecast_installed(&mut self, req: &ForecastRequest) -> Forecast {
+        if self.installed.is_none() {
+            // a new track: its first forecast identifies (its hindcast chooses the fallback)
+            let job = self.identification_job();
+            Forecaster::install(self, job.run());
+        }
         let imm0 = self.imm_path(0, req);
         let (c, w, lead_scores) = match self.cfg.window_mode {
             WindowMode::Elastic => {

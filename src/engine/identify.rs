@@ -509,3 +509,92 @@ impl Identified {
         self.fits.iter().find(|f| f.rung == k).map(|f| &f.fit)
     }
 }
+
+/// When a front identifies between its forecasts — one rule for eval, replay and the node, so
+/// that the three make the same forecasts from the same samples. After each sample it takes
+/// ([`Ahead::sample`], with the time of the next forecast), it identifies once per period as soon
+/// as the next sample is expected at or after that forecast (`t + (t − t_prev) ≥ next`): the
+/// forecast then simulates a model of the samples up to the one before its own (or up to its own,
+/// when the forecast starts from the sample before its time, as eval's instants do). A forecast
+/// whose period had no such identification (the samples came in a burst, with jitter, or slower
+/// than the forecasts) is followed by one at once ([`Ahead::forecast`]), on the samples it started
+/// from.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Ahead {
+    last_t: Option<f64>,
+    /// This period identified ahead.
+    done: bool,
+    /// The newest sample the last identification included.
+    included: Option<f64>,
+}
+
+impl Ahead {
+    /// A sample was taken at `t` (s on the front's clock), the next forecast is due at `next`
+    /// (`None`: not known yet). True: identify now.
+    pub fn sample(&mut self, t: f64, next: Option<f64>) -> bool {
+        let prev = self.last_t.replace(t);
+        if self.done || self.included == Some(t) {
+            return false;
+        }
+        let (Some(prev), Some(next)) = (prev, next) else {
+            return false;
+        };
+        self.done = t + (t - prev) >= next;
+        if self.done {
+            self.included = Some(t);
+        }
+        self.done
+    }
+
+    /// A forecast was made from the sample taken at `t_last`. True: nothing was identified ahead
+    /// of it; identify now (for the next forecast).
+    pub fn forecast(&mut self, t_last: f64) -> bool {
+        let catch_up = !std::mem::take(&mut self.done);
+        if catch_up {
+            self.included = Some(t_last);
+        }
+        catch_up
+    }
+
+    /// The history was reset: the next sample has no predecessor.
+    pub fn reset(&mut self) {
+        *self = Self::default();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ahead_identifies_once_on_the_last_sample_before_the_forecast_or_after_it() {
+        let mut a = Ahead::default();
+        // 50 Hz samples, a forecast due at 0.1 s: the sample at 0.08 s expects the next at 0.10
+        for t in [0.0, 0.02, 0.04, 0.06] {
+            assert!(!a.sample(t, Some(0.1)), "{t}");
+        }
+        assert!(a.sample(0.08, Some(0.1)));
+        // once per period
+        assert!(!a.sample(0.09, Some(0.1)));
+        assert!(!a.forecast(0.101), "identified ahead: no catch-up");
+        // a period that missed it (jitter) catches up after its forecast, and the next period
+        // identifies ahead again
+        let mut j = Ahead::default();
+        assert!(!j.sample(0.0, Some(0.1)));
+        assert!(!j.sample(0.04, Some(0.1)));
+        assert!(!j.sample(0.05, Some(0.1)), "0.05 + 0.01 < 0.1");
+        assert!(j.forecast(0.11), "missed: identify after the forecast");
+        assert!(!j.sample(0.11, Some(0.2)), "that sample is already included");
+        assert!(j.sample(0.19, Some(0.2)), "the next period identifies ahead");
+        // 10 Hz samples, one per period, each forecast from the sample at its time (the node's
+        // slots): every forecast is followed by one identification, including its sample
+        let mut b = Ahead::default();
+        for k in 0..5 {
+            let t = k as f64 * 0.1;
+            assert!(b.forecast(t), "{k}");
+            assert!(!b.sample(t, Some(t + 0.1)), "{k}: included by the catch-up");
+        }
+        b.reset();
+        assert!(!b.sample(5.0, Some(5.05)), "no predecessor after a reset");
+    }
+}

@@ -36,7 +36,8 @@ use super::data::Track;
 use super::methods::Setup;
 use super::metrics::{Cycle, Step};
 use super::noise::{add_noise, moving_average};
-use crate::engine::{Forecast, ForecastRequest, Predictor, Sample, Status};
+use crate::engine::identify::Ahead;
+use crate::engine::{Forecast, ForecastRequest, Predictor, PushOutcome, Sample, Status};
 use std::time::Instant;
 
 /// Samples of the seed's moving average.
@@ -353,6 +354,17 @@ fn drive(
     keep: bool,
 ) -> TrackRun {
     let mut run = TrackRun::default();
+    // identifications between the forecasts, as the node and replay make them
+    let mut ahead = Ahead::default();
+    // the identifications' time, counted in the refit time of the next forecast
+    let mut ident_ms = 0.0;
+    let identify = |pred: &mut dyn Predictor| {
+        let t0 = Instant::now();
+        if let Some(job) = pred.identification() {
+            pred.install(job.run());
+        }
+        t0.elapsed().as_secs_f64() * 1e3
+    };
     let mut next = 0usize;
     let mut last_pushed: Option<Sample> = None;
     let mut pushed_since = false;
@@ -360,8 +372,11 @@ fn drive(
     while k < origins.n {
         let origin = origins.at(k);
         while next < input.len() && input[next].t <= origin {
-            pred.push(input[next]);
-            last_pushed = Some(input[next]);
+            let s = input[next];
+            if !matches!(pred.push(s), PushOutcome::Rejected(_)) && ahead.sample(s.t, Some(origin)) {
+                ident_ms += identify(pred);
+            }
+            last_pushed = Some(s);
             pushed_since = true;
             next += 1;
         }
@@ -384,8 +399,11 @@ fn drive(
         pushed_since = false;
         let (req, times) = plan(origin, last.t);
         let t0 = Instant::now();
-        let f = pred.forecast(&req);
-        let refit_ms = t0.elapsed().as_secs_f64() * 1e3;
+        let f = pred.forecast_installed(&req);
+        let refit_ms = t0.elapsed().as_secs_f64() * 1e3 + std::mem::take(&mut ident_ms);
+        if ahead.forecast(last.t) {
+            ident_ms += identify(pred);
+        }
         let steps = score_steps(&f, last, &times, truth, gap_s);
         if keep {
             let mut kt = vec![last.t];

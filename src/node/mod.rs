@@ -11,6 +11,7 @@ pub mod diag;
 pub mod discovery;
 pub mod engine_params;
 pub mod graph_watch;
+pub mod identify_pool;
 pub mod name_check;
 pub mod names;
 pub mod outputs;

@@ -51,6 +51,7 @@ use super::settings::Settings;
 use super::topics::{Change, Counts, TopicPattern, Tracker};
 use super::warn_limit::RateLimited;
 use crate::driver::{Action, Driver, Event, Schedule};
+use super::identify_pool::{Done, IdentifyPool};
 use crate::engine::PredictorKind;
 use crate::input::{InputSample, InputType};
 use crate::msgs::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};
@@ -72,7 +73,7 @@ use std::rc::Rc;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 use thiserror::Error;
-use tokio::sync::{mpsc, watch};
+use tokio::sync::{mpsc, oneshot, watch};
 use tracing::{error, info, warn};
 
 /// Why the node could not start or run.
@@ -132,8 +133,10 @@ pub struct RunSummary {
     pub in_node_ms: Option<[f64; 4]>,
     /// Pose-to-publish latency percentiles from the writer's source timestamp, ms.
     pub pose_to_publish_ms: Option<[f64; 4]>,
-    /// Fit time percentiles, ms.
+    /// Forecast time percentiles (from the installed models), ms.
     pub fit_ms: Option<[f64; 4]>,
+    /// Identification time percentiles (on the identification threads), ms.
+    pub identify_ms: Option<[f64; 4]>,
     /// Per-obstacle counters of the obstacles tracked at exit (a forgotten one's go with it).
     pub obstacles: BTreeMap<String, crate::pipeline::Counters>,
 }
@@ -189,6 +192,7 @@ struct Stats {
     in_node: Lat,
     e2e: Lat,
     fit: Lat,
+    identify: Lat,
     counters: BTreeMap<String, crate::pipeline::Counters>,
 }
 
@@ -204,6 +208,7 @@ impl Default for Stats {
             in_node: Lat::new(Lat::NODE),
             e2e: Lat::new(Lat::NODE),
             fit: Lat::new(Lat::NODE),
+            identify: Lat::new(Lat::NODE),
             counters: BTreeMap::new(),
         }
     }
@@ -345,6 +350,7 @@ struct ObstacleTask {
     pubs: ObstaclePubs,
     markers_tx: Option<mpsc::Sender<Vec<Marker>>>,
     fit_permits: Arc<tokio::sync::Semaphore>,
+    identify: IdentifyPool,
     diag: Arc<Mutex<DiagnosticStatus>>,
     settings: watch::Receiver<Arc<Settings>>,
     kind: PredictorKind,
@@ -397,8 +403,25 @@ impl ObstacleTask {
         let mut lp = Loop::new(d.pipeline().id(), self.settings.borrow().clone());
         let tick_ns = d.settings().tick_ns();
         let mut tick = self.clock.interval(Duration::from_nanos(tick_ns as u64));
+        // the identification out on the pool, if any
+        let mut found: Option<oneshot::Receiver<Done>> = None;
         loop {
             tokio::select! {
+                done = async {
+                    match found.as_mut() {
+                        Some(rx) => rx.await,
+                        None => std::future::pending().await,
+                    }
+                } => {
+                    found = None;
+                    match done {
+                        Ok((f, ms)) => {
+                            d.install(f);
+                            self.stats.lock().unwrap().identify.push(ms);
+                        }
+                        Err(_) => d.identification_lost(),
+                    }
+                }
                 _ = self.shutdown.changed() => break,
                 _ = self.retire.changed() => break,
                 changed = self.settings.changed() => {
@@ -421,7 +444,7 @@ impl ObstacleTask {
                     d.push(Event::Tick { now_ns: self.clock.now_ns() });
                 }
             }
-            match self.act(d, &mut lp).await {
+            match self.act(d, &mut lp, &mut found).await {
                 Some(back) => d = back,
                 None => return,
             }
@@ -431,7 +454,12 @@ impl ObstacleTask {
 
     /// Carries out what the driver asks until it has nothing more; `None` when the node is
     /// shutting down or a fit's thread failed.
-    async fn act(&mut self, mut d: Driver<Tag>, lp: &mut Loop) -> Option<Driver<Tag>> {
+    async fn act(
+        &mut self,
+        mut d: Driver<Tag>,
+        lp: &mut Loop,
+        found: &mut Option<oneshot::Receiver<Done>>,
+    ) -> Option<Driver<Tag>> {
         while let Some(a) = d.poll() {
             match a {
                 Action::Accepted(tag) => lp.newest = Some(tag),
@@ -442,6 +470,11 @@ impl ObstacleTask {
                 Action::Stale { outputs, why } => {
                     let cur = lp.cur.clone();
                     self.publish_stale(&d, outputs, &why, &cur).await;
+                }
+                Action::Identify => {
+                    if let Some(id) = d.identification() {
+                        *found = Some(self.identify.submit(id));
+                    }
                 }
                 Action::Fit => {
                     let (back, out) =
@@ -652,6 +685,7 @@ struct ObstacleEnv {
     clock: Clock,
     markers_tx: Option<mpsc::Sender<Vec<Marker>>>,
     fit_permits: Arc<tokio::sync::Semaphore>,
+    identify: IdentifyPool,
     settings: watch::Receiver<Arc<Settings>>,
     /// The method every obstacle's predictor is built as.
     kind: PredictorKind,
@@ -724,6 +758,7 @@ fn start_obstacle(
         pubs,
         markers_tx: env.markers_tx.clone(),
         fit_permits: env.fit_permits.clone(),
+        identify: env.identify.clone(),
         diag: diag.clone(),
         settings: env.settings.clone(),
         kind: env.kind,
@@ -949,7 +984,12 @@ pub async fn run(
     let cores = std::thread::available_parallelism()
         .map(|n| n.get())
         .unwrap_or(1);
-    info!("fits run on up to {cores} thread(s) at a time (the CPUs this process may use)");
+    info!(
+        "forecasts run on up to {cores} thread(s) at a time, identifications on {cores} \
+         thread(s) at nice 19 (the CPUs this process may use)"
+    );
+    let identify =
+        IdentifyPool::start(cores).map_err(|e| create_err("identification threads", e))?;
     let env = ObstacleEnv {
         names: names.clone(),
         in_qos: input_qos(&settings),
@@ -959,6 +999,7 @@ pub async fn run(
         clock: clock.clone(),
         markers_tx,
         fit_permits: Arc::new(tokio::sync::Semaphore::new(cores)),
+        identify,
         settings: settings_rx.clone(),
         kind,
         node_name: names.fq_node_name().into(),
@@ -1302,6 +1343,7 @@ impl Stats {
             in_node_ms: self.in_node.pct(),
             pose_to_publish_ms: self.e2e.pct(),
             fit_ms: self.fit.pct(),
+            identify_ms: self.identify.pct(),
             obstacles: self.counters.clone(),
         }
     }

@@ -287,6 +287,7 @@ fn inside() {
             "pose_to_publish_ms_p50_p90_p99_max": node_summary["pose_to_publish_ms"],
             "in_node_ms_p50_p90_p99_max": node_summary["in_node_ms"],
             "fit_ms_p50_p90_p99_max": node_summary["fit_ms"],
+            "identify_ms_p50_p90_p99_max": node_summary["identify_ms"],
             "received": node_summary["received"], "queue_drops": node_summary["queue_drops"],
             "published": node_summary["published"], "stale": node_summary["stale"],
             "publish_errors": node_summary["publish_errors"],

@@ -3,9 +3,12 @@
 //! The live node and `replay` both drive an obstacle's [`Pipeline`] through a [`Driver`]: they
 //! [`push`](Driver::push) what happened (a sample arrived, the timer ticked, the parameters
 //! changed), each with the time on *their* clock, and [`poll`](Driver::poll) for what to do (a
-//! sample was taken, a warning, the obstacle went stale, a refit is due). The refit itself is
-//! [`Driver::fit`], called by the front where it likes (the node: on its fit pool; replay:
-//! inline). Nothing here reads a clock, sleeps or does I/O, so the host clock, `/clock`
+//! sample was taken, a warning, the obstacle went stale, a refit is due, identify). The refit
+//! itself is [`Driver::fit`], called by the front where it likes (the node: on its fit pool;
+//! replay: inline): a forecast from the models installed last. Identifications come between the
+//! refits ([`Action::Identify`], when [`crate::engine::identify::Ahead`] says so): the front runs
+//! [`Driver::identification`] where it likes (the node: on its nice-19 identification threads;
+//! replay: inline, before the next message) and hands the result to [`Driver::install`]. Nothing here reads a clock, sleeps or does I/O, so the host clock, `/clock`
 //! simulation time and a bag's log time are the same code path: a bag replayed with the clock
 //! it was recorded on reproduces, refit for refit, what the live node published.
 //!
@@ -21,11 +24,11 @@
 //!   `t₀ + 1 s + j·prediction_period` on the samples' own stamps (`t₀` the first finite one),
 //!   each with the samples stamped at or before it, skipped when nothing new arrived; no staleness.
 
+use crate::engine::identify::Ahead;
 use crate::eval::protocol::HORIZON_WARMUP_S;
 use crate::input::InputSample;
 use crate::node::clock::elapsed_more_than;
 use crate::node::schedule;
-use crate::engine::identify::Ahead;
 use crate::pipeline::{
     Found, Identification, Outputs, Pipeline, PipelineSettings, PredictorFactory, StaleOutputs,
 };

@@ -1,6 +1,12 @@
 //! One obstacle: samples in, [`Forecast`] out — the identified model when it can be trusted, a
 //! simple motion model when not, and bands calibrated on the errors actually observed.
 //!
+//! Identifying a window's model (steps 1–4, `identify.rs`) is apart from forecasting with it: a
+//! front may run [`Forecaster::identification_job`] anywhere and [`Forecaster::install`] what it
+//! found; [`Predictor::forecast_installed`] simulates the installed models from the newest samples
+//! (their initial states refitted there) and does steps 5–7. [`Predictor::forecast`] is the three
+//! in a row.
+//!
 //! Per forecast ([`Forecaster::forecast`]):
 //! 1. The window: the newest samples spanning the elastic window (`window.rs`), but at least the
 //!    newest `min_samples` when the history holds them (seconds can hold too few samples on sparse
@@ -1506,6 +1512,48 @@ mod tests {
             seen |= f.hypotheses.iter().any(|h| h.kind == HypothesisKind::Imm);
         }
         assert!(seen);
+    }
+
+    #[test]
+    fn an_installed_model_forecasts_from_later_samples_and_a_job_from_before_a_reset_is_dropped() {
+        let circle = |t: f64| [3.0 * (0.8 * t).cos(), 3.0 * (0.8 * t).sin(), 1.0];
+        let req = ForecastRequest {
+            horizon_s: 1.0,
+            dt_s: 0.1,
+        };
+        // one 4 s rung: a window that identifies the circle
+        let cfg = EngineConfig {
+            window_min_s: 4.0,
+            window_max_s: 4.0,
+            ..EngineConfig::default()
+        };
+        let mut fc = Forecaster::new(cfg, Method::Weak).unwrap();
+        feed(&mut fc, 6.0, 0.005, circle);
+        let job = fc.identification_job();
+        assert!(!job.is_empty());
+        fc.install(job.run());
+        // 0.3 s of samples after the identification: the installed circle is re-anchored on them
+        for k in 1..=15 {
+            let t = 6.0 + 0.02 * k as f64;
+            fc.push(Sample::new(t, circle(t)));
+        }
+        let (c, _, _) = fc.ladder_candidates(&req, [None, None]);
+        let m = c.model.as_ref().expect("the installed model is simulated");
+        let miss = |k: usize| {
+            let q = circle(6.3 + 0.1 * (k + 1) as f64);
+            (0..3)
+                .map(|a| (m.median[k][a] - q[a]).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        };
+        // from the newest sample (6.3 s), not from the identification's (6.0 s)
+        assert!(miss(0) < 0.02 && miss(9) < 0.05, "{} {}", miss(0), miss(9));
+        // a job taken before a reset is not installed
+        let stale = fc.identification_job();
+        fc.reset();
+        fc.push(Sample::new(0.0, [0.0; 3]));
+        fc.install(stale.run());
+        assert!(fc.installed.is_none());
     }
 
     #[test]

@@ -584,8 +584,14 @@ mod tests {
         assert!(!j.sample(0.04, Some(0.1)));
         assert!(!j.sample(0.05, Some(0.1)), "0.05 + 0.01 < 0.1");
         assert!(j.forecast(0.11), "missed: identify after the forecast");
-        assert!(!j.sample(0.11, Some(0.2)), "that sample is already included");
-        assert!(j.sample(0.19, Some(0.2)), "the next period identifies ahead");
+        assert!(
+            !j.sample(0.11, Some(0.2)),
+            "that sample is already included"
+        );
+        assert!(
+            j.sample(0.19, Some(0.2)),
+            "the next period identifies ahead"
+        );
         // 10 Hz samples, one per period, each forecast from the sample at its time (the node's
         // slots): every forecast is followed by one identification, including its sample
         let mut b = Ahead::default();

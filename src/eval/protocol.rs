@@ -373,7 +373,8 @@ fn drive(
         let origin = origins.at(k);
         while next < input.len() && input[next].t <= origin {
             let s = input[next];
-            if !matches!(pred.push(s), PushOutcome::Rejected(_)) && ahead.sample(s.t, Some(origin)) {
+            if !matches!(pred.push(s), PushOutcome::Rejected(_)) && ahead.sample(s.t, Some(origin))
+            {
                 ident_ms += identify(pred);
             }
             last_pushed = Some(s);

@@ -99,7 +99,10 @@ mod tests {
         assert!(ms > 0.0);
         p.install(found);
         let out = p.refit().expect("a forecast");
-        assert_eq!(out.forecast.status_text, "ok", "the installed model is used");
+        assert_eq!(
+            out.forecast.status_text, "ok",
+            "the installed model is used"
+        );
         // the threads' priority
         let nice = std::fs::read_dir("/proc/self/task")
             .unwrap()

@@ -12,11 +12,14 @@
 //!   refit slot (its own phase of `prediction_period`: the tracked obstacles' phases spread evenly
 //!   in the order of a stable hash of their ids and re-spread as they come and go,
 //!   [`super::schedule`]), or
-//!   on a tick once the input paused for a period. The fit runs on tokio's blocking pool, at most
-//!   one per CPU this process may use at a time (`available_parallelism`, i.e. its
-//!   `sched_getaffinity` mask and cgroup quota), and at most one per obstacle (the task waits for
-//!   its fit, then takes the samples that arrived meanwhile as one burst); the fit's thread
-//!   publishes `<id>/predicted_path`, `<id>/forecast` and the `~/debug` entry as soon as it ends.
+//!   on a tick once the input paused for a period. The fit — a forecast from the models installed
+//!   last — runs on tokio's blocking pool, at most one per CPU this process may use at a time
+//!   (`available_parallelism`, i.e. its `sched_getaffinity` mask and cgroup quota), and at most
+//!   one per obstacle (the task waits for its fit, then takes the samples that arrived meanwhile
+//!   as one burst); the fit's thread publishes `<id>/predicted_path`, `<id>/forecast` and the
+//!   `~/debug` entry as soon as it ends. The identifications the driver asks for between the
+//!   fits run on as many threads at nice 19 ([`super::identify_pool`]), at most one out per
+//!   obstacle; the task installs what they found when they come back.
 //!   After `stale_timeout` without an accepted sample the driver asks for one `stale` forecast;
 //! - a rounds task publishing every obstacle's newest forecast of each `prediction_period` on
 //!   `~/forecasts` ([`super::outputs`]);
@@ -42,6 +45,7 @@ use super::clock::{system_ns, Clock};
 use super::diag::{node_status, obstacle_status};
 use super::discovery::Discovery;
 use super::graph_watch;
+use super::identify_pool::{Done, IdentifyPool};
 use super::name_check;
 use super::names::NameContext;
 use super::outputs::{NodeOutputs, ObstaclePubs};
@@ -51,7 +55,6 @@ use super::settings::Settings;
 use super::topics::{Change, Counts, TopicPattern, Tracker};
 use super::warn_limit::RateLimited;
 use crate::driver::{Action, Driver, Event, Schedule};
-use super::identify_pool::{Done, IdentifyPool};
 use crate::engine::PredictorKind;
 use crate::input::{InputSample, InputType};
 use crate::msgs::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};

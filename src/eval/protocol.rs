@@ -4,7 +4,11 @@
 //! Every protocol feeds the predictor **causally**: before the forecast made at time `T`, exactly
 //! the input samples with `t ≤ T` have been pushed (so a predictor that scores its own past
 //! forecasts — the engine's elastic window — sees the truth only as it arrives). Each method gets a
-//! fresh predictor per track, and all methods are run on the same forecast times.
+//! fresh predictor per track, and all methods are run on the same forecast times. A predictor that
+//! identifies models forecasts from the models it identified before (as the node does): once per
+//! period on the last sample expected before the next forecast time, or right after a forecast
+//! whose period had none ([`Ahead`], the rule `replay` and the node follow); the refit time of a
+//! cycle counts its forecast and the identifications before it.
 //!
 //! # Thesis protocols (`thesis-gazebo`, `thesis-frisbee`, `thesis-projectile`)
 //! The seed's scoring (the thesis' code, docs/data_sources.md): input = clean data + noise

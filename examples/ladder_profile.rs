@@ -8,6 +8,9 @@
 //! valgrind --tool=callgrind target/release/examples/ladder_profile 30
 //! valgrind --tool=callgrind target/release/examples/ladder_profile 130
 //! ```
+//!
+//! `ladder_profile N installed` runs N forecasts from the installed models instead
+//! (`Predictor::forecast_installed`, the part of a refit on the node's forecast path).
 
 use obstacle_forecaster::engine::{ForecastRequest, Predictor, Sample};
 
@@ -19,10 +22,20 @@ fn main() {
         .nth(1)
         .and_then(|a| a.parse().ok())
         .unwrap_or(200);
+    let installed = std::env::args().nth(2).as_deref() == Some("installed");
     let t0 = std::time::Instant::now();
     for _ in 0..n {
-        std::hint::black_box(f.forecast(&req));
+        if installed {
+            std::hint::black_box(f.forecast_installed(&req));
+        } else {
+            std::hint::black_box(f.forecast(&req));
+        }
     }
     let us = t0.elapsed().as_secs_f64() / n.max(1) as f64 * 1e6;
-    println!("{us:.1} µs per ladder refit ({n} refits)");
+    let what = if installed {
+        "forecast from the installed models"
+    } else {
+        "ladder refit"
+    };
+    println!("{us:.1} µs per {what} ({n})");
 }

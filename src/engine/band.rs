@@ -78,26 +78,25 @@ impl LeadErrors {
     }
 }
 
-/// The `qs`-quantiles (linear interpolation) of `v`, with one sort of `v` in place. 0 for an empty
-/// slice.
+/// The `qs`-quantiles (linear interpolation between the order statistics around `q (n − 1)`) of
+/// `v`, reordering `v` in place: each quantile selects its order statistic
+/// (`select_nth_unstable`, O(n)) and takes the next one as the smallest above it, instead of
+/// sorting. 0 for an empty slice.
 pub fn quantiles_of<const N: usize>(v: &mut [f64], qs: [f64; N]) -> [f64; N] {
     if v.is_empty() {
         return [0.0; N];
     }
-    v.sort_unstable_by(|a, b| a.total_cmp(b));
-    qs.map(|q| sorted_quantile(v, q))
-}
-
-/// The `q`-quantile (linear interpolation) of the sorted, non-empty `v`.
-fn sorted_quantile(v: &[f64], q: f64) -> f64 {
-    let x = q.clamp(0.0, 1.0) * (v.len() - 1) as f64;
-    let i = x.floor() as usize;
-    let f = x - i as f64;
-    if i + 1 < v.len() {
-        v[i] * (1.0 - f) + v[i + 1] * f
-    } else {
-        v[i]
-    }
+    qs.map(|q| {
+        let x = q.clamp(0.0, 1.0) * (v.len() - 1) as f64;
+        let i = x.floor() as usize;
+        let f = x - i as f64;
+        let (_, at, above) = v.select_nth_unstable_by(i, |a, b| a.total_cmp(b));
+        let at = *at;
+        match above.iter().copied().min_by(|a, b| a.total_cmp(b)) {
+            Some(next) => at * (1.0 - f) + next * f,
+            None => at,
+        }
+    })
 }
 
 /// Step of the per-lead scales of [`BandScales`] (per scored point of that lead).
@@ -148,6 +147,37 @@ impl BandScales {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn quantiles_by_selection_equal_those_of_the_sorted_values_bit_for_bit() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let sorted = |v: &[f64], q: f64| {
+            let mut s = v.to_vec();
+            s.sort_by(f64::total_cmp);
+            let x = q * (s.len() - 1) as f64;
+            let (i, f) = (x.floor() as usize, x - x.floor());
+            if i + 1 < s.len() {
+                s[i] * (1.0 - f) + s[i + 1] * f
+            } else {
+                s[i]
+            }
+        };
+        for n in 1..70 {
+            // with repeated values (rounded draws) and both signs
+            let v: Vec<f64> = (0..n)
+                .map(|_| {
+                    (rng.gen_range(-5.0..5.0f64) * 4.0).round() / 4.0 + rng.gen_range(0.0..1e-3)
+                })
+                .collect();
+            let mut w = v.clone();
+            let got = quantiles_of(&mut w, [0.0, 0.1, 0.5, 0.9, 1.0]);
+            for (g, q) in got.iter().zip([0.0, 0.1, 0.5, 0.9, 1.0]) {
+                assert_eq!(g.to_bits(), sorted(&v, q).to_bits(), "n {n} q {q}");
+            }
+        }
+        assert_eq!(quantiles_of(&mut [], [0.5]), [0.0]);
+    }
 
     #[test]
     fn quantiles_need_enough_errors_and_reset_on_new_step() {

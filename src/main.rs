@@ -3,6 +3,12 @@
 use clap::{Parser, Subcommand};
 use obstacle_forecaster::cli;
 
+/// mimalloc: per-thread heaps that return freed pages. With glibc's allocator the node's resident
+/// size kept growing under load (the forecast, identification and DDS threads' arenas
+/// fragmenting; docs/node_benchmark.md).
+#[global_allocator]
+static ALLOC: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 #[derive(Parser)]
 #[command(
     name = "obstacle_forecaster",

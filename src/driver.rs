@@ -8,7 +8,8 @@
 //! replay: inline): a forecast from the models installed last. Identifications come between the
 //! refits ([`Action::Identify`], when [`crate::engine::identify::Ahead`] says so): the front runs
 //! [`Driver::identification`] where it likes (the node: on its nice-19 identification threads;
-//! replay: inline, before the next message) and hands the result to [`Driver::install`]. Nothing here reads a clock, sleeps or does I/O, so the host clock, `/clock`
+//! replay: inline, before the next message) and hands the result to [`Driver::install`].
+//! Nothing here reads a clock, sleeps or does I/O, so the host clock, `/clock`
 //! simulation time and a bag's log time are the same code path: a bag replayed with the clock
 //! it was recorded on reproduces, refit for refit, what the live node published.
 //!
@@ -141,8 +142,6 @@ pub struct Driver<T = ()> {
     /// The newest taken sample's time for [`Ahead::sample`] (the front's clock, ns, with
     /// [`Schedule::Slots`]; its stamp, pipeline s, with [`Schedule::Instants`]), until checked.
     ahead_t: Option<f64>,
-    /// The newest taken sample's time, in [`Driver::ahead_t`]'s unit.
-    newest_t: Option<f64>,
     /// An identification is out (handed out, not installed yet).
     identifying: bool,
 }
@@ -170,7 +169,6 @@ impl<T> Driver<T> {
             fit_owed: false,
             ahead: Ahead::default(),
             ahead_t: None,
-            newest_t: None,
             identifying: false,
         }
     }
@@ -249,7 +247,9 @@ impl<T> Driver<T> {
     pub fn fit(&mut self) -> Option<Outputs> {
         self.fit_owed = false;
         let out = self.pipeline.refit();
-        if self.newest_t.is_some_and(|t| self.ahead.forecast(t)) {
+        // the newest taken sample: not checked yet, or the last one checked
+        let newest = self.ahead_t.or(self.ahead.last_sample());
+        if newest.is_some_and(|t| self.ahead.forecast(t)) {
             self.ask_identify();
         }
         out
@@ -387,7 +387,6 @@ impl<T> Driver<T> {
             Schedule::Slots => now_ns.map(|n| n as f64),
             Schedule::Instants => Some(t),
         };
-        self.newest_t = self.ahead_t;
         if self.stale {
             self.stale = false;
             self.actions.push_back(Action::Receiving);

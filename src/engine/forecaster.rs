@@ -345,7 +345,7 @@ fn candidates_flagged(
             grid: None,
         };
         let fit = identify_window(&wd, cfg, lib, method, plan);
-        with_model(&mut out, &fit, &wd, cfg, lib, req);
+        RungModel::of(&fit, &wd, cfg, lib, req).into_candidates(&mut out);
     }
     out
 }
@@ -409,27 +409,56 @@ fn fallback_candidates(wd: &WindowData, cfg: &EngineConfig, req: &ForecastReques
     }
 }
 
-/// Takes the identified model `fit` of a window into `c`, simulated from the newest sample of
-/// window `wd` (nothing for a request of no steps).
-fn with_model(
-    c: &mut Candidates,
-    fit: &RungFit,
-    wd: &WindowData,
-    cfg: &EngineConfig,
-    lib: &Library,
-    req: &ForecastRequest,
-) {
-    if steps(req) == 0 {
-        return;
-    }
-    c.hindcast = fit.hindcast;
-    c.selected = fit.selected;
-    c.outcome = fit.outcome.clone();
-    if let Some(m) = &fit.model {
-        match model_paths(m, wd, cfg, lib, req) {
-            Ok(p) => c.model = Some(p),
-            Err(o) => c.outcome = o,
+/// What a window's identified model gives one forecast: its paths from the newest sample of the
+/// window, what became of it, and the selection's hindcast and (τ, ν).
+struct RungModel {
+    model: Option<ModelPaths>,
+    outcome: ModelOutcome,
+    hindcast: Option<[f64; 4]>,
+    selected: Option<SelectedGrid>,
+}
+
+impl RungModel {
+    /// No model (a request of no steps).
+    const ABSENT: RungModel = RungModel {
+        model: None,
+        outcome: ModelOutcome::Absent,
+        hindcast: None,
+        selected: None,
+    };
+
+    /// The identified model `fit` of a window simulated from the newest sample of window `wd`.
+    fn of(
+        fit: &RungFit,
+        wd: &WindowData,
+        cfg: &EngineConfig,
+        lib: &Library,
+        req: &ForecastRequest,
+    ) -> Self {
+        if steps(req) == 0 {
+            return Self::ABSENT;
         }
+        let (model, outcome) = match fit
+            .model
+            .as_ref()
+            .map(|m| model_paths(m, wd, cfg, lib, req))
+        {
+            Some(Ok(p)) => (Some(p), fit.outcome.clone()),
+            Some(Err(o)) => (None, o),
+            None => (None, fit.outcome.clone()),
+        };
+        Self {
+            model,
+            outcome,
+            hindcast: fit.hindcast,
+            selected: fit.selected,
+        }
+    }
+
+    /// Takes the model into the candidates `c`.
+    fn into_candidates(self, c: &mut Candidates) {
+        (c.model, c.outcome, c.hindcast, c.selected) =
+            (self.model, self.outcome, self.hindcast, self.selected);
     }
 }
 
@@ -1136,27 +1165,22 @@ impl Forecaster {
         let (samples, flags) = ladder::thin(samples, flags, ladder::MAX_FIT_SAMPLES);
         let wd0 = WindowData::new(&samples, &flags);
         let base = fallback_candidates(&wd0, &self.cfg, req);
-        // every installed rung's model, from the newest samples: (rung, its candidates, span)
+        // every installed rung's model, from the newest samples: (rung, its model, its window's
+        // kept samples and outliers, its span)
         let installed = self.installed.take();
-        let mut fits: Vec<(usize, Candidates, f64)> = Vec::new();
+        let mut fits: Vec<(usize, RungModel, (usize, usize), f64)> = Vec::new();
         for f in installed.iter().flat_map(|id| &id.fits) {
             let k = f.rung;
-            let mut c = Candidates {
-                model: None,
-                ..base.clone()
-            };
-            let w = if k == 0 {
-                with_model(&mut c, &f.fit, &wd0, &self.cfg, &self.lib, req);
-                w0
+            if k == 0 {
+                let m = RungModel::of(&f.fit, &wd0, &self.cfg, &self.lib, req);
+                fits.push((k, m, (base.window_samples, base.outliers), w0));
             } else {
                 let (samples, flags, w) = self.window_samples(self.rungs[k]);
                 let (samples, flags) = ladder::thin(samples, flags, ladder::MAX_FIT_SAMPLES);
                 let wd = WindowData::new(&samples, &flags);
-                (c.window_samples, c.outliers) = (wd.kept.len(), wd.n_outliers);
-                with_model(&mut c, &f.fit, &wd, &self.cfg, &self.lib, req);
-                w
-            };
-            fits.push((k, c, w));
+                let m = RungModel::of(&f.fit, &wd, &self.cfg, &self.lib, req);
+                fits.push((k, m, (wd.kept.len(), wd.n_outliers), w));
+            }
         }
         let preferred = installed.as_ref().map_or(0, |id| id.preferred);
         self.installed = installed;
@@ -1171,19 +1195,20 @@ impl Forecaster {
                 .map_or(preferred, |b| b.0)
         };
         let origin = self.history.last().map_or(0.0, |s| s.t);
-        // the CV and CA fits over their longest clean span
-        let (cv, ca) = self.poly_rungs(base.cv.clone(), base.ca.clone(), &base.t);
+        // the CV and CA fits over their longest clean span (they replace the shortest rung's)
+        let mut c = base;
+        let (cv, ca) = self.poly_rungs(c.cv.take(), c.ca.take(), &c.t);
         {
             let mut paths: Vec<Option<&[[f64; 3]]>> = vec![None; n_rungs];
-            for (k, c, _) in &fits {
-                paths[*k] = c.model.as_ref().map(|m| m.median.as_slice());
+            for (k, m, _, _) in &fits {
+                paths[*k] = m.model.as_ref().map(|m| m.median.as_slice());
             }
             paths.push(cv.as_deref());
             paths.push(ca.as_deref());
-            paths.push(base.still.as_deref());
+            paths.push(c.still.as_deref());
             paths.extend(imm.iter().map(|p| p.as_deref()));
             self.lead
-                .add(origin, &base.t, &paths, self.cfg.score_horizon_s);
+                .add(origin, &c.t, &paths, self.cfg.score_horizon_s);
         }
         // the better-scored IMM filter (the first while neither has a score)
         let imm_k = match (score(n_rungs + 3), score(n_rungs + 4)) {
@@ -1199,15 +1224,17 @@ impl Forecaster {
             score(n_rungs + 2),
             score(n_rungs + 3 + imm_k),
         ];
-        let (mut c, w) = match fits.iter().position(|f| f.0 == chosen) {
+        // the chosen rung's model and window (nothing installed yet: the fallbacks alone)
+        let w = match fits.iter().position(|f| f.0 == chosen) {
             Some(i) => {
-                let (_, c, w) = fits.swap_remove(i);
-                (c, w)
+                let (_, m, (n, outliers), w) = fits.swap_remove(i);
+                m.into_candidates(&mut c);
+                (c.window_samples, c.outliers) = (n, outliers);
+                w
             }
-            // nothing installed yet: the fallbacks alone
-            None => (base.clone(), w0),
+            None => w0,
         };
-        (c.cv, c.ca, c.still, c.noise, c.state) = (cv, ca, base.still, base.noise, base.state);
+        (c.cv, c.ca) = (cv, ca);
         let [imm0, imm1] = imm;
         c.imm = if imm_k == 0 { imm0 } else { imm1 };
         (c, w, scores)
@@ -1399,7 +1426,7 @@ impl Predictor for Forecaster {
                 let wd = WindowData::new(&samples, &flags);
                 let mut c = fallback_candidates(&wd, &self.cfg, req);
                 if let Some(fit) = self.installed.as_ref().and_then(|id| id.fit(0)) {
-                    with_model(&mut c, fit, &wd, &self.cfg, &self.lib, req);
+                    RungModel::of(fit, &wd, &self.cfg, &self.lib, req).into_candidates(&mut c);
                 }
                 (Candidates { imm: imm0, ..c }, w, None)
             }

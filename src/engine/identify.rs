@@ -556,6 +556,11 @@ impl Ahead {
         catch_up
     }
 
+    /// The time of the last sample [`Ahead::sample`] was given (`None` since a reset).
+    pub fn last_sample(&self) -> Option<f64> {
+        self.last_t
+    }
+
     /// The history was reset: the next sample has no predecessor.
     pub fn reset(&mut self) {
         *self = Self::default();

@@ -89,3 +89,4 @@ obstacle_forecaster:
     hindcast_prior: true             # before the first scored forecast, choose by hindcast on the window tail
     choice_still: true               # also offer the choice a held position (the CV fit's, smoothed)
     partial_score_min_s: 0.2         # s of truth a pending forecast needs before the choice uses its error (0 = off)
+    gravity_mps2: 9.81               # m/s^2 along -z (z up); a CA span consistent with free fall is fitted with it (0 = off)

@@ -207,6 +207,10 @@ pub struct EngineConfig {
     /// use the errors of the pending forecasts whose truth already reaches this lead, s (0 = off;
     /// `window.rs`): the hindcast prior's lead is only the window's held-out tail.
     pub partial_score_min_s: f64,
+    /// Gravity along the frame's −z axis, m/s² (z up, as in REP 103 world frames): the CA
+    /// candidate of a span whose samples are consistent with free fall is fitted with this
+    /// acceleration fixed (`motion::free_fall`); 0 = off (frames whose z is not up).
+    pub gravity_mps2: f64,
 }
 
 impl Default for EngineConfig {
@@ -259,6 +263,7 @@ impl Default for EngineConfig {
             hindcast_prior: true,
             choice_still: true,
             partial_score_min_s: 0.2,
+            gravity_mps2: 9.81,
         }
     }
 }
@@ -440,6 +445,11 @@ impl EngineConfig {
         non_neg(
             "partial_score_min_s",
             self.partial_score_min_s,
+            "must be finite and >= 0 (0: off)",
+        )?;
+        non_neg(
+            "gravity_mps2",
+            self.gravity_mps2,
             "must be finite and >= 0 (0: off)",
         )?;
         non_neg(

@@ -27,7 +27,8 @@
 //!    `exp((t − t_N)/ic_weight_tau_s)` (the model knows gravity or the turn rate, so this smooths noise
 //!    without lag); for nonlinear models a weighted quadratic fit over the same weights.
 //! 5. Fallbacks, always computed (they are cheap): least-squares constant velocity and constant
-//!    acceleration over the last `fallback_fit_s` of samples (at least 2 / 3 samples), and *still*
+//!    acceleration over the last `fallback_fit_s` of samples (at least 2 / 3 samples; with the
+//!    ladder, over the longest clean span, and in free fall with `gravity_mps2` fixed), and *still*
 //!    (`choice_still`): the CV fit's position at the newest stamp, held.
 //! 6. The choice (config `choice`): with `best_recent` the path comes from whichever of
 //!    model / CV / CA / still has the lowest exponentially forgotten mean squared RMSE over its
@@ -38,8 +39,10 @@
 //!    of this window (`hindcast_prior`, default on): the selection already
 //!    forecasts the window's held-out tail with the model's supports refitted on the part before
 //!    it, and the CV and CA fits of the samples before the split forecast the same tail
-//!    (`select.rs`; still gets no prior: over so short a tail a slow object looks still). Without a
-//!    hindcast (the weak-residual selection) a candidate without a score yields to the model. This is how the engine is never much worse than the simple motion models
+//!    (`select.rs`; still gets no prior: over so short a tail a slow object looks still). With no
+//!    score and no hindcast at all (the first forecasts of a track on sparse samples) the path is
+//!    the IMM filter's; a candidate without a score otherwise yields to the model. Every score
+//!    first loses the samples' own noise (`without_sample_noise`). This is how the engine is never much worse than the simple motion models
 //!    on data the model cannot describe, while it uses the model where it predicts better. With
 //!    `model_only` the model is used whenever it passed the guards; with `blend` (default) the path is the
 //!    average of the candidates weighted by the inverse of their scores (status and model from the
@@ -469,7 +472,8 @@ impl RungModel {
 /// members from its median over the first `score_n` steps (the scored leads) is added: the
 /// expected squared error is the rung's error plus this fit's variance. A model with no score
 /// takes the worst score of the scored fallbacks, so that it is blended with them rather than used
-/// alone; with no fallback scored either it stays unscored (used alone, see `Forecaster::choose`).
+/// alone; with no fallback scored either it stays unscored (`Forecaster::choose` then picks the
+/// IMM filter, or the model when there is none).
 fn priced_model_score(
     mut scores: [Option<f64>; SLOTS],
     c: &Candidates,
@@ -487,6 +491,33 @@ fn priced_model_score(
             .filter(|x| x.is_finite())
             .reduce(f64::max),
     };
+    scores
+}
+
+/// Mean squared distance (m², summed over the axes) of an unscored model's ensemble members from
+/// its median over the scored leads below which the model is used before anything is scored,
+/// whatever the samples' noise (`Forecaster::choose`; noise-free samples).
+const SETTLED_MSD: f64 = 1e-6;
+
+/// Floor of a score after [`without_sample_noise`], as a fraction of the score.
+const NOISE_FLOOR_FRAC: f64 = 0.05;
+
+/// The scores (m², squared error summed over the axes) without the samples' own noise: a score
+/// is measured against noisy samples, so it is the candidate's squared error plus about
+/// `3 noise²` (`noise`: the recent samples' RMS residual per axis, m), the same for every
+/// candidate. Left in, it evens out the inverse-score weights of the blend wherever the
+/// candidates' own errors are below the noise (short leads, the first scores of a track), and
+/// a candidate metres off at 1 s kept a large share. Each score `s` becomes
+/// `max(s − 3 noise², NOISE_FLOOR_FRAC · s)`: positive, and in the same order as before, so the
+/// pick is unchanged and only the blend's weights move.
+fn without_sample_noise(mut scores: [Option<f64>; SLOTS], noise: f64) -> [Option<f64>; SLOTS] {
+    let nv = 3.0 * noise * noise;
+    if !(nv.is_finite() && nv > 0.0) {
+        return scores;
+    }
+    for x in scores.iter_mut().skip(1).flatten() {
+        *x = (*x - nv).max(NOISE_FLOOR_FRAC * *x);
+    }
     scores
 }
 
@@ -981,7 +1012,9 @@ impl Forecaster {
     /// rung and every shorter one (so a manoeuvre inside a long window cuts it at once). Rung 0
     /// gives the shortest rung's own fallbacks `cv0` / `ca0`, the paths when no longer span is
     /// clean. A rung longer than the history fits all of it. On a steady line or a ballistic arc
-    /// the clean span grows to the ladder's longest window and the fits' noise averages out.
+    /// the clean span grows to the ladder's longest window and the fits' noise averages out. A CA
+    /// fit whose samples are consistent with free fall is replaced by the free-fall fit
+    /// ([`motion::free_fall`], `gravity_mps2`).
     fn poly_rungs(
         &mut self,
         cv0: Option<Vec<[f64; 3]>>,
@@ -1037,6 +1070,11 @@ impl Forecaster {
                 if !(f <= CLEAN_F) {
                     break;
                 }
+                let g = self.cfg.gravity_mps2;
+                let st = match deg {
+                    2 => motion::free_fall(&tl[start..], &pl[start..], &st, g, CLEAN_F).unwrap_or(st),
+                    _ => st,
+                };
                 out[slot] = Some(abs_path(&motion::path(&st, &lead, deg == 2), p_ref));
             }
         }
@@ -1099,7 +1137,7 @@ impl Forecaster {
                     .count();
                 // the rungs' preference uses only full scores (`LeadScorer::score`)
                 let preferred = (0..avail)
-                    .filter_map(|k| self.lead.score(k, false).map(|s| (k, s)))
+                    .filter_map(|k| self.lead.score(k, None).map(|s| (k, s)))
                     .min_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)))
                     .map_or(0, |b| b.0);
                 let turn = self.ladder_turn;
@@ -1157,7 +1195,9 @@ impl Forecaster {
     ) -> (Candidates, f64, [Option<f64>; SLOTS]) {
         let n_rungs = self.rungs.len();
         // the choice uses the partial scores of the first forecast's slots
-        let all: Vec<Option<f64>> = (0..n_rungs + 5).map(|k| self.lead.score(k, true)).collect();
+        let min_lead = self.cfg.partial_score_min_s;
+        let partial = (min_lead > 0.0).then_some(min_lead);
+        let all: Vec<Option<f64>> = (0..n_rungs + 5).map(|k| self.lead.score(k, partial)).collect();
         let score = |k: usize| all[k];
         let by_score = |a: &(usize, f64), b: &(usize, f64)| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0));
         // the fallbacks of the shortest rung (it fits the newest samples densely)
@@ -1322,7 +1362,9 @@ impl Forecaster {
         Some(parts.iter().map(|&(_, w, p)| (p, w / total)).collect())
     }
 
-    fn choose(&self, c: &Candidates, scores: &[Option<f64>; SLOTS]) -> Pick {
+    /// The candidate the path comes from: the best-scored one (ties: the model, then the earlier
+    /// fallback); `score_n` is the number of scored lead steps.
+    fn choose(&self, c: &Candidates, scores: &[Option<f64>; SLOTS], score_n: usize) -> Pick {
         // the best-scored fallback (ties: the earlier; a NaN score counts as none)
         let mut best_fallback: Option<(f64, Pick)> = None;
         for (path, sc, pick) in fallbacks(c, scores) {
@@ -1337,6 +1379,15 @@ impl Forecaster {
         }
         if self.cfg.choice == Choice::ModelOnly {
             return Pick::Model;
+        }
+        // nothing scored yet: the IMM filter, unless the model's members agree within the noise
+        let m = c.model.as_ref();
+        if scores[1].is_none()
+            && best_fallback.is_none()
+            && c.imm.is_some()
+            && m.is_some_and(|m| !(m.members_msd(score_n) <= (3.0 * c.noise * c.noise).max(SETTLED_MSD)))
+        {
+            return Pick::Imm;
         }
         // a model without a score is used (ties go to the model)
         match (scores[1], best_fallback) {
@@ -1444,8 +1495,8 @@ impl Predictor for Forecaster {
             Some(sc) if sc[1].is_some() => sc,
             _ => self.effective_scores(&c),
         };
-        let scores = priced_model_score(scores, &c, score_n);
-        let pick = self.choose(&c, &scores);
+        let scores = priced_model_score(without_sample_noise(scores, c.noise), &c, score_n);
+        let pick = self.choose(&c, &scores, score_n);
         self.band.prepare(req.dt_s, n);
         let scale = self.cfg.band_normalized.then(|| difficulty(&c));
         let mut f = assemble(&c, pick, w, Some(&self.band), scale.as_deref());
@@ -1496,6 +1547,25 @@ impl Predictor for Forecaster {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn scores_lose_the_samples_noise_and_stay_positive() {
+        let s = [None, Some(0.0004), Some(0.0010), None, Some(0.00029), Some(1.0)];
+        let out = without_sample_noise(s, 0.01);
+        let nv = 3.0 * 0.01 * 0.01;
+        assert_eq!(out[0], None);
+        assert_eq!(out[3], None);
+        assert!((out[1].unwrap() - (0.0004 - nv)).abs() < 1e-15);
+        assert!((out[2].unwrap() - (0.0010 - nv)).abs() < 1e-15);
+        // below the noise: floored, not zero or negative, and still in the same order
+        assert!((out[4].unwrap() - NOISE_FLOOR_FRAC * 0.00029).abs() < 1e-15);
+        assert!(out[4] < out[1]);
+        // the weights of the candidates now differ as their own errors do
+        assert!(out[1].unwrap() / out[2].unwrap() < s[1].unwrap() / s[2].unwrap());
+        // no noise estimate: unchanged
+        assert_eq!(without_sample_noise(s, f64::NAN), s);
+        assert_eq!(without_sample_noise(s, 0.0), s);
+    }
 
     /// Samples at 50 Hz over `dur` s of `f(t)` plus deterministic ±`noise` m on every axis.
     fn feed(fc: &mut Forecaster, dur: f64, noise: f64, f: impl Fn(f64) -> [f64; 3]) {
@@ -1762,5 +1832,32 @@ mod priced_score_tests {
         // without a model nothing changes
         c.model = None;
         assert_eq!(priced_model_score(scored, &c, 10), scored);
+    }
+
+    #[test]
+    fn with_nothing_scored_the_imm_is_used_unless_the_models_members_agree() {
+        let fc = Forecaster::new(EngineConfig::default(), Method::Weak).unwrap();
+        let mut c = circle_candidates();
+        c.imm = c.cv.clone();
+        let none = [None; SLOTS];
+        let m = c.model.as_mut().unwrap();
+        let median = m.median.clone();
+        // members within the samples' noise of the median: the model
+        for p in m.members.iter_mut() {
+            *p = median.iter().map(|q| [q[0] + 0.1 * c.noise, q[1], q[2]]).collect();
+        }
+        assert_eq!(fc.choose(&c, &none, 10), Pick::Model);
+        // members 1 m apart: the IMM filter
+        let m = c.model.as_mut().unwrap();
+        for (j, p) in m.members.iter_mut().enumerate() {
+            let d = if j % 2 == 0 { 0.5 } else { -0.5 };
+            *p = median.iter().map(|q| [q[0] + d, q[1], q[2]]).collect();
+        }
+        assert_eq!(fc.choose(&c, &none, 10), Pick::Imm);
+        // without the IMM, or once anything is scored, the rule is the scores'
+        let scored = [None, Some(0.5), Some(0.02), None, None, None];
+        assert_eq!(fc.choose(&c, &scored, 10), Pick::Cv);
+        c.imm = None;
+        assert_eq!(fc.choose(&c, &none, 10), Pick::Model);
     }
 }

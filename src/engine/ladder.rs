@@ -129,6 +129,8 @@ pub struct LeadScorer {
     /// Per slot: the time (s) from which its score counts every lead, i.e. the origin of its
     /// first registered path plus the scored lead; `None` before it had a path.
     full_from: Vec<Option<f64>>,
+    /// Origin of the first forecast registered since the last [`LeadScorer::clear`], s.
+    first_origin: Option<f64>,
     last: Option<Sample>,
 }
 
@@ -147,6 +149,7 @@ impl LeadScorer {
             pending: VecDeque::new(),
             sums: vec![(0.0, 0.0); slots],
             full_from: vec![None; slots],
+            first_origin: None,
             last: None,
         }
     }
@@ -156,6 +159,7 @@ impl LeadScorer {
         self.pending.clear();
         self.sums.iter_mut().for_each(|s| *s = (0.0, 0.0));
         self.full_from.iter_mut().for_each(|s| *s = None);
+        self.first_origin = None;
         self.last = None;
     }
 
@@ -177,6 +181,7 @@ impl LeadScorer {
             .iter()
             .map(|p| p.filter(|p| p.len() >= n).map(|p| p[..n].to_vec()))
             .collect();
+        self.first_origin.get_or_insert(origin);
         for (from, p) in self.full_from.iter_mut().zip(&paths) {
             if from.is_none() && p.is_some() {
                 *from = Some(t[n - 1]);
@@ -230,11 +235,13 @@ impl LeadScorer {
     /// The score of `slot`: decayed mean squared error (m²); `None` before enough points, and
     /// before the truth has reached the last lead of the slot's first path (until then only its
     /// short leads are scored, and its score would not compare with the other slots'), except
-    /// with `partial` for a slot registered with the first forecast since the last [`clear`]:
-    /// those slots have been scored on the same points from the start.
+    /// with `partial = Some(min_lead_s)` for a slot registered with the first forecast since the
+    /// last [`clear`], once the truth has reached `min_lead_s` of that forecast's lead: those slots
+    /// have been scored on the same points from the start. (Over the first few tenths of a second
+    /// of lead every smooth candidate looks alike; their differences grow with lead.)
     ///
     /// [`clear`]: LeadScorer::clear
-    pub fn score(&self, slot: usize, partial: bool) -> Option<f64> {
+    pub fn score(&self, slot: usize, partial: Option<f64>) -> Option<f64> {
         let (sq, w) = *self.sums.get(slot)?;
         let from = self.full_from[slot]?;
         let first = self
@@ -243,7 +250,9 @@ impl LeadScorer {
             .flatten()
             .copied()
             .fold(f64::INFINITY, f64::min);
-        let full = from <= self.last?.t || (partial && from == first);
+        let last = self.last?.t;
+        let reached = |min: f64| self.first_origin.is_some_and(|o| last - o >= min - 1e-9);
+        let full = from <= last || (partial.is_some_and(reached) && from == first);
         (full && w >= MIN_POINTS).then(|| sq / w)
     }
 }
@@ -274,20 +283,20 @@ mod tests {
         let exact: Vec<[f64; 3]> = t.iter().map(|&x| [x, 0.0, 0.0]).collect();
         let off: Vec<[f64; 3]> = t.iter().map(|&x| [x, 0.1, 0.0]).collect();
         sc.add(0.0, &t, &[Some(&exact), Some(&off)], 1.0);
-        assert_eq!(sc.score(0, false), None);
+        assert_eq!(sc.score(0, None), None);
         for k in 1..=3 {
             let x = 0.1 * k as f64;
             sc.observe(Sample::new(x, [x, 0.0, 0.0]));
         }
         // a slot's first path counts once the truth reaches its last lead (1 s): until then
         // only its short leads were scored
-        assert_eq!(sc.score(0, false), None);
+        assert_eq!(sc.score(0, None), None);
         for k in 4..=10 {
             let x = 0.1 * k as f64;
             sc.observe(Sample::new(x, [x, 0.0, 0.0]));
         }
-        assert!(sc.score(0, false).unwrap() < 1e-20);
-        assert!((sc.score(1, false).unwrap() - 0.01).abs() < 1e-12);
+        assert!(sc.score(0, None).unwrap() < 1e-20);
+        assert!((sc.score(1, None).unwrap() - 0.01).abs() < 1e-12);
         // a new forecast is scored from its first point on: within samples
         let t2: Vec<f64> = (11..=30).map(|k| 0.1 * k as f64).collect();
         let bad: Vec<[f64; 3]> = t2.iter().map(|&x| [x, 1.0, 0.0]).collect();
@@ -297,7 +306,7 @@ mod tests {
             let x = 0.1 * k as f64;
             sc.observe(Sample::new(x, [x, 0.0, 0.0]));
         }
-        assert!(sc.score(0, false).unwrap() > sc.score(1, false).unwrap());
+        assert!(sc.score(0, None).unwrap() > sc.score(1, None).unwrap());
         // points beyond the scored lead (1 s) are not kept
         for k in 14..=30 {
             let x = 0.1 * k as f64;
@@ -306,7 +315,7 @@ mod tests {
         assert_eq!(sc.pending.len(), 0);
         // memory: scores decay away, and a reset forgets them
         sc.clear();
-        assert_eq!(sc.score(1, false), None);
+        assert_eq!(sc.score(1, None), None);
     }
 
     #[test]
@@ -330,14 +339,33 @@ mod tests {
         }
         // truth has reached 0.6 s of the first forecast's 1 s: slot 0 has a partial score,
         // slot 1 (registered later, scored on fewer and shorter leads) none, and no full scores
-        assert!(sc.score(0, true).unwrap() < 1e-20);
-        assert_eq!(sc.score(0, false), None);
-        assert_eq!(sc.score(1, true), None);
+        assert!(sc.score(0, Some(0.0)).unwrap() < 1e-20);
+        assert_eq!(sc.score(0, None), None);
+        assert_eq!(sc.score(1, Some(0.0)), None);
         for k in 7..=14 {
             let x = 0.1 * k as f64;
             sc.observe(Sample::new(x, [x, 0.0, 0.0]));
         }
-        assert!(sc.score(1, true).is_some() && sc.score(1, false).is_some());
+        assert!(sc.score(1, Some(0.0)).is_some() && sc.score(1, None).is_some());
+    }
+
+    #[test]
+    fn partial_scores_wait_for_their_minimum_lead() {
+        let mut sc = LeadScorer::new(1, 1.0);
+        sc.observe(Sample::new(0.0, [0.0; 3]));
+        let t: Vec<f64> = (1..=10).map(|k| 0.1 * k as f64).collect();
+        let p: Vec<[f64; 3]> = t.iter().map(|&x| [x, 0.0, 0.0]).collect();
+        sc.add(0.0, &t, &[Some(&p)], 1.0);
+        for k in 1..=3 {
+            let x = 0.1 * k as f64;
+            sc.observe(Sample::new(x, [x, 0.0, 0.0]));
+        }
+        // 0.3 s of the first forecast's lead reached
+        assert!(sc.score(0, Some(0.3)).is_some());
+        assert_eq!(sc.score(0, Some(0.5)), None);
+        sc.observe(Sample::new(0.5, [0.5, 0.0, 0.0]));
+        assert!(sc.score(0, Some(0.5)).is_some());
+        assert_eq!(sc.score(0, None), None);
     }
 
     #[test]
@@ -363,7 +391,7 @@ mod tests {
         for k in 1..=3 {
             sc.observe(Sample::new(0.1 * k as f64, [0.0; 3]));
         }
-        assert!((sc.score(0, false).unwrap() - 1.0).abs() < 1e-12);
+        assert!((sc.score(0, None).unwrap() - 1.0).abs() < 1e-12);
         // new exact forecasts over the next 3 s: the old misses weigh exp(-6) of new points
         for j in 0..30 {
             let o = 0.3 + 0.1 * j as f64;
@@ -372,9 +400,9 @@ mod tests {
             sc.observe(Sample::new(o + 0.1, [0.0; 3]));
         }
         assert!(
-            sc.score(0, false).unwrap() < 0.05,
+            sc.score(0, None).unwrap() < 0.05,
             "{:?}",
-            sc.score(0, false)
+            sc.score(0, None)
         );
     }
 

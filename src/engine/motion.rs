@@ -112,6 +112,37 @@ pub fn path(st: &PolyState, times: &[f64], with_accel: bool) -> Vec<[f64; 3]> {
         .collect()
 }
 
+/// The free-fall fit of `(t, p)` (unit weights, `t` relative to the forecast origin, s; `p`, m):
+/// position and velocity fitted with the acceleration fixed at `(0, 0, −g)` (`g`, m/s², along
+/// the frame's z axis, up in REP 103 frames), when the samples are consistent with it: the F
+/// statistic of this fit against the free quadratic `ca` of the same samples (3 numerator degrees
+/// of freedom: one acceleration per axis) is at most `max_f`. With one parameter fewer per axis
+/// its extrapolation varies less than the quadratic's, most of all early in a throw, when the
+/// samples span a fraction of a second. `None` when `g` is not positive, the samples are too few
+/// or the acceleration differs from `(0, 0, −g)`.
+pub fn free_fall(t: &[f64], p: &[[f64; 3]], ca: &PolyState, g: f64, max_f: f64) -> Option<PolyState> {
+    let n = t.len();
+    if !(g > 0.0) || ca.degree != 2 || n < 5 {
+        return None;
+    }
+    let shifted: Vec<[f64; 3]> = t
+        .iter()
+        .zip(p)
+        .map(|(&x, q)| [q[0], q[1], q[2] + 0.5 * g * x * x])
+        .collect();
+    let w = vec![1.0; n];
+    let mut st = poly_fit(t, &shifted, &w, 1).filter(|s| s.degree == 1)?;
+    let rss_ff = st.rms * st.rms * (3 * (n - 2)) as f64;
+    let rss_ca = ca.rms * ca.rms * (3 * (n - 3)) as f64;
+    let f = (rss_ff - rss_ca) / 3.0 / (rss_ca / (3 * (n - 3)) as f64).max(1e-300);
+    if !(f <= max_f) {
+        return None;
+    }
+    st.a = [0.0, 0.0, -g];
+    st.degree = 2;
+    Some(st)
+}
+
 /// Index of the first of the samples [`recent_fit`] uses: those of the last `span_s` seconds,
 /// at least the newest `min_n`.
 pub fn recent_start(t: &[f64], span_s: f64, min_n: usize) -> usize {
@@ -168,5 +199,40 @@ mod tests {
         assert!(poly_fit(&t, &pc, &w, 2).unwrap().rms > 1e-4);
         let one = poly_fit(&t[..1], &p[..1], &w[..1], 2).unwrap();
         assert_eq!((one.degree, one.v), (0, [0.0; 3]));
+    }
+
+    #[test]
+    fn free_fall_fits_a_throw_and_not_a_hover_or_a_sideways_push() {
+        // 0.6 s of a throw at 50 Hz, ±5 mm of deterministic noise, times relative to the newest
+        let t: Vec<f64> = (0..=30).map(|k| (k as f64 - 30.0) * 0.02).collect();
+        let e = |k: usize, a: usize| 0.005 * if (k * 7 + a * 3) % 5 < 2 { 1.0 } else { -0.67 };
+        let throw = |acc: [f64; 3]| -> Vec<[f64; 3]> {
+            t.iter()
+                .enumerate()
+                .map(|(k, &s)| {
+                    let v = [3.0, 1.0, 4.0];
+                    std::array::from_fn(|a| 1.0 + v[a] * s + 0.5 * acc[a] * s * s + e(k, a))
+                })
+                .collect()
+        };
+        let w = vec![1.0; t.len()];
+        let p = throw([0.0, 0.0, -9.81]);
+        let ca = poly_fit(&t, &p, &w, 2).unwrap();
+        let ff = free_fall(&t, &p, &ca, 9.81, 4.0).expect("a throw is consistent with free fall");
+        assert_eq!((ff.degree, ff.a), (2, [0.0, 0.0, -9.81]));
+        for a in 0..3 {
+            assert!((ff.v[a] - [3.0, 1.0, 4.0][a]).abs() < 0.05, "{:?}", ff.v);
+            assert!((ff.p[a] - 1.0).abs() < 0.01, "{:?}", ff.p);
+        }
+        // one parameter fewer per axis: its velocity is nearer the truth than the quadratic's
+        let err = |s: &PolyState| (0..3).map(|a| (s.v[a] - [3.0, 1.0, 4.0][a]).powi(2)).sum::<f64>();
+        assert!(err(&ff) < err(&ca), "{} vs {}", err(&ff), err(&ca));
+        // a hovering object and one pushed sideways are not in free fall; g = 0 is off
+        for acc in [[0.0, 0.0, 0.0], [5.0, 0.0, -9.81]] {
+            let p = throw(acc);
+            let ca = poly_fit(&t, &p, &w, 2).unwrap();
+            assert_eq!(free_fall(&t, &p, &ca, 9.81, 4.0), None, "{acc:?}");
+        }
+        assert_eq!(free_fall(&t, &p, &ca, 0.0, 4.0), None);
     }
 }

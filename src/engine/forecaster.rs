@@ -1014,7 +1014,8 @@ impl Forecaster {
     /// clean. A rung longer than the history fits all of it. On a steady line or a ballistic arc
     /// the clean span grows to the ladder's longest window and the fits' noise averages out. A CA
     /// fit whose samples are consistent with free fall is replaced by the free-fall fit
-    /// ([`motion::free_fall`], `gravity_mps2`).
+    /// ([`motion::free_fall`], `gravity_mps2`); where the line's clean span reaches at least as
+    /// far back as the parabola's, the CA path is the CV path.
     fn poly_rungs(
         &mut self,
         cv0: Option<Vec<[f64; 3]>>,
@@ -1043,6 +1044,8 @@ impl Forecaster {
             .collect();
         let lead: Vec<f64> = t.iter().map(|x| x - t_ref).collect();
         let ones = vec![1.0; tl.len()];
+        // per slot, the start of its longest clean span
+        let mut span_start = [None; 2];
         for (slot, deg) in [(0usize, 1usize), (1, 2)] {
             let mut prev_start = usize::MAX;
             for k in 1..n_rungs {
@@ -1076,6 +1079,14 @@ impl Forecaster {
                     _ => st,
                 };
                 out[slot] = Some(abs_path(&motion::path(&st, &lead, deg == 2), p_ref));
+                span_start[slot] = Some(start);
+            }
+        }
+        // where the line is clean at least as far back as the parabola, the acceleration is
+        // not significant there: the CA candidate is the CV fit (a parabola only adds variance)
+        if let [Some(cv), Some(ca)] = span_start {
+            if cv <= ca {
+                out[1] = out[0].clone();
             }
         }
         let [cv, ca] = out;
@@ -1705,6 +1716,18 @@ mod tests {
             err(&cv),
             err(&ca)
         );
+        // the line is clean as far back as the parabola: the CA candidate is the CV fit
+        assert_eq!(cv, ca);
+        // a gentle horizontal acceleration (no free fall): the parabola stays its own fit
+        let accel = |t: f64| [1.0 + 2.0 * t + 0.3 * t * t, -0.5 * t, 3.0];
+        let mut fc = Forecaster::new(cfg.clone(), Method::Weak).unwrap();
+        feed(&mut fc, 9.0, 0.01, accel);
+        let (cv, ca) = fc.poly_rungs(None, None, &t);
+        let ca = ca.expect("a clean parabola span");
+        assert_ne!(cv.as_ref(), Some(&ca));
+        let q = accel(t[19]);
+        let d = (0..3).map(|a| (ca[19][a] - q[a]).powi(2)).sum::<f64>().sqrt();
+        assert!(d < 0.02, "{d}");
         // the same line, turned by 90 degrees 0.4 s ago: the long spans are not clean any more
         let turned = |t: f64| {
             if t < 8.6 {

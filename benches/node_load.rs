@@ -2,7 +2,8 @@
 //!
 //! `cargo bench --bench node_load` (or scripts/bench_node.sh): re-executes itself inside a
 //! loopback-only network namespace (`unshare -n`, `ip link set lo up`), starts the release node
-//! pinned to CPU 0 (`taskset -c 0`; `OF_LOAD_NODE_CPUS`, e.g. `0,1`, for others) with
+//! pinned to CPU 0 (`taskset -c 0`; `OF_LOAD_NODE_CPUS`, e.g. `0,1`, for others; `OF_LOAD_NODE_BIN`
+//! for another build of the node) with
 //! `OF_LOAD_OBSTACLES` obstacles (default 100), and — pinned
 //! to CPU 1 — publishes each obstacle's PoseStamped at `OF_LOAD_RATE` Hz (default 50) for
 //! `OF_LOAD_SECONDS` s (default 60) with the node refitting every 0.1 s. `OF_LOAD_BAD` (default 0)
@@ -83,7 +84,9 @@ fn inside() {
     let seconds: f64 = env_or("OF_LOAD_SECONDS", 60.0);
     let bad: f64 = env_or("OF_LOAD_BAD", 0.0);
     let method: String = env_or("OF_LOAD_METHOD", "wsindy".to_string());
-    let bin = env!("CARGO_BIN_EXE_obstacle_forecaster");
+    // `OF_LOAD_NODE_BIN`: another build of the node (e.g. to compare two versions on one host).
+    let bin = std::env::var("OF_LOAD_NODE_BIN")
+        .unwrap_or_else(|_| env!("CARGO_BIN_EXE_obstacle_forecaster").to_string());
     let dir = tempfile::tempdir().expect("tempdir");
     let params = dir.path().join("load.yaml");
     let topics: Vec<String> = (0..n).map(|i| format!("'/o{i}/pose'")).collect();
@@ -104,7 +107,7 @@ fn inside() {
         .args([
             "-c",
             &node_cpus,
-            bin,
+            &bin,
             "run",
             "--method",
             &method,

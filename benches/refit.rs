@@ -10,6 +10,11 @@
 //! from the models installed by the last identification, without identifying (the part of a refit
 //! on the node's latency path).
 //!
+//! `ladder_push_one_sample`: one `Predictor::push` of the next sample of the same helix into that
+//! forecaster (20 ms steps), with a `forecast_installed` every fifth sample and an identification
+//! every fiftieth outside the timing (the node's 50 Hz input and 10 Hz forecasts): the per-sample
+//! work on the node's input path (IMM filters, history, scorers, bands).
+//!
 //! Run: `cargo bench --bench refit`; `OBSTACLE_FORECASTER_SIMD=avx2 cargo bench --bench refit` takes
 //! the AVX2 path on an AVX-512 CPU, `OBSTACLE_FORECASTER_SIMD=scalar` the portable one (`engine::simd`).
 //! On a shared machine count instructions instead (`examples/ladder_profile.rs`).
@@ -63,5 +68,41 @@ fn ladder_forecast_installed(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, refit, ladder_refit, ladder_forecast_installed);
+fn ladder_push(c: &mut Criterion) {
+    let (mut f, req) = ladder_in_steady_state();
+    let mut t = window().last().expect("a window").t;
+    let mut k = 0u64;
+    c.bench_function("ladder_push_one_sample", |b| {
+        b.iter_custom(|iters| {
+            let mut spent = std::time::Duration::ZERO;
+            for _ in 0..iters {
+                k += 1;
+                t += 0.02;
+                let s = Sample::new(
+                    t,
+                    [5.0 * (0.8 * t).cos(), 5.0 * (0.8 * t).sin(), 10.0 + 0.5 * t],
+                );
+                let start = std::time::Instant::now();
+                black_box(f.push(black_box(s)));
+                spent += start.elapsed();
+                if k % 50 == 0 {
+                    let job = f.identification().expect("the forecaster identifies");
+                    f.install(job.run());
+                }
+                if k % 5 == 0 {
+                    black_box(f.forecast_installed(&req));
+                }
+            }
+            spent
+        })
+    });
+}
+
+criterion_group!(
+    benches,
+    refit,
+    ladder_refit,
+    ladder_forecast_installed,
+    ladder_push
+);
 criterion_main!(benches);

@@ -10,7 +10,11 @@
 //! ```
 //!
 //! `ladder_profile N installed` runs N forecasts from the installed models instead
-//! (`Predictor::forecast_installed`, the part of a refit on the node's forecast path).
+//! (`Predictor::forecast_installed`, the part of a refit on the node's forecast path), and
+//! `ladder_profile N push` N pushes of the helix's next samples (20 ms steps) with a forecast from
+//! the installed models every fifth and an identification every fiftieth, as in the
+//! `ladder_push_one_sample` bench (the mean printed is that of the whole loop; attribute the
+//! push's share with a profiler).
 
 use obstacle_forecaster::engine::{ForecastRequest, Predictor, Sample};
 
@@ -22,17 +26,36 @@ fn main() {
         .nth(1)
         .and_then(|a| a.parse().ok())
         .unwrap_or(200);
-    let installed = std::env::args().nth(2).as_deref() == Some("installed");
+    let mode = std::env::args().nth(2);
+    let installed = mode.as_deref() == Some("installed");
+    let push = mode.as_deref() == Some("push");
+    let mut t = window().last().expect("a window").t;
     let t0 = std::time::Instant::now();
-    for _ in 0..n {
-        if installed {
+    for k in 1..=n {
+        if push {
+            t += 0.02;
+            let s = Sample::new(
+                t,
+                [5.0 * (0.8 * t).cos(), 5.0 * (0.8 * t).sin(), 10.0 + 0.5 * t],
+            );
+            std::hint::black_box(f.push(s));
+            if k % 50 == 0 {
+                let job = f.identification().expect("the forecaster identifies");
+                f.install(job.run());
+            }
+            if k % 5 == 0 {
+                std::hint::black_box(f.forecast_installed(&req));
+            }
+        } else if installed {
             std::hint::black_box(f.forecast_installed(&req));
         } else {
             std::hint::black_box(f.forecast(&req));
         }
     }
     let us = t0.elapsed().as_secs_f64() / n.max(1) as f64 * 1e6;
-    let what = if installed {
+    let what = if push {
+        "sample pushed (with its share of forecasts and identifications)"
+    } else if installed {
         "forecast from the installed models"
     } else {
         "ladder refit"

@@ -1075,7 +1075,9 @@ impl Forecaster {
                 }
                 let g = self.cfg.gravity_mps2;
                 let st = match deg {
-                    2 => motion::free_fall(&tl[start..], &pl[start..], &st, g, CLEAN_F).unwrap_or(st),
+                    2 => {
+                        motion::free_fall(&tl[start..], &pl[start..], &st, g, CLEAN_F).unwrap_or(st)
+                    }
                     _ => st,
                 };
                 out[slot] = Some(abs_path(&motion::path(&st, &lead, deg == 2), p_ref));
@@ -1208,7 +1210,9 @@ impl Forecaster {
         // the choice uses the partial scores of the first forecast's slots
         let min_lead = self.cfg.partial_score_min_s;
         let partial = (min_lead > 0.0).then_some(min_lead);
-        let all: Vec<Option<f64>> = (0..n_rungs + 5).map(|k| self.lead.score(k, partial)).collect();
+        let all: Vec<Option<f64>> = (0..n_rungs + 5)
+            .map(|k| self.lead.score(k, partial))
+            .collect();
         let score = |k: usize| all[k];
         let by_score = |a: &(usize, f64), b: &(usize, f64)| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0));
         // the fallbacks of the shortest rung (it fits the newest samples densely)
@@ -1396,7 +1400,9 @@ impl Forecaster {
         if scores[1].is_none()
             && best_fallback.is_none()
             && c.imm.is_some()
-            && m.is_some_and(|m| !(m.members_msd(score_n) <= (3.0 * c.noise * c.noise).max(SETTLED_MSD)))
+            && m.is_some_and(|m| {
+                !(m.members_msd(score_n) <= (3.0 * c.noise * c.noise).max(SETTLED_MSD))
+            })
         {
             return Pick::Imm;
         }
@@ -1561,7 +1567,14 @@ mod tests {
 
     #[test]
     fn scores_lose_the_samples_noise_and_stay_positive() {
-        let s = [None, Some(0.0004), Some(0.0010), None, Some(0.00029), Some(1.0)];
+        let s = [
+            None,
+            Some(0.0004),
+            Some(0.0010),
+            None,
+            Some(0.00029),
+            Some(1.0),
+        ];
         let out = without_sample_noise(s, 0.01);
         let nv = 3.0 * 0.01 * 0.01;
         assert_eq!(out[0], None);
@@ -1726,7 +1739,10 @@ mod tests {
         let ca = ca.expect("a clean parabola span");
         assert_ne!(cv.as_ref(), Some(&ca));
         let q = accel(t[19]);
-        let d = (0..3).map(|a| (ca[19][a] - q[a]).powi(2)).sum::<f64>().sqrt();
+        let d = (0..3)
+            .map(|a| (ca[19][a] - q[a]).powi(2))
+            .sum::<f64>()
+            .sqrt();
         assert!(d < 0.02, "{d}");
         // the same line, turned by 90 degrees 0.4 s ago: the long spans are not clean any more
         let turned = |t: f64| {
@@ -1867,7 +1883,10 @@ mod priced_score_tests {
         let median = m.median.clone();
         // members within the samples' noise of the median: the model
         for p in m.members.iter_mut() {
-            *p = median.iter().map(|q| [q[0] + 0.1 * c.noise, q[1], q[2]]).collect();
+            *p = median
+                .iter()
+                .map(|q| [q[0] + 0.1 * c.noise, q[1], q[2]])
+                .collect();
         }
         assert_eq!(fc.choose(&c, &none, 10), Pick::Model);
         // members 1 m apart: the IMM filter

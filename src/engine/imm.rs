@@ -264,10 +264,10 @@ fn centripetal(x: &mut X) -> M {
 /// One mode's prediction of `(x, p)` over `dt`.
 fn predict(mode: Mode, cfg: &ImmConfig, x: &X, p: &M, dt: f64) -> (X, M) {
     let (mut xn, f, q) = stage(mode, cfg, x, dt);
-    let mut pn = f * p * f.transpose() + q;
+    let mut pn = sandwich(&f, p) + q;
     if mode == Mode::Ct {
         let g = centripetal(&mut xn);
-        pn = g * pn * g.transpose();
+        pn = sandwich(&g, &pn);
     }
     (xn, (pn + pn.transpose()) * 0.5)
 }
@@ -289,6 +289,42 @@ fn predict_position(
     )
 }
 
+/// `f m fᵀ` at the cost of `f`'s non-zero entries (the Jacobians and `I − KH` have at most four
+/// per row of ten): every sum over the inner index taken in ascending order, as the dense
+/// product takes it, so for finite inputs the same values as `f * m * f.transpose()`.
+fn sandwich(f: &M, m: &M) -> M {
+    let mut nz = [[(0usize, 0.0f64); 10]; 10];
+    let mut len = [0usize; 10];
+    for k in 0..10 {
+        for i in 0..10 {
+            let v = f[(i, k)];
+            if v != 0.0 {
+                nz[i][len[i]] = (k, v);
+                len[i] += 1;
+            }
+        }
+    }
+    // Column operations throughout (the storage is column-major): row i of f m is built as
+    // column i of (f m)ᵀ from the columns of mᵀ, then the columns of (f m) fᵀ from those of f m.
+    let mt = m.transpose();
+    let mut fmt = M::zeros();
+    for i in 0..10 {
+        let mut col = fmt.column_mut(i);
+        for &(k, v) in &nz[i][..len[i]] {
+            col.zip_apply(&mt.column(k), |c, x| *c += v * x);
+        }
+    }
+    let fm = fmt.transpose();
+    let mut out = M::zeros();
+    for j in 0..10 {
+        let mut col = out.column_mut(j);
+        for &(k, v) in &nz[j][..len[j]] {
+            col.zip_apply(&fm.column(k), |c, x| *c += x * v);
+        }
+    }
+    out
+}
+
 /// Kalman update of `(x, p)` with position `z` of variance `r`; the log-likelihood of the
 /// innovation; `None` when the innovation covariance is not positive definite.
 fn update(x: &X, p: &M, z: &[f64; 3], r: f64) -> Option<(X, M, f64)> {
@@ -301,7 +337,7 @@ fn update(x: &X, p: &M, z: &[f64; 3], r: f64) -> Option<(X, M, f64)> {
     let mut ikh = M::identity();
     let mut cols = ikh.fixed_columns_mut::<3>(0);
     cols -= &k;
-    let pn = ikh * p * ikh.transpose() + k * k.transpose() * r;
+    let pn = sandwich(&ikh, p) + k * k.transpose() * r;
     let ln_det = 2.0 * chol.l().diagonal().iter().map(|d| d.ln()).sum::<f64>();
     let ll = -0.5 * (nu.dot(&chol.solve(&nu)) + ln_det + 3.0 * LN_2PI);
     Some((xn, (pn + pn.transpose()) * 0.5, ll))
@@ -403,17 +439,17 @@ impl Imm {
     fn source(&self, i: usize, j: usize) -> (X, M) {
         let (mut x, mut p) = (self.x[i], self.p[i]);
         let (mi, mj) = (models(MODES[i]), models(MODES[j]));
-        let rep: Vec<usize> = (0..10).filter(|&k| mj[k] && !mi[k]).collect();
-        if rep.is_empty() {
+        let rep = |k: &usize| mj[*k] && !mi[*k];
+        if !(0..10).any(|k| rep(&k)) {
             return (x, p);
         }
-        for &k in &rep {
+        for k in (0..10).filter(rep) {
             x[k] = self.x[j][k];
             p.row_mut(k).fill(0.0);
             p.column_mut(k).fill(0.0);
         }
-        for &a in &rep {
-            for &b in &rep {
+        for a in (0..10).filter(rep) {
+            for b in (0..10).filter(rep) {
                 p[(a, b)] = self.p[j][(a, b)];
             }
         }
@@ -456,7 +492,11 @@ impl Imm {
             let mut p0 = M::zeros();
             for (i, (x, p)) in src.iter().enumerate() {
                 let d = x - x0;
-                p0 += (p + d * d.transpose()) * w[i];
+                for c in 0..10 {
+                    for r in 0..10 {
+                        p0[(r, c)] += (p[(r, c)] + d[r] * d[c]) * w[i];
+                    }
+                }
             }
             let (xp, pp) = predict(MODES[j], &self.cfg, &x0, &p0, dt);
             let (xu, pu, l) = update(&xp, &pp, &s.p, r)?;
@@ -536,6 +576,41 @@ impl Predictor for Imm {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_sparse_sandwich_equals_the_dense_product_bit_for_bit() {
+        let mut k: u64 = 7;
+        let mut rnd = || {
+            k = k
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (k >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let a = M::from_fn(|_, _| rnd());
+        let p = a * a.transpose();
+        let cfg = ImmConfig::default();
+        let mut x = X::from_fn(|_, _| rnd());
+        x[W] = 0.7;
+        for mode in MODES {
+            let (mut xn, f, _) = stage(mode, &cfg, &x, 0.02);
+            assert_eq!(sandwich(&f, &p), f * p * f.transpose(), "{mode:?}");
+            let g = centripetal(&mut xn);
+            assert_eq!(sandwich(&g, &p), g * p * g.transpose());
+        }
+        let dense = M::from_fn(|_, _| rnd());
+        assert_eq!(sandwich(&dense, &p), dense * p * dense.transpose());
+        let (_, pu, _) = update(&x, &p, &[0.1, -0.2, 0.3], 1e-4).expect("positive definite");
+        let s = p.fixed_view::<3, 3>(0, 0) + SMatrix::<f64, 3, 3>::identity() * 1e-4;
+        let kg = s
+            .cholesky()
+            .unwrap()
+            .solve(&p.fixed_columns::<3>(0).transpose().into_owned());
+        let mut ikh = M::identity();
+        let mut cols = ikh.fixed_columns_mut::<3>(0);
+        cols -= &kg.transpose();
+        let pn = ikh * p * ikh.transpose() + kg.transpose() * kg * 1e-4;
+        assert_eq!(pu, (pn + pn.transpose()) * 0.5);
+    }
 
     #[test]
     fn turn_terms_match_across_the_taylor_switch() {

@@ -399,11 +399,7 @@ mod tests {
             sc.add(o, &t, &[Some(&[[0.0; 3]])], 1.0);
             sc.observe(Sample::new(o + 0.1, [0.0; 3]));
         }
-        assert!(
-            sc.score(0, None).unwrap() < 0.05,
-            "{:?}",
-            sc.score(0, None)
-        );
+        assert!(sc.score(0, None).unwrap() < 0.05, "{:?}", sc.score(0, None));
     }
 
     #[test]

@@ -31,12 +31,15 @@ const MAD_TO_SD: f64 = 0.674_489_75;
 pub struct NoiseEstimator {
     /// The two latest accepted samples since the last gap, oldest first.
     prev: Vec<Sample>,
-    /// Normalised residuals per axis, oldest first.
+    /// Normalised absolute residuals per axis, oldest first.
     res: [VecDeque<f64>; 3],
+    /// Per axis: how many of its kept residuals are non-zero (the axis moved when any is).
+    nonzero: [usize; 3],
+    /// Every kept residual of every axis, ascending: the median is read off it, kept sorted by
+    /// one insertion and one removal per residual instead of a selection over all of them.
+    sorted: Vec<f64>,
     /// Current estimate (variance, m²), `None` before [`MIN_RESIDUALS`].
     var: Option<f64>,
-    /// Scratch for the median.
-    scratch: Vec<f64>,
 }
 
 impl Default for NoiseEstimator {
@@ -51,8 +54,9 @@ impl NoiseEstimator {
         Self {
             prev: Vec::with_capacity(2),
             res: std::array::from_fn(|_| VecDeque::with_capacity(RESIDUALS_KEPT)),
+            nonzero: [0; 3],
+            sorted: Vec::with_capacity(3 * RESIDUALS_KEPT),
             var: None,
-            scratch: Vec::with_capacity(3 * RESIDUALS_KEPT),
         }
     }
 
@@ -65,11 +69,7 @@ impl NoiseEstimator {
             if let Some(e) = residual(&a, &b, s) {
                 for (ax, e) in e.iter().enumerate() {
                     if e.is_finite() {
-                        let q = &mut self.res[ax];
-                        if q.len() == RESIDUALS_KEPT {
-                            q.pop_front();
-                        }
-                        q.push_back(e.abs());
+                        self.keep(ax, e.abs());
                     }
                 }
                 self.refresh();
@@ -79,15 +79,32 @@ impl NoiseEstimator {
         self.prev.push(*s);
     }
 
-    fn refresh(&mut self) {
-        self.scratch.clear();
-        for q in &self.res {
-            if q.iter().any(|&e| e != 0.0) {
-                self.scratch.extend(q.iter().copied());
+    /// Adds residual `e` (≥ 0) of axis `ax`, dropping that axis' oldest one beyond
+    /// [`RESIDUALS_KEPT`].
+    fn keep(&mut self, ax: usize, e: f64) {
+        let q = &mut self.res[ax];
+        if q.len() == RESIDUALS_KEPT {
+            if let Some(old) = q.pop_front() {
+                self.nonzero[ax] -= usize::from(old != 0.0);
+                let at = self.sorted.partition_point(|v| v.total_cmp(&old).is_lt());
+                self.sorted.remove(at);
             }
         }
-        let total = self.res.iter().map(|q| q.len()).sum::<usize>();
-        self.var = mad_variance(&mut self.scratch, total);
+        q.push_back(e);
+        self.nonzero[ax] += usize::from(e != 0.0);
+        let at = self.sorted.partition_point(|v| v.total_cmp(&e).is_lt());
+        self.sorted.insert(at, e);
+    }
+
+    /// The estimate from the residuals of the axes that moved: those of a still axis are all
+    /// zero, so they are the first entries of `sorted`, and the moving axes' residuals, sorted,
+    /// are the rest.
+    fn refresh(&mut self) {
+        let still: usize = (0..3)
+            .filter(|&ax| self.nonzero[ax] == 0)
+            .map(|ax| self.res[ax].len())
+            .sum();
+        self.var = mad_variance_sorted(&self.sorted[still..], self.sorted.len());
     }
 
     /// The estimated variance, m², or `prior` while too few residuals exist.
@@ -104,6 +121,8 @@ impl NoiseEstimator {
     pub fn reset(&mut self) {
         self.prev.clear();
         self.res.iter_mut().for_each(|q| q.clear());
+        self.nonzero = [0; 3];
+        self.sorted.clear();
         self.var = None;
     }
 }
@@ -128,12 +147,16 @@ fn residual(a: &Sample, b: &Sample, s: &Sample) -> Option<[f64; 3]> {
 /// few residuals, or none on a moving axis (e.g. a still object): no estimate, unless every axis
 /// is exactly still ([`MIN_RESIDUALS`] residuals, all zero), which is then the floor.
 fn mad_variance(moving: &mut [f64], total: usize) -> Option<f64> {
+    moving.sort_unstable_by(f64::total_cmp);
+    mad_variance_sorted(moving, total)
+}
+
+/// [`mad_variance`] of residuals already in ascending order.
+fn mad_variance_sorted(moving: &[f64], total: usize) -> Option<f64> {
     if moving.len() < MIN_RESIDUALS {
         return (total >= MIN_RESIDUALS && moving.is_empty()).then_some(SD_FLOOR_M * SD_FLOOR_M);
     }
-    let mid = moving.len() / 2;
-    let (_, m, _) = moving.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
-    let sd = (*m / MAD_TO_SD).max(SD_FLOOR_M);
+    let sd = (moving[moving.len() / 2] / MAD_TO_SD).max(SD_FLOOR_M);
     Some(sd * sd)
 }
 
@@ -215,6 +238,33 @@ mod tests {
         assert_eq!(Some(v), e.variance());
         assert!(v > SD_FLOOR_M * SD_FLOOR_M);
         assert_eq!(batch_variance(&samples[..4]), None);
+    }
+
+    #[test]
+    fn the_kept_order_gives_the_median_of_the_moving_axes_past_the_window() {
+        let mut e = NoiseEstimator::new();
+        let mut k: u64 = 3;
+        let samples: Vec<Sample> = (0..700)
+            .map(|i| {
+                k = k
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                let n = 0.01 * ((k >> 11) as f64 / (1u64 << 53) as f64 - 0.5);
+                let t = i as f64 * 0.02;
+                // x noisy, y noisy only from sample 400 on, z still
+                let y = if i >= 400 { n } else { 0.0 };
+                Sample::new(t, [t + n * (1.0 + (i % 5) as f64), y, 1.0])
+            })
+            .collect();
+        for (i, s) in samples.iter().enumerate() {
+            e.push(s, false);
+            if i >= 2 && i % 37 == 0 {
+                let from = i.saturating_sub(RESIDUALS_KEPT + 1);
+                assert_eq!(e.variance(), batch_variance(&samples[from..=i]), "{i}");
+            }
+        }
+        assert_eq!(e.sorted.len(), 3 * RESIDUALS_KEPT);
+        assert!(e.sorted.windows(2).all(|w| w[0] <= w[1]));
     }
 
     #[test]

@@ -120,7 +120,13 @@ pub fn path(st: &PolyState, times: &[f64], with_accel: bool) -> Vec<[f64; 3]> {
 /// its extrapolation varies less than the quadratic's, most of all early in a throw, when the
 /// samples span a fraction of a second. `None` when `g` is not positive, the samples are too few
 /// or the acceleration differs from `(0, 0, −g)`.
-pub fn free_fall(t: &[f64], p: &[[f64; 3]], ca: &PolyState, g: f64, max_f: f64) -> Option<PolyState> {
+pub fn free_fall(
+    t: &[f64],
+    p: &[[f64; 3]],
+    ca: &PolyState,
+    g: f64,
+    max_f: f64,
+) -> Option<PolyState> {
     let n = t.len();
     if !(g > 0.0) || ca.degree != 2 || n < 5 {
         return None;
@@ -225,7 +231,11 @@ mod tests {
             assert!((ff.p[a] - 1.0).abs() < 0.01, "{:?}", ff.p);
         }
         // one parameter fewer per axis: its velocity is nearer the truth than the quadratic's
-        let err = |s: &PolyState| (0..3).map(|a| (s.v[a] - [3.0, 1.0, 4.0][a]).powi(2)).sum::<f64>();
+        let err = |s: &PolyState| {
+            (0..3)
+                .map(|a| (s.v[a] - [3.0, 1.0, 4.0][a]).powi(2))
+                .sum::<f64>()
+        };
         assert!(err(&ff) < err(&ca), "{} vs {}", err(&ff), err(&ca));
         // a hovering object and one pushed sideways are not in free fall; g = 0 is off
         for acc in [[0.0, 0.0, 0.0], [5.0, 0.0, -9.81]] {

@@ -1421,8 +1421,11 @@ impl Predictor for Forecaster {
 
     fn push(&mut self, s: Sample) -> PushOutcome {
         let used = self.imm_used();
-        for imm in &mut self.imm[..used] {
-            let _ = imm.push(s);
+        if let Some((first, rest)) = self.imm[..used].split_first_mut() {
+            let _ = first.push(s);
+            for imm in rest {
+                let _ = imm.push_sharing_noise(s, first);
+            }
         }
         let out = self.history.push(s);
         match out {

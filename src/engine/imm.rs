@@ -433,30 +433,75 @@ impl Imm {
         self.updates = 1;
     }
 
-    /// Mode `i`'s estimate as mixed into mode `j`: the components `j` models and `i` does not
-    /// (see [`models`]) are `j`'s own (mean and covariance block, uncorrelated with the rest), so
-    /// a mode never inherits a quantity another mode only carries.
-    fn source(&self, i: usize, j: usize) -> (X, M) {
-        let (mut x, mut p) = (self.x[i], self.p[i]);
-        let (mi, mj) = (models(MODES[i]), models(MODES[j]));
-        let rep = |k: &usize| mj[*k] && !mi[*k];
-        if !(0..10).any(|k| rep(&k)) {
-            return (x, p);
-        }
-        for k in (0..10).filter(rep) {
-            x[k] = self.x[j][k];
-            p.row_mut(k).fill(0.0);
-            p.column_mut(k).fill(0.0);
-        }
-        for a in (0..10).filter(rep) {
-            for b in (0..10).filter(rep) {
-                p[(a, b)] = self.p[j][(a, b)];
+    /// The mixed initial condition of mode `j`: the estimates of the modes weighed by `w`, each
+    /// as mixed into `j` — the components `j` models and mode `i` does not (see [`models`]) are
+    /// `j`'s own (mean and covariance block, uncorrelated with the rest), so a mode never
+    /// inherits a quantity another mode only carries. Mean `Σ wᵢ xᵢ`, covariance
+    /// `Σ wᵢ (Pᵢ + (xᵢ − x)(xᵢ − x)ᵀ)`, element by element (no copies of the covariances).
+    fn mixed(&self, j: usize, w: &[f64; 3]) -> (X, M) {
+        let mj = models(MODES[j]);
+        let rep: [[bool; 10]; 3] = std::array::from_fn(|i| {
+            let mi = models(MODES[i]);
+            std::array::from_fn(|k| mj[k] && !mi[k])
+        });
+        let xs: [X; 3] = std::array::from_fn(|i| {
+            X::from_fn(|k, _| {
+                if rep[i][k] {
+                    self.x[j][k]
+                } else {
+                    self.x[i][k]
+                }
+            })
+        });
+        let x0: X = (0..3).map(|i| xs[i] * w[i]).sum();
+        let mut p0 = M::zeros();
+        for (i, rep) in rep.iter().enumerate() {
+            let d = xs[i] - x0;
+            let (pi, pj) = (&self.p[i], &self.p[j]);
+            for c in 0..10 {
+                for r in 0..10 {
+                    let p = match (rep[r], rep[c]) {
+                        (false, false) => pi[(r, c)],
+                        (true, true) => pj[(r, c)],
+                        _ => 0.0,
+                    };
+                    p0[(r, c)] += (p + d[r] * d[c]) * w[i];
+                }
             }
         }
-        (x, p)
+        (x0, p0)
     }
 
-    /// One IMM cycle: mixing, mode-matched predict + update, mode probability update.
+    /// [`Predictor::push`] with the measurement noise of `shared`, an IMM with the same gap
+    /// setting that took the same samples, this one included, just before (the estimate would be
+    /// the same; this filter's own estimator is left empty, so [`Imm::measurement_variance`] is
+    /// `shared`'s).
+    pub fn push_sharing_noise(&mut self, s: Sample, shared: &Imm) -> PushOutcome {
+        self.push_with(s, Some(&shared.noise))
+    }
+
+    /// [`Predictor::push`], with the noise estimated by this filter (`None`) or by another one.
+    fn push_with(&mut self, s: Sample, noise: Option<&NoiseEstimator>) -> PushOutcome {
+        let out = self.hist.push(s);
+        if matches!(out, PushOutcome::Rejected(_)) {
+            return out;
+        }
+        let r = match noise {
+            None => {
+                self.noise.push(&s, out == PushOutcome::AcceptedAfterGap);
+                self.measurement_variance()
+            }
+            Some(n) => self.cfg.noise.variance(n, self.cfg.r),
+        };
+        if out == PushOutcome::AcceptedAfterGap || self.updates == 0 {
+            self.start(&s, r);
+        } else if self.step(&s, r).is_none() {
+            // Numerically hopeless step (e.g. absurd magnitudes): restart from this sample.
+            self.start(&s, r);
+        }
+        out
+    }
+
     /// The mixture's position and velocity at the last update, with their covariance.
     fn state(&self) -> StateEstimate {
         let x: X = (0..3).map(|j| self.x[j] * self.mu[j]).sum();
@@ -477,6 +522,7 @@ impl Imm {
         .floored()
     }
 
+    /// One IMM cycle: mixing, mode-matched predict + update, mode probability update.
     fn step(&mut self, s: &Sample, r: f64) -> Option<()> {
         let dt = s.t - self.t;
         let stay = (-dt / self.cfg.sojourn_s).exp();
@@ -487,17 +533,7 @@ impl Imm {
         let mut ll = [0.0; 3];
         for j in 0..3 {
             let w: [f64; 3] = std::array::from_fn(|i| pi(i, j) * self.mu[i] / c[j]);
-            let src: [(X, M); 3] = std::array::from_fn(|i| self.source(i, j));
-            let x0: X = (0..3).map(|i| src[i].0 * w[i]).sum();
-            let mut p0 = M::zeros();
-            for (i, (x, p)) in src.iter().enumerate() {
-                let d = x - x0;
-                for c in 0..10 {
-                    for r in 0..10 {
-                        p0[(r, c)] += (p[(r, c)] + d[r] * d[c]) * w[i];
-                    }
-                }
-            }
+            let (x0, p0) = self.mixed(j, &w);
             let (xp, pp) = predict(MODES[j], &self.cfg, &x0, &p0, dt);
             let (xu, pu, l) = update(&xp, &pp, &s.p, r)?;
             (nx[j], np[j], ll[j]) = (xu, pu, l + c[j].ln());
@@ -524,19 +560,7 @@ impl Predictor for Imm {
         "imm"
     }
     fn push(&mut self, s: Sample) -> PushOutcome {
-        let out = self.hist.push(s);
-        if matches!(out, PushOutcome::Rejected(_)) {
-            return out;
-        }
-        self.noise.push(&s, out == PushOutcome::AcceptedAfterGap);
-        let r = self.measurement_variance();
-        if out == PushOutcome::AcceptedAfterGap || self.updates == 0 {
-            self.start(&s, r);
-        } else if self.step(&s, r).is_none() {
-            // Numerically hopeless step (e.g. absurd magnitudes): restart from this sample.
-            self.start(&s, r);
-        }
-        out
+        self.push_with(s, None)
     }
     fn forecast(&mut self, req: &ForecastRequest) -> Forecast {
         let (Some(last), true) = (self.hist.last().copied(), self.updates >= 2) else {
@@ -610,6 +634,34 @@ mod tests {
         cols -= &kg.transpose();
         let pn = ikh * p * ikh.transpose() + kg.transpose() * kg * 1e-4;
         assert_eq!(pu, (pn + pn.transpose()) * 0.5);
+    }
+
+    #[test]
+    fn a_filter_sharing_the_noise_estimate_follows_the_one_with_its_own() {
+        let cfg = ImmConfig::default();
+        let mut lead = Imm::new(cfg);
+        let mut own = Imm::new(cfg.with_q_scale(100.0));
+        let mut shared = Imm::new(cfg.with_q_scale(100.0));
+        let req = ForecastRequest {
+            horizon_s: 1.0,
+            dt_s: 0.1,
+        };
+        for i in 0..400 {
+            // a noisy turn, with a gap (longer than gap_s) half way
+            let t = i as f64 * 0.02 + if i >= 200 { 3.0 } else { 0.0 };
+            let n = 0.02 * (((i * 37) % 11) as f64 / 5.0 - 1.0);
+            let s = Sample::new(t, [3.0 * t.cos() + n, 3.0 * t.sin() - n, 0.5 * n]);
+            lead.push(s);
+            own.push(s);
+            shared.push_sharing_noise(s, &lead);
+            assert_eq!(own.measurement_variance(), lead.measurement_variance());
+            assert_eq!(own.mean_path(&req), shared.mean_path(&req), "{i}");
+            assert_eq!(own.mode_probabilities(), shared.mode_probabilities());
+        }
+        assert!(
+            own.measurement_variance() > cfg.r,
+            "the noise was estimated"
+        );
     }
 
     #[test]

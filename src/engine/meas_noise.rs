@@ -36,7 +36,8 @@ pub struct NoiseEstimator {
     /// Per axis: how many of its kept residuals are non-zero (the axis moved when any is).
     nonzero: [usize; 3],
     /// Every kept residual of every axis, ascending: the median is read off it, kept sorted by
-    /// one insertion and one removal per residual instead of a selection over all of them.
+    /// one insertion and one removal per residual instead of a selection over all of them (the
+    /// residuals are finite and non-negative, so `<` orders them).
     sorted: Vec<f64>,
     /// Current estimate (variance, m²), `None` before [`MIN_RESIDUALS`].
     var: Option<f64>,
@@ -86,13 +87,13 @@ impl NoiseEstimator {
         if q.len() == RESIDUALS_KEPT {
             if let Some(old) = q.pop_front() {
                 self.nonzero[ax] -= usize::from(old != 0.0);
-                let at = self.sorted.partition_point(|v| v.total_cmp(&old).is_lt());
+                let at = self.sorted.partition_point(|v| *v < old);
                 self.sorted.remove(at);
             }
         }
         q.push_back(e);
         self.nonzero[ax] += usize::from(e != 0.0);
-        let at = self.sorted.partition_point(|v| v.total_cmp(&e).is_lt());
+        let at = self.sorted.partition_point(|v| *v < e);
         self.sorted.insert(at, e);
     }
 

@@ -141,8 +141,9 @@ pub struct ModelPaths {
     pub median: Vec<[f64; 3]>,
     /// Every member's path that stayed within the limits, absolute m.
     pub members: Vec<Vec<[f64; 3]>>,
-    /// The median model.
-    pub summary: ModelSummary,
+    /// The median model (shared with the identification that found it: a forecast copies only
+    /// the chosen one's).
+    pub summary: std::sync::Arc<ModelSummary>,
     /// Median coefficients (3 × n_cols, relative coordinates).
     pub coef: DMatrix<f64>,
     /// Initial state at the newest stamp (relative p, v).
@@ -672,7 +673,7 @@ fn assemble(
             (
                 m.median.clone(),
                 m.members.as_slice(),
-                Some(m.summary.clone()),
+                Some(ModelSummary::clone(&m.summary)),
             )
         }
         Pick::Cv => (

@@ -130,7 +130,7 @@ pub(crate) struct FittedModel {
     /// The origin of the coefficients, m.
     p_ref: [f64; 3],
     /// The printable median model.
-    summary: ModelSummary,
+    summary: std::sync::Arc<ModelSummary>,
     /// The initial state (relative p, v) at the identification's newest stamp, with its window.
     x0_at: (WindowKey, [f64; 6]),
 }
@@ -243,7 +243,7 @@ pub(crate) fn identify_window(
         })
         .collect();
     out.model = Some(FittedModel {
-        summary: summary(&coef, lib, wd.p_ref, sel.tau, sel.nu),
+        summary: std::sync::Arc::new(summary(&coef, lib, wd.p_ref, sel.tau, sel.nu)),
         coef,
         ic_coef,
         restate,

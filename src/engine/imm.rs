@@ -543,8 +543,12 @@ impl Imm {
         let sum: f64 = e.iter().sum();
         let mu = e.map(|v| v / sum);
         let finite = mu.iter().all(|v| v.is_finite())
-            && nx.iter().all(|x| x.iter().all(|v| v.is_finite()))
-            && np.iter().all(|p| p.iter().all(|v| v.is_finite()));
+            && nx
+                .iter()
+                .all(|x| x.as_slice().iter().all(|v| v.is_finite()))
+            && np
+                .iter()
+                .all(|p| p.as_slice().iter().all(|v| v.is_finite()));
         if !finite {
             return None;
         }

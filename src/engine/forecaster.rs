@@ -839,6 +839,8 @@ pub struct Forecaster {
     lib: Library,
     method: Method,
     history: History,
+    /// [`outliers::deviations`] of the whole history, until it changes (`None`: not computed).
+    deviations: Option<Vec<(f64, f64)>>,
     window: ElasticWindow,
     scorer: Scorer,
     band: LeadErrors,
@@ -932,6 +934,7 @@ impl Forecaster {
             ),
             band: LeadErrors::new(cfg.band_history),
             history: History::new(limits),
+            deviations: None,
             scorer: Scorer::new(),
             scores: [None; SLOTS],
             choice_stats: ChoiceStats::default(),
@@ -978,6 +981,20 @@ impl Forecaster {
         std::array::from_fn(|i| self.scores[i + 1])
     }
 
+    /// [`outliers::flag`] of `samples`, the newest samples of the history: the deviations are
+    /// computed once over the whole history and shared by every window until the history changes.
+    fn outlier_flags(&mut self, samples: &[Sample]) -> Vec<bool> {
+        let (gate, accel) = (self.cfg.outlier_gate, self.cfg.max_accel_mps2);
+        if !outliers::flagging(samples, gate) {
+            return vec![false; samples.len()];
+        }
+        let history = &mut self.history;
+        let all = self
+            .deviations
+            .get_or_insert_with(|| outliers::deviations(history.as_slice(), accel));
+        outliers::flag_suffix(samples, all, gate, accel)
+    }
+
     /// The newest samples spanning `w` s (at least `min_samples`, and as many more as outliers
     /// are flagged near that floor), their outlier flags and the span they cover, s.
     fn window_samples(&mut self, w: f64) -> (Vec<Sample>, Vec<bool>, f64) {
@@ -985,8 +1002,7 @@ impl Forecaster {
             .history
             .window_at_least(w, self.cfg.min_samples)
             .to_vec();
-        let flag = |s: &[Sample]| outliers::flag(s, self.cfg.outlier_gate, self.cfg.max_accel_mps2);
-        let mut flags = flag(&samples);
+        let mut flags = self.outlier_flags(&samples);
         // near the `min_samples` floor, outliers left out of the fits would take the window below
         // it (at 10 Hz a 1.2 s window holds 12 samples): take as many more from the history
         if samples.len() < self.cfg.min_samples + 4 {
@@ -996,7 +1012,7 @@ impl Forecaster {
                     .history
                     .window_at_least(w, self.cfg.min_samples + flagged)
                     .to_vec();
-                flags = flag(&samples);
+                flags = self.outlier_flags(&samples);
             }
         }
         let span = match (samples.first(), samples.last()) {
@@ -1428,6 +1444,7 @@ impl Predictor for Forecaster {
                 let _ = imm.push_sharing_noise(s, first);
             }
         }
+        self.deviations = None;
         let out = self.history.push(s);
         match out {
             PushOutcome::Rejected(_) => return out,
@@ -1553,6 +1570,7 @@ impl Predictor for Forecaster {
 
     fn reset(&mut self) {
         self.history.clear();
+        self.deviations = None;
         self.scorer.clear();
         self.clear_ladder();
         self.window.reset();

@@ -103,17 +103,42 @@ fn left_after(
 /// one of a pair leaves its twin); when neither clears, the single removal that leaves the least.
 /// At most a fifth of the window is removed, and the eight largest suspects are tried per round.
 pub fn flag(s: &[Sample], gate: f64, max_accel_mps2: f64) -> Vec<bool> {
-    let n = s.len();
-    let mut out = vec![false; n];
-    if n < MIN_SAMPLES || !(gate > 0.0 && gate.is_finite()) {
-        return out;
+    if !flagging(s, gate) {
+        return vec![false; s.len()];
     }
-    let mut dev: Vec<(f64, f64)> = (0..n)
+    flag_suffix(s, &deviations(s, max_accel_mps2), gate, max_accel_mps2)
+}
+
+/// Whether [`flag`] looks for outliers in `s` at all (enough samples, a usable gate).
+pub fn flagging(s: &[Sample], gate: f64) -> bool {
+    s.len() >= MIN_SAMPLES && gate > 0.0 && gate.is_finite()
+}
+
+/// The normalised deviation and kinematic allowance (m) of every sample of `s` from its
+/// neighbours (see the module doc); `(0, ∞)` for the oldest. A sample other than the oldest has
+/// the same neighbours in every window of `s` that ends at its newest sample and holds it, so
+/// nested windows share one pass ([`flag_suffix`]).
+pub fn deviations(s: &[Sample], max_accel_mps2: f64) -> Vec<(f64, f64)> {
+    let n = s.len();
+    (0..n)
         .map(|j| match neighbours(j, n) {
             Some((a, b)) => deviation3(&s[a], &s[j], &s[b], max_accel_mps2),
             None => (0.0, f64::INFINITY),
         })
-        .collect();
+        .collect()
+}
+
+/// [`flag`] of `s`, the newest `s.len()` samples of a run whose [`deviations`] are `all`
+/// (at least as long as `s`): the same flags, without recomputing the deviations.
+pub fn flag_suffix(s: &[Sample], all: &[(f64, f64)], gate: f64, max_accel_mps2: f64) -> Vec<bool> {
+    let n = s.len();
+    let mut out = vec![false; n];
+    if !flagging(s, gate) || all.len() < n {
+        return out;
+    }
+    let mut dev: Vec<(f64, f64)> = all[all.len() - n..].to_vec();
+    // the window's oldest sample has no neighbour before it within the window
+    dev[0] = (0.0, f64::INFINITY);
     let mut devs: Vec<f64> = dev[1..].iter().map(|d| d.0).collect();
     let mid = devs.len() / 2;
     let sigma = *devs.select_nth_unstable_by(mid, |a, b| a.total_cmp(b)).1 / 0.6745;
@@ -184,6 +209,21 @@ mod tests {
                 }
             })
             .collect()
+    }
+
+    #[test]
+    fn nested_windows_sharing_one_pass_of_deviations_get_the_same_flags() {
+        let mut s = line(120, 0.02);
+        s[30].p[0] += 0.4;
+        s[100].p[2] -= 0.3;
+        s[101].p[2] -= 0.3;
+        s[119].p[1] += 0.5;
+        let all = deviations(&s, 50.0);
+        for m in [5, 8, 9, 20, 21, 60, 91, 119, 120] {
+            let w = &s[s.len() - m..];
+            assert_eq!(flag_suffix(w, &all, 6.0, 50.0), flag(w, 6.0, 50.0), "{m}");
+        }
+        assert!(flag(&s, 6.0, 50.0)[30], "the test's outliers are flagged");
     }
 
     #[test]

@@ -14,7 +14,11 @@ use std::collections::VecDeque;
 pub struct LeadErrors {
     dt: f64,
     cap: usize,
+    /// Per lead: the errors, oldest first.
     bins: Vec<VecDeque<f64>>,
+    /// Per lead: the same errors in ascending order (`total_cmp`), kept by one insertion and one
+    /// removal per error, so that a quantile is read off instead of selected.
+    sorted: Vec<Vec<f64>>,
 }
 
 /// Fewest errors at a lead before its empirical quantile is used.
@@ -27,12 +31,14 @@ impl LeadErrors {
             dt: 0.0,
             cap: cap.max(MIN_ERRORS),
             bins: Vec::new(),
+            sorted: Vec::new(),
         }
     }
 
     /// Forgets all errors.
     pub fn clear(&mut self) {
         self.bins.clear();
+        self.sorted.clear();
     }
 
     /// Makes sure the bins are for output step `dt` (s) and at least `n` leads; a changed step
@@ -40,10 +46,16 @@ impl LeadErrors {
     pub fn prepare(&mut self, dt: f64, n: usize) {
         if dt != self.dt {
             self.dt = dt;
-            self.bins.clear();
+            self.clear();
         }
+        self.grow(n);
+    }
+
+    /// At least `n` leads' bins.
+    fn grow(&mut self, n: usize) {
         if self.bins.len() < n {
             self.bins.resize_with(n, VecDeque::new);
+            self.sorted.resize_with(n, Vec::new);
         }
     }
 
@@ -52,14 +64,17 @@ impl LeadErrors {
         if !err.is_finite() {
             return;
         }
-        if k >= self.bins.len() {
-            self.bins.resize_with(k + 1, VecDeque::new);
-        }
-        let b = &mut self.bins[k];
+        self.grow(k + 1);
+        let (b, sorted) = (&mut self.bins[k], &mut self.sorted[k]);
         if b.len() >= self.cap {
-            b.pop_front();
+            if let Some(old) = b.pop_front() {
+                let at = sorted.partition_point(|v| v.total_cmp(&old).is_lt());
+                sorted.remove(at);
+            }
         }
         b.push_back(err);
+        let at = sorted.partition_point(|v| v.total_cmp(&err).is_lt());
+        sorted.insert(at, err);
     }
 
     /// The empirical `q`-quantile of the errors at lead `k`, when enough are known.
@@ -67,14 +82,22 @@ impl LeadErrors {
         self.quantiles(k, [q]).map(|[x]| x)
     }
 
-    /// The empirical quantiles `qs` of the errors at lead `k` (one sort), when enough are known.
+    /// The empirical quantiles `qs` of the errors at lead `k`, when enough are known: those of
+    /// [`quantiles_of`], read off the ordered errors.
     pub fn quantiles<const N: usize>(&self, k: usize, qs: [f64; N]) -> Option<[f64; N]> {
-        let b = self.bins.get(k)?;
-        if b.len() < MIN_ERRORS {
+        let v = self.sorted.get(k)?;
+        if v.len() < MIN_ERRORS {
             return None;
         }
-        let mut v: Vec<f64> = b.iter().copied().collect();
-        Some(quantiles_of(&mut v, qs))
+        Some(qs.map(|q| {
+            let x = q.clamp(0.0, 1.0) * (v.len() - 1) as f64;
+            let i = x.floor() as usize;
+            let f = x - i as f64;
+            match v.get(i + 1) {
+                Some(&next) => v[i] * (1.0 - f) + next * f,
+                None => v[i],
+            }
+        }))
     }
 }
 
@@ -177,6 +200,30 @@ mod tests {
             }
         }
         assert_eq!(quantiles_of(&mut [], [0.5]), [0.0]);
+    }
+
+    #[test]
+    fn kept_order_quantiles_equal_the_selected_ones_past_the_cap() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let mut le = LeadErrors::new(40);
+        for i in 0..500 {
+            let k = i % 3;
+            // repeated values, and ±0
+            let e = (rng.gen_range(0.0..3.0f64) * 4.0).round() / 4.0
+                * if i % 11 == 0 { -0.0 } else { 1.0 };
+            le.push(k, e);
+            let qs = [0.0, 0.1, 0.5, 0.9, 1.0];
+            let mut v: Vec<f64> = le.bins[k].iter().copied().collect();
+            let want = (v.len() >= MIN_ERRORS).then(|| quantiles_of(&mut v, qs));
+            let got = le.quantiles(k, qs);
+            assert_eq!(
+                got.map(|g| g.map(f64::to_bits)),
+                want.map(|w| w.map(f64::to_bits)),
+                "{i}"
+            );
+        }
+        assert_eq!(le.sorted[0].len(), 40);
     }
 
     #[test]

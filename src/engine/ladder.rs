@@ -99,10 +99,10 @@ pub fn thin(samples: Vec<Sample>, flags: Vec<bool>, max_n: usize) -> (Vec<Sample
         return (samples, flags);
     }
     let k = n.div_ceil(max_n);
-    let keep = |i: &usize| (n - 1 - i) % k == 0;
-    let s = (0..n).filter(keep).map(|i| samples[i]).collect();
-    let f = (0..n)
-        .filter(keep)
+    // the kept positions: those a multiple of k before the newest
+    let kept = || ((n - 1) % k..n).step_by(k);
+    let s = kept().map(|i| samples[i]).collect();
+    let f = kept()
         .map(|i| flags.get(i).copied().unwrap_or(false))
         .collect();
     (s, f)
@@ -379,6 +379,21 @@ mod tests {
         assert!(t.windows(2).all(|w| w[1].t - w[0].t == 9.0));
         let (u, _) = thin(s[..50].to_vec(), f[..50].to_vec(), 120);
         assert_eq!(u.len(), 50);
+        // every k-th sample counting back from the newest, k = ⌈len / max_n⌉, flags alongside
+        let f: Vec<bool> = (0..1000).map(|i| i % 7 == 0).collect();
+        for (n, max_n) in [
+            (1000usize, 120usize),
+            (999, 200),
+            (201, 200),
+            (400, 200),
+            (401, 2),
+        ] {
+            let k = n.div_ceil(max_n);
+            let want: Vec<usize> = (0..n).filter(|i| (n - 1 - i) % k == 0).collect();
+            let (t, g) = thin(s[..n].to_vec(), f[..n].to_vec(), max_n);
+            assert_eq!(t.iter().map(|x| x.t as usize).collect::<Vec<_>>(), want);
+            assert_eq!(g, want.iter().map(|&i| f[i]).collect::<Vec<_>>());
+        }
     }
 
     #[test]

@@ -78,10 +78,7 @@ fn ladder_push(c: &mut Criterion) {
             for _ in 0..iters {
                 k += 1;
                 t += 0.02;
-                let s = Sample::new(
-                    t,
-                    [5.0 * (0.8 * t).cos(), 5.0 * (0.8 * t).sin(), 10.0 + 0.5 * t],
-                );
+                let s = helix_at(t);
                 let start = std::time::Instant::now();
                 black_box(f.push(black_box(s)));
                 spent += start.elapsed();

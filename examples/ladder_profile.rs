@@ -34,10 +34,7 @@ fn main() {
     for k in 1..=n {
         if push {
             t += 0.02;
-            let s = Sample::new(
-                t,
-                [5.0 * (0.8 * t).cos(), 5.0 * (0.8 * t).sin(), 10.0 + 0.5 * t],
-            );
+            let s = helix_at(t);
             std::hint::black_box(f.push(s));
             if k % 50 == 0 {
                 let job = f.identification().expect("the forecaster identifies");

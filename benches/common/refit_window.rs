@@ -15,16 +15,18 @@ fn window() -> Vec<Sample> {
     for _ in 0..300 {
         t += 0.01 + 0.02 * rnd();
         let noise = [rnd() - 0.5, rnd() - 0.5, rnd() - 0.5];
-        s.push(Sample::new(
-            t,
-            [
-                5.0 * (0.8 * t).cos() + 0.02 * noise[0],
-                5.0 * (0.8 * t).sin() + 0.02 * noise[1],
-                10.0 + 0.5 * t + 0.02 * noise[2],
-            ],
-        ));
+        let p = helix_at(t).p;
+        s.push(Sample::new(t, std::array::from_fn(|a| p[a] + 0.02 * noise[a])));
     }
     s
+}
+
+/// The window's helix at time `t`, s, without noise (the samples that follow the window).
+fn helix_at(t: f64) -> Sample {
+    Sample::new(
+        t,
+        [5.0 * (0.8 * t).cos(), 5.0 * (0.8 * t).sin(), 10.0 + 0.5 * t],
+    )
 }
 
 /// A forecaster with the default window ladder fed `window()` with a 2 s / 0.1 s forecast every

@@ -1061,8 +1061,8 @@ impl Forecaster {
             .collect();
         let lead: Vec<f64> = t.iter().map(|x| x - t_ref).collect();
         let ones = vec![1.0; tl.len()];
-        // per slot, the start of its longest clean span
-        let mut span_start = [None; 2];
+        // per slot, the start of its longest clean span and the fit there
+        let mut clean: [Option<(usize, PolyState)>; 2] = [None, None];
         for (slot, deg) in [(0usize, 1usize), (1, 2)] {
             let mut prev_start = usize::MAX;
             for k in 1..n_rungs {
@@ -1083,27 +1083,26 @@ impl Forecaster {
                 else {
                     break;
                 };
-                // residual sums of squares of both fits (over the axes)
-                let rss = |s: &PolyState, nb: usize| s.rms * s.rms * (3 * (n - nb)) as f64;
-                let (lo_rss, hi_rss) = (rss(&st, deg + 1), rss(&hi, deg + 2));
-                let f = (lo_rss - hi_rss) / 3.0 / (hi_rss / (3 * (n - deg - 2)) as f64).max(1e-300);
-                if !(f <= CLEAN_F) {
+                if !(motion::f_one_more(&st, deg + 1, &hi, n) <= CLEAN_F) {
                     break;
                 }
-                let g = self.cfg.gravity_mps2;
-                let st = match deg {
-                    2 => {
-                        motion::free_fall(&tl[start..], &pl[start..], &st, g, CLEAN_F).unwrap_or(st)
-                    }
-                    _ => st,
+                clean[slot] = Some((start, st));
+            }
+        }
+        let g = self.cfg.gravity_mps2;
+        for (slot, fit) in clean.iter().enumerate() {
+            if let Some((start, st)) = fit {
+                let st = match slot {
+                    1 => motion::free_fall(&tl[*start..], &pl[*start..], st, g, CLEAN_F)
+                        .unwrap_or(*st),
+                    _ => *st,
                 };
-                out[slot] = Some(abs_path(&motion::path(&st, &lead, deg == 2), p_ref));
-                span_start[slot] = Some(start);
+                out[slot] = Some(abs_path(&motion::path(&st, &lead, slot == 1), p_ref));
             }
         }
         // where the line is clean at least as far back as the parabola, the acceleration is
         // not significant there: the CA candidate is the CV fit (a parabola only adds variance)
-        if let [Some(cv), Some(ca)] = span_start {
+        if let [Some((cv, _)), Some((ca, _))] = clean {
             if cv <= ca {
                 out[1] = out[0].clone();
             }

@@ -306,23 +306,18 @@ fn sandwich(f: &M, m: &M) -> M {
     }
     // Column operations throughout (the storage is column-major): row i of f m is built as
     // column i of (f m)ᵀ from the columns of mᵀ, then the columns of (f m) fᵀ from those of f m.
-    let mt = m.transpose();
-    let mut fmt = M::zeros();
-    for i in 0..10 {
-        let mut col = fmt.column_mut(i);
-        for &(k, v) in &nz[i][..len[i]] {
-            col.zip_apply(&mt.column(k), |c, x| *c += v * x);
+    let rows_of_f_times = |src: &M| {
+        let mut out = M::zeros();
+        for i in 0..10 {
+            let mut col = out.column_mut(i);
+            for &(k, v) in &nz[i][..len[i]] {
+                col.zip_apply(&src.column(k), |c, x| *c += v * x);
+            }
         }
-    }
-    let fm = fmt.transpose();
-    let mut out = M::zeros();
-    for j in 0..10 {
-        let mut col = out.column_mut(j);
-        for &(k, v) in &nz[j][..len[j]] {
-            col.zip_apply(&fm.column(k), |c, x| *c += x * v);
-        }
-    }
-    out
+        out
+    };
+    let fm = rows_of_f_times(&m.transpose()).transpose();
+    rows_of_f_times(&fm)
 }
 
 /// Kalman update of `(x, p)` with position `z` of variance `r`; the log-likelihood of the

@@ -112,6 +112,16 @@ pub fn path(st: &PolyState, times: &[f64], with_accel: bool) -> Vec<[f64; 3]> {
         .collect()
 }
 
+/// The F statistic of the unit-weight fit `lo` (`lo_params` parameters per axis) of `n` samples
+/// against the fit `hi` of the same samples with one parameter more per axis, over the three axes:
+/// `((RSS_lo − RSS_hi) / 3) / (RSS_hi / (3 (n − lo_params − 1)))`, each RSS restored from the fit's
+/// `rms`. Large when the extra parameter explains more than noise.
+pub fn f_one_more(lo: &PolyState, lo_params: usize, hi: &PolyState, n: usize) -> f64 {
+    let rss = |s: &PolyState, nb: usize| s.rms * s.rms * (3 * (n - nb)) as f64;
+    let (lo_rss, hi_rss) = (rss(lo, lo_params), rss(hi, lo_params + 1));
+    (lo_rss - hi_rss) / 3.0 / (hi_rss / (3 * (n - lo_params - 1)) as f64).max(1e-300)
+}
+
 /// The free-fall fit of `(t, p)` (unit weights, `t` relative to the forecast origin, s; `p`, m):
 /// position and velocity fitted with the acceleration fixed at `(0, 0, −g)` (`g`, m/s², along
 /// the frame's z axis, up in REP 103 frames), when the samples are consistent with it: the F
@@ -138,10 +148,7 @@ pub fn free_fall(
         .collect();
     let w = vec![1.0; n];
     let mut st = poly_fit(t, &shifted, &w, 1).filter(|s| s.degree == 1)?;
-    let rss_ff = st.rms * st.rms * (3 * (n - 2)) as f64;
-    let rss_ca = ca.rms * ca.rms * (3 * (n - 3)) as f64;
-    let f = (rss_ff - rss_ca) / 3.0 / (rss_ca / (3 * (n - 3)) as f64).max(1e-300);
-    if !(f <= max_f) {
+    if !(f_one_more(&st, 2, ca, n) <= max_f) {
         return None;
     }
     st.a = [0.0, 0.0, -g];

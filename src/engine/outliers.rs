@@ -133,8 +133,12 @@ pub fn deviations(s: &[Sample], max_accel_mps2: f64) -> Vec<(f64, f64)> {
 pub fn flag_suffix(s: &[Sample], all: &[(f64, f64)], gate: f64, max_accel_mps2: f64) -> Vec<bool> {
     let n = s.len();
     let mut out = vec![false; n];
-    if !flagging(s, gate) || all.len() < n {
+    if !flagging(s, gate) {
         return out;
+    }
+    if all.len() < n {
+        // not a suffix of those samples: the deviations of `s` itself
+        return flag_suffix(s, &deviations(s, max_accel_mps2), gate, max_accel_mps2);
     }
     let mut dev: Vec<(f64, f64)> = all[all.len() - n..].to_vec();
     // the window's oldest sample has no neighbour before it within the window

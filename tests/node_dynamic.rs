@@ -94,7 +94,8 @@ fn pattern_picks_up_late_topics_and_frees_vanished_ones() {
         assert_eq!(
             p["forecast_publishers_up"][id],
             serde_json::json!(["/fc_dyn"]),
-            "{ctx}"
+            "{id}'s /forecast published by {}: {ctx}",
+            p["forecast_publishers_up"][id]
         );
     }
     assert!(counts.iter().all(|c| c.1 <= 3), "{ctx}");
@@ -175,11 +176,17 @@ fn two_shards_split_twenty_obstacles_exactly() {
             p["paths"][id].as_u64().unwrap() >= 3,
             "{id} not forecast: {ctx}"
         );
-        assert_eq!(p["owners"][id], serde_json::json!([owner]), "{id}: {ctx}");
+        assert_eq!(
+            p["owners"][id],
+            serde_json::json!([owner]),
+            "{id} reported by {}: {ctx}",
+            p["owners"][id]
+        );
         assert_eq!(
             p["forecast_publishers"][id],
             serde_json::json!([owner]),
-            "{id}: {ctx}"
+            "{id}'s /forecast published by {}: {ctx}",
+            p["forecast_publishers"][id]
         );
     }
     assert!(per[0] > 0 && per[1] > 0, "{per:?}");

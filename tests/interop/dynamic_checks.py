@@ -13,7 +13,8 @@ Cases:
   per obstacle, and the graph's publishers of /dyn_*/forecast once all are forecast.
 - `shard`: two nodes, /fc_s0 (shard 0 of 2, the 20 topics as obstacle_topics) and /fc_s1 (shard 1
   of 2, `obstacle_topic_pattern: /*/pose`); this peer publishes 20 circles on /s00/pose … /s19/pose
-  (10 Hz each) until every obstacle is forecast, then records which node reports and publishes each.
+  (10 Hz each) until every obstacle is forecast, then records which node reports and publishes each
+  (the graph's publishers once every /sNN/forecast has a named one, or after 10 s).
 """
 import time
 
@@ -55,6 +56,21 @@ def path_counter(node, ids):
 def graph_publishers(node, topic):
     """Names of the nodes publishing `topic`, as rclpy's graph sees them."""
     return sorted(f"{p.node_namespace.rstrip('/')}/{p.node_name}" for p in node.get_publishers_info_by_topic(topic))
+
+
+def named_publishers(node, ids, pubs, hz, extra=None, wait_s=10.0):
+    """The graph's publishers of /<id>/forecast for each of `ids`, and the time waited for them, s.
+    The graph is eventually consistent: a writer's node name arrives on /ros_discovery_info apart
+    from the writer's own discovery, so this goes on publishing (as `run_publishing`) for at most
+    `wait_s` until each topic has a publisher and every one is named."""
+    def publishers():
+        return {i: graph_publishers(node, f"/{i}/forecast") for i in ids}
+
+    def settled():
+        return all(p and not any("_UNKNOWN_" in n for n in p) for p in publishers().values())
+
+    waited = 0.0 if settled() else run_publishing(node, pubs, wait_s, hz, until=settled, extra=extra)
+    return publishers(), waited
 
 
 def run_publishing(node, pubs, seconds, hz, until=None, extra=None):
@@ -105,7 +121,7 @@ def case_pattern(node, obs):
     obs["up_s"] = run_publishing(node, pubs, 40.0, 25, until=lambda: all(paths[i] >= 5 for i in DYN),
                                  extra=decoy_round)
     obs["paths_up"] = dict(paths)
-    obs["forecast_publishers_up"] = {i: graph_publishers(node, f"/{i}/forecast") for i in DYN}
+    obs["forecast_publishers_up"], obs["graph_wait_s"] = named_publishers(node, DYN, pubs, 25, extra=decoy_round)
     # dyn_c goes: its publisher is destroyed; the others keep publishing.
     node.destroy_publisher(pubs.pop("dyn_c"))
     obs["gone_at_s"] = time.monotonic() - t0
@@ -139,7 +155,7 @@ def case_shard(node, obs):
     obs["up_s"] = run_publishing(node, pubs, 60.0, 10, until=lambda: all(paths[i] >= 3 for i in SHARD_IDS))
     run_publishing(node, pubs, 2.0, 10)
     obs["paths"] = dict(paths)
-    obs["forecast_publishers"] = {i: graph_publishers(node, f"/{i}/forecast") for i in SHARD_IDS}
+    obs["forecast_publishers"], obs["graph_wait_s"] = named_publishers(node, SHARD_IDS, pubs, 10)
     obs["diagnostics"] = diags[-8:]
     # Every obstacle name either node reported, with the node that reported it.
     owners = {}

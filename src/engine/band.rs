@@ -4,8 +4,9 @@
 //! initial state, the noise and model error are missing). So the band radius at lead step k is the
 //! larger of the members' radius and the empirical quantile of the last `band_history` observed
 //! error distances of emitted forecasts at lead k (a split-conformal band that adapts as the truth
-//! arrives). Until 5 errors are known at a lead, a prior is used: the members' radius or the fit's
-//! noise level scaled by the normal quantile, whichever is larger.
+//! arrives). Until 5 errors are known at a lead, those of the longest shorter lead with 5 are scaled
+//! by the ratio of the leads; until some lead has 5, a prior is used: the members' radius or the
+//! fit's noise level scaled by the normal quantile, whichever is larger.
 
 use std::collections::VecDeque;
 
@@ -75,6 +76,21 @@ impl LeadErrors {
         b.push_back(err);
         let at = sorted.partition_point(|v| v.total_cmp(&err).is_lt());
         sorted.insert(at, err);
+    }
+
+    /// The quantiles `qs` at lead `k` ([`LeadErrors::quantiles`]); while lead `k` has fewer than
+    /// [`MIN_ERRORS`] errors, those of the longest shorter lead `j` that has enough, times the
+    /// ratio of the leads, `(k + 1) / (j + 1)` (errors grow with the lead: a forecast's long leads
+    /// are scored last). `None` while no lead up to `k` has enough.
+    pub fn quantiles_or_shorter<const N: usize>(&self, k: usize, qs: [f64; N]) -> Option<[f64; N]> {
+        if let Some(q) = self.quantiles(k, qs) {
+            return Some(q);
+        }
+        let j = (0..k.min(self.sorted.len()))
+            .rev()
+            .find(|&j| self.sorted[j].len() >= MIN_ERRORS)?;
+        let ratio = (k + 1) as f64 / (j + 1) as f64;
+        self.quantiles(j, qs).map(|q| q.map(|x| x * ratio))
     }
 
     /// The empirical `q`-quantile of the errors at lead `k`, when enough are known.
@@ -242,6 +258,37 @@ mod tests {
         assert!(le.quantile(1, 0.0).unwrap() >= 110.0);
         le.prepare(0.2, 3);
         assert_eq!(le.quantile(1, 0.5), None);
+    }
+
+    #[test]
+    fn a_lead_short_of_errors_borrows_the_longest_shorter_leads_scaled_by_the_lead_ratio() {
+        let mut le = LeadErrors::new(10);
+        le.prepare(0.1, 6);
+        assert_eq!(le.quantiles_or_shorter(3, [0.5, 0.9]), None);
+        // leads 0 and 1 have 5 errors, lead 3 two: lead 3 borrows lead 1's, times 4 / 2
+        for i in 0..5 {
+            le.push(0, 10.0 + i as f64);
+            le.push(1, i as f64);
+        }
+        le.push(3, 50.0);
+        le.push(3, 60.0);
+        let own = le.quantiles(1, [0.5, 0.9]).unwrap();
+        assert_eq!(le.quantiles_or_shorter(1, [0.5, 0.9]), Some(own));
+        assert_eq!(
+            le.quantiles_or_shorter(3, [0.5, 0.9]),
+            Some(own.map(|x| x * 2.0))
+        );
+        // past the bins too (a longer request than any error yet)
+        assert_eq!(le.quantiles_or_shorter(8, [0.5]), Some([own[0] * 4.5]));
+        // lead 3 with enough of its own uses them
+        for _ in 0..3 {
+            le.push(3, 55.0);
+        }
+        assert_eq!(
+            le.quantiles_or_shorter(3, [0.5, 0.9]),
+            le.quantiles(3, [0.5, 0.9])
+        );
+        assert_eq!(le.quantiles_or_shorter(3, [0.5]), Some([55.0]));
     }
 
     /// Errors at lead 0 always inside a fixed radius, at lead 1 lognormal with a spread the

@@ -704,9 +704,9 @@ fn assemble(
     for k in 0..n {
         let lead = (k + 1) as f64 * dt;
         let d = scale.and_then(|s| s.get(k).copied());
-        let (e50, e90) = match band.and_then(|b| b.quantiles(k, [0.5, 0.9]).map(|[a, b]| (a, b))) {
+        let (e50, e90) = match band.and_then(|b| b.quantiles_or_shorter(k, [0.5, 0.9])) {
             // normalised errors (see `difficulty`) are scaled back by this forecast's difficulty
-            Some((q50, q90)) => match d {
+            Some([q50, q90]) => match d {
                 Some(d) => (q50 * d, q90 * d),
                 None => (q50, q90),
             },

@@ -2,6 +2,8 @@
 //! 1 cm noise, 50 Hz) to the node over real DDS, in a network namespace that has only loopback,
 //! and scores the end point (≥ 1.9 s ahead) of every `/c1/predicted_path` received after 10 s
 //! against the exact circle (tests/interop/circle_peer.py, which starts and stops the node by PID).
+//! The node may use one CPU (`--node-cpus 0`), so its forecasts run in place on the runtime
+//! thread; every other live test runs it on all CPUs (forecasts on the blocking pool).
 //! Needs root (`unshare -n`), `ip`, python3 with venv and PyPI access: fails loudly otherwise.
 
 mod common;
@@ -16,7 +18,7 @@ fn a_live_circle_is_forecast_within_15_cm_two_seconds_ahead() {
     let w = work.path();
     let out = w.join("circle.json");
     let script = format!(
-        "ip link set lo up; exec {py} {peer} --node {bin} --work {w} --out {out}",
+        "ip link set lo up; exec {py} {peer} --node {bin} --work {w} --out {out} --node-cpus 0",
         py = python.display(),
         peer = common::repo()
             .join("tests/interop/circle_peer.py")
@@ -35,6 +37,10 @@ fn a_live_circle_is_forecast_within_15_cm_two_seconds_ahead() {
         .expect("peer JSON");
     println!("{}", serde_json::to_string_pretty(&r).unwrap());
     assert_eq!(r["node_exit"], 0, "{r}\n{log}");
+    assert!(
+        log.contains("forecasts run in place on the runtime thread"),
+        "pinned to one CPU, the node should fit in place: {log}"
+    );
     assert!(r["paths_scored"].as_u64().unwrap_or(0) >= 50, "{r}\n{log}");
     assert!(r["median_lead_s"].as_f64().unwrap() >= 1.9, "{r}");
     let med = r["median_end_error_m"].as_f64().unwrap();

@@ -14,10 +14,12 @@
 //!   [`super::schedule`]), or
 //!   on a tick once the input paused for a period. The fit — a forecast from the models installed
 //!   last — runs on tokio's blocking pool, at most one per CPU this process may use at a time
-//!   (`available_parallelism`, i.e. its `sched_getaffinity` mask and cgroup quota), and at most
-//!   one per obstacle (the task waits for its fit, then takes the samples that arrived meanwhile
-//!   as one burst); the fit's thread publishes `<id>/predicted_path`, `<id>/forecast` and the
-//!   `~/debug` entry as soon as it ends. The identifications the driver asks for between the
+//!   (`available_parallelism`, i.e. its `sched_getaffinity` mask and cgroup quota), or, when it
+//!   may use one CPU, in place on the runtime thread (`FitPlace`: there a second thread only
+//!   time-sliced with the samples being taken off DDS), and at most one per obstacle (the task
+//!   waits for its fit, then takes the samples that arrived meanwhile as one burst); the fit's
+//!   thread publishes `<id>/predicted_path`, `<id>/forecast` and the `~/debug` entry as soon as
+//!   it ends. The identifications the driver asks for between the
 //!   fits run on as many threads at nice 19 ([`super::identify_pool`]), at most one out per
 //!   obstacle; the task installs what they found when they come back.
 //!   After `stale_timeout` without an accepted sample the driver asks for one `stale` forecast;
@@ -352,7 +354,7 @@ struct ObstacleTask {
     rx: mpsc::Receiver<Incoming>,
     pubs: ObstaclePubs,
     markers_tx: Option<mpsc::Sender<Vec<Marker>>>,
-    fit_permits: Arc<tokio::sync::Semaphore>,
+    fits: FitPlace,
     identify: IdentifyPool,
     diag: Arc<Mutex<DiagnosticStatus>>,
     settings: watch::Receiver<Arc<Settings>>,
@@ -480,8 +482,15 @@ impl ObstacleTask {
                     }
                 }
                 Action::Fit => {
-                    let (back, out) =
-                        refit_off_thread(d, self.pubs.clone(), &self.fit_permits, &lp.id).await?;
+                    let (back, out) = match &self.fits {
+                        FitPlace::InPlace => {
+                            let out = fit_and_publish(&mut d, &self.pubs);
+                            (d, out)
+                        }
+                        FitPlace::Pool(permits) => {
+                            refit_off_thread(d, self.pubs.clone(), permits, &lp.id).await?
+                        }
+                    };
                     d = back;
                     if let Some(p) = out {
                         self.record(&d, lp, p);
@@ -618,6 +627,42 @@ impl Loop {
     }
 }
 
+/// Where the fits (forecasts from the installed models) run.
+#[derive(Clone)]
+enum FitPlace {
+    /// On the obstacle task's thread, the runtime's: the process may use one CPU, where a fit on
+    /// another thread would only time-slice with the samples being taken off DDS, and so finish
+    /// later (a forecast due is worth more than the samples of obstacles not due yet).
+    InPlace,
+    /// On tokio's blocking pool, at most this many at a time (one per CPU the process may use).
+    Pool(Arc<tokio::sync::Semaphore>),
+}
+
+impl FitPlace {
+    /// In place on one CPU, else a pool of one fit per CPU.
+    fn for_cpus(cpus: usize) -> Self {
+        if cpus <= 1 {
+            FitPlace::InPlace
+        } else {
+            FitPlace::Pool(Arc::new(tokio::sync::Semaphore::new(cpus)))
+        }
+    }
+}
+
+/// Fits and publishes at once, on the calling thread.
+fn fit_and_publish(d: &mut Driver<Tag>, pubs: &ObstaclePubs) -> Option<Published> {
+    d.fit().map(|o| {
+        let ok = pubs.publish(o.path, o.forecast, o.debug);
+        Published {
+            ok,
+            done: Instant::now(),
+            done_ns: system_ns(),
+            fit_ms: o.fit_time_s * 1e3,
+            markers: o.markers,
+        }
+    })
+}
+
 /// Refits on the blocking pool, at most one fit per core at a time (more would only
 /// time-slice: longer fits, more threads and memory, none finishing sooner), and publishes from
 /// the fit's thread as soon as it ends (no hop back to the DDS thread, which may be busy taking a
@@ -631,16 +676,7 @@ async fn refit_off_thread(
     let permit = permits.clone().acquire_owned().await.ok()?;
     let joined = tokio::task::spawn_blocking(move || {
         let _permit = permit;
-        let out = d.fit().map(|o| {
-            let ok = pubs.publish(o.path, o.forecast, o.debug);
-            Published {
-                ok,
-                done: Instant::now(),
-                done_ns: system_ns(),
-                fit_ms: o.fit_time_s * 1e3,
-                markers: o.markers,
-            }
-        });
+        let out = fit_and_publish(&mut d, &pubs);
         (d, out)
     })
     .await;
@@ -687,7 +723,7 @@ struct ObstacleEnv {
     shutdown: watch::Receiver<bool>,
     clock: Clock,
     markers_tx: Option<mpsc::Sender<Vec<Marker>>>,
-    fit_permits: Arc<tokio::sync::Semaphore>,
+    fits: FitPlace,
     identify: IdentifyPool,
     settings: watch::Receiver<Arc<Settings>>,
     /// The method every obstacle's predictor is built as.
@@ -760,7 +796,7 @@ fn start_obstacle(
         rx,
         pubs,
         markers_tx: env.markers_tx.clone(),
-        fit_permits: env.fit_permits.clone(),
+        fits: env.fits.clone(),
         identify: env.identify.clone(),
         diag: diag.clone(),
         settings: env.settings.clone(),
@@ -987,10 +1023,17 @@ pub async fn run(
     let cores = std::thread::available_parallelism()
         .map(|n| n.get())
         .unwrap_or(1);
-    info!(
-        "forecasts run on up to {cores} thread(s) at a time, identifications on {cores} \
-         thread(s) at nice 19 (the CPUs this process may use)"
-    );
+    if cores <= 1 {
+        info!(
+            "forecasts run in place on the runtime thread, identifications on 1 thread at \
+             nice 19 (this process may use 1 CPU)"
+        );
+    } else {
+        info!(
+            "forecasts run on up to {cores} threads at a time, identifications on {cores} \
+             threads at nice 19 (the CPUs this process may use)"
+        );
+    }
     let identify =
         IdentifyPool::start(cores).map_err(|e| create_err("identification threads", e))?;
     let env = ObstacleEnv {
@@ -1001,7 +1044,7 @@ pub async fn run(
         shutdown: shutdown_rx.clone(),
         clock: clock.clone(),
         markers_tx,
-        fit_permits: Arc::new(tokio::sync::Semaphore::new(cores)),
+        fits: FitPlace::for_cpus(cores),
         identify,
         settings: settings_rx.clone(),
         kind,
@@ -1403,4 +1446,19 @@ pub fn run_blocking(
     // Do not wait for an abandoned fit on the blocking pool.
     rt.shutdown_timeout(Duration::from_millis(500));
     result
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn one_cpu_fits_in_place_more_on_a_pool_of_one_fit_per_cpu() {
+        assert!(matches!(FitPlace::for_cpus(1), FitPlace::InPlace));
+        assert!(matches!(FitPlace::for_cpus(0), FitPlace::InPlace));
+        match FitPlace::for_cpus(3) {
+            FitPlace::Pool(permits) => assert_eq!(permits.available_permits(), 3),
+            FitPlace::InPlace => panic!("three CPUs: a pool"),
+        }
+    }
 }

@@ -4,7 +4,8 @@ and scores the node's /c1/predicted_path on the wire against the exact circle.
 The circle: radius 3 m, 0.8 rad/s, z = 1 m, Gaussian noise 1 cm per axis (seed 5), 50 Hz, stamped
 with the publisher's clock, on /c1/pose (reliable). For every path received after the first 10 s,
 the error of its last pose (lead >= 1.9 s) against the circle at that pose's stamp. Writes JSON to
---out: the count, median and 90th percentile of those errors and the median lead. Every process it
+--out: the count, median and 90th percentile of those errors and the median lead. With
+--node-cpus (e.g. `0`) the node may use only those CPUs (`sched_setaffinity`). Every process it
 starts it stops by PID.
 """
 import argparse
@@ -35,12 +36,15 @@ def main():
     ap.add_argument("--work", required=True)
     ap.add_argument("--out", required=True)
     ap.add_argument("--seconds", type=float, default=25.0)
+    ap.add_argument("--node-cpus", default=None, help="comma-separated CPUs the node may use")
     a = ap.parse_args()
+    cpus = {int(c) for c in a.node_cpus.split(",")} if a.node_cpus else None
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", ROS_DOMAIN_ID="23")
     os.environ.update(ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", ROS_DOMAIN_ID="23")
     log = open(os.path.join(a.work, "node.log"), "w")
     node_p = subprocess.Popen([a.node, "run", "--run-for", str(a.seconds + 20), "--ros-args",
-                               "-p", "obstacle_topics:=['/c1/pose']"], stdout=log, stderr=subprocess.STDOUT, env=env)
+                               "-p", "obstacle_topics:=['/c1/pose']"], stdout=log, stderr=subprocess.STDOUT, env=env,
+                              preexec_fn=(lambda: os.sched_setaffinity(0, cpus)) if cpus else None)
     result = {}
     try:
         rclpy.init()

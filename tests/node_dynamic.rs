@@ -191,7 +191,7 @@ fn two_shards_split_twenty_obstacles_exactly() {
     }
     assert!(per[0] > 0 && per[1] > 0, "{per:?}");
     println!(
-        "20 obstacles: {} on /fc_s0 (fixed list), {} on /fc_s1 (pattern); all forecast {:.2} s after \
+        "20 obstacles: {} on /fc_s0 (fixed list), {} on /fc_s1 (pattern); all forecast and reported {:.2} s after \
          the peer started",
         per[0],
         per[1],

@@ -13,8 +13,9 @@ Cases:
   per obstacle, and the graph's publishers of /dyn_*/forecast once all are forecast.
 - `shard`: two nodes, /fc_s0 (shard 0 of 2, the 20 topics as obstacle_topics) and /fc_s1 (shard 1
   of 2, `obstacle_topic_pattern: /*/pose`); this peer publishes 20 circles on /s00/pose … /s19/pose
-  (10 Hz each) until every obstacle is forecast, then records which node reports and publishes each
-  (the graph's publishers once every /sNN/forecast has a named one, or after 10 s).
+  (10 Hz each) until every obstacle is forecast and listed in a received diagnostics array, then
+  records which node reports and publishes each (the graph's publishers once every /sNN/forecast
+  has a named one, or after 10 s).
 """
 import time
 
@@ -152,7 +153,14 @@ def case_shard(node, obs):
     paths = path_counter(node, SHARD_IDS)
     q = QoSProfile(depth=10)
     pubs = {i: node.create_publisher(PoseStamped, f"/{i}/pose", q) for i in SHARD_IDS}
-    obs["up_s"] = run_publishing(node, pubs, 60.0, 10, until=lambda: all(paths[i] >= 3 for i in SHARD_IDS))
+    def reported():
+        """The obstacle names some node's diagnostics listed so far."""
+        return {s["name"].partition(": ")[2] for d in diags for s in d["statuses"]}
+
+    # every obstacle forecast, and listed in a received diagnostics array (a late match of the
+    # /diagnostics writers would otherwise leave an owner unseen)
+    obs["up_s"] = run_publishing(node, pubs, 60.0, 10, until=lambda: all(paths[i] >= 3 for i in SHARD_IDS)
+                                 and reported().issuperset(SHARD_IDS))
     run_publishing(node, pubs, 2.0, 10)
     obs["paths"] = dict(paths)
     obs["forecast_publishers"], obs["graph_wait_s"] = named_publishers(node, SHARD_IDS, pubs, 10)

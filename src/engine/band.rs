@@ -106,14 +106,25 @@ impl LeadErrors {
             return None;
         }
         Some(qs.map(|q| {
-            let x = q.clamp(0.0, 1.0) * (v.len() - 1) as f64;
-            let i = x.floor() as usize;
-            let f = x - i as f64;
-            match v.get(i + 1) {
-                Some(&next) => v[i] * (1.0 - f) + next * f,
-                None => v[i],
-            }
+            let (i, f) = quantile_position(q, v.len());
+            between(v[i], v.get(i + 1).copied(), f)
         }))
+    }
+}
+
+/// Where the `q`-quantile of `n ≥ 1` ordered values lies: the order statistic `i` at or below
+/// it and the fraction `f` of the way to the next one (`q (n − 1) = i + f`, `q` clamped to 0–1).
+fn quantile_position(q: f64, n: usize) -> (usize, f64) {
+    let x = q.clamp(0.0, 1.0) * (n - 1) as f64;
+    let i = x.floor() as usize;
+    (i, x - i as f64)
+}
+
+/// `f` of the way from order statistic `at` to the next one, `next` (`at` itself without one).
+fn between(at: f64, next: Option<f64>, f: f64) -> f64 {
+    match next {
+        Some(next) => at * (1.0 - f) + next * f,
+        None => at,
     }
 }
 
@@ -126,15 +137,10 @@ pub fn quantiles_of<const N: usize>(v: &mut [f64], qs: [f64; N]) -> [f64; N] {
         return [0.0; N];
     }
     qs.map(|q| {
-        let x = q.clamp(0.0, 1.0) * (v.len() - 1) as f64;
-        let i = x.floor() as usize;
-        let f = x - i as f64;
+        let (i, f) = quantile_position(q, v.len());
         let (_, at, above) = v.select_nth_unstable_by(i, |a, b| a.total_cmp(b));
-        let at = *at;
-        match above.iter().copied().min_by(|a, b| a.total_cmp(b)) {
-            Some(next) => at * (1.0 - f) + next * f,
-            None => at,
-        }
+        let next = above.iter().copied().min_by(|a, b| a.total_cmp(b));
+        between(*at, next, f)
     })
 }
 

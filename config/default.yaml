@@ -42,7 +42,7 @@ obstacle_forecaster:
     window_min_s: 0.5                # s, shortest fitting window (the ladder's first rung)
     window_max_s: 8.0                # s, longest fitting window
     window_ladder_ratio: 1.5         # ratio between consecutive rungs of the ladder
-    score_memory_s: 0.5              # s, forgetting time constant of the ladder's per-sample scores
+    score_memory_s: 0.5              # s, short forgetting time constant of the ladder's per-sample scores (the long one: 8x)
     window_grow: 1.5                 # elastic: factor when the last scored forecast's RMSE fell
     window_shrink: 0.75              # elastic: factor when it rose
     gap_s: 1.0                       # s; a longer step between samples restarts the history

@@ -85,7 +85,8 @@ pub struct EngineConfig {
     pub window_max_s: f64,
     /// Ratio between consecutive rungs of the window ladder (> 1).
     pub window_ladder_ratio: f64,
-    /// Time constant of the forgetting of the ladder's per-sample scores, s (`ladder.rs`).
+    /// Short time constant of the forgetting of the ladder's per-sample scores, s; the long one
+    /// is `ladder::SLOW_MEMORY` times it (`ladder.rs`).
     pub score_memory_s: f64,
     /// Window factor when the last scored forecast's RMSE fell (thesis 1.5).
     pub window_grow: f64,

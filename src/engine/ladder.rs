@@ -9,11 +9,14 @@
 //! [`LeadScorer`] scores every rung's forecast, and the CV / CA / still fallbacks', against each
 //! sample as it arrives, at every lead up to `score_horizon_s` that the sample reaches: the truth
 //! at a forecast time is the linear interpolation between the two samples around it. A slot's
-//! score is its mean squared error (m², summed over the axes) over the scored points, each point
-//! weighted by `exp(−age / memory_s)` where `age` is the time since that point was scored. So a
-//! candidate that stops predicting the samples loses its weight within samples of the change, not
-//! one `score_horizon_s` later, and long leads (where the candidates differ most) count as much as
-//! short ones.
+//! score is the geometric mean of two mean squared errors (m², summed over the axes) over the
+//! scored points: one with each point weighted by `exp(−age / memory_s)`, `age` being the time
+//! since that point was scored, and one with the longer memory [`SLOW_MEMORY`] × `memory_s`. The
+//! short memory makes a candidate that stops predicting the samples lose its weight within samples
+//! of the change, not one `score_horizon_s` later; the long one keeps a few seconds of record, so
+//! that a candidate's weight does not follow each second's luck (either memory alone forecast
+//! worse on the tuning set of `scripts/split.json`). Long leads (where the candidates differ most)
+//! count as much as short ones.
 //!
 //! The forecaster emits the best-scored rung's model (`forecaster.rs`); its score and the
 //! fallbacks' are the choice's scores.
@@ -124,8 +127,9 @@ pub struct LeadScorer {
     slots: usize,
     memory_s: f64,
     pending: VecDeque<Pending>,
-    /// Per slot: decayed sum of squared errors (m²) and decayed number of points.
-    sums: Vec<(f64, f64)>,
+    /// Per slot: decayed sum of squared errors (m²) and decayed number of points, with the
+    /// memory `memory_s`, and with [`SLOW_MEMORY`] × `memory_s`.
+    sums: Vec<[(f64, f64); 2]>,
     /// Per slot: the time (s) from which its score counts every lead, i.e. the origin of its
     /// first registered path plus the scored lead; `None` before it had a path.
     full_from: Vec<Option<f64>>,
@@ -133,6 +137,10 @@ pub struct LeadScorer {
     first_origin: Option<f64>,
     last: Option<Sample>,
 }
+
+/// The long memory of a [`LeadScorer`], as a multiple of its short one (chosen on the tuning set
+/// of `scripts/split.json`: 4, 8 and 16 scored alike there).
+pub const SLOW_MEMORY: f64 = 8.0;
 
 /// Most pending forecasts kept (the oldest is dropped).
 const MAX_PENDING: usize = 128;
@@ -147,7 +155,7 @@ impl LeadScorer {
             slots,
             memory_s,
             pending: VecDeque::new(),
-            sums: vec![(0.0, 0.0); slots],
+            sums: vec![[(0.0, 0.0); 2]; slots],
             full_from: vec![None; slots],
             first_origin: None,
             last: None,
@@ -157,7 +165,7 @@ impl LeadScorer {
     /// Forgets every pending forecast and every score (after a gap or a reset).
     pub fn clear(&mut self) {
         self.pending.clear();
-        self.sums.iter_mut().for_each(|s| *s = (0.0, 0.0));
+        self.sums.iter_mut().for_each(|s| *s = [(0.0, 0.0); 2]);
         self.full_from.iter_mut().for_each(|s| *s = None);
         self.first_origin = None;
         self.last = None;
@@ -205,10 +213,15 @@ impl LeadScorer {
             self.last = Some(prev);
             return;
         }
-        let decay = (-dt / self.memory_s).exp();
-        for (sq, w) in self.sums.iter_mut() {
-            *sq *= decay;
-            *w *= decay;
+        let decay = [
+            (-dt / self.memory_s).exp(),
+            (-dt / (self.memory_s * SLOW_MEMORY)).exp(),
+        ];
+        for pair in self.sums.iter_mut() {
+            for ((sq, w), d) in pair.iter_mut().zip(decay) {
+                *sq *= d;
+                *w *= d;
+            }
         }
         for pf in self.pending.iter_mut() {
             while pf.next < pf.t.len() && pf.t[pf.next] <= s.t {
@@ -220,8 +233,10 @@ impl LeadScorer {
                             let d2: f64 =
                                 (0..3).map(|i| (path[pf.next][i] - truth[i]).powi(2)).sum();
                             if d2.is_finite() {
-                                sum.0 += d2;
-                                sum.1 += 1.0;
+                                for (sq, w) in sum.iter_mut() {
+                                    *sq += d2;
+                                    *w += 1.0;
+                                }
                             }
                         }
                     }
@@ -232,7 +247,8 @@ impl LeadScorer {
         self.pending.retain(|pf| pf.next < pf.t.len());
     }
 
-    /// The score of `slot`: decayed mean squared error (m²); `None` before enough points, and
+    /// The score of `slot` (m²): the geometric mean of its mean squared errors decayed with the
+    /// short and with the long memory (see the module doc); `None` before enough points, and
     /// before the truth has reached the last lead of the slot's first path (until then only its
     /// short leads are scored, and its score would not compare with the other slots'), except
     /// with `partial = Some(min_lead_s)` for a slot registered with the first forecast since the
@@ -242,7 +258,7 @@ impl LeadScorer {
     ///
     /// [`clear`]: LeadScorer::clear
     pub fn score(&self, slot: usize, partial: Option<f64>) -> Option<f64> {
-        let (sq, w) = *self.sums.get(slot)?;
+        let [(sq, w), (sq_slow, w_slow)] = *self.sums.get(slot)?;
         let from = self.full_from[slot]?;
         let first = self
             .full_from
@@ -253,7 +269,8 @@ impl LeadScorer {
         let last = self.last?.t;
         let reached = |min: f64| self.first_origin.is_some_and(|o| last - o >= min - 1e-9);
         let full = from <= last || (partial.is_some_and(reached) && from == first);
-        (full && w >= MIN_POINTS).then(|| sq / w)
+        // the slow sums hold at least the fast ones' points (w_slow ≥ w ≥ MIN_POINTS)
+        (full && w >= MIN_POINTS).then(|| (sq / w * (sq_slow / w_slow)).sqrt())
     }
 }
 
@@ -316,6 +333,40 @@ mod tests {
         // memory: scores decay away, and a reset forgets them
         sc.clear();
         assert_eq!(sc.score(1, None), None);
+    }
+
+    /// Errors 0.1 m off for a second, then 0.3 m: the score is the geometric mean of the two
+    /// decayed means, each point weighted by exp(−age / memory), the short and the long one.
+    #[test]
+    fn a_score_is_the_geometric_mean_of_the_short_and_the_long_memorys_mean_squared_errors() {
+        let mem = 0.5;
+        let mut sc = LeadScorer::new(1, mem);
+        sc.observe(Sample::new(0.0, [0.0; 3]));
+        let (dt, n) = (0.02, 150);
+        let off = |t: f64| if t <= 1.0 { 0.1 } else { 0.3 };
+        // one forecast per sample, one lead (the next sample), off by `off` along y
+        let mut points = Vec::new();
+        for k in 1..=n {
+            let t = dt * k as f64;
+            let at = [t];
+            let path = [[t, off(t), 0.0]];
+            sc.add(t - dt, &at, &[Some(&path)], 1.0);
+            sc.observe(Sample::new(t, [t, 0.0, 0.0]));
+            points.push((t, off(t) * off(t)));
+        }
+        let now = dt * n as f64;
+        let mean = |m: f64| {
+            let (sq, w) = points.iter().fold((0.0, 0.0), |(sq, w), &(t, e2)| {
+                let wt = (-(now - t) / m).exp();
+                (sq + wt * e2, w + wt)
+            });
+            sq / w
+        };
+        let want = (mean(mem) * mean(mem * SLOW_MEMORY)).sqrt();
+        let got = sc.score(0, None).expect("scored");
+        assert!((got - want).abs() < 1e-9 * want, "{got} vs {want}");
+        // between the two memories' means: the short one is nearly 0.09, the long one less
+        assert!(mean(mem * SLOW_MEMORY) < got && got < mean(mem), "{got}");
     }
 
     #[test]

@@ -70,12 +70,12 @@ obstacle_forecaster:
     # --- engine: ensemble, guards, fallbacks ---------------------------------------------------
     ensemble_members: 20             # bootstrap members (1 = no ensemble)
     seed: 0
-    ic_weight_tau_s: 0.3             # s, time constant of the initial-state fit weights
+    ic_weight_tau_s: 1.2             # s, time constant of the initial-state fit weights
     max_growth_rate_per_s: 1.0       # 1/s, largest admitted growth rate of the identified model
     max_speed_mps: 100.0             # m/s along a forecast before it counts as diverged
     max_accel_mps2: 50.0             # m/s^2 along a forecast before it counts as diverged
     outlier_gate: 6.0                # noise scales a sample may jump off its neighbours' line before it is left out (0 = off)
-    fallback_fit_s: 0.5              # s of recent samples fitted by the CV / CA fallbacks
+    fallback_fit_s: 0.325            # s of recent samples fitted by the CV / CA fallbacks
     choice: 'blend'            # best_recent (model / CV / CA by recent error) or model_only
     choice_forget: 0.95               # forgetting factor of the recent-error scores (0..1)
     band_history: 60                 # scored errors kept per lead step for calibrated bands

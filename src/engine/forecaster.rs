@@ -87,10 +87,10 @@ const CLEAN_F: f64 = 4.0;
 const RUNG_SPAN_FRAC: f64 = 0.5;
 
 /// The blend leaves out a candidate whose score (mean squared error) is more than this many times
-/// the best candidate's, i.e. whose RMS error is more than twice the best one's: inverse-score
-/// weights alone still gave such candidates a share that cost the long leads (chosen on the tuning
-/// set of `scripts/split.json`).
-const BLEND_PRUNE: f64 = 4.0;
+/// the best candidate's, i.e. whose RMS error is more than about 3.2 times the best one's:
+/// inverse-score weights alone still gave such candidates a share that cost the long leads (chosen
+/// on the tuning set of `scripts/split.json`: 2.5, 4, 6, 10, 15, 20, 40 and no pruning were tried).
+const BLEND_PRUNE: f64 = 10.0;
 
 /// Process-noise scales of the IMM filters run beside the fits (multiples of the in-project
 /// peer's fixed set, `ImmConfig::default`): the peer's own, and one for manoeuvring flight;
@@ -1713,14 +1713,14 @@ mod tests {
         assert!(c.model.is_none() && c.cv.is_some() && c.ca.is_some());
         c.imm = c.cv.clone();
         let mut f = assemble(&c, Pick::Cv, 1.0, None, None);
-        // MSE: CV 1, CA 3.9 (within 4x), IMM 4.1 (beyond), still none
-        let scores = [None, None, Some(1.0), Some(3.9), None, Some(4.1)];
+        // MSE: CV 1, CA 9.9 (within BLEND_PRUNE = 10 times), IMM 10.1 (beyond), still none
+        let scores = [None, None, Some(1.0), Some(9.9), None, Some(10.1)];
         let w = fc.blend(&c, &scores, &mut f).expect("two candidates left");
         let picks: Vec<Pick> = w.iter().map(|x| x.0).collect();
         assert_eq!(picks, [Pick::Cv, Pick::Ca]);
-        assert!((w[0].1 - 3.9 / 4.9).abs() < 1e-12, "{w:?}");
+        assert!((w[0].1 - 9.9 / 10.9).abs() < 1e-12, "{w:?}");
         // one candidate left: the pick alone
-        let scores = [None, None, Some(1.0), Some(4.5), None, Some(9.0)];
+        let scores = [None, None, Some(1.0), Some(10.5), None, Some(20.0)];
         assert!(fc.blend(&c, &scores, &mut f).is_none());
     }
 

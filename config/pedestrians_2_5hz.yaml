@@ -14,7 +14,6 @@
     window_max_s: 8.0
     gap_s: 2.0                       # tolerate 4 dropped detections
     score_horizon_s: 2.0
-    fallback_fit_s: 2.0              # 5 samples for the CV / CA fallbacks
     min_samples: 12
     max_speed_mps: 4.0               # running pedestrian
     max_accel_mps2: 3.0

@@ -10,9 +10,6 @@ obstacle_forecaster:
     horizon: 2.0
     time_step: 0.1
     stale_timeout: 0.5               # 25 missed samples
-    window_min_s: 1.5
-    window_max_s: 3.0
     gap_s: 0.5
     max_speed_mps: 20.0              # small UAV
-    max_accel_mps2: 20.0
     ensemble_members: 20

@@ -2,22 +2,30 @@
 """Writes docs/split_table.md: wsindy against the best classical peer on the tuning set and on the
 validation set of scripts/split.json, side by side, plus the steady-motion family of each set.
 
-Usage: python3 scripts/split_table.py DATA_DIR [BIN]
+Usage: python3 scripts/split_table.py DATA_DIR [BIN] [--config YAML] [--out PATH]
   DATA_DIR: folder with the layout of scripts/split.json (seed/..., real/...); files it lacks are
             listed as missing. BIN: the release binary (default target/release/obstacle_forecaster).
-Standard library only. The steady family is generated into a temporary folder
-(scripts/steady_family.py) with each set's seed.
+  --config: engine settings for wsindy (eval's --config), to score a candidate default on both sets.
+  --out: where the table goes (default docs/split_table.md).
+Each set's summary line (the geometric mean over its steady family and its files, the figure the
+defaults are chosen by on the tuning set) is also printed. Standard library only. The steady family
+is generated into a temporary folder (scripts/steady_family.py) with each set's seed.
 """
-import json, math, os, subprocess, sys, tempfile
+import argparse, json, math, os, subprocess, sys, tempfile
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 PRODUCT = "wsindy"
 # classical peers: every in-project filter that eval knows, oracle-tuned variants included
 PEERS_PREFIX = ("cv-kf", "ca-kf", "imm", "hold")
+# a best peer's ADE@1 below this (m) is exact up to rounding (a noise-free file): the ratio of two
+# rounding errors measures nothing, so such a file stays out of a set's summary
+EXACT_M = 1e-6
 
 
-def run(binary, path, unit):
+def run(binary, path, unit, config):
     cmd = [binary, "eval", path, "--time-unit", unit, "--method", "all", "--json"]
+    if config:
+        cmd += ["--config", config]
     out = subprocess.run(cmd, capture_output=True, text=True)
     if out.returncode != 0:
         sys.exit(f"failed: {' '.join(cmd)}\n{out.stderr}")
@@ -32,20 +40,26 @@ def pct(x):
     return "–" if x is None else f"{100 * x:.1f}"
 
 
-def rows_of(binary, entries):
+def rows_of(binary, entries, config):
     rows = []
     for label, path, unit in entries:
         if not os.path.exists(path):
             rows.append((label, None))
             continue
-        rows.append((label, run(binary, path, unit)))
+        rows.append((label, run(binary, path, unit, config)))
     return rows
 
 
+def geo(v):
+    pos = [r for r in v if r > 0]
+    return math.exp(sum(map(math.log, pos)) / len(pos)) if pos else None
+
+
 def table(w, rows):
+    """Writes the rows; returns the ratios of the files whose best peer is not exact."""
     w("| file | best classical peer ADE@1 | wsindy ADE@1 | ratio | cov90 % 0.5 / 1 / 2 s | ellipsoid cov90 % | model share | fallb |")
     w("|---|---|---|---|---|---|---|---|")
-    ratios = []
+    ratios, summarized = [], []
     for label, res in rows:
         if res is None:
             w(f"| {label} | missing from the data folder | | | | | | |")
@@ -58,20 +72,24 @@ def table(w, rows):
         ratio = a / best[0] if (a is not None and best[0]) else None
         if ratio is not None:
             ratios.append(ratio)
+            if best[0] >= EXACT_M:
+                summarized.append(ratio)
         cov = " / ".join(pct(ws.get(k)) for k in ("coverage90_0_5", "coverage90_1", "coverage90_2"))
         w(f"| {label} | {f(best[0])} ({best[1]}) | {f(a)} | {f(ratio, 2)} | {cov} | "
           f"{pct(ws.get('cov_coverage90'))} | {f(ws.get('model_share'), 2)} | {ws.get('fallbacks', '–')} |")
     if ratios:
-        pos = [r for r in ratios if r > 0]
-        gm = math.exp(sum(map(math.log, pos)) / len(pos)) if pos else None
-        w(f"\nRatio: geometric mean {f(gm, 2)}, worst {f(max(ratios), 2)} over {len(ratios)} files.\n")
+        w(f"\nRatio: geometric mean {f(geo(ratios), 2)}, worst {f(max(ratios), 2)} over {len(ratios)} files.\n")
+    return summarized
 
 
 def main():
-    if len(sys.argv) < 2:
-        sys.exit(__doc__)
-    data = sys.argv[1]
-    binary = sys.argv[2] if len(sys.argv) > 2 else os.path.join(ROOT, "target", "release", "obstacle_forecaster")
+    ap = argparse.ArgumentParser(usage=__doc__)
+    ap.add_argument("data")
+    ap.add_argument("binary", nargs="?", default=os.path.join(ROOT, "target", "release", "obstacle_forecaster"))
+    ap.add_argument("--config")
+    ap.add_argument("--out", default=os.path.join(ROOT, "docs", "split_table.md"))
+    a = ap.parse_args()
+    data, binary, config = a.data, a.binary, a.config and os.path.abspath(a.config)
     split = json.load(open(os.path.join(ROOT, "scripts", "split.json")))
     out = []
     w = out.append
@@ -83,7 +101,11 @@ def main():
       "(every Kalman / IMM filter eval has, oracle-tuned variants included). cov90: share of the steps at\n"
       "that lead inside the 90 % band; ellipsoid cov90: share of all steps inside the covariance's 90 %\n"
       "ellipsoid; model share: share of the forecasts from 3 s after a track's start whose path is the\n"
-      "identified model or weighted at least half on it.\n")
+      "identified model or weighted at least half on it. Summary: the geometric mean of the ratios over\n"
+      "the set's steady family and files, a file whose best peer is exact (ADE@1 below 1e-6 m: noise-free)\n"
+      "left out.\n")
+    if config:
+        w(f"wsindy with `--config {os.path.basename(config)}`.\n")
     with tempfile.TemporaryDirectory() as tmp:
         for name in ("tuning", "validation"):
             s = split[name]
@@ -93,13 +115,16 @@ def main():
             w(f"## {name.capitalize()} set\n")
             w(f"### Steady-motion family (scripts/steady_family.py --seed {s['steady_seed']})\n")
             fam_entries = [(fn, os.path.join(fam, fn), "s") for fn in sorted(os.listdir(fam))]
-            table(w, rows_of(binary, fam_entries))
+            ratios = table(w, rows_of(binary, fam_entries, config))
             w(f"### Trajectory files\n")
             entries = [(os.path.basename(rel), os.path.join(data, rel), unit) for rel, unit in s["files"]]
-            table(w, rows_of(binary, entries))
-    path = os.path.join(ROOT, "docs", "split_table.md")
-    open(path, "w").write("\n".join(out) + "\n")
-    print(f"wrote {path}")
+            ratios += table(w, rows_of(binary, entries, config))
+            line = (f"{name.capitalize()} set summary: geometric mean {f(geo(ratios), 3)}, "
+                    f"worst {f(max(ratios) if ratios else None, 2)} over {len(ratios)} cases.")
+            w(line + "\n")
+            print(line)
+    open(a.out, "w").write("\n".join(out) + "\n")
+    print(f"wrote {a.out}")
 
 
 if __name__ == "__main__":

@@ -21,8 +21,15 @@ use serde_json::Value;
 
 const NS: i64 = 1_000_000_000;
 
+/// The live-versus-replay case runs alone (write), the other cases side by side (read). Its live
+/// node installs each identification when its nice-19 thread finishes, replay before the next
+/// message: the two agree while the threads keep up with the samples, which the other cases'
+/// nodes and peers on the same two cores would prevent.
+static ALONE: std::sync::RwLock<()> = std::sync::RwLock::new(());
+
 /// Runs one case of live_checks.py in a loopback-only namespace; returns its JSON result.
 fn run_case(case: &str) -> Value {
+    let _side_by_side = ALONE.read().unwrap_or_else(|e| e.into_inner());
     common::run_live_case("live_checks.py", case).0
 }
 
@@ -220,7 +227,9 @@ fn a_bag_played_live_and_replayed_publishes_the_same_forecasts_on_the_same_topic
     use obstacle_forecaster::msgs::nav_msgs::Path;
     use std::collections::{BTreeMap, BTreeSet};
 
+    let alone = ALONE.write().unwrap_or_else(|e| e.into_inner());
     let (r, work) = common::run_live_case("live_checks.py", "replay_live");
+    drop(alone);
     let ctx = short(&r);
     let p = &r["peer"];
     assert_eq!(p["simulate_exit"], 0, "{ctx}");

@@ -92,6 +92,13 @@ const RUNG_SPAN_FRAC: f64 = 0.5;
 /// on the tuning set of `scripts/split.json`: 2.5, 4, 6, 10, 15, 20, 40 and no pruning were tried).
 const BLEND_PRUNE: f64 = 10.0;
 
+/// Where the newest samples fit one line over at least this span (s; the CV fit's clean span,
+/// [`Forecaster::poly_rungs`]), the forecast is that line's fit alone: over such a span its least
+/// squares is the best unbiased forecast of a steady line, and every other candidate only adds its
+/// own error to a blend, whose scores on noise-level misses cannot tell them apart (chosen on the
+/// tuning set of `scripts/split.json`: 0.5, 1, 1.5, 2, 4 and 7.5 s and no such rule were tried).
+const CLEAN_LINE_S: f64 = 1.5;
+
 /// Process-noise scales of the IMM filters run beside the fits (multiples of the in-project
 /// peer's fixed set, `ImmConfig::default`): the peer's own, and one for manoeuvring flight;
 /// the better-scored one is the candidate (chosen on the tuning set of `scripts/split.json`).
@@ -213,6 +220,9 @@ pub struct Candidates {
     pub hindcast: Option<[f64; 4]>,
     /// The (τ, ν) the model's selection picked per axis (`None` without a model fit).
     pub selected: Option<SelectedGrid>,
+    /// How far back the kept samples fit the CV path's line, s: the span of its clean fit
+    /// (the ladder's, [`Forecaster::poly_rungs`]; 0 without one).
+    pub line_span_s: f64,
 }
 
 /// The (τ, ν) a selection picked for each axis: a rung's next fit can search only these
@@ -410,6 +420,7 @@ fn fallback_candidates(wd: &WindowData, cfg: &EngineConfig, req: &ForecastReques
         outliers: wd.n_outliers,
         hindcast: None,
         selected: None,
+        line_span_s: 0.0,
     }
 }
 
@@ -606,6 +617,11 @@ fn default_fallback(c: &Candidates) -> Pick {
 
 /// The fallback candidates (CV, CA, still, IMM; the order breaks ties) with their paths, when
 /// they exist, and their scores in `scores` (slots of [`SLOTS`]).
+/// The samples fit the CV path's line over at least [`CLEAN_LINE_S`]: the forecast is that fit.
+fn clean_line(c: &Candidates) -> bool {
+    c.cv.is_some() && c.line_span_s >= CLEAN_LINE_S
+}
+
 fn fallbacks<'a>(
     c: &'a Candidates,
     scores: &[Option<f64>; SLOTS],
@@ -1038,12 +1054,12 @@ impl Forecaster {
         cv0: Option<Vec<[f64; 3]>>,
         ca0: Option<Vec<[f64; 3]>>,
         t: &[f64],
-    ) -> (Option<Vec<[f64; 3]>>, Option<Vec<[f64; 3]>>) {
+    ) -> (Option<Vec<[f64; 3]>>, Option<Vec<[f64; 3]>>, f64) {
         let n_rungs = self.rungs.len();
         let mut out = [cv0, ca0];
         if n_rungs < 2 {
             let [cv, ca] = out;
-            return (cv, ca);
+            return (cv, ca, 0.0);
         }
         let longest = self.rungs[n_rungs - 1];
         let (samples, flags, _) = self.window_samples(longest);
@@ -1107,8 +1123,9 @@ impl Forecaster {
                 out[1] = out[0].clone();
             }
         }
+        let line_span = clean[0].as_ref().map_or(0.0, |(start, _)| -tl[*start]);
         let [cv, ca] = out;
-        (cv, ca)
+        (cv, ca, line_span)
     }
 
     /// IMM filter `k`'s mean path at the request's steps, once it has been updated twice (before,
@@ -1268,7 +1285,7 @@ impl Forecaster {
         let origin = self.history.last().map_or(0.0, |s| s.t);
         // the CV and CA fits over their longest clean span (they replace the shortest rung's)
         let mut c = base;
-        let (cv, ca) = self.poly_rungs(c.cv.take(), c.ca.take(), &c.t);
+        let (cv, ca, line_span) = self.poly_rungs(c.cv.take(), c.ca.take(), &c.t);
         {
             let mut paths: Vec<Option<&[[f64; 3]]>> = vec![None; n_rungs];
             for (k, m, _, _) in &fits {
@@ -1305,7 +1322,7 @@ impl Forecaster {
             }
             None => w0,
         };
-        (c.cv, c.ca) = (cv, ca);
+        (c.cv, c.ca, c.line_span_s) = (cv, ca, line_span);
         let [imm0, imm1] = imm;
         c.imm = if imm_k == 0 { imm0 } else { imm1 };
         (c, w, scores)
@@ -1533,12 +1550,16 @@ impl Predictor for Forecaster {
             _ => self.effective_scores(&c),
         };
         let scores = priced_model_score(without_sample_noise(scores, c.noise), &c, score_n);
-        let pick = self.choose(&c, &scores, score_n);
+        let line = self.cfg.choice != Choice::ModelOnly && clean_line(&c);
+        let pick = match line {
+            true => Pick::Cv,
+            false => self.choose(&c, &scores, score_n),
+        };
         self.band.prepare(req.dt_s, n);
         let scale = self.cfg.band_normalized.then(|| difficulty(&c));
         let mut f = assemble(&c, pick, w, Some(&self.band), scale.as_deref());
         let weights = match self.cfg.choice {
-            Choice::Blend => self.blend(&c, &scores, &mut f),
+            Choice::Blend if !line => self.blend(&c, &scores, &mut f),
             _ => None,
         };
         f.hypotheses = hypotheses(&c, weights.unwrap_or_else(|| vec![(pick, 1.0)]));
@@ -1731,7 +1752,9 @@ mod tests {
         let mut fc = Forecaster::new(cfg.clone(), Method::Weak).unwrap();
         feed(&mut fc, 9.0, 0.01, line);
         let t: Vec<f64> = (1..=20).map(|k| 9.0 + 0.05 * k as f64).collect();
-        let (cv, ca) = fc.poly_rungs(None, None, &t);
+        let (cv, ca, span) = fc.poly_rungs(None, None, &t);
+        // the line is clean over the ladder's longest window
+        assert!((span - cfg.window_max_s).abs() < 0.05, "{span}");
         let (cv, ca) = (
             cv.expect("a clean line span"),
             ca.expect("a clean line span"),
@@ -1756,7 +1779,7 @@ mod tests {
         let accel = |t: f64| [1.0 + 2.0 * t + 0.3 * t * t, -0.5 * t, 3.0];
         let mut fc = Forecaster::new(cfg.clone(), Method::Weak).unwrap();
         feed(&mut fc, 9.0, 0.01, accel);
-        let (cv, ca) = fc.poly_rungs(None, None, &t);
+        let (cv, ca, _) = fc.poly_rungs(None, None, &t);
         let ca = ca.expect("a clean parabola span");
         assert_ne!(cv.as_ref(), Some(&ca));
         let q = accel(t[19]);
@@ -1776,7 +1799,9 @@ mod tests {
         };
         let mut fc = Forecaster::new(cfg, Method::Weak).unwrap();
         feed(&mut fc, 9.0, 0.01, turned);
-        let (cv, _) = fc.poly_rungs(None, None, &t);
+        let (cv, _, span) = fc.poly_rungs(None, None, &t);
+        // the turn cuts the line's span to its newest 0.4 s
+        assert!(span < 0.45, "{span}");
         // without a clean span longer than the shortest rung the caller's (absent) fit stays
         if let Some(cv) = cv {
             let q = turned(t[19]);
@@ -1786,6 +1811,34 @@ mod tests {
                 .sqrt();
             assert!(d < 0.3, "{d}");
         }
+    }
+
+    #[test]
+    fn a_line_clean_over_the_span_is_forecast_by_its_fit_alone_and_a_turn_is_not() {
+        let req = ForecastRequest {
+            horizon_s: 1.0,
+            dt_s: 0.1,
+        };
+        let kinds = |f: &Forecast| f.hypotheses.iter().map(|h| h.kind).collect::<Vec<_>>();
+        // 4 s of a 1 cm noisy line: the CV fit alone, with all the weight
+        let line = |t: f64| [1.0 + 2.0 * t, -0.5 * t, 3.0];
+        let mut fc = Forecaster::new(EngineConfig::default(), Method::Weak).unwrap();
+        feed(&mut fc, 4.0, 0.01, line);
+        let f = fc.forecast(&req);
+        assert_eq!(kinds(&f), [HypothesisKind::ConstantVelocity]);
+        assert_eq!(f.hypotheses[0].weight, 1.0);
+        assert_eq!(f.hypotheses[0].path, f.median);
+        // 1 s of it: the span is short of CLEAN_LINE_S, the candidates are weighed as usual
+        let mut fc = Forecaster::new(EngineConfig::default(), Method::Weak).unwrap();
+        feed(&mut fc, 1.0, 0.01, line);
+        let f = fc.forecast(&req);
+        assert_ne!(kinds(&f), [HypothesisKind::ConstantVelocity]);
+        // a circle does not fit one line over the span
+        let circle = |t: f64| [3.0 * (0.8 * t).cos(), 3.0 * (0.8 * t).sin(), 1.0];
+        let mut fc = Forecaster::new(EngineConfig::default(), Method::Weak).unwrap();
+        feed(&mut fc, 4.0, 0.005, circle);
+        let f = fc.forecast(&req);
+        assert_ne!(kinds(&f), [HypothesisKind::ConstantVelocity]);
     }
 
     #[test]

@@ -8,8 +8,9 @@ use crate::msgs::diagnostic_msgs::{DiagnosticStatus, KeyValue};
 
 /// Names `status` `<node>: <obstacle id>` (`node` fully qualified, e.g. `/robot1/forecaster`), so
 /// that two instances never report under one name; with `choice = blend` (the engine's default)
-/// a fallback status is OK-level: the path is then the blend of the model and the fallbacks,
-/// the engine's normal output (status named after its best-scored candidate). With the other
+/// a fallback status is OK-level: the path is then the blend of the model and the fallbacks, or
+/// the line's fit where the samples fit one line, the engine's normal output (status named after
+/// its best-scored candidate, or the line). With the other
 /// choices a fallback stays WARN: the model was not used.
 pub fn obstacle_status(
     mut status: DiagnosticStatus,

@@ -7,7 +7,7 @@
 //! itself is [`Driver::fit`], called by the front where it likes (the node: on its fit pool;
 //! replay: inline): a forecast from the models installed last. Identifications come between the
 //! refits ([`Action::Identify`], when [`crate::engine::identify::Ahead`] says so): the front runs
-//! [`Driver::identification`] where it likes (the node: on its nice-19 identification threads;
+//! [`Driver::identification`] where it likes (the node: on its `SCHED_IDLE` identification threads;
 //! replay: inline, before the next message) and hands the result to [`Driver::install`].
 //! Nothing here reads a clock, sleeps or does I/O, so the host clock, `/clock`
 //! simulation time and a bag's log time are the same code path: a bag replayed with the clock

@@ -22,7 +22,7 @@ use serde_json::Value;
 const NS: i64 = 1_000_000_000;
 
 /// The live-versus-replay case runs alone (write), the other cases side by side (read). Its live
-/// node installs each identification when its nice-19 thread finishes, replay before the next
+/// node installs each identification when its `SCHED_IDLE` thread finishes, replay before the next
 /// message: the two agree while the threads keep up with the samples, which the other cases'
 /// nodes and peers on the same two cores would prevent.
 static ALONE: std::sync::RwLock<()> = std::sync::RwLock::new(());

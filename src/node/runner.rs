@@ -20,7 +20,7 @@
 //!   waits for its fit, then takes the samples that arrived meanwhile as one burst); the fit's
 //!   thread publishes `<id>/predicted_path`, `<id>/forecast` and the `~/debug` entry as soon as
 //!   it ends. The identifications the driver asks for between the
-//!   fits run on as many threads at nice 19 ([`super::identify_pool`]), at most one out per
+//!   fits run on as many threads under `SCHED_IDLE` ([`super::identify_pool`]), at most one out per
 //!   obstacle; the task installs what they found when they come back.
 //!   After `stale_timeout` without an accepted sample the driver asks for one `stale` forecast;
 //! - a rounds task publishing every obstacle's newest forecast of each `prediction_period` on
@@ -1025,13 +1025,13 @@ pub async fn run(
         .unwrap_or(1);
     if cores <= 1 {
         info!(
-            "forecasts run in place on the runtime thread, identifications on 1 thread at \
-             nice 19 (this process may use 1 CPU)"
+            "forecasts run in place on the runtime thread, identifications on 1 thread \
+             under SCHED_IDLE (this process may use 1 CPU)"
         );
     } else {
         info!(
             "forecasts run on up to {cores} threads at a time, identifications on {cores} \
-             threads at nice 19 (the CPUs this process may use)"
+             threads under SCHED_IDLE (the CPUs this process may use)"
         );
     }
     let identify =

@@ -242,6 +242,13 @@ impl<T> Driver<T> {
         }
     }
 
+    /// Whether a sample taken at `now_ns` (the front's clock) would be refitted on at once: on the
+    /// slot schedule, its slot has come. A front with many obstacles on one thread takes the
+    /// samples that will be forecast first (the node's obstacle tasks: [`crate::node::runner`]).
+    pub fn refit_due_at(&self, now_ns: Option<i64>) -> bool {
+        self.schedule == Schedule::Slots && schedule::due(self.slot, now_ns, self.settings.period_ns)
+    }
+
     /// Runs the refit [`Action::Fit`] asked for: the outputs to publish (`None` before any
     /// sample).
     pub fn fit(&mut self) -> Option<Outputs> {
@@ -588,6 +595,24 @@ mod tests {
             assert!((80..=120).contains(&(w[1] - w[0])), "{fits:?}");
         }
         assert_eq!(stale, 0);
+    }
+
+    #[test]
+    fn refit_due_at_names_the_samples_that_are_refitted_on() {
+        let mut d = driver(Schedule::Slots);
+        let (mut fits, mut stale) = (vec![], 0);
+        let mut said = vec![];
+        for t in (0..1000).step_by(20) {
+            if d.refit_due_at(Some(sample(t).stamp_ns)) {
+                said.push(t);
+            }
+            run(&mut d, at(t), &mut fits, &mut stale);
+        }
+        assert!(fits.len() >= 9, "{fits:?}");
+        assert_eq!(said, fits);
+        // eval's instants are not slots: never
+        let d = driver(Schedule::Instants);
+        assert!(!d.refit_due_at(Some(sample(0).stamp_ns)));
     }
 
     #[test]

@@ -441,6 +441,10 @@ impl ObstacleTask {
                 }
                 msg = self.rx.recv() => {
                     let Some(inc) = msg else { break };
+                    if !d.refit_due_at(inc.arrived_ns) {
+                        // not forecast on: the obstacles of the same burst that are go first
+                        tokio::task::yield_now().await;
+                    }
                     push_sample(&mut d, inc);
                     self.push_queued(&mut d);
                 }

@@ -246,7 +246,8 @@ impl<T> Driver<T> {
     /// slot schedule, its slot has come. A front with many obstacles on one thread takes the
     /// samples that will be forecast first (the node's obstacle tasks: [`crate::node::runner`]).
     pub fn refit_due_at(&self, now_ns: Option<i64>) -> bool {
-        self.schedule == Schedule::Slots && schedule::due(self.slot, now_ns, self.settings.period_ns)
+        self.schedule == Schedule::Slots
+            && schedule::due(self.slot, now_ns, self.settings.period_ns)
     }
 
     /// Runs the refit [`Action::Fit`] asked for: the outputs to publish (`None` before any

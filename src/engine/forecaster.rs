@@ -615,13 +615,13 @@ fn default_fallback(c: &Candidates) -> Pick {
     }
 }
 
-/// The fallback candidates (CV, CA, still, IMM; the order breaks ties) with their paths, when
-/// they exist, and their scores in `scores` (slots of [`SLOTS`]).
 /// The samples fit the CV path's line over at least [`CLEAN_LINE_S`]: the forecast is that fit.
 fn clean_line(c: &Candidates) -> bool {
     c.cv.is_some() && c.line_span_s >= CLEAN_LINE_S
 }
 
+/// The fallback candidates (CV, CA, still, IMM; the order breaks ties) with their paths, when
+/// they exist, and their scores in `scores` (slots of [`SLOTS`]).
 fn fallbacks<'a>(
     c: &'a Candidates,
     scores: &[Option<f64>; SLOTS],
@@ -1551,9 +1551,10 @@ impl Predictor for Forecaster {
         };
         let scores = priced_model_score(without_sample_noise(scores, c.noise), &c, score_n);
         let line = self.cfg.choice != Choice::ModelOnly && clean_line(&c);
-        let pick = match line {
-            true => Pick::Cv,
-            false => self.choose(&c, &scores, score_n),
+        let pick = if line {
+            Pick::Cv
+        } else {
+            self.choose(&c, &scores, score_n)
         };
         self.band.prepare(req.dt_s, n);
         let scale = self.cfg.band_normalized.then(|| difficulty(&c));

@@ -467,6 +467,69 @@ impl<const N: usize> AxisFilter<N> {
     }
 }
 
+/// Kalman filters of `N` states per axis (the CV or CA model of [`KalmanPredictor`]) that differ
+/// only in their process noise: filter `k`'s PSD is `ratios[k]` times the measurement variance in
+/// force (s⁻³ for CV, s⁻⁵ for CA), so that its gains, and its mean path, depend on that ratio
+/// alone. The forecaster scores their mean paths on the arriving samples: the best-scored one is
+/// the filter with the process noise the data ask for now.
+#[derive(Clone, Debug)]
+pub(crate) struct KalmanBank<const N: usize> {
+    ratios: Vec<f64>,
+    filters: Vec<AxisFilter<N>>,
+}
+
+impl<const N: usize> KalmanBank<N> {
+    /// One filter per ratio (each > 0).
+    pub fn new(ratios: &[f64]) -> Self {
+        let cfg = if N == 2 {
+            KalmanConfig::cv()
+        } else {
+            KalmanConfig::ca()
+        };
+        Self {
+            ratios: ratios.to_vec(),
+            filters: ratios.iter().map(|_| AxisFilter::new(cfg)).collect(),
+        }
+    }
+
+    /// Number of filters.
+    pub fn len(&self) -> usize {
+        self.filters.len()
+    }
+
+    /// Takes an accepted sample with the measurement variance `r` (m²); `restart`: the first
+    /// sample after a gap or a reset.
+    pub fn push(&mut self, s: &Sample, restart: bool, r: f64) {
+        for (f, &k) in self.filters.iter_mut().zip(&self.ratios) {
+            f.cfg.q = k * r;
+            f.cfg.r = r;
+            if restart || f.updates == 0 {
+                f.start(s, r);
+            } else {
+                f.update(s, r);
+            }
+        }
+    }
+
+    /// Forgets every filter's state.
+    pub fn reset(&mut self) {
+        self.filters.iter_mut().for_each(|f| f.updates = 0);
+    }
+
+    /// Filter `k`'s mean positions at the absolute times `t` (s), once it has two updates.
+    pub fn mean_path(&self, k: usize, t: &[f64]) -> Option<Vec<[f64; 3]>> {
+        let f = self.filters.get(k).filter(|f| f.updates >= 2)?;
+        let path: Vec<[f64; 3]> = t
+            .iter()
+            .map(|&tk| {
+                let x = AxisFilter::<N>::transition(tk - f.t) * f.x;
+                [x[(0, 0)], x[(0, 1)], x[(0, 2)]]
+            })
+            .collect();
+        path.iter().flatten().all(|v| v.is_finite()).then_some(path)
+    }
+}
+
 /// A Kalman-filter baseline with `N` states per axis: `N = 2` is CV, `N = 3` is CA.
 #[derive(Clone, Debug)]
 pub struct KalmanPredictor<const N: usize> {
@@ -576,6 +639,57 @@ mod tests {
             horizon_s: h,
             dt_s: dt,
         }
+    }
+
+    #[test]
+    fn a_bank_is_exact_on_a_line_and_its_larger_ratios_follow_a_change_of_speed_sooner() {
+        let mut bank = KalmanBank::<2>::new(&[1e2, 1e4]);
+        assert_eq!(bank.len(), 2);
+        // a noise-free line at irregular stamps: every filter's mean path is the line
+        let line = |t: f64| [1.0 + 2.0 * t, -0.5 * t, 3.0];
+        let mut t = 0.0;
+        let mut stamps = Vec::new();
+        for k in 0..150 {
+            t += 0.02 + 0.004 * (k % 3) as f64;
+            stamps.push(t);
+        }
+        assert!(
+            bank.mean_path(0, &[t + 1.0]).is_none(),
+            "no path before two updates"
+        );
+        for (k, &t) in stamps.iter().enumerate() {
+            bank.push(&Sample::new(t, line(t)), k == 0, 1e-4);
+        }
+        let ahead = [t + 0.5, t + 1.0];
+        for k in 0..2 {
+            let path = bank.mean_path(k, &ahead).expect("a path");
+            for (p, &tk) in path.iter().zip(&ahead) {
+                let q = line(tk);
+                assert!(
+                    (0..3).all(|a| (p[a] - q[a]).abs() < 1e-6),
+                    "{k}: {p:?} {q:?}"
+                );
+            }
+        }
+        // the x speed doubles: 0.3 s later the larger ratio's velocity is nearer the new one
+        let t0 = t;
+        let bent = |t: f64| [line(t0)[0] + 4.0 * (t - t0), -0.5 * t, 3.0];
+        for k in 1..=15 {
+            let tk = t0 + 0.02 * k as f64;
+            bank.push(&Sample::new(tk, bent(tk)), false, 1e-4);
+        }
+        let t1 = t0 + 0.3;
+        let speed = |k: usize| {
+            let p = bank.mean_path(k, &[t1, t1 + 1.0]).expect("a path");
+            p[1][0] - p[0][0]
+        };
+        assert!((speed(1) - 4.0).abs() < (speed(0) - 4.0).abs());
+        assert!((speed(1) - 4.0).abs() < 0.2, "{}", speed(1));
+        // a restart forgets the old line
+        bank.push(&Sample::new(t1 + 5.0, [0.0; 3]), true, 1e-4);
+        assert!(bank.mean_path(0, &[t1 + 6.0]).is_none());
+        bank.reset();
+        assert!(bank.mean_path(1, &[t1 + 6.0]).is_none());
     }
 
     #[test]

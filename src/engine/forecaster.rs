@@ -59,6 +59,7 @@
 //! `insufficient_data` (< 2 samples: the last position is held, or the origin with no sample).
 
 use super::band::{quantiles_of, BandScales, LeadErrors};
+use super::baselines::KalmanBank;
 use super::config::{Choice, EngineConfig, WindowMode};
 use super::history::{History, HistoryLimits};
 use super::identify::{identify_window, model_paths, Identified, Job, Plan, RungFit, WindowData};
@@ -103,6 +104,13 @@ const CLEAN_LINE_S: f64 = 1.5;
 /// peer's fixed set, `ImmConfig::default`): the peer's own, and one for manoeuvring flight;
 /// the better-scored one is the candidate (chosen on the tuning set of `scripts/split.json`).
 const IMM_Q_SCALES: [f64; 2] = [1.0, 100.0];
+
+/// Process-noise PSDs of the CV Kalman filters run beside the fits, as multiples of the
+/// measurement variance (s⁻³; `baselines::KalmanBank`): three decades from a line's slow drift to a
+/// pedestrian's or a drone's turns. The best-scored one is the CV candidate where it scores better
+/// than the least-squares line (chosen on the tuning set of `scripts/split.json`: no bank, and
+/// grids from one ratio to six between 1 and 10⁶ were tried; a CA bank as well, which lost).
+const CV_BANK_RATIOS: [f64; 3] = [1e2, 1e3, 1e4];
 
 /// How the linear system of a window is built.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -194,7 +202,8 @@ pub struct Candidates {
     pub model: Option<ModelPaths>,
     /// What became of the model.
     pub outcome: ModelOutcome,
-    /// Constant-velocity path (≥ 2 samples).
+    /// Constant-velocity path (≥ 2 samples): a least-squares line, or in the ladder's
+    /// candidates a CV Kalman filter's mean path where that scores better.
     pub cv: Option<Vec<[f64; 3]>>,
     /// Constant-acceleration path (≥ 3 samples).
     pub ca: Option<Vec<[f64; 3]>>,
@@ -869,13 +878,16 @@ pub struct Forecaster {
     band_scale: BandScales,
     /// Window lengths of the ladder, s (`window_mode: ladder`).
     rungs: Vec<f64>,
-    /// Per-sample scores of the rungs' models (slots `0..rungs.len()`), then CV, CA, still and the
-    /// two IMM filters.
+    /// Per-sample scores of the rungs' models (slots `0..rungs.len()`), then CV, CA, still, the
+    /// two IMM filters and the filters of the CV bank.
     lead: LeadScorer,
     /// The interacting-multiple-model filters (CV, CA, coordinated turn; `imm.rs`) run on the same
     /// samples, one per process-noise scale of [`IMM_Q_SCALES`]: the better-scored one's path is a
     /// candidate of the choice ([`Candidates::imm`]; the elastic window uses the first).
     imm: [Imm; 2],
+    /// The CV Kalman filters of [`CV_BANK_RATIOS`], on the same samples (their measurement
+    /// variance the first IMM filter's estimate).
+    bank: KalmanBank<2>,
     /// Refits of the ladder so far: turns the rung [`ladder::fit_set`] adds in rotation.
     ladder_turn: usize,
     /// Per rung, the (τ, ν) of its last full selection: a rung fitted while another is preferred
@@ -957,7 +969,8 @@ impl Forecaster {
             scored_buf: Vec::new(),
             lead_buf: Vec::new(),
             band_scale: BandScales::default(),
-            lead: LeadScorer::new(rungs.len() + 5, cfg.score_memory_s),
+            lead: LeadScorer::new(rungs.len() + 5 + CV_BANK_RATIOS.len(), cfg.score_memory_s),
+            bank: KalmanBank::new(&CV_BANK_RATIOS),
             imm: IMM_Q_SCALES.map(|k| {
                 Imm::new(
                     ImmConfig {
@@ -1229,9 +1242,11 @@ impl Forecaster {
 
     /// The window ladder's candidates: the fallbacks of the shortest rung's window, the model of
     /// every rung of the installed identification simulated from the newest samples, every rung's
-    /// model path and the fallbacks and the IMM filters' paths `imm` registered with the per-sample
-    /// scorer; the installed preferred rung (or, without a model, the best-scored rung with one)
-    /// gives the model, the better-scored IMM path is [`Candidates::imm`]. Returns them, the
+    /// model path, the fallbacks, the IMM filters' paths `imm` and the CV bank's paths registered
+    /// with the per-sample scorer; the installed preferred rung (or, without a model, the
+    /// best-scored rung with one) gives the model, the better-scored IMM path is
+    /// [`Candidates::imm`], and the best-scored bank filter replaces the least-squares
+    /// [`Candidates::cv`] where it scores better and the line is not clean. Returns them, the
     /// window span (s) and the choice's per-sample scores (slots of [`SLOTS`]; the model's is
     /// `None` before it has one).
     fn ladder_candidates(
@@ -1243,7 +1258,8 @@ impl Forecaster {
         // the choice uses the partial scores of the first forecast's slots
         let min_lead = self.cfg.partial_score_min_s;
         let partial = (min_lead > 0.0).then_some(min_lead);
-        let all: Vec<Option<f64>> = (0..n_rungs + 5)
+        let n_bank = self.bank.len();
+        let all: Vec<Option<f64>> = (0..n_rungs + 5 + n_bank)
             .map(|k| self.lead.score(k, partial))
             .collect();
         let score = |k: usize| all[k];
@@ -1285,7 +1301,9 @@ impl Forecaster {
         let origin = self.history.last().map_or(0.0, |s| s.t);
         // the CV and CA fits over their longest clean span (they replace the shortest rung's)
         let mut c = base;
-        let (cv, ca, line_span) = self.poly_rungs(c.cv.take(), c.ca.take(), &c.t);
+        let (mut cv, ca, line_span) = self.poly_rungs(c.cv.take(), c.ca.take(), &c.t);
+        let mut bank: Vec<Option<Vec<[f64; 3]>>> =
+            (0..n_bank).map(|k| self.bank.mean_path(k, &c.t)).collect();
         {
             let mut paths: Vec<Option<&[[f64; 3]]>> = vec![None; n_rungs];
             for (k, m, _, _) in &fits {
@@ -1295,6 +1313,7 @@ impl Forecaster {
             paths.push(ca.as_deref());
             paths.push(c.still.as_deref());
             paths.extend(imm.iter().map(|p| p.as_deref()));
+            paths.extend(bank.iter().map(|p| p.as_deref()));
             self.lead
                 .add(origin, &c.t, &paths, self.cfg.score_horizon_s);
         }
@@ -1304,10 +1323,23 @@ impl Forecaster {
             (None, Some(_)) => 1,
             _ => 0,
         };
+        // the best-scored filter of the CV bank is the CV candidate where it scores better than the
+        // least-squares line (not on a clean line: that line's fit is the forecast)
+        let mut s_cv = score(n_rungs);
+        if line_span < CLEAN_LINE_S {
+            let b0 = n_rungs + 5;
+            let best = (0..n_bank)
+                .filter(|&k| bank[k].is_some())
+                .filter_map(|k| score(b0 + k).map(|s| (k, s)))
+                .min_by(by_score);
+            if let Some((k, sb)) = best.filter(|b| s_cv.is_none_or(|s| b.1 < s)) {
+                (cv, s_cv) = (bank[k].take(), Some(sb));
+            }
+        }
         let scores = [
             None,
             score(chosen),
-            score(n_rungs),
+            s_cv,
             score(n_rungs + 1),
             score(n_rungs + 2),
             score(n_rungs + 3 + imm_k),
@@ -1473,6 +1505,9 @@ impl Predictor for Forecaster {
             PushOutcome::Accepted => {}
         }
         self.lead.observe(s);
+        let r = self.imm[0].measurement_variance();
+        let restart = out == PushOutcome::AcceptedAfterGap;
+        self.bank.push(&s, restart, r);
 
         self.scored_buf.clear();
         self.lead_buf.clear();
@@ -1597,6 +1632,7 @@ impl Predictor for Forecaster {
         self.window.reset();
         self.forget_models();
         self.imm.iter_mut().for_each(|imm| imm.reset());
+        self.bank.reset();
     }
 
     fn stats(&self) -> HistoryStats {
@@ -1643,6 +1679,58 @@ mod tests {
             let e = |a: usize| noise * if (k * 7 + a * 3) % 5 < 2 { 1.0 } else { -0.67 };
             fc.push(Sample::new(t, std::array::from_fn(|a| p[a] + e(a))));
         }
+    }
+
+    #[test]
+    fn the_cv_candidate_is_the_best_scored_bank_filter_where_it_beats_the_line_fit() {
+        // a slalom: no line is clean for long, and the filters' short memories follow it
+        let slalom = |t: f64| [t, 0.5 * (1.5 * t).sin(), 1.0];
+        let mut fc = Forecaster::new(EngineConfig::default(), Method::Weak).unwrap();
+        let req = ForecastRequest {
+            horizon_s: 1.0,
+            dt_s: 0.1,
+        };
+        let n = fc.rungs.len();
+        let partial = Some(fc.cfg.partial_score_min_s);
+        let (mut from_bank, mut checked) = (0, 0);
+        for k in 0..500 {
+            let t = k as f64 / 50.0;
+            let p = slalom(t);
+            let e = |a: usize| 0.005 * if (k * 7 + a * 3) % 5 < 2 { 1.0 } else { -0.67 };
+            fc.push(Sample::new(t, std::array::from_fn(|a| p[a] + e(a))));
+            if k % 5 != 0 || k == 0 {
+                continue;
+            }
+            if k % 50 == 5 {
+                let job = fc.identification_job();
+                Forecaster::install(&mut fc, job.run());
+            }
+            let imm = [fc.imm_path(0, &req), fc.imm_path(1, &req)];
+            let (c, _, sc) = fc.ladder_candidates(&req, imm);
+            let bank: Vec<_> = (0..fc.bank.len())
+                .map(|j| fc.bank.mean_path(j, &c.t))
+                .collect();
+            let ls = fc.lead.score(n, partial);
+            let best = (0..bank.len())
+                .filter(|&j| bank[j].is_some())
+                .filter_map(|j| fc.lead.score(n + 5 + j, partial).map(|s| (j, s)))
+                .min_by(|a, b| a.1.total_cmp(&b.1));
+            if c.line_span_s >= CLEAN_LINE_S {
+                assert_eq!(sc[2], ls);
+                continue;
+            }
+            checked += 1;
+            match best.filter(|b| ls.is_none_or(|s| b.1 < s)) {
+                Some((j, s)) => {
+                    assert_eq!(sc[2], Some(s));
+                    assert_eq!(c.cv, bank[j], "the CV path is that filter's");
+                    from_bank += 1;
+                }
+                None => assert_eq!(sc[2], ls),
+            }
+        }
+        assert!(checked > 50, "{checked}");
+        assert!(from_bank > 0, "{from_bank} of {checked}");
     }
 
     #[test]

@@ -6,8 +6,9 @@
 //! for another build of the node) with
 //! `OF_LOAD_OBSTACLES` obstacles (default 100), and — pinned
 //! to CPU 1 — publishes each obstacle's PoseStamped at `OF_LOAD_RATE` Hz (default 50) for
-//! `OF_LOAD_SECONDS` s (default 60) with the node refitting every 0.1 s. `OF_LOAD_BAD` (default 0)
-//! is the fraction of bad inputs mixed in (NaN / Inf positions, duplicate and backwards stamps,
+//! `OF_LOAD_SECONDS` s (default 60) with the node refitting every 0.1 s. `OF_LOAD_PARAMS` adds node
+//! parameters (`key: value` pairs separated by `;`, e.g. `publish_markers: false`), `OF_LOAD_METHOD`
+//! (default `wsindy`) is the node's `--method`. `OF_LOAD_BAD` (default 0) is the fraction of bad inputs mixed in (NaN / Inf positions, duplicate and backwards stamps,
 //! frame_id switches) for the soak. It samples the node's RSS and CPU time from /proc every 5 s,
 //! stops it with SIGTERM (by PID) and prints one JSON report: pose-to-publish latency percentiles
 //! (from the generator's DDS source timestamp to the node's publish, both on this host's clock),
@@ -90,10 +91,17 @@ fn inside() {
     let dir = tempfile::tempdir().expect("tempdir");
     let params = dir.path().join("load.yaml");
     let topics: Vec<String> = (0..n).map(|i| format!("'/o{i}/pose'")).collect();
+    // `OF_LOAD_PARAMS`: more node parameters, `key: value` pairs separated by `;`
+    let extra: String = std::env::var("OF_LOAD_PARAMS")
+        .unwrap_or_default()
+        .split(';')
+        .filter(|kv| !kv.trim().is_empty())
+        .map(|kv| format!("    {}\n", kv.trim()))
+        .collect();
     std::fs::write(
         &params,
         format!(
-            "obstacle_forecaster:\n  ros__parameters:\n    obstacle_topics: [{}]\n    prediction_period: 0.1\n    stale_timeout: 2.0\n",
+            "obstacle_forecaster:\n  ros__parameters:\n    obstacle_topics: [{}]\n    prediction_period: 0.1\n    stale_timeout: 2.0\n{extra}",
             topics.join(", ")
         ),
     )

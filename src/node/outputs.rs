@@ -115,11 +115,12 @@ impl NodeOutputs {
 }
 
 impl ObstaclePubs {
-    /// Publishes a refit's path, forecast and debug entry (blocking; from the fit's thread) and
-    /// hands the forecast to the round. True when every publish succeeded.
+    /// Publishes a refit's path (first: what a planner waits for), forecast and debug entry
+    /// (blocking; from the fit's thread) and hands the forecast to the round. True when every
+    /// publish succeeded.
     pub fn publish(&self, path: Path, forecast: ObstacleForecast, debug: ForecastDebug) -> bool {
-        let _ = self.shared.round.try_send(forecast.clone());
         let mut ok = self.path.publish(path).is_ok();
+        let _ = self.shared.round.try_send(forecast.clone());
         ok &= self.forecast.publish(forecast).is_ok();
         ok &= self.shared.debug.publish(debug).is_ok();
         ok

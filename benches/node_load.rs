@@ -8,9 +8,11 @@
 //! to CPU 1 — publishes each obstacle's PoseStamped at `OF_LOAD_RATE` Hz (default 50) for
 //! `OF_LOAD_SECONDS` s (default 60) with the node refitting every 0.1 s. `OF_LOAD_PARAMS` adds node
 //! parameters (`key: value` pairs separated by `;`, e.g. `publish_markers: false`), `OF_LOAD_METHOD`
-//! (default `wsindy`) is the node's `--method`. `OF_LOAD_BAD` (default 0) is the fraction of bad inputs mixed in (NaN / Inf positions, duplicate and backwards stamps,
-//! frame_id switches) for the soak. It samples the node's RSS and CPU time from /proc every 5 s,
-//! stops it with SIGTERM (by PID) and prints one JSON report: pose-to-publish latency percentiles
+//! (default `wsindy`) is the node's `--method` (`hold`: the floor under the forecaster, see
+//! docs/node_benchmark.md). `OF_LOAD_BAD` (default 0) is the fraction of bad inputs mixed in (NaN /
+//! Inf positions, duplicate and backwards stamps, frame_id switches) for the soak. It samples the
+//! node's RSS and CPU time from /proc every 5 s, stops it with SIGTERM (by PID) and prints one JSON
+//! report: pose-to-publish latency percentiles
 //! (from the generator's DDS source timestamp to the node's publish, both on this host's clock),
 //! in-node latency, fit times, refit rate, dropped samples, CPU share and RSS start / end / peak;
 //! and, measured by the generator process itself (a receiver thread subscribed to every

@@ -33,6 +33,10 @@
 //! `sqrt(χ²_d(p) · σ²)`, where `d` is the number of axes that moved in the history (so planar data
 //! with a constant z gets the 2-D quantile) and `σ²` the per-axis variance (the same on every axis).
 //!
+//! # Kalman bank (not a baseline)
+//! `KalmanBank`: the CV or CA filter above at several process noises, each a fixed multiple of
+//! the measurement variance the caller gives, for the forecaster's candidates (`forecaster.rs`).
+//!
 //! # Hold (`hold`)
 //! The path is the last accepted position. Its band is not probabilistic: the radius
 //! `speed · τ_k`, with `speed` the least-squares speed over the last `speed_window_s` of history

@@ -29,7 +29,10 @@
 //! 5. Fallbacks, always computed (they are cheap): least-squares constant velocity and constant
 //!    acceleration over the last `fallback_fit_s` of samples (at least 2 / 3 samples; with the
 //!    ladder, over the longest clean span, and in free fall with `gravity_mps2` fixed), and *still*
-//!    (`choice_still`): the CV fit's position at the newest stamp, held.
+//!    (`choice_still`): the CV fit's position at the newest stamp, held. With the ladder, two IMM
+//!    filters and a bank of CV Kalman filters run beside the fits on every sample
+//!    (`IMM_Q_SCALES`, `CV_BANK_RATIOS`): the better-scored IMM path is a candidate, and the
+//!    best-scored bank filter's path is the CV candidate where it scores better than the line.
 //! 6. The choice (config `choice`): with `best_recent` the path comes from whichever of
 //!    model / CV / CA / still has the lowest exponentially forgotten mean squared RMSE over its
 //!    recent scored forecasts (`window.rs` scores all of them as the truth arrives). Before the
@@ -225,12 +228,12 @@ pub struct Candidates {
     /// Samples of the window left out as outliers (`outliers.rs`).
     pub outliers: usize,
     /// Hindcast RMSE (m) of model, CV, CA and still on the window's held-out tail (see
-    /// [`select::Selection::hindcast`]): the choice's scores before any forecast was scored.
+    /// [`super::select::Selection::hindcast`]): the choice's scores before any forecast was scored.
     pub hindcast: Option<[f64; 4]>,
     /// The (τ, ν) the model's selection picked per axis (`None` without a model fit).
     pub selected: Option<SelectedGrid>,
     /// How far back the kept samples fit the CV path's line, s: the span of its clean fit
-    /// (the ladder's, [`Forecaster::poly_rungs`]; 0 without one).
+    /// (the ladder's, `Forecaster::poly_rungs`; 0 without one).
     pub line_span_s: f64,
 }
 

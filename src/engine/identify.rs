@@ -1,6 +1,6 @@
 //! Identification apart from forecasting: a window's model is identified once
-//! ([`identify_window`]) and simulated from the newest samples by every forecast after it
-//! ([`model_paths`]).
+//! (`identify_window`) and simulated from the newest samples by every forecast after it
+//! (`model_paths`).
 //!
 //! Identifying — the weak system, the (τ, ν) selection, the bragging ensemble, the guards and the
 //! refinement — is most of a refit's work. Simulating an identified model from a later newest

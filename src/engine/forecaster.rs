@@ -105,8 +105,14 @@ const CLEAN_LINE_S: f64 = 1.5;
 
 /// Process-noise scales of the IMM filters run beside the fits (multiples of the in-project
 /// peer's fixed set, `ImmConfig::default`): the peer's own, and one for manoeuvring flight;
-/// the better-scored one is the candidate (chosen on the tuning set of `scripts/split.json`).
+/// the better-scored one is the candidate (chosen on the tuning set of `scripts/split.json`; a third
+/// filter at 0.003–0.3 × scored 0.558–0.560 there against 0.563, but 0.691–0.710 on the validation
+/// set against 0.694, so the tuning set could not choose its scale and it was left out).
 const IMM_Q_SCALES: [f64; 2] = [1.0, 100.0];
+
+/// Number of IMM filters (their slots of the ladder's per-sample scorer follow the rungs', CV's,
+/// CA's and still's).
+const IMM_SLOTS: usize = IMM_Q_SCALES.len();
 
 /// Process-noise PSDs of the CV Kalman filters run beside the fits, as multiples of the
 /// measurement variance (s⁻³; `baselines::KalmanBank`): three decades from a line's slow drift to a
@@ -887,7 +893,7 @@ pub struct Forecaster {
     /// The interacting-multiple-model filters (CV, CA, coordinated turn; `imm.rs`) run on the same
     /// samples, one per process-noise scale of [`IMM_Q_SCALES`]: the better-scored one's path is a
     /// candidate of the choice ([`Candidates::imm`]; the elastic window uses the first).
-    imm: [Imm; 2],
+    imm: [Imm; IMM_SLOTS],
     /// The CV Kalman filters of [`CV_BANK_RATIOS`], on the same samples (their measurement
     /// variance the first IMM filter's estimate).
     bank: KalmanBank<2>,
@@ -972,7 +978,10 @@ impl Forecaster {
             scored_buf: Vec::new(),
             lead_buf: Vec::new(),
             band_scale: BandScales::default(),
-            lead: LeadScorer::new(rungs.len() + 5 + CV_BANK_RATIOS.len(), cfg.score_memory_s),
+            lead: LeadScorer::new(
+                rungs.len() + 3 + IMM_SLOTS + CV_BANK_RATIOS.len(),
+                cfg.score_memory_s,
+            ),
             bank: KalmanBank::new(&CV_BANK_RATIOS),
             imm: IMM_Q_SCALES.map(|k| {
                 Imm::new(
@@ -1255,14 +1264,14 @@ impl Forecaster {
     fn ladder_candidates(
         &mut self,
         req: &ForecastRequest,
-        imm: [Option<Vec<[f64; 3]>>; 2],
+        imm: [Option<Vec<[f64; 3]>>; IMM_SLOTS],
     ) -> (Candidates, f64, [Option<f64>; SLOTS]) {
         let n_rungs = self.rungs.len();
         // the choice uses the partial scores of the first forecast's slots
         let min_lead = self.cfg.partial_score_min_s;
         let partial = (min_lead > 0.0).then_some(min_lead);
         let n_bank = self.bank.len();
-        let all: Vec<Option<f64>> = (0..n_rungs + 5 + n_bank)
+        let all: Vec<Option<f64>> = (0..n_rungs + 3 + IMM_SLOTS + n_bank)
             .map(|k| self.lead.score(k, partial))
             .collect();
         let score = |k: usize| all[k];
@@ -1321,16 +1330,15 @@ impl Forecaster {
                 .add(origin, &c.t, &paths, self.cfg.score_horizon_s);
         }
         // the better-scored IMM filter (the first while neither has a score)
-        let imm_k = match (score(n_rungs + 3), score(n_rungs + 4)) {
-            (Some(a), Some(b)) if b < a => 1,
-            (None, Some(_)) => 1,
-            _ => 0,
-        };
+        let imm_k = (0..IMM_SLOTS)
+            .filter_map(|k| score(n_rungs + 3 + k).map(|s| (k, s)))
+            .min_by(by_score)
+            .map_or(0, |b| b.0);
         // the best-scored filter of the CV bank is the CV candidate where it scores better than the
         // least-squares line (not on a clean line: that line's fit is the forecast)
         let mut s_cv = score(n_rungs);
         if line_span < CLEAN_LINE_S {
-            let b0 = n_rungs + 5;
+            let b0 = n_rungs + 3 + IMM_SLOTS;
             let best = (0..n_bank)
                 .filter(|&k| bank[k].is_some())
                 .filter_map(|k| score(b0 + k).map(|s| (k, s)))
@@ -1358,8 +1366,7 @@ impl Forecaster {
             None => w0,
         };
         (c.cv, c.ca, c.line_span_s) = (cv, ca, line_span);
-        let [imm0, imm1] = imm;
-        c.imm = if imm_k == 0 { imm0 } else { imm1 };
+        c.imm = imm.into_iter().nth(imm_k).flatten();
         (c, w, scores)
     }
 
@@ -1562,7 +1569,6 @@ impl Predictor for Forecaster {
             let job = self.identification_job();
             Forecaster::install(self, job.run());
         }
-        let imm0 = self.imm_path(0, req);
         let (c, w, lead_scores) = match self.cfg.window_mode {
             WindowMode::Elastic => {
                 let (samples, flags, w) = self.window_samples(self.window.length());
@@ -1571,11 +1577,18 @@ impl Predictor for Forecaster {
                 if let Some(fit) = self.installed.as_ref().and_then(|id| id.fit(0)) {
                     RungModel::of(fit, &wd, &self.cfg, &self.lib, req).into_candidates(&mut c);
                 }
-                (Candidates { imm: imm0, ..c }, w, None)
+                (
+                    Candidates {
+                        imm: self.imm_path(0, req),
+                        ..c
+                    },
+                    w,
+                    None,
+                )
             }
             WindowMode::Ladder => {
-                let imm1 = self.imm_path(1, req);
-                let (c, w, sc) = self.ladder_candidates(req, [imm0, imm1]);
+                let imm = std::array::from_fn(|k| self.imm_path(k, req));
+                let (c, w, sc) = self.ladder_candidates(req, imm);
                 (c, w, Some(sc))
             }
         };
@@ -1708,7 +1721,7 @@ mod tests {
                 let job = fc.identification_job();
                 Forecaster::install(&mut fc, job.run());
             }
-            let imm = [fc.imm_path(0, &req), fc.imm_path(1, &req)];
+            let imm = std::array::from_fn(|k| fc.imm_path(k, &req));
             let (c, _, sc) = fc.ladder_candidates(&req, imm);
             let bank: Vec<_> = (0..fc.bank.len())
                 .map(|j| fc.bank.mean_path(j, &c.t))
@@ -1716,7 +1729,11 @@ mod tests {
             let ls = fc.lead.score(n, partial);
             let best = (0..bank.len())
                 .filter(|&j| bank[j].is_some())
-                .filter_map(|j| fc.lead.score(n + 5 + j, partial).map(|s| (j, s)))
+                .filter_map(|j| {
+                    fc.lead
+                        .score(n + 3 + IMM_SLOTS + j, partial)
+                        .map(|s| (j, s))
+                })
                 .min_by(|a, b| a.1.total_cmp(&b.1));
             if c.line_span_s >= CLEAN_LINE_S {
                 assert_eq!(sc[2], ls);

@@ -33,9 +33,9 @@
 //! `sqrt(χ²_d(p) · σ²)`, where `d` is the number of axes that moved in the history (so planar data
 //! with a constant z gets the 2-D quantile) and `σ²` the per-axis variance (the same on every axis).
 //!
-//! # Kalman bank (not a baseline)
-//! `KalmanBank`: the CV or CA filter above at several process noises, each a fixed multiple of
-//! the measurement variance the caller gives, for the forecaster's candidates (`forecaster.rs`).
+//! # CV bank (not a baseline)
+//! `CvBank`: the CV filter above at several process noises, each a fixed multiple of the
+//! measurement variance the caller gives, for the forecaster's candidates (`forecaster.rs`).
 //!
 //! # Hold (`hold`)
 //! The path is the last accepted position. Its band is not probabilistic: the radius
@@ -471,28 +471,26 @@ impl<const N: usize> AxisFilter<N> {
     }
 }
 
-/// Kalman filters of `N` states per axis (the CV or CA model of [`KalmanPredictor`]) that differ
-/// only in their process noise: filter `k`'s PSD is `ratios[k]` times the measurement variance in
-/// force (s⁻³ for CV, s⁻⁵ for CA), so that its gains, and its mean path, depend on that ratio
-/// alone. The forecaster scores their mean paths on the arriving samples: the best-scored one is
-/// the filter with the process noise the data ask for now.
+/// CV Kalman filters (the model of [`CvKalman`]) that differ only in their process noise: filter
+/// `k`'s acceleration PSD is `ratios[k]` times the measurement variance in force (s⁻³), so that
+/// its gains, and its mean path, depend on that ratio alone. The forecaster scores their mean
+/// paths on the arriving samples: the best-scored one is the filter with the process noise the
+/// data ask for now.
 #[derive(Clone, Debug)]
-pub(crate) struct KalmanBank<const N: usize> {
+pub(crate) struct CvBank {
     ratios: Vec<f64>,
-    filters: Vec<AxisFilter<N>>,
+    filters: Vec<AxisFilter<2>>,
 }
 
-impl<const N: usize> KalmanBank<N> {
+impl CvBank {
     /// One filter per ratio (each > 0).
     pub fn new(ratios: &[f64]) -> Self {
-        let cfg = if N == 2 {
-            KalmanConfig::cv()
-        } else {
-            KalmanConfig::ca()
-        };
         Self {
             ratios: ratios.to_vec(),
-            filters: ratios.iter().map(|_| AxisFilter::new(cfg)).collect(),
+            filters: ratios
+                .iter()
+                .map(|_| AxisFilter::new(KalmanConfig::cv()))
+                .collect(),
         }
     }
 
@@ -526,7 +524,7 @@ impl<const N: usize> KalmanBank<N> {
         let path: Vec<[f64; 3]> = t
             .iter()
             .map(|&tk| {
-                let x = AxisFilter::<N>::transition(tk - f.t) * f.x;
+                let x = AxisFilter::<2>::transition(tk - f.t) * f.x;
                 [x[(0, 0)], x[(0, 1)], x[(0, 2)]]
             })
             .collect();
@@ -647,7 +645,7 @@ mod tests {
 
     #[test]
     fn a_bank_is_exact_on_a_line_and_its_larger_ratios_follow_a_change_of_speed_sooner() {
-        let mut bank = KalmanBank::<2>::new(&[1e2, 1e4]);
+        let mut bank = CvBank::new(&[1e2, 1e4]);
         assert_eq!(bank.len(), 2);
         // a noise-free line at irregular stamps: every filter's mean path is the line
         let line = |t: f64| [1.0 + 2.0 * t, -0.5 * t, 3.0];

@@ -62,7 +62,7 @@
 //! `insufficient_data` (< 2 samples: the last position is held, or the origin with no sample).
 
 use super::band::{quantiles_of, BandScales, LeadErrors};
-use super::baselines::KalmanBank;
+use super::baselines::CvBank;
 use super::config::{Choice, EngineConfig, WindowMode};
 use super::history::{History, HistoryLimits};
 use super::identify::{identify_window, model_paths, Identified, Job, Plan, RungFit, WindowData};
@@ -114,8 +114,12 @@ const IMM_Q_SCALES: [f64; 2] = [1.0, 100.0];
 /// CA's and still's).
 const IMM_SLOTS: usize = IMM_Q_SCALES.len();
 
+/// The ladder scorer's slots between the rungs' and the CV bank's: CV, CA, still and the IMM
+/// filters.
+const BANK_AFTER_RUNGS: usize = 3 + IMM_SLOTS;
+
 /// Process-noise PSDs of the CV Kalman filters run beside the fits, as multiples of the
-/// measurement variance (s⁻³; `baselines::KalmanBank`): three decades from a line's slow drift to a
+/// measurement variance (s⁻³; `baselines::CvBank`): three decades from a line's slow drift to a
 /// pedestrian's or a drone's turns. The best-scored one is the CV candidate where it scores better
 /// than the least-squares line (chosen on the tuning set of `scripts/split.json`: no bank, and
 /// grids from one ratio to six between 1 and 10⁶ were tried; a CA bank as well, which lost).
@@ -896,7 +900,7 @@ pub struct Forecaster {
     imm: [Imm; IMM_SLOTS],
     /// The CV Kalman filters of [`CV_BANK_RATIOS`], on the same samples (their measurement
     /// variance the first IMM filter's estimate).
-    bank: KalmanBank<2>,
+    bank: CvBank,
     /// Refits of the ladder so far: turns the rung [`ladder::fit_set`] adds in rotation.
     ladder_turn: usize,
     /// Per rung, the (τ, ν) of its last full selection: a rung fitted while another is preferred
@@ -979,10 +983,10 @@ impl Forecaster {
             lead_buf: Vec::new(),
             band_scale: BandScales::default(),
             lead: LeadScorer::new(
-                rungs.len() + 3 + IMM_SLOTS + CV_BANK_RATIOS.len(),
+                rungs.len() + BANK_AFTER_RUNGS + CV_BANK_RATIOS.len(),
                 cfg.score_memory_s,
             ),
-            bank: KalmanBank::new(&CV_BANK_RATIOS),
+            bank: CvBank::new(&CV_BANK_RATIOS),
             imm: IMM_Q_SCALES.map(|k| {
                 Imm::new(
                     ImmConfig {
@@ -1271,7 +1275,7 @@ impl Forecaster {
         let min_lead = self.cfg.partial_score_min_s;
         let partial = (min_lead > 0.0).then_some(min_lead);
         let n_bank = self.bank.len();
-        let all: Vec<Option<f64>> = (0..n_rungs + 3 + IMM_SLOTS + n_bank)
+        let all: Vec<Option<f64>> = (0..n_rungs + BANK_AFTER_RUNGS + n_bank)
             .map(|k| self.lead.score(k, partial))
             .collect();
         let score = |k: usize| all[k];
@@ -1338,7 +1342,7 @@ impl Forecaster {
         // least-squares line (not on a clean line: that line's fit is the forecast)
         let mut s_cv = score(n_rungs);
         if line_span < CLEAN_LINE_S {
-            let b0 = n_rungs + 3 + IMM_SLOTS;
+            let b0 = n_rungs + BANK_AFTER_RUNGS;
             let best = (0..n_bank)
                 .filter(|&k| bank[k].is_some())
                 .filter_map(|k| score(b0 + k).map(|s| (k, s)))
@@ -1515,9 +1519,11 @@ impl Predictor for Forecaster {
             PushOutcome::Accepted => {}
         }
         self.lead.observe(s);
-        let r = self.imm[0].measurement_variance();
-        let restart = out == PushOutcome::AcceptedAfterGap;
-        self.bank.push(&s, restart, r);
+        if self.cfg.window_mode == WindowMode::Ladder {
+            // the bank's candidates are the ladder's
+            let r = self.imm[0].measurement_variance();
+            self.bank.push(&s, out == PushOutcome::AcceptedAfterGap, r);
+        }
 
         self.scored_buf.clear();
         self.lead_buf.clear();
@@ -1731,7 +1737,7 @@ mod tests {
                 .filter(|&j| bank[j].is_some())
                 .filter_map(|j| {
                     fc.lead
-                        .score(n + 3 + IMM_SLOTS + j, partial)
+                        .score(n + BANK_AFTER_RUNGS + j, partial)
                         .map(|s| (j, s))
                 })
                 .min_by(|a, b| a.1.total_cmp(&b.1));

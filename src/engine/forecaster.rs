@@ -33,6 +33,9 @@
 //!    filters and a bank of CV Kalman filters run beside the fits on every sample
 //!    (`IMM_Q_SCALES`, `CV_BANK_RATIOS`): the better-scored IMM path is a candidate, and the
 //!    best-scored bank filter's path is the CV candidate where it scores better than the line.
+//!    Short CA fits (`CA_SPAN_FRACTIONS` of `fallback_fit_s`) are scored too: where no parabola is
+//!    clean over a rung, the best-scored one is the CA candidate when it scores below
+//!    `SHORT_CA_MARGIN` × the CA candidate's score.
 //! 6. The choice (config `choice`): with `best_recent` the path comes from whichever of
 //!    model / CV / CA / still has the lowest exponentially forgotten mean squared RMSE over its
 //!    recent scored forecasts (`window.rs` scores all of them as the truth arrives). Before the
@@ -124,6 +127,22 @@ const BANK_AFTER_RUNGS: usize = 3 + IMM_SLOTS;
 /// than the least-squares line (chosen on the tuning set of `scripts/split.json`: no bank, and
 /// grids from one ratio to six between 1 and 10⁶ were tried; a CA bank as well, which lost).
 const CV_BANK_RATIOS: [f64; 3] = [1e2, 1e3, 1e4];
+
+/// Spans of the short CA fits, as fractions of `fallback_fit_s` (each fit takes at least the three
+/// newest samples): scored beside the other candidates, the best-scored one is the CA candidate
+/// where no parabola is clean over a rung and it scores below [`SHORT_CA_MARGIN`] × the CA
+/// candidate's score. On smooth, nearly noise-free motion whose acceleration keeps changing (a
+/// frisbee's lift and drag, a flight's manoeuvres) a shorter fit follows the acceleration; on noisy
+/// samples the longer fit wins. Chosen on the tuning set of `scripts/split.json` (0.5631 → 0.5566;
+/// spans from one to four between 0.05 and 0.6 tried, the shortest ones won on the frisbee).
+const CA_SPAN_FRACTIONS: [f64; 4] = [0.05, 0.15, 0.3, 0.6];
+
+/// How much better a short CA fit must score than the CA candidate to replace it (a ratio of
+/// RMS scores). Its scores are over the leads scored so far, and a short fit's acceleration
+/// extrapolates worst at the longest leads: at 0.9 the take-off's abrupt phase picked short fits
+/// whose 1 s forecasts missed by 1–1.5 m (UAV_takeoff 0.833 → 0.946 × its best peer); 0.6–0.8
+/// gave the same tuning set figures.
+const SHORT_CA_MARGIN: f64 = 0.7;
 
 /// How the linear system of a window is built.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -341,6 +360,23 @@ pub fn summary(
         tau,
         nu,
     }
+}
+
+/// The CA paths (absolute m, at `t`) of least-squares parabolas through the kept samples of `wd`'s
+/// last `f × fit_s` seconds for each fraction `f` of [`CA_SPAN_FRACTIONS`] (at least the three
+/// newest samples; `None` with fewer or a degenerate fit).
+fn short_ca_paths(wd: &WindowData, fit_s: f64, t: &[f64]) -> Vec<Option<Vec<[f64; 3]>>> {
+    let lead: Vec<f64> = t.iter().map(|x| x - wd.t_ref).collect();
+    CA_SPAN_FRACTIONS
+        .iter()
+        .map(|f| {
+            (wd.tl.len() >= 3)
+                .then(|| motion::recent_fit(&wd.tl, &wd.pl, f * fit_s, 3, 2))
+                .flatten()
+                .filter(|s| s.degree == 2)
+                .map(|s| abs_path(&motion::path(&s, &lead, true), wd.p_ref))
+        })
+        .collect()
 }
 
 fn abs_path(rel: &[[f64; 3]], p_ref: [f64; 3]) -> Vec<[f64; 3]> {
@@ -983,7 +1019,7 @@ impl Forecaster {
             lead_buf: Vec::new(),
             band_scale: BandScales::default(),
             lead: LeadScorer::new(
-                rungs.len() + BANK_AFTER_RUNGS + CV_BANK_RATIOS.len(),
+                rungs.len() + BANK_AFTER_RUNGS + CV_BANK_RATIOS.len() + CA_SPAN_FRACTIONS.len(),
                 cfg.score_memory_s,
             ),
             bank: CvBank::new(&CV_BANK_RATIOS),
@@ -1077,18 +1113,19 @@ impl Forecaster {
     /// the clean span grows to the ladder's longest window and the fits' noise averages out. A CA
     /// fit whose samples are consistent with free fall is replaced by the free-fall fit
     /// ([`motion::free_fall`], `gravity_mps2`); where the line's clean span reaches at least as
-    /// far back as the parabola's, the CA path is the CV path.
+    /// far back as the parabola's, the CA path is the CV path. Returns the CV and CA paths, the
+    /// line's clean span (s) and whether a parabola was clean over some rung.
     fn poly_rungs(
         &mut self,
         cv0: Option<Vec<[f64; 3]>>,
         ca0: Option<Vec<[f64; 3]>>,
         t: &[f64],
-    ) -> (Option<Vec<[f64; 3]>>, Option<Vec<[f64; 3]>>, f64) {
+    ) -> (Option<Vec<[f64; 3]>>, Option<Vec<[f64; 3]>>, f64, bool) {
         let n_rungs = self.rungs.len();
         let mut out = [cv0, ca0];
         if n_rungs < 2 {
             let [cv, ca] = out;
-            return (cv, ca, 0.0);
+            return (cv, ca, 0.0, false);
         }
         let longest = self.rungs[n_rungs - 1];
         let (samples, flags, _) = self.window_samples(longest);
@@ -1153,8 +1190,9 @@ impl Forecaster {
             }
         }
         let line_span = clean[0].as_ref().map_or(0.0, |(start, _)| -tl[*start]);
+        let ca_clean = clean[1].is_some();
         let [cv, ca] = out;
-        (cv, ca, line_span)
+        (cv, ca, line_span, ca_clean)
     }
 
     /// IMM filter `k`'s mean path at the request's steps, once it has been updated twice (before,
@@ -1275,9 +1313,10 @@ impl Forecaster {
         let min_lead = self.cfg.partial_score_min_s;
         let partial = (min_lead > 0.0).then_some(min_lead);
         let n_bank = self.bank.len();
-        let all: Vec<Option<f64>> = (0..n_rungs + BANK_AFTER_RUNGS + n_bank)
-            .map(|k| self.lead.score(k, partial))
-            .collect();
+        let all: Vec<Option<f64>> =
+            (0..n_rungs + BANK_AFTER_RUNGS + n_bank + CA_SPAN_FRACTIONS.len())
+                .map(|k| self.lead.score(k, partial))
+                .collect();
         let score = |k: usize| all[k];
         let by_score = |a: &(usize, f64), b: &(usize, f64)| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0));
         // the fallbacks of the shortest rung (it fits the newest samples densely)
@@ -1317,7 +1356,8 @@ impl Forecaster {
         let origin = self.history.last().map_or(0.0, |s| s.t);
         // the CV and CA fits over their longest clean span (they replace the shortest rung's)
         let mut c = base;
-        let (mut cv, ca, line_span) = self.poly_rungs(c.cv.take(), c.ca.take(), &c.t);
+        let (mut cv, mut ca, line_span, ca_clean) = self.poly_rungs(c.cv.take(), c.ca.take(), &c.t);
+        let mut short_ca = short_ca_paths(&wd0, self.cfg.fallback_fit_s, &c.t);
         let mut bank: Vec<Option<Vec<[f64; 3]>>> =
             (0..n_bank).map(|k| self.bank.mean_path(k, &c.t)).collect();
         {
@@ -1330,6 +1370,7 @@ impl Forecaster {
             paths.push(c.still.as_deref());
             paths.extend(imm.iter().map(|p| p.as_deref()));
             paths.extend(bank.iter().map(|p| p.as_deref()));
+            paths.extend(short_ca.iter().map(|p| p.as_deref()));
             self.lead
                 .add(origin, &c.t, &paths, self.cfg.score_horizon_s);
         }
@@ -1351,11 +1392,24 @@ impl Forecaster {
                 (cv, s_cv) = (bank[k].take(), Some(sb));
             }
         }
+        // the best-scored short CA fit is the CA candidate where no parabola is clean over a
+        // rung and it scores clearly better
+        let mut s_ca = score(n_rungs + 1);
+        if !ca_clean {
+            let s0 = n_rungs + BANK_AFTER_RUNGS + n_bank;
+            let best = (0..short_ca.len())
+                .filter(|&k| short_ca[k].is_some())
+                .filter_map(|k| score(s0 + k).map(|s| (k, s)))
+                .min_by(by_score);
+            if let Some((k, sb)) = best.filter(|b| s_ca.is_none_or(|s| b.1 < SHORT_CA_MARGIN * s)) {
+                (ca, s_ca) = (short_ca[k].take(), Some(sb));
+            }
+        }
         let scores = [
             None,
             score(chosen),
             s_cv,
-            score(n_rungs + 1),
+            s_ca,
             score(n_rungs + 2),
             score(n_rungs + 3 + imm_k),
         ];
@@ -1703,17 +1757,23 @@ mod tests {
         }
     }
 
-    #[test]
-    fn the_cv_candidate_is_the_best_scored_bank_filter_where_it_beats_the_line_fit() {
-        // a slalom: no line is clean for long, and the filters' short memories follow it
-        let slalom = |t: f64| [t, 0.5 * (1.5 * t).sin(), 1.0];
-        let mut fc = Forecaster::new(EngineConfig::default(), Method::Weak).unwrap();
+    /// A default ladder forecaster, a 1 s request at 0.1 s steps, its number of rungs and the
+    /// partial-score lead its choice uses.
+    fn ladder_fixture() -> (Forecaster, ForecastRequest, usize, Option<f64>) {
+        let fc = Forecaster::new(EngineConfig::default(), Method::Weak).unwrap();
         let req = ForecastRequest {
             horizon_s: 1.0,
             dt_s: 0.1,
         };
-        let n = fc.rungs.len();
-        let partial = Some(fc.cfg.partial_score_min_s);
+        let (n, partial) = (fc.rungs.len(), Some(fc.cfg.partial_score_min_s));
+        (fc, req, n, partial)
+    }
+
+    #[test]
+    fn the_cv_candidate_is_the_best_scored_bank_filter_where_it_beats_the_line_fit() {
+        // a slalom: no line is clean for long, and the filters' short memories follow it
+        let slalom = |t: f64| [t, 0.5 * (1.5 * t).sin(), 1.0];
+        let (mut fc, req, n, partial) = ladder_fixture();
         let (mut from_bank, mut checked) = (0, 0);
         for k in 0..500 {
             let t = k as f64 / 50.0;
@@ -1757,6 +1817,66 @@ mod tests {
         }
         assert!(checked > 50, "{checked}");
         assert!(from_bank > 0, "{from_bank} of {checked}");
+    }
+
+    /// Runs the ladder's candidates every 0.1 s over `dur` s of `f` at 100 Hz plus `noise(k, axis)`
+    /// and counts the forecasts whose CA candidate is a short fit, checking each time that the CA
+    /// score is the base CA's, or a short fit's below `SHORT_CA_MARGIN` × it with that fit's path.
+    fn short_ca_picks(
+        dur: f64,
+        f: impl Fn(f64) -> [f64; 3],
+        noise: impl Fn(usize, usize) -> f64,
+    ) -> (usize, usize) {
+        let (mut fc, req, n, partial) = ladder_fixture();
+        let s0 = n + BANK_AFTER_RUNGS + fc.bank.len();
+        let (mut short, mut checked) = (0, 0);
+        for k in 0..(dur * 100.0) as usize {
+            let t = k as f64 / 100.0;
+            let p = f(t);
+            fc.push(Sample::new(t, std::array::from_fn(|a| p[a] + noise(k, a))));
+            if k % 10 != 0 || k == 0 {
+                continue;
+            }
+            if k % 100 == 10 {
+                let job = fc.identification_job();
+                Forecaster::install(&mut fc, job.run());
+            }
+            let (samples, flags, _) = fc.window_samples(fc.rungs[0]);
+            let (samples, flags) = ladder::thin(samples, flags, ladder::MAX_FIT_SAMPLES);
+            let wd0 = WindowData::new(&samples, &flags);
+            let imm = std::array::from_fn(|k| fc.imm_path(k, &req));
+            let (c, _, sc) = fc.ladder_candidates(&req, imm);
+            let paths = short_ca_paths(&wd0, fc.cfg.fallback_fit_s, &c.t);
+            let base = fc.lead.score(n + 1, partial);
+            checked += 1;
+            if sc[3] == base {
+                continue;
+            }
+            let j = (0..paths.len())
+                .find(|&j| fc.lead.score(s0 + j, partial) == sc[3] && paths[j].is_some())
+                .expect("a CA score other than the base CA's is a short fit's");
+            let (b, s) = (base.unwrap_or(f64::INFINITY), sc[3].unwrap());
+            assert!(s < SHORT_CA_MARGIN * b, "{s} vs {b}");
+            assert_eq!(c.ca, paths[j], "the CA path is that fit's");
+            short += 1;
+        }
+        (short, checked)
+    }
+
+    #[test]
+    fn a_short_ca_fit_is_the_ca_candidate_on_smooth_motion_whose_acceleration_keeps_changing() {
+        // noise-free, the acceleration turning at 2 rad/s: a 0.325 s parabola lags, a short one
+        // follows
+        let swirl = |t: f64| [3.0 * (2.0 * t).sin(), 0.5 * t * t, 2.0 * (1.3 * t).cos()];
+        let (short, checked) = short_ca_picks(8.0, swirl, |_, _| 0.0);
+        assert!(checked > 70, "{checked}");
+        assert!(short > checked / 2, "{short} of {checked}");
+        // 1 cm noise on a ballistic arc: the parabola is clean, or short fits score worse
+        let arc = |t: f64| [2.0 * t, 1.0 * t, 10.0 + 8.0 * t - 4.905 * t * t];
+        let noise = |k: usize, a: usize| 0.01 * if (k * 7 + a * 3) % 5 < 2 { 1.0 } else { -0.67 };
+        let (short, checked) = short_ca_picks(3.0, arc, noise);
+        assert!(checked > 25, "{checked}");
+        assert_eq!(short, 0, "of {checked}");
     }
 
     #[test]
@@ -1867,9 +1987,10 @@ mod tests {
         let mut fc = Forecaster::new(cfg.clone(), Method::Weak).unwrap();
         feed(&mut fc, 9.0, 0.01, line);
         let t: Vec<f64> = (1..=20).map(|k| 9.0 + 0.05 * k as f64).collect();
-        let (cv, ca, span) = fc.poly_rungs(None, None, &t);
+        let (cv, ca, span, ca_clean) = fc.poly_rungs(None, None, &t);
         // the line is clean over the ladder's longest window
         assert!((span - cfg.window_max_s).abs() < 0.05, "{span}");
+        assert!(ca_clean);
         let (cv, ca) = (
             cv.expect("a clean line span"),
             ca.expect("a clean line span"),
@@ -1894,8 +2015,9 @@ mod tests {
         let accel = |t: f64| [1.0 + 2.0 * t + 0.3 * t * t, -0.5 * t, 3.0];
         let mut fc = Forecaster::new(cfg.clone(), Method::Weak).unwrap();
         feed(&mut fc, 9.0, 0.01, accel);
-        let (cv, ca, _) = fc.poly_rungs(None, None, &t);
+        let (cv, ca, _, ca_clean) = fc.poly_rungs(None, None, &t);
         let ca = ca.expect("a clean parabola span");
+        assert!(ca_clean);
         assert_ne!(cv.as_ref(), Some(&ca));
         let q = accel(t[19]);
         let d = (0..3)
@@ -1914,7 +2036,7 @@ mod tests {
         };
         let mut fc = Forecaster::new(cfg, Method::Weak).unwrap();
         feed(&mut fc, 9.0, 0.01, turned);
-        let (cv, _, span) = fc.poly_rungs(None, None, &t);
+        let (cv, _, span, _) = fc.poly_rungs(None, None, &t);
         // the turn cuts the line's span to its newest 0.4 s
         assert!(span < 0.45, "{span}");
         // without a clean span longer than the shortest rung the caller's (absent) fit stays

@@ -33,9 +33,9 @@
 //!    filters and a bank of CV Kalman filters run beside the fits on every sample
 //!    (`IMM_Q_SCALES`, `CV_BANK_RATIOS`): the better-scored IMM path is a candidate, and the
 //!    best-scored bank filter's path is the CV candidate where it scores better than the line.
-//!    Short CA fits (`CA_SPAN_FRACTIONS` of `fallback_fit_s`) are scored too: where no parabola is
-//!    clean over a rung, the best-scored one is the CA candidate when it scores below
-//!    `SHORT_CA_MARGIN` × the CA candidate's score.
+//!    The jerk fit (a cubic through the newest `JERK_FIT_SAMPLES` samples, extrapolated with its
+//!    jerk) is scored too: where no parabola is clean over a rung, it is the CA candidate when it
+//!    scores below `JERK_MARGIN` × the CA candidate's score.
 //! 6. The choice (config `choice`): with `best_recent` the path comes from whichever of
 //!    model / CV / CA / still has the lowest exponentially forgotten mean squared RMSE over its
 //!    recent scored forecasts (`window.rs` scores all of them as the truth arrives). Before the
@@ -128,21 +128,21 @@ const BANK_AFTER_RUNGS: usize = 3 + IMM_SLOTS;
 /// grids from one ratio to six between 1 and 10⁶ were tried; a CA bank as well, which lost).
 const CV_BANK_RATIOS: [f64; 3] = [1e2, 1e3, 1e4];
 
-/// Spans of the short CA fits, as fractions of `fallback_fit_s` (each fit takes at least the three
-/// newest samples): scored beside the other candidates, the best-scored one is the CA candidate
-/// where no parabola is clean over a rung and it scores below [`SHORT_CA_MARGIN`] × the CA
-/// candidate's score. On smooth, nearly noise-free motion whose acceleration keeps changing (a
-/// frisbee's lift and drag, a flight's manoeuvres) a shorter fit follows the acceleration; on noisy
-/// samples the longer fit wins. Chosen on the tuning set of `scripts/split.json` (0.5631 → 0.5566;
-/// spans from one to four between 0.05 and 0.6 tried, the shortest ones won on the frisbee).
-const CA_SPAN_FRACTIONS: [f64; 4] = [0.05, 0.15, 0.3, 0.6];
+/// Samples of the jerk fit: the cubic through the newest four kept samples, extrapolated with its
+/// jerk (`p + v t + a t²/2 + j t³/6`). Scored beside the other candidates, it is the CA candidate
+/// where no parabola is clean over a rung and it scores below [`JERK_MARGIN`] × the CA candidate's
+/// score: on smooth, nearly noise-free motion whose acceleration keeps changing (a frisbee's lift
+/// and drag) it follows the change that a parabola lags; on noisy samples it scores far worse and
+/// is not used. Chosen on the tuning set of `scripts/split.json` (0.5631 → 0.5308): cubics over
+/// the newest 4 to 5 samples tied the best, over 0.1–0.2 s more lost; short parabolas over 0.05–0.6
+/// × `fallback_fit_s` beside it lost a little (0.5319), and alone more (0.5566).
+const JERK_FIT_SAMPLES: usize = 4;
 
-/// How much better a short CA fit must score than the CA candidate to replace it (a ratio of
-/// RMS scores). Its scores are over the leads scored so far, and a short fit's acceleration
-/// extrapolates worst at the longest leads: at 0.9 the take-off's abrupt phase picked short fits
-/// whose 1 s forecasts missed by 1–1.5 m (UAV_takeoff 0.833 → 0.946 × its best peer); 0.6–0.8
-/// gave the same tuning set figures.
-const SHORT_CA_MARGIN: f64 = 0.7;
+/// How much better the jerk fit must score than the CA candidate to replace it (a ratio of RMS
+/// scores). Its scores are over the leads scored so far, and a jerk extrapolates worst at the
+/// longest leads: at 0.9 the take-off's abrupt phase picked fits whose 1 s forecasts missed by
+/// 1–1.5 m (UAV_takeoff 0.833 → 0.946 × its best peer); 0.5–0.8 gave the same tuning set figures.
+const JERK_MARGIN: f64 = 0.7;
 
 /// How the linear system of a window is built.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -362,21 +362,16 @@ pub fn summary(
     }
 }
 
-/// The CA paths (absolute m, at `t`) of least-squares parabolas through the kept samples of `wd`'s
-/// last `f × fit_s` seconds for each fraction `f` of [`CA_SPAN_FRACTIONS`] (at least the three
-/// newest samples; `None` with fewer or a degenerate fit).
-fn short_ca_paths(wd: &WindowData, fit_s: f64, t: &[f64]) -> Vec<Option<Vec<[f64; 3]>>> {
+/// The jerk fit's path (absolute m, at `t`): the cubic through the newest [`JERK_FIT_SAMPLES`]
+/// kept samples of `wd`, extrapolated with its jerk; `None` with fewer samples or a degenerate fit.
+fn jerk_path(wd: &WindowData, t: &[f64]) -> Option<Vec<[f64; 3]>> {
+    if wd.tl.len() < JERK_FIT_SAMPLES {
+        return None;
+    }
     let lead: Vec<f64> = t.iter().map(|x| x - wd.t_ref).collect();
-    CA_SPAN_FRACTIONS
-        .iter()
-        .map(|f| {
-            (wd.tl.len() >= 3)
-                .then(|| motion::recent_fit(&wd.tl, &wd.pl, f * fit_s, 3, 2))
-                .flatten()
-                .filter(|s| s.degree == 2)
-                .map(|s| abs_path(&motion::path(&s, &lead, true), wd.p_ref))
-        })
-        .collect()
+    motion::recent_fit(&wd.tl, &wd.pl, 0.0, JERK_FIT_SAMPLES, 3)
+        .filter(|s| s.degree == 3)
+        .map(|s| abs_path(&motion::path_cubic(&s, &lead), wd.p_ref))
 }
 
 fn abs_path(rel: &[[f64; 3]], p_ref: [f64; 3]) -> Vec<[f64; 3]> {
@@ -1019,7 +1014,7 @@ impl Forecaster {
             lead_buf: Vec::new(),
             band_scale: BandScales::default(),
             lead: LeadScorer::new(
-                rungs.len() + BANK_AFTER_RUNGS + CV_BANK_RATIOS.len() + CA_SPAN_FRACTIONS.len(),
+                rungs.len() + BANK_AFTER_RUNGS + CV_BANK_RATIOS.len() + 1,
                 cfg.score_memory_s,
             ),
             bank: CvBank::new(&CV_BANK_RATIOS),
@@ -1313,10 +1308,9 @@ impl Forecaster {
         let min_lead = self.cfg.partial_score_min_s;
         let partial = (min_lead > 0.0).then_some(min_lead);
         let n_bank = self.bank.len();
-        let all: Vec<Option<f64>> =
-            (0..n_rungs + BANK_AFTER_RUNGS + n_bank + CA_SPAN_FRACTIONS.len())
-                .map(|k| self.lead.score(k, partial))
-                .collect();
+        let all: Vec<Option<f64>> = (0..n_rungs + BANK_AFTER_RUNGS + n_bank + 1)
+            .map(|k| self.lead.score(k, partial))
+            .collect();
         let score = |k: usize| all[k];
         let by_score = |a: &(usize, f64), b: &(usize, f64)| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0));
         // the fallbacks of the shortest rung (it fits the newest samples densely)
@@ -1357,7 +1351,7 @@ impl Forecaster {
         // the CV and CA fits over their longest clean span (they replace the shortest rung's)
         let mut c = base;
         let (mut cv, mut ca, line_span, ca_clean) = self.poly_rungs(c.cv.take(), c.ca.take(), &c.t);
-        let mut short_ca = short_ca_paths(&wd0, self.cfg.fallback_fit_s, &c.t);
+        let mut jerk = jerk_path(&wd0, &c.t);
         let mut bank: Vec<Option<Vec<[f64; 3]>>> =
             (0..n_bank).map(|k| self.bank.mean_path(k, &c.t)).collect();
         {
@@ -1370,7 +1364,7 @@ impl Forecaster {
             paths.push(c.still.as_deref());
             paths.extend(imm.iter().map(|p| p.as_deref()));
             paths.extend(bank.iter().map(|p| p.as_deref()));
-            paths.extend(short_ca.iter().map(|p| p.as_deref()));
+            paths.push(jerk.as_deref());
             self.lead
                 .add(origin, &c.t, &paths, self.cfg.score_horizon_s);
         }
@@ -1392,17 +1386,13 @@ impl Forecaster {
                 (cv, s_cv) = (bank[k].take(), Some(sb));
             }
         }
-        // the best-scored short CA fit is the CA candidate where no parabola is clean over a
-        // rung and it scores clearly better
+        // the jerk fit is the CA candidate where no parabola is clean over a rung and it scores
+        // clearly better
         let mut s_ca = score(n_rungs + 1);
-        if !ca_clean {
-            let s0 = n_rungs + BANK_AFTER_RUNGS + n_bank;
-            let best = (0..short_ca.len())
-                .filter(|&k| short_ca[k].is_some())
-                .filter_map(|k| score(s0 + k).map(|s| (k, s)))
-                .min_by(by_score);
-            if let Some((k, sb)) = best.filter(|b| s_ca.is_none_or(|s| b.1 < SHORT_CA_MARGIN * s)) {
-                (ca, s_ca) = (short_ca[k].take(), Some(sb));
+        let s_jerk = score(n_rungs + BANK_AFTER_RUNGS + n_bank);
+        if let (false, Some(sj), true) = (ca_clean, s_jerk, jerk.is_some()) {
+            if s_ca.is_none_or(|s| sj < JERK_MARGIN * s) {
+                (ca, s_ca) = (jerk.take(), Some(sj));
             }
         }
         let scores = [
@@ -1820,16 +1810,16 @@ mod tests {
     }
 
     /// Runs the ladder's candidates every 0.1 s over `dur` s of `f` at 100 Hz plus `noise(k, axis)`
-    /// and counts the forecasts whose CA candidate is a short fit, checking each time that the CA
-    /// score is the base CA's, or a short fit's below `SHORT_CA_MARGIN` × it with that fit's path.
-    fn short_ca_picks(
+    /// and counts the forecasts whose CA candidate is the jerk fit, checking each time that the CA
+    /// score is the CA fit's, or the jerk fit's below `JERK_MARGIN` × it with the jerk fit's path.
+    fn jerk_picks(
         dur: f64,
         f: impl Fn(f64) -> [f64; 3],
         noise: impl Fn(usize, usize) -> f64,
     ) -> (usize, usize) {
         let (mut fc, req, n, partial) = ladder_fixture();
-        let s0 = n + BANK_AFTER_RUNGS + fc.bank.len();
-        let (mut short, mut checked) = (0, 0);
+        let slot = n + BANK_AFTER_RUNGS + fc.bank.len();
+        let (mut picks, mut checked) = (0, 0);
         for k in 0..(dur * 100.0) as usize {
             let t = k as f64 / 100.0;
             let p = f(t);
@@ -1846,37 +1836,37 @@ mod tests {
             let wd0 = WindowData::new(&samples, &flags);
             let imm = std::array::from_fn(|k| fc.imm_path(k, &req));
             let (c, _, sc) = fc.ladder_candidates(&req, imm);
-            let paths = short_ca_paths(&wd0, fc.cfg.fallback_fit_s, &c.t);
             let base = fc.lead.score(n + 1, partial);
             checked += 1;
             if sc[3] == base {
                 continue;
             }
-            let j = (0..paths.len())
-                .find(|&j| fc.lead.score(s0 + j, partial) == sc[3] && paths[j].is_some())
-                .expect("a CA score other than the base CA's is a short fit's");
-            let (b, s) = (base.unwrap_or(f64::INFINITY), sc[3].unwrap());
-            assert!(s < SHORT_CA_MARGIN * b, "{s} vs {b}");
-            assert_eq!(c.ca, paths[j], "the CA path is that fit's");
-            short += 1;
+            let s = fc.lead.score(slot, partial);
+            assert_eq!(
+                sc[3], s,
+                "a CA score other than the CA fit's is the jerk fit's"
+            );
+            let b = base.unwrap_or(f64::INFINITY);
+            assert!(s.unwrap() < JERK_MARGIN * b, "{s:?} vs {b}");
+            assert_eq!(c.ca, jerk_path(&wd0, &c.t), "the CA path is the jerk fit's");
+            picks += 1;
         }
-        (short, checked)
+        (picks, checked)
     }
 
     #[test]
-    fn a_short_ca_fit_is_the_ca_candidate_on_smooth_motion_whose_acceleration_keeps_changing() {
-        // noise-free, the acceleration turning at 2 rad/s: a 0.325 s parabola lags, a short one
-        // follows
+    fn the_jerk_fit_is_the_ca_candidate_on_smooth_motion_whose_acceleration_keeps_changing() {
+        // noise-free, the acceleration turning at 2 rad/s: a parabola lags, the cubic follows
         let swirl = |t: f64| [3.0 * (2.0 * t).sin(), 0.5 * t * t, 2.0 * (1.3 * t).cos()];
-        let (short, checked) = short_ca_picks(8.0, swirl, |_, _| 0.0);
+        let (picks, checked) = jerk_picks(8.0, swirl, |_, _| 0.0);
         assert!(checked > 70, "{checked}");
-        assert!(short > checked / 2, "{short} of {checked}");
-        // 1 cm noise on a ballistic arc: the parabola is clean, or short fits score worse
+        assert!(picks > checked / 2, "{picks} of {checked}");
+        // 1 cm noise on a ballistic arc: the parabola is clean, or the jerk fit scores worse
         let arc = |t: f64| [2.0 * t, 1.0 * t, 10.0 + 8.0 * t - 4.905 * t * t];
         let noise = |k: usize, a: usize| 0.01 * if (k * 7 + a * 3) % 5 < 2 { 1.0 } else { -0.67 };
-        let (short, checked) = short_ca_picks(3.0, arc, noise);
+        let (picks, checked) = jerk_picks(3.0, arc, noise);
         assert!(checked > 25, "{checked}");
-        assert_eq!(short, 0, "of {checked}");
+        assert_eq!(picks, 0, "of {checked}");
     }
 
     #[test]

@@ -16,6 +16,8 @@ pub struct PolyState {
     pub v: [f64; 3],
     /// Acceleration, m/s².
     pub a: [f64; 3],
+    /// Jerk, m/s³ (0 below degree 3).
+    pub j: [f64; 3],
     /// Degree actually fitted (lowered when too few samples).
     pub degree: usize,
     /// RMS residual of the fit, m (0 when exact or too few samples to tell).
@@ -57,6 +59,7 @@ pub fn poly_fit(t: &[f64], p: &[[f64; 3]], w: &[f64], degree: usize) -> Option<P
         p: [0.0; 3],
         v: [0.0; 3],
         a: [0.0; 3],
+        j: [0.0; 3],
         degree: deg,
         rms: 0.0,
     };
@@ -67,6 +70,9 @@ pub fn poly_fit(t: &[f64], p: &[[f64; 3]], w: &[f64], degree: usize) -> Option<P
         }
         if deg >= 2 {
             st.a[a] = 2.0 * c[(2, a)] / (span * span);
+        }
+        if deg >= 3 {
+            st.j[a] = 6.0 * c[(3, a)] / (span * span * span);
         }
     }
     let (mut ss, mut ws) = (0.0, 0.0);
@@ -90,7 +96,12 @@ pub fn poly_fit(t: &[f64], p: &[[f64; 3]], w: &[f64], degree: usize) -> Option<P
     if n > nb && ws > 0.0 {
         st.rms = (ss / (3.0 * ws) * n as f64 / (n - nb) as f64).sqrt();
     }
-    let ok = st.p.iter().chain(&st.v).chain(&st.a).all(|x| x.is_finite());
+    let ok =
+        st.p.iter()
+            .chain(&st.v)
+            .chain(&st.a)
+            .chain(&st.j)
+            .all(|x| x.is_finite());
     ok.then_some(st)
 }
 
@@ -107,6 +118,18 @@ pub fn path(st: &PolyState, times: &[f64], with_accel: bool) -> Vec<[f64; 3]> {
                     } else {
                         0.0
                     }
+            })
+        })
+        .collect()
+}
+
+/// Positions at local times `times` of the cubic motion `p + v t + a t²/2 + j t³/6`.
+pub fn path_cubic(st: &PolyState, times: &[f64]) -> Vec<[f64; 3]> {
+    times
+        .iter()
+        .map(|&t| {
+            std::array::from_fn(|i| {
+                st.p[i] + t * (st.v[i] + t * (0.5 * st.a[i] + t * st.j[i] / 6.0))
             })
         })
         .collect()
@@ -212,6 +235,28 @@ mod tests {
         assert!(poly_fit(&t, &pc, &w, 2).unwrap().rms > 1e-4);
         let one = poly_fit(&t[..1], &p[..1], &w[..1], 2).unwrap();
         assert_eq!((one.degree, one.v), (0, [0.0; 3]));
+    }
+
+    #[test]
+    fn a_cubic_through_four_samples_gives_its_jerk_and_extrapolates_it() {
+        // p = 1 + 2t − 1.5t² + 0.5t³ on x (jerk 3), the same scaled on y and z
+        let f = |t: f64| 1.0 + 2.0 * t - 1.5 * t * t + 0.5 * t * t * t;
+        let t = [-0.3, -0.2, -0.1, 0.0];
+        let p: Vec<[f64; 3]> = t.iter().map(|&x| [f(x), 2.0 * f(x), -f(x)]).collect();
+        let st = poly_fit(&t, &p, &[1.0; 4], 3).unwrap();
+        assert_eq!(st.degree, 3);
+        for (i, k) in [1.0, 2.0, -1.0].into_iter().enumerate() {
+            assert!((st.j[i] - 3.0 * k).abs() < 1e-6, "{:?}", st.j);
+            assert!((st.a[i] + 3.0 * k).abs() < 1e-6, "{:?}", st.a);
+        }
+        let ahead = path_cubic(&st, &[0.5, 1.0]);
+        assert!((ahead[1][0] - f(1.0)).abs() < 1e-6, "{:?}", ahead);
+        assert!((ahead[0][2] + f(0.5)).abs() < 1e-6, "{:?}", ahead);
+        // a parabola's jerk is 0, and `path` leaves the jerk out
+        let st2 = poly_fit(&t, &p, &[1.0; 4], 2).unwrap();
+        assert_eq!(st2.j, [0.0; 3]);
+        let (c, q) = (path_cubic(&st2, &[0.7])[0], path(&st2, &[0.7], true)[0]);
+        assert!((0..3).all(|i| (c[i] - q[i]).abs() < 1e-12), "{c:?} {q:?}");
     }
 
     #[test]

@@ -134,9 +134,13 @@ const CV_BANK_RATIOS: [f64; 3] = [1e2, 1e3, 1e4];
 /// score: on smooth, nearly noise-free motion whose acceleration keeps changing (a frisbee's lift
 /// and drag) it follows the change that a parabola lags; on noisy samples it scores far worse and
 /// is not used. Chosen on the tuning set of `scripts/split.json` (0.5631 → 0.5308): cubics over
-/// the newest 4 to 5 samples tied the best, over 0.1–0.2 s more lost; short parabolas over 0.05–0.6
-/// × `fallback_fit_s` beside it lost a little (0.5319), and alone more (0.5566).
+/// the newest 4 to 5 samples tied the best (0.5308–0.5314), over 0.1–0.2 s lost (0.5376–0.5450);
+/// short parabolas over 0.05–0.6 × `fallback_fit_s` beside it lost a little (0.5319), and alone
+/// more (0.5566).
 const JERK_FIT_SAMPLES: usize = 4;
+
+/// The ladder scorer's slots after the CV bank's: the jerk fit.
+const AFTER_BANK: usize = 1;
 
 /// How much better the jerk fit must score than the CA candidate to replace it (a ratio of RMS
 /// scores). Its scores are over the leads scored so far, and a jerk extrapolates worst at the
@@ -1014,7 +1018,7 @@ impl Forecaster {
             lead_buf: Vec::new(),
             band_scale: BandScales::default(),
             lead: LeadScorer::new(
-                rungs.len() + BANK_AFTER_RUNGS + CV_BANK_RATIOS.len() + 1,
+                rungs.len() + BANK_AFTER_RUNGS + CV_BANK_RATIOS.len() + AFTER_BANK,
                 cfg.score_memory_s,
             ),
             bank: CvBank::new(&CV_BANK_RATIOS),
@@ -1308,7 +1312,7 @@ impl Forecaster {
         let min_lead = self.cfg.partial_score_min_s;
         let partial = (min_lead > 0.0).then_some(min_lead);
         let n_bank = self.bank.len();
-        let all: Vec<Option<f64>> = (0..n_rungs + BANK_AFTER_RUNGS + n_bank + 1)
+        let all: Vec<Option<f64>> = (0..n_rungs + BANK_AFTER_RUNGS + n_bank + AFTER_BANK)
             .map(|k| self.lead.score(k, partial))
             .collect();
         let score = |k: usize| all[k];

@@ -128,10 +128,12 @@ const BANK_AFTER_RUNGS: usize = 3 + IMM_SLOTS;
 /// grids from one ratio to six between 1 and 10⁶ were tried; a CA bank as well, which lost).
 const CV_BANK_RATIOS: [f64; 3] = [1e2, 1e3, 1e4];
 
-/// Samples of the jerk fit: the cubic through the newest four kept samples, extrapolated with its
-/// jerk (`p + v t + a t²/2 + j t³/6`). Scored beside the other candidates, it is the CA candidate
-/// where no parabola is clean over a rung and it scores below [`JERK_MARGIN`] × the CA candidate's
-/// score: on smooth, nearly noise-free motion whose acceleration keeps changing (a frisbee's lift
+/// Samples of the jerk fit: the cubic through the newest four kept samples of the shortest rung's
+/// (thinned) window, extrapolated with its jerk (`p + v t + a t²/2 + j t³/6`) up to
+/// `score_horizon_s`, the lead over which it is scored, and at constant acceleration from its state
+/// there beyond (`motion::path_cubic`; held to 2 s, its 2 s error on the tuning set's dense frisbee
+/// was 3 % larger). Scored beside the other candidates, it is the CA candidate where no parabola is
+/// clean over a rung and it scores below [`JERK_MARGIN`] × the CA candidate's score: on smooth, nearly noise-free motion whose acceleration keeps changing (a frisbee's lift
 /// and drag) it follows the change that a parabola lags; on noisy samples it scores far worse and
 /// is not used. Chosen on the tuning set of `scripts/split.json` (0.5631 → 0.5308): cubics over
 /// the newest 4 to 5 samples tied the best (0.5308–0.5314), over 0.1–0.2 s lost (0.5376–0.5450);
@@ -142,8 +144,8 @@ const JERK_FIT_SAMPLES: usize = 4;
 /// The ladder scorer's slots after the CV bank's: the jerk fit.
 const AFTER_BANK: usize = 1;
 
-/// How much better the jerk fit must score than the CA candidate to replace it (a ratio of RMS
-/// scores). Its scores are over the leads scored so far, and a jerk extrapolates worst at the
+/// How much better the jerk fit must score than the CA candidate to replace it (a ratio of the
+/// ladder scorer's scores, m²: about 0.84 in RMS). Its scores are over the leads scored so far, and a jerk extrapolates worst at the
 /// longest leads: at 0.9 the take-off's abrupt phase picked fits whose 1 s forecasts missed by
 /// 1–1.5 m (UAV_takeoff 0.833 → 0.946 × its best peer); 0.5–0.8 gave the same tuning set figures.
 const JERK_MARGIN: f64 = 0.7;
@@ -241,7 +243,8 @@ pub struct Candidates {
     /// Constant-velocity path (≥ 2 samples): a least-squares line, or in the ladder's
     /// candidates a CV Kalman filter's mean path where that scores better.
     pub cv: Option<Vec<[f64; 3]>>,
-    /// Constant-acceleration path (≥ 3 samples).
+    /// Constant-acceleration path (≥ 3 samples): a least-squares parabola, or in the ladder's
+    /// candidates the jerk fit (≥ 4 samples) where no parabola is clean and it scores better.
     pub ca: Option<Vec<[f64; 3]>>,
     /// Hold path (the last position, or the origin without samples).
     pub hold: Vec<[f64; 3]>,
@@ -367,15 +370,16 @@ pub fn summary(
 }
 
 /// The jerk fit's path (absolute m, at `t`): the cubic through the newest [`JERK_FIT_SAMPLES`]
-/// kept samples of `wd`, extrapolated with its jerk; `None` with fewer samples or a degenerate fit.
-fn jerk_path(wd: &WindowData, t: &[f64]) -> Option<Vec<[f64; 3]>> {
+/// kept samples of `wd`, extrapolated with its jerk up to `jerk_until_s` of lead and at constant
+/// acceleration beyond; `None` with fewer samples or a degenerate fit.
+fn jerk_path(wd: &WindowData, t: &[f64], jerk_until_s: f64) -> Option<Vec<[f64; 3]>> {
     if wd.tl.len() < JERK_FIT_SAMPLES {
         return None;
     }
     let lead: Vec<f64> = t.iter().map(|x| x - wd.t_ref).collect();
     motion::recent_fit(&wd.tl, &wd.pl, 0.0, JERK_FIT_SAMPLES, 3)
         .filter(|s| s.degree == 3)
-        .map(|s| abs_path(&motion::path_cubic(&s, &lead), wd.p_ref))
+        .map(|s| abs_path(&motion::path_cubic(&s, &lead, jerk_until_s), wd.p_ref))
 }
 
 fn abs_path(rel: &[[f64; 3]], p_ref: [f64; 3]) -> Vec<[f64; 3]> {
@@ -927,7 +931,7 @@ pub struct Forecaster {
     /// Window lengths of the ladder, s (`window_mode: ladder`).
     rungs: Vec<f64>,
     /// Per-sample scores of the rungs' models (slots `0..rungs.len()`), then CV, CA, still, the
-    /// two IMM filters and the filters of the CV bank.
+    /// two IMM filters, the filters of the CV bank and the jerk fit.
     lead: LeadScorer,
     /// The interacting-multiple-model filters (CV, CA, coordinated turn; `imm.rs`) run on the same
     /// samples, one per process-noise scale of [`IMM_Q_SCALES`]: the better-scored one's path is a
@@ -1113,7 +1117,8 @@ impl Forecaster {
     /// fit whose samples are consistent with free fall is replaced by the free-fall fit
     /// ([`motion::free_fall`], `gravity_mps2`); where the line's clean span reaches at least as
     /// far back as the parabola's, the CA path is the CV path. Returns the CV and CA paths, the
-    /// line's clean span (s) and whether a parabola was clean over some rung.
+    /// line's clean span (s) and whether a parabola was clean over some rung (never with a single
+    /// rung: no span is tested).
     fn poly_rungs(
         &mut self,
         cv0: Option<Vec<[f64; 3]>>,
@@ -1295,11 +1300,13 @@ impl Forecaster {
 
     /// The window ladder's candidates: the fallbacks of the shortest rung's window, the model of
     /// every rung of the installed identification simulated from the newest samples, every rung's
-    /// model path, the fallbacks, the IMM filters' paths `imm` and the CV bank's paths registered
-    /// with the per-sample scorer; the installed preferred rung (or, without a model, the
-    /// best-scored rung with one) gives the model, the better-scored IMM path is
-    /// [`Candidates::imm`], and the best-scored bank filter replaces the least-squares
-    /// [`Candidates::cv`] where it scores better and the line is not clean. Returns them, the
+    /// model path, the fallbacks, the IMM filters' paths `imm`, the CV bank's paths and the jerk
+    /// fit's path registered with the per-sample scorer; the installed preferred rung (or, without
+    /// a model, the best-scored rung with one) gives the model, the better-scored IMM path is
+    /// [`Candidates::imm`], the best-scored bank filter replaces the least-squares
+    /// [`Candidates::cv`] where it scores better and the line is not clean, and the jerk fit
+    /// replaces the parabola of [`Candidates::ca`] where no parabola is clean and it scores below
+    /// [`JERK_MARGIN`] × the parabola's score. Returns them, the
     /// window span (s) and the choice's per-sample scores (slots of [`SLOTS`]; the model's is
     /// `None` before it has one).
     fn ladder_candidates(
@@ -1355,7 +1362,7 @@ impl Forecaster {
         // the CV and CA fits over their longest clean span (they replace the shortest rung's)
         let mut c = base;
         let (mut cv, mut ca, line_span, ca_clean) = self.poly_rungs(c.cv.take(), c.ca.take(), &c.t);
-        let mut jerk = jerk_path(&wd0, &c.t);
+        let mut jerk = jerk_path(&wd0, &c.t, self.cfg.score_horizon_s);
         let mut bank: Vec<Option<Vec<[f64; 3]>>> =
             (0..n_bank).map(|k| self.bank.mean_path(k, &c.t)).collect();
         {
@@ -1852,7 +1859,10 @@ mod tests {
             );
             let b = base.unwrap_or(f64::INFINITY);
             assert!(s.unwrap() < JERK_MARGIN * b, "{s:?} vs {b}");
-            assert_eq!(c.ca, jerk_path(&wd0, &c.t), "the CA path is the jerk fit's");
+            let jerk = jerk_path(&wd0, &c.t, fc.cfg.score_horizon_s);
+            assert_eq!(c.ca, jerk, "the CA path is the jerk fit's");
+            let (_, _, _, ca_clean) = fc.poly_rungs(None, None, &c.t);
+            assert!(!ca_clean, "the jerk fit only where no parabola is clean");
             picks += 1;
         }
         (picks, checked)

@@ -175,6 +175,7 @@ impl LeadScorer {
     /// = the scorer's slots, each path as long as `t`); only the points up to `lead_s` after
     /// `origin` are kept.
     pub fn add(&mut self, origin: f64, t: &[f64], paths: &[Option<&[[f64; 3]]>], lead_s: f64) {
+        debug_assert_eq!(paths.len(), self.slots, "one path (or None) per slot");
         let n = t
             .iter()
             .take_while(|&&x| x - origin <= lead_s + 1e-9)

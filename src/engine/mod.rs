@@ -69,9 +69,11 @@ pub enum Status {
 pub enum FallbackKind {
     /// Hold the last position.
     Hold,
-    /// Least-squares constant velocity over the recent samples.
+    /// Constant velocity: a least-squares line over the recent samples, or a CV Kalman filter run
+    /// on them where that forecasts better.
     ConstantVelocity,
-    /// Least-squares constant acceleration over the recent samples.
+    /// Constant acceleration: a least-squares parabola over the recent samples, or where no
+    /// parabola fits them and it forecasts better, the cubic through the newest four samples.
     ConstantAcceleration,
     /// The interacting-multiple-model filter (CV, CA, coordinated turn) run on the same samples.
     Imm,
@@ -189,9 +191,11 @@ pub struct Forecast {
 pub enum HypothesisKind {
     /// The identified model.
     Model,
-    /// Least-squares constant velocity over the recent samples.
+    /// Constant velocity: a least-squares line over the recent samples, or a CV Kalman filter run
+    /// on them where that forecasts better.
     ConstantVelocity,
-    /// Least-squares constant acceleration over the recent samples.
+    /// Constant acceleration: a least-squares parabola over the recent samples, or where no
+    /// parabola fits them and it forecasts better, the cubic through the newest four samples.
     ConstantAcceleration,
     /// The CV fit's current position, held.
     Still,

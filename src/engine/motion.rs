@@ -1,9 +1,10 @@
 //! Simple motion models fitted by least squares to the recent samples: the fallbacks (constant
-//! position, velocity or acceleration) and the polynomial initial state of nonlinear models.
+//! position, velocity or acceleration, and the jerk fit's cubic) and the polynomial initial state
+//! of nonlinear models.
 //!
 //! Times are local (s, relative to the newest sample, ≤ 0); positions relative to a reference
-//! point (m). The fit is a weighted polynomial in time of degree 0–2, evaluated at local time 0:
-//! position, velocity and acceleration there. Time is scaled by the span for conditioning.
+//! point (m). The fit is a weighted polynomial in time of degree 0–3, evaluated at local time 0:
+//! position, velocity, acceleration and jerk there. Time is scaled by the span for conditioning.
 
 use nalgebra::DMatrix;
 
@@ -25,8 +26,8 @@ pub struct PolyState {
 }
 
 /// Weighted least-squares polynomial of degree ≤ `degree` (≤ 3) through (`t`, `p`), evaluated at 0
-/// (a cubic's third-order term is fitted, for its residual, but not kept in the state). The degree
-/// is lowered to `samples − 1`; `None` without samples or with a singular fit.
+/// (a cubic's jerk is kept in [`PolyState::j`]; [`path`] leaves it out, [`path_cubic`] uses it). The
+/// degree is lowered to `samples − 1`; `None` without samples or with a singular fit.
 pub fn poly_fit(t: &[f64], p: &[[f64; 3]], w: &[f64], degree: usize) -> Option<PolyState> {
     let n = t.len();
     if n == 0 {
@@ -123,13 +124,26 @@ pub fn path(st: &PolyState, times: &[f64], with_accel: bool) -> Vec<[f64; 3]> {
         .collect()
 }
 
-/// Positions at local times `times` of the cubic motion `p + v t + a t²/2 + j t³/6`.
-pub fn path_cubic(st: &PolyState, times: &[f64]) -> Vec<[f64; 3]> {
+/// Positions at local times `times` of the cubic motion `p + v t + a t²/2 + j t³/6` up to
+/// `jerk_until` (s), and past it of constant acceleration from the cubic's state there (its jerk
+/// held only as far as it was checked; `f64::INFINITY`: the cubic throughout).
+pub fn path_cubic(st: &PolyState, times: &[f64], jerk_until: f64) -> Vec<[f64; 3]> {
+    let cubic =
+        |t: f64, i: usize| st.p[i] + t * (st.v[i] + t * (0.5 * st.a[i] + t * st.j[i] / 6.0));
     times
         .iter()
         .map(|&t| {
             std::array::from_fn(|i| {
-                st.p[i] + t * (st.v[i] + t * (0.5 * st.a[i] + t * st.j[i] / 6.0))
+                if t <= jerk_until {
+                    return cubic(t, i);
+                }
+                let h = jerk_until;
+                let (v, a) = (
+                    st.v[i] + h * (st.a[i] + 0.5 * h * st.j[i]),
+                    st.a[i] + h * st.j[i],
+                );
+                let d = t - h;
+                cubic(h, i) + d * (v + 0.5 * a * d)
             })
         })
         .collect()
@@ -249,14 +263,27 @@ mod tests {
             assert!((st.j[i] - 3.0 * k).abs() < 1e-6, "{:?}", st.j);
             assert!((st.a[i] + 3.0 * k).abs() < 1e-6, "{:?}", st.a);
         }
-        let ahead = path_cubic(&st, &[0.5, 1.0]);
+        let ahead = path_cubic(&st, &[0.5, 1.0], f64::INFINITY);
         assert!((ahead[1][0] - f(1.0)).abs() < 1e-6, "{:?}", ahead);
         assert!((ahead[0][2] + f(0.5)).abs() < 1e-6, "{:?}", ahead);
         // a parabola's jerk is 0, and `path` leaves the jerk out
         let st2 = poly_fit(&t, &p, &[1.0; 4], 2).unwrap();
         assert_eq!(st2.j, [0.0; 3]);
-        let (c, q) = (path_cubic(&st2, &[0.7])[0], path(&st2, &[0.7], true)[0]);
+        let (c, q) = (
+            path_cubic(&st2, &[0.7], 0.3)[0],
+            path(&st2, &[0.7], true)[0],
+        );
         assert!((0..3).all(|i| (c[i] - q[i]).abs() < 1e-12), "{c:?} {q:?}");
+        // the jerk held to 0.5 s: the cubic up to there, then constant acceleration from its
+        // state at 0.5 s (x: p 1.6875, v 0.875, a −1.5)
+        let held = path_cubic(&st, &[0.25, 0.5, 1.0], 0.5);
+        assert!((held[0][0] - f(0.25)).abs() < 1e-6 && (held[1][0] - f(0.5)).abs() < 1e-6);
+        let ca = 1.6875 + 0.875 * 0.5 - 0.5 * 1.5 * 0.25;
+        assert!((held[2][0] - ca).abs() < 1e-6, "{held:?}");
+        assert!(
+            (held[2][0] - f(1.0)).abs() > 0.05,
+            "the jerk is not held past 0.5 s"
+        );
     }
 
     #[test]

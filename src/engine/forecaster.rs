@@ -146,8 +146,9 @@ const AFTER_BANK: usize = 1;
 
 /// How much better the jerk fit must score than the CA candidate to replace it (a ratio of the
 /// ladder scorer's scores, m²: about 0.84 in RMS). Its scores are over the leads scored so far, and a jerk extrapolates worst at the
-/// longest leads: at 0.9 the take-off's abrupt phase picked fits whose 1 s forecasts missed by
-/// 1–1.5 m (UAV_takeoff 0.833 → 0.946 × its best peer); 0.5–0.8 gave the same tuning set figures.
+/// longest leads: at 0.9 UAV_takeoff went 0.833 → 0.946 × its best peer (in its abrupt phase, a
+/// short parabola without a margin had picked fits whose 1 s forecasts missed by 1–1.5 m); 0.5–0.8
+/// gave the same tuning set figures.
 const JERK_MARGIN: f64 = 0.7;
 
 /// How the linear system of a window is built.

@@ -372,7 +372,8 @@ pub fn summary(
 
 /// The jerk fit's path (absolute m, at `t`): the cubic through the newest [`JERK_FIT_SAMPLES`]
 /// kept samples of `wd`, extrapolated with its jerk up to `jerk_until_s` of lead and at constant
-/// acceleration beyond; `None` with fewer samples or a degenerate fit.
+/// acceleration beyond; `None` with fewer samples, a degenerate fit or a path that overflows (four
+/// samples nearly at one stamp can give a finite but huge jerk).
 fn jerk_path(wd: &WindowData, t: &[f64], jerk_until_s: f64) -> Option<Vec<[f64; 3]>> {
     if wd.tl.len() < JERK_FIT_SAMPLES {
         return None;
@@ -381,6 +382,7 @@ fn jerk_path(wd: &WindowData, t: &[f64], jerk_until_s: f64) -> Option<Vec<[f64; 
     motion::recent_fit(&wd.tl, &wd.pl, 0.0, JERK_FIT_SAMPLES, 3)
         .filter(|s| s.degree == 3)
         .map(|s| abs_path(&motion::path_cubic(&s, &lead, jerk_until_s), wd.p_ref))
+        .filter(|p| p.iter().flatten().all(|v| v.is_finite()))
 }
 
 fn abs_path(rel: &[[f64; 3]], p_ref: [f64; 3]) -> Vec<[f64; 3]> {
@@ -1867,6 +1869,26 @@ mod tests {
             picks += 1;
         }
         (picks, checked)
+    }
+
+    #[test]
+    fn the_jerk_fit_gives_no_path_that_overflows() {
+        // four samples 2.9e-103 s apart, zig-zagging by 1 m: the fit's state is finite (jerk about
+        // 1.5e308 m/s³), its path 2 s ahead is not
+        let samples: Vec<Sample> = (0..4)
+            .map(|k| Sample::new(k as f64 * 2.9e-103, [(k % 2) as f64, 0.0, 0.0]))
+            .collect();
+        let flags = vec![false; samples.len()];
+        let wd = WindowData::new(&samples, &flags);
+        let t: Vec<f64> = (1..=20).map(|k| wd.t_ref + 0.1 * k as f64).collect();
+        assert_eq!(jerk_path(&wd, &t, 1.0), None);
+        // an ordinary cubic gives its path
+        let samples: Vec<Sample> = (0..4)
+            .map(|k| Sample::new(k as f64 * 0.01, [(k * k * k) as f64 * 1e-3, 0.0, 0.0]))
+            .collect();
+        let wd = WindowData::new(&samples, &flags);
+        let t: Vec<f64> = (1..=10).map(|k| wd.t_ref + 0.1 * k as f64).collect();
+        assert!(jerk_path(&wd, &t, 1.0).is_some());
     }
 
     #[test]

@@ -571,9 +571,42 @@ fn priced_model_score(
 }
 
 /// Mean squared distance (m², summed over the axes) of an unscored model's ensemble members from
-/// its median over the scored leads below which the model is used before anything is scored,
-/// whatever the samples' noise (`Forecaster::choose`; noise-free samples).
+/// its median over the scored leads below which the model is *settled* whatever the samples'
+/// noise ([`settled`]; noise-free samples).
 const SETTLED_MSD: f64 = 1e-6;
+
+/// An unscored model is *settled* when its ensemble members agree within the samples' noise over
+/// the first `score_n` steps (the scored leads): mean squared distance from the median at most
+/// `3 noise²` (`noise`: the recent samples' RMS residual per axis, m), or [`SETTLED_MSD`]. An
+/// unsettled model without a score is not trusted alone ([`choice_scores`],
+/// `Forecaster::choose`).
+fn settled(m: &ModelPaths, noise: f64, score_n: usize) -> bool {
+    m.members_msd(score_n) <= (3.0 * noise * noise).max(SETTLED_MSD)
+}
+
+/// The scores the choice weighs the candidates by (slots of [`SLOTS`]): the ladder's per-sample
+/// scores `lead` when they score the model, or when they score a fallback while the model is
+/// missing or unsettled (`settled_model`: `None` without a model) — the model then has no score
+/// and [`priced_model_score`] prices it like the worst-scored fallback; otherwise `effective`, the
+/// window scorer's (the model's recent or partial scores, else the hindcast prior).
+///
+/// The hindcast prior scores a candidate on the window's held-out tail, a lead of a few samples,
+/// where a parabola fitted to the newest samples always looks best; the ladder's scores are over
+/// the leads that are published. Weighing the fallbacks by the hindcast instead (a CA fit alone
+/// on a take-off whose climb then levels off, a model of the first half-second alone on a square
+/// flight) made the forecasts between 1.5 and 2 s after a track's start up to 5 × worse than the
+/// best Kalman filter's on the simulator tuning recordings of `scripts/sim_tuning.sh`.
+fn choice_scores(
+    lead: Option<[Option<f64>; SLOTS]>,
+    settled_model: Option<bool>,
+    effective: impl FnOnce() -> [Option<f64>; SLOTS],
+) -> [Option<f64>; SLOTS] {
+    match lead {
+        Some(sc) if sc[1].is_some() => sc,
+        Some(sc) if sc[2..].iter().any(Option::is_some) && settled_model != Some(true) => sc,
+        _ => effective(),
+    }
+}
 
 /// Floor of a score after [`without_sample_noise`], as a fraction of the score.
 const NOISE_FLOOR_FRAC: f64 = 0.05;
@@ -1537,9 +1570,7 @@ impl Forecaster {
         if scores[1].is_none()
             && best_fallback.is_none()
             && c.imm.is_some()
-            && m.is_some_and(|m| {
-                !(m.members_msd(score_n) <= (3.0 * c.noise * c.noise).max(SETTLED_MSD))
-            })
+            && m.is_some_and(|m| !settled(m, c.noise, score_n))
         {
             return Pick::Imm;
         }
@@ -1660,10 +1691,8 @@ impl Predictor for Forecaster {
         let score_n =
             ((self.cfg.score_horizon_s / req.dt_s - 1e-9).ceil() as usize).clamp(1, n.max(1));
         // the choice's scores, once for the pick and the blend
-        let scores = match lead_scores {
-            Some(sc) if sc[1].is_some() => sc,
-            _ => self.effective_scores(&c),
-        };
+        let settled_model = c.model.as_ref().map(|m| settled(m, c.noise, score_n));
+        let scores = choice_scores(lead_scores, settled_model, || self.effective_scores(&c));
         let scores = priced_model_score(without_sample_noise(scores, c.noise), &c, score_n);
         let line = self.cfg.choice != Choice::ModelOnly && clean_line(&c);
         let pick = if line {
@@ -2209,6 +2238,42 @@ mod priced_score_tests {
         // without a model nothing changes
         c.model = None;
         assert_eq!(priced_model_score(scored, &c, 10), scored);
+    }
+
+    #[test]
+    fn the_ladders_scores_weigh_the_fallbacks_unless_a_settled_model_has_none() {
+        let effective = [None, Some(1e-6), Some(1e-3), Some(1e-5), None, None];
+        let with_model = [None, Some(0.2), Some(0.1), Some(0.3), Some(2.0), Some(0.15)];
+        let fallbacks_only = [None, None, Some(0.1), Some(0.3), None, Some(0.15)];
+        let nothing = [None; SLOTS];
+        let pick = |lead, settled| choice_scores(lead, settled, || effective);
+        // a scored model: the ladder's scores, whatever the model's spread
+        for settled in [None, Some(false), Some(true)] {
+            assert_eq!(pick(Some(with_model), settled), with_model);
+        }
+        // scored fallbacks and no model, or an unsettled one: the ladder's (the model unscored)
+        assert_eq!(pick(Some(fallbacks_only), None), fallbacks_only);
+        assert_eq!(pick(Some(fallbacks_only), Some(false)), fallbacks_only);
+        // a settled model without a score of its own: the window scorer's, which has one for it
+        assert_eq!(pick(Some(fallbacks_only), Some(true)), effective);
+        // nothing scored by the ladder, or no ladder (the elastic window): the window scorer's
+        assert_eq!(pick(Some(nothing), None), effective);
+        assert_eq!(pick(None, Some(false)), effective);
+        // the circle window's model: settled within its noise, not with members 1 m apart
+        let mut c = circle_candidates();
+        let m = c.model.as_mut().expect("the circle window gives a model");
+        assert!(
+            settled(m, c.noise, 10),
+            "{} vs noise {}",
+            m.members_msd(10),
+            c.noise
+        );
+        let median = m.median.clone();
+        for (j, p) in m.members.iter_mut().enumerate() {
+            let d = if j % 2 == 0 { 1.0 } else { -1.0 };
+            *p = median.iter().map(|q| [q[0] + d, q[1], q[2]]).collect();
+        }
+        assert!(!settled(m, c.noise, 10));
     }
 
     #[test]

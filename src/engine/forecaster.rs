@@ -577,11 +577,12 @@ const SETTLED_MSD: f64 = 1e-6;
 
 /// An unscored model is *settled* when its ensemble members agree within the samples' noise over
 /// the first `score_n` steps (the scored leads): mean squared distance from the median at most
-/// `3 noise²` (`noise`: the recent samples' RMS residual per axis, m), or [`SETTLED_MSD`]. An
-/// unsettled model without a score is not trusted alone ([`choice_scores`],
-/// `Forecaster::choose`).
+/// `3 noise²` (`noise`: the recent samples' RMS residual per axis, m), or [`SETTLED_MSD`]. A
+/// model without an ensemble (a rung fitted once, not the preferred one) is never settled: its
+/// spread is unknown, not zero. An unsettled model without a score is not trusted alone
+/// ([`choice_scores`], `Forecaster::choose`).
 fn settled(m: &ModelPaths, noise: f64, score_n: usize) -> bool {
-    m.members_msd(score_n) <= (3.0 * noise * noise).max(SETTLED_MSD)
+    m.members.len() >= 2 && m.members_msd(score_n) <= (3.0 * noise * noise).max(SETTLED_MSD)
 }
 
 /// The scores the choice weighs the candidates by (slots of [`SLOTS`]): the ladder's per-sample
@@ -2273,6 +2274,10 @@ mod priced_score_tests {
             let d = if j % 2 == 0 { 1.0 } else { -1.0 };
             *p = median.iter().map(|q| [q[0] + d, q[1], q[2]]).collect();
         }
+        assert!(!settled(m, c.noise, 10));
+        // nor without an ensemble: an unknown spread
+        m.members.clear();
+        assert_eq!(m.members_msd(10), 0.0);
         assert!(!settled(m, c.noise, 10));
     }
 

@@ -45,9 +45,13 @@
 //!    of this window (`hindcast_prior`, default on): the selection already
 //!    forecasts the window's held-out tail with the model's supports refitted on the part before
 //!    it, and the CV and CA fits of the samples before the split forecast the same tail
-//!    (`select.rs`; still gets no prior: over so short a tail a slow object looks still). With no
-//!    score and no hindcast at all (the first forecasts of a track on sparse samples) the path is
-//!    the IMM filter's; a candidate without a score otherwise yields to the model. Every score
+//!    (`select.rs`; still gets no prior: over so short a tail a slow object looks still). With the
+//!    ladder, its per-sample scores decide once they score the model, and also once they score a
+//!    fallback while the model is missing or not *settled* (its ensemble members spread beyond the
+//!    samples' noise, or it has no ensemble): the unscored model is then priced like the worst
+//!    fallback (`choice_scores`, `priced_model_score`). With no score and no hindcast at all (the
+//!    first forecasts of a track on sparse samples) the path is the IMM filter's unless the model
+//!    is settled; a candidate without a score otherwise yields to the model. Every score
 //!    first loses the samples' own noise (`without_sample_noise`). This is how the engine is never much worse than the simple motion models
 //!    on data the model cannot describe, while it uses the model where it predicts better. With
 //!    `model_only` the model is used whenever it passed the guards; with `blend` (default) the path is the

@@ -56,7 +56,8 @@
 //!    on data the model cannot describe, while it uses the model where it predicts better. With
 //!    `model_only` the model is used whenever it passed the guards; with `blend` (default) the path is the
 //!    average of the candidates weighted by the inverse of their scores (status and model from the
-//!    best).
+//!    best); with the ladder each lead of it by their scores at that lead (`ladder::LEAD_BUCKETS`
+//!    parts of `score_horizon_s`, linear between them, the longest's beyond).
 //! 7. Bands (`band.rs`): the larger of the members' radius and the recent empirical error
 //!    quantiles at that lead; the 90 % radius is then multiplied by adaptive scales (adaptive
 //!    conformal inference, `band::BandScales`: one common to every lead, ×exp(γ(miss − 0.1)) after
@@ -974,6 +975,10 @@ pub struct Forecaster {
     /// Per-sample scores of the rungs' models (slots `0..rungs.len()`), then CV, CA, still, the
     /// two IMM filters, the filters of the CV bank and the jerk fit.
     lead: LeadScorer,
+    /// The ladder scorer's slot of each choice slot (model, CV, CA, still, IMM) of the latest
+    /// ladder candidates (`None`: not a ladder slot), and their origin (s): the blend's per-lead
+    /// weights read those slots' scores.
+    blend_slots: ([Option<usize>; SLOTS], f64),
     /// The interacting-multiple-model filters (CV, CA, coordinated turn; `imm.rs`) run on the same
     /// samples, one per process-noise scale of [`IMM_Q_SCALES`]: the better-scored one's path is a
     /// candidate of the choice ([`Candidates::imm`]; the elastic window uses the first).
@@ -1062,6 +1067,7 @@ impl Forecaster {
             scored_buf: Vec::new(),
             lead_buf: Vec::new(),
             band_scale: BandScales::default(),
+            blend_slots: ([None; SLOTS], 0.0),
             lead: LeadScorer::new(
                 rungs.len() + BANK_AFTER_RUNGS + CV_BANK_RATIOS.len() + AFTER_BANK,
                 cfg.score_memory_s,
@@ -1428,6 +1434,7 @@ impl Forecaster {
         // the best-scored filter of the CV bank is the CV candidate where it scores better than the
         // least-squares line (not on a clean line: that line's fit is the forecast)
         let mut s_cv = score(n_rungs);
+        let mut slot_cv = n_rungs;
         if line_span < CLEAN_LINE_S {
             let b0 = n_rungs + BANK_AFTER_RUNGS;
             let best = (0..n_bank)
@@ -1436,17 +1443,25 @@ impl Forecaster {
                 .min_by(by_score);
             if let Some((k, sb)) = best.filter(|b| s_cv.is_none_or(|s| b.1 < s)) {
                 (cv, s_cv) = (bank[k].take(), Some(sb));
+                slot_cv = b0 + k;
             }
         }
         // the jerk fit is the CA candidate where no parabola is clean over a rung and it scores
         // clearly better
         let mut s_ca = score(n_rungs + 1);
+        let mut slot_ca = n_rungs + 1;
         let s_jerk = score(n_rungs + BANK_AFTER_RUNGS + n_bank);
         if let (false, Some(sj), true) = (ca_clean, s_jerk, jerk.is_some()) {
             if s_ca.is_none_or(|s| sj < JERK_MARGIN * s) {
                 (ca, s_ca) = (jerk.take(), Some(sj));
+                slot_ca = n_rungs + BANK_AFTER_RUNGS + n_bank;
             }
         }
+        let slots = [chosen, slot_cv, slot_ca, n_rungs + 2, n_rungs + 3 + imm_k];
+        self.blend_slots = (
+            std::array::from_fn(|i| i.checked_sub(1).map(|i| slots[i])),
+            origin,
+        );
         let scores = [
             None,
             score(chosen),
@@ -1509,10 +1524,16 @@ impl Forecaster {
     /// the fallbacks alone when there is no model, nothing when the model has no score), leaving
     /// out those more than [`BLEND_PRUNE`] times worse than the best; the members' spread is
     /// carried along with the shift of the path. Still, the one candidate that does not move, only
-    /// pulls a blend towards the present position.
+    /// pulls a blend towards the present position. With the ladder, each step is weighted by the
+    /// parts' scores at its lead where every part has them ([`Forecaster::bucket_weights`],
+    /// `ladder::weights_at`; the same pruning at each step): a candidate that forecasts the next
+    /// tenths of a second best and the next second worse leads the path's start, not its end.
+    /// Chosen on the tuning sets: `scripts/split.json`'s 0.5292 → 0.5256, the simulator tuning
+    /// recordings 0.804 → 0.799; holding the longest leads' weights past `score_horizon_s` gave
+    /// ADE@2 0.4 % lower there than the whole-lead weights.
     ///
-    /// Returns the blended candidates with their weights (summing to 1), or `None` when the
-    /// path is the pick alone.
+    /// Returns the blended candidates with their whole-lead weights (summing to 1), or `None` when
+    /// the path is the pick alone.
     fn blend(
         &self,
         c: &Candidates,
@@ -1540,16 +1561,91 @@ impl Forecaster {
         if parts.len() < 2 || !(total > 0.0 && total.is_finite()) {
             return None;
         }
+        let by_bucket = self.bucket_weights(c, &parts);
+        let (origin, lead_s) = (self.blend_slots.1, self.cfg.score_horizon_s);
         for k in 0..f.len() {
-            let b: [f64; 3] = std::array::from_fn(|i| {
-                parts.iter().map(|(p, w, _)| p[k][i] * w).sum::<f64>() / total
-            });
+            let lead = c.t.get(k).map_or(f64::INFINITY, |t| t - origin);
+            // the parts' weights at this lead (those far behind the best left out), else overall
+            let at = by_bucket
+                .as_ref()
+                .and_then(|b| ladder::weights_at(b, lead, lead_s))
+                .map(|w| {
+                    let best = w.iter().copied().fold(0.0, f64::max);
+                    let w: Vec<f64> = w
+                        .iter()
+                        .map(|&x| if x * BLEND_PRUNE >= best { x } else { 0.0 })
+                        .collect();
+                    let sum: f64 = w.iter().sum();
+                    (w, sum)
+                })
+                .filter(|(_, sum)| *sum > 0.0 && sum.is_finite());
+            let b: [f64; 3] = match &at {
+                Some((w, sum)) => std::array::from_fn(|i| {
+                    parts
+                        .iter()
+                        .zip(w)
+                        .map(|((p, _, _), w)| p[k][i] * w)
+                        .sum::<f64>()
+                        / sum
+                }),
+                None => std::array::from_fn(|i| {
+                    parts.iter().map(|(p, w, _)| p[k][i] * w).sum::<f64>() / total
+                }),
+            };
             for i in 0..3 {
                 f.mean[k][i] += b[i] - f.median[k][i];
             }
             f.median[k] = b;
         }
         Some(parts.iter().map(|&(_, w, p)| (p, w / total)).collect())
+    }
+
+    /// Per lead bucket of the ladder's scorer, the blend parts' weights (summing to 1) from their
+    /// scores over that bucket's leads, as the choice prices the whole-lead scores (less the
+    /// samples' noise, the model's plus its members' spread); `None` for a bucket where a part has
+    /// no such score, and for all without the ladder.
+    fn bucket_weights(
+        &self,
+        c: &Candidates,
+        parts: &[(&Vec<[f64; 3]>, f64, Pick)],
+    ) -> Option<Vec<Option<Vec<f64>>>> {
+        let (slots, _) = self.blend_slots;
+        slots[1]?;
+        let partial = (self.cfg.partial_score_min_s > 0.0).then_some(self.cfg.partial_score_min_s);
+        let dt = if c.t.len() >= 2 { c.t[1] - c.t[0] } else { 1.0 };
+        let score_n =
+            ((self.cfg.score_horizon_s / dt - 1e-9).ceil() as usize).clamp(1, c.t.len().max(1));
+        let spread = c.model.as_ref().map_or(0.0, |m| m.members_msd(score_n));
+        let choice_slot = |p: Pick| match p {
+            Pick::Model => Some(1),
+            Pick::Cv => Some(2),
+            Pick::Ca => Some(3),
+            Pick::Still => Some(4),
+            Pick::Imm => Some(5),
+            Pick::Hold => None,
+        };
+        Some(
+            (0..ladder::LEAD_BUCKETS)
+                .map(|b| {
+                    let mut sc = [None; SLOTS];
+                    for (s, slot) in sc.iter_mut().zip(slots) {
+                        *s = slot.and_then(|k| self.lead.score_bucket(k, b, partial));
+                    }
+                    let sc = without_sample_noise(sc, c.noise);
+                    let w: Option<Vec<f64>> = parts
+                        .iter()
+                        .map(|p| {
+                            let i = choice_slot(p.2)?;
+                            let s = sc[i]? + if i == 1 { spread } else { 0.0 };
+                            Some(1.0 / s.max(1e-12))
+                        })
+                        .collect();
+                    let w = w.filter(|w| w.iter().all(|x| x.is_finite() && *x > 0.0))?;
+                    let sum: f64 = w.iter().sum();
+                    Some(w.iter().map(|x| x / sum).collect())
+                })
+                .collect(),
+        )
     }
 
     /// The candidate the path comes from: the best-scored one (ties: the model, then the earlier
@@ -1671,6 +1767,7 @@ impl Predictor for Forecaster {
         }
         let (c, w, lead_scores) = match self.cfg.window_mode {
             WindowMode::Elastic => {
+                self.blend_slots = ([None; SLOTS], 0.0);
                 let (samples, flags, w) = self.window_samples(self.window.length());
                 let wd = WindowData::new(&samples, &flags);
                 let mut c = fallback_candidates(&wd, &self.cfg, req);
@@ -1855,6 +1952,46 @@ mod tests {
         }
         assert!(checked > 50, "{checked}");
         assert!(from_bank > 0, "{from_bank} of {checked}");
+    }
+
+    #[test]
+    fn the_blend_weighs_each_lead_by_the_scores_at_that_lead() {
+        // a slalom with 5 mm noise: the candidates' errors grow differently with lead
+        let slalom = |t: f64| [t, 0.5 * (1.5 * t).sin(), 1.0];
+        let (mut fc, req, _, partial) = ladder_fixture();
+        let mut checked = 0;
+        for k in 0..400 {
+            let t = k as f64 / 50.0;
+            let p = slalom(t);
+            let e = |a: usize| 0.005 * if (k * 7 + a * 3) % 5 < 2 { 1.0 } else { -0.67 };
+            fc.push(Sample::new(t, std::array::from_fn(|a| p[a] + e(a))));
+            if k % 5 != 0 || k == 0 {
+                continue;
+            }
+            let imm = std::array::from_fn(|k| fc.imm_path(k, &req));
+            let (c, _, _) = fc.ladder_candidates(&req, imm);
+            let (Some(cv), Some(ca)) = (c.cv.as_ref(), c.ca.as_ref()) else {
+                continue;
+            };
+            let parts = [(cv, 1.0, Pick::Cv), (ca, 1.0, Pick::Ca)];
+            let by_bucket = fc.bucket_weights(&c, &parts).expect("the ladder's slots");
+            assert_eq!(by_bucket.len(), ladder::LEAD_BUCKETS);
+            let (slots, _) = fc.blend_slots;
+            for (b, w) in by_bucket.iter().enumerate() {
+                let s = |i: usize| fc.lead.score_bucket(slots[i].unwrap(), b, partial);
+                match (w, s(2), s(3)) {
+                    (Some(w), Some(s_cv), Some(s_ca)) => {
+                        assert!((w[0] + w[1] - 1.0).abs() < 1e-12);
+                        // inverse scores, less the noise: the better-scored part weighs more
+                        assert_eq!(w[0] > w[1], s_cv < s_ca, "bucket {b}: {w:?} {s_cv} {s_ca}");
+                        checked += 1;
+                    }
+                    (None, s_cv, s_ca) => assert!(s_cv.is_none() || s_ca.is_none()),
+                    (Some(_), _, _) => panic!("weights without both scores in bucket {b}"),
+                }
+            }
+        }
+        assert!(checked > 100, "{checked}");
     }
 
     /// Runs the ladder's candidates every 0.1 s over `dur` s of `f` at 100 Hz plus `noise(k, axis)`

@@ -16,7 +16,10 @@
 //! of the change, not one `score_horizon_s` later; the long one keeps a few seconds of record, so
 //! that a candidate's weight does not follow each second's luck (either memory alone forecast
 //! worse on the tuning set of `scripts/split.json`). Long leads (where the candidates differ most)
-//! count as much as short ones.
+//! count as much as short ones. The same sums are also kept per lead bucket
+//! ([`LEAD_BUCKETS`] equal parts of the scored lead, [`LeadScorer::score_bucket`]): a candidate
+//! can forecast the next tenths of a second best and the next second worst, and the blend weighs
+//! each lead of its path by the scores at that lead.
 //!
 //! The forecaster emits the best-scored rung's model (`forecaster.rs`); its score and the
 //! fallbacks' are the choice's scores.
@@ -119,7 +122,19 @@ struct Pending {
     paths: Vec<Option<Vec<[f64; 3]>>>,
     /// Next point to score.
     next: usize,
+    /// The forecast's origin, s.
+    origin: f64,
 }
+
+/// Lead buckets of [`LeadScorer::score_bucket`]: equal parts of the scored lead (chosen on the
+/// tuning sets: see [`MIN_BUCKET_POINTS`]).
+pub const LEAD_BUCKETS: usize = 4;
+
+/// Fewest (decayed) scored points in a lead bucket before a slot has a score there: a bucket's
+/// few points early in a track would swing the blend's weights at that lead (at 1.5 points, as for
+/// the whole-lead scores, UAV_takeoff_new went 1.02 → 1.10 × its best peer; the tuning set scored
+/// 0.5266 at 1.5, 0.5263 at 5 and 0.5268 at 10 points, against 0.5292 with whole-lead weights).
+pub const MIN_BUCKET_POINTS: f64 = 5.0;
 
 /// Scores of candidate paths on the samples that already arrived (see the module doc).
 #[derive(Clone, Debug)]
@@ -130,6 +145,10 @@ pub struct LeadScorer {
     /// Per slot: decayed sum of squared errors (m²) and decayed number of points, with the
     /// memory `memory_s`, and with [`SLOW_MEMORY`] × `memory_s`.
     sums: Vec<[(f64, f64); 2]>,
+    /// Per slot and lead bucket: the sums of `sums` over that bucket's points alone.
+    bucket_sums: Vec<[[(f64, f64); 2]; LEAD_BUCKETS]>,
+    /// The scored lead of the latest forecast registered, s.
+    lead_s: f64,
     /// Per slot: the time (s) from which its score counts every lead, i.e. the origin of its
     /// first registered path plus the scored lead; `None` before it had a path.
     full_from: Vec<Option<f64>>,
@@ -156,6 +175,8 @@ impl LeadScorer {
             memory_s,
             pending: VecDeque::new(),
             sums: vec![[(0.0, 0.0); 2]; slots],
+            bucket_sums: vec![[[(0.0, 0.0); 2]; LEAD_BUCKETS]; slots],
+            lead_s: 1.0,
             full_from: vec![None; slots],
             first_origin: None,
             last: None,
@@ -166,6 +187,9 @@ impl LeadScorer {
     pub fn clear(&mut self) {
         self.pending.clear();
         self.sums.iter_mut().for_each(|s| *s = [(0.0, 0.0); 2]);
+        self.bucket_sums
+            .iter_mut()
+            .for_each(|s| *s = [[(0.0, 0.0); 2]; LEAD_BUCKETS]);
         self.full_from.iter_mut().for_each(|s| *s = None);
         self.first_origin = None;
         self.last = None;
@@ -191,6 +215,7 @@ impl LeadScorer {
             .map(|p| p.filter(|p| p.len() >= n).map(|p| p[..n].to_vec()))
             .collect();
         self.first_origin.get_or_insert(origin);
+        self.lead_s = lead_s;
         for (from, p) in self.full_from.iter_mut().zip(&paths) {
             if from.is_none() && p.is_some() {
                 *from = Some(t[n - 1]);
@@ -200,6 +225,7 @@ impl LeadScorer {
             t: t[..n].to_vec(),
             paths,
             next: 0,
+            origin,
         });
     }
 
@@ -218,23 +244,30 @@ impl LeadScorer {
             (-dt / self.memory_s).exp(),
             (-dt / (self.memory_s * SLOW_MEMORY)).exp(),
         ];
-        for pair in self.sums.iter_mut() {
+        for pair in self
+            .sums
+            .iter_mut()
+            .chain(self.bucket_sums.iter_mut().flatten())
+        {
             for ((sq, w), d) in pair.iter_mut().zip(decay) {
                 *sq *= d;
                 *w *= d;
             }
         }
+        let lead_s = self.lead_s;
         for pf in self.pending.iter_mut() {
             while pf.next < pf.t.len() && pf.t[pf.next] <= s.t {
                 let tk = pf.t[pf.next];
                 if tk >= prev.t {
                     let truth = truth_between(&prev, &s, tk);
-                    for (sum, path) in self.sums.iter_mut().zip(&pf.paths) {
+                    let b = bucket_of(tk - pf.origin, lead_s);
+                    let slots = self.sums.iter_mut().zip(self.bucket_sums.iter_mut());
+                    for ((sum, by_lead), path) in slots.zip(&pf.paths) {
                         if let Some(path) = path {
                             let d2: f64 =
                                 (0..3).map(|i| (path[pf.next][i] - truth[i]).powi(2)).sum();
                             if d2.is_finite() {
-                                for (sq, w) in sum.iter_mut() {
+                                for (sq, w) in sum.iter_mut().chain(by_lead[b].iter_mut()) {
                                     *sq += d2;
                                     *w += 1.0;
                                 }
@@ -273,6 +306,52 @@ impl LeadScorer {
         // the slow sums hold at least the fast ones' points (w_slow ≥ w ≥ MIN_POINTS)
         (full && w >= MIN_POINTS).then(|| (sq / w * (sq_slow / w_slow)).sqrt())
     }
+
+    /// [`LeadScorer::score`] over the points of lead bucket `b` alone (m²): `None` where the slot
+    /// has no score or that bucket fewer than [`MIN_BUCKET_POINTS`] points.
+    pub fn score_bucket(&self, slot: usize, b: usize, partial: Option<f64>) -> Option<f64> {
+        self.score(slot, partial)?;
+        let [(sq, w), (sq_slow, w_slow)] = *self.bucket_sums.get(slot)?.get(b)?;
+        (w >= MIN_BUCKET_POINTS && w_slow > 0.0).then(|| (sq / w * (sq_slow / w_slow)).sqrt())
+    }
+}
+
+/// The lead bucket (`0..LEAD_BUCKETS`) of lead `lead` (s) over the scored lead `lead_s`: bucket
+/// `b` holds the leads in `(b, b + 1] · lead_s / LEAD_BUCKETS`, the first also those below, the last
+/// those beyond.
+pub fn bucket_of(lead: f64, lead_s: f64) -> usize {
+    let x = (lead / lead_s.max(1e-9) * LEAD_BUCKETS as f64).ceil() - 1.0;
+    x.clamp(0.0, (LEAD_BUCKETS - 1) as f64) as usize
+}
+
+/// The blend's weights at lead `lead` (s) from the per-bucket weights `by_bucket` (each summing to
+/// 1, `None` where a bucket has none): linear between the buckets' centres, those of the first
+/// bucket below its centre and of the last one beyond its centre (also past `lead_s`, where no lead
+/// is scored: the longest scored leads are the best evidence there). `None` where a bucket it needs
+/// has none.
+pub fn weights_at(by_bucket: &[Option<Vec<f64>>], lead: f64, lead_s: f64) -> Option<Vec<f64>> {
+    let nb = by_bucket.len();
+    if nb == 0 {
+        return None;
+    }
+    let x = lead / lead_s.max(1e-9) * nb as f64 - 0.5;
+    if !(x > 0.0) {
+        return by_bucket[0].clone();
+    }
+    if x >= (nb - 1) as f64 {
+        return by_bucket[nb - 1].clone();
+    }
+    let i = x.floor() as usize;
+    let fr = x - i as f64;
+    match (&by_bucket[i], &by_bucket[i + 1]) {
+        (Some(a), Some(b)) if a.len() == b.len() => Some(
+            a.iter()
+                .zip(b)
+                .map(|(a, b)| a * (1.0 - fr) + b * fr)
+                .collect(),
+        ),
+        _ => None,
+    }
 }
 
 #[cfg(test)]
@@ -290,6 +369,86 @@ mod tests {
         assert_eq!(many.len(), MAX_RUNGS);
         assert_eq!(*many.last().unwrap(), 100.0);
         assert!(many.windows(2).all(|w| w[1] > w[0]));
+    }
+
+    #[test]
+    fn leads_fall_in_equal_buckets_and_weights_run_between_their_centres() {
+        assert_eq!(LEAD_BUCKETS, 4);
+        let b = |lead| bucket_of(lead, 1.0);
+        assert_eq!(
+            [
+                b(0.0),
+                b(0.05),
+                b(0.25),
+                b(0.26),
+                b(0.5),
+                b(0.75),
+                b(0.76),
+                b(1.0)
+            ],
+            [0, 0, 0, 1, 1, 2, 3, 3]
+        );
+        assert_eq!(
+            (b(7.0), b(f64::NAN)),
+            (3, 0),
+            "beyond the lead: the last; no lead: the first"
+        );
+        let w = |a: f64| Some(vec![a, 1.0 - a]);
+        let by = [w(1.0), w(0.6), w(0.2), w(0.0)];
+        let at = |lead| weights_at(&by, lead, 1.0).unwrap();
+        // below the first centre (0.125 s) and beyond the last (0.875 s): held
+        assert_eq!(at(0.05), vec![1.0, 0.0]);
+        assert_eq!(at(0.875), vec![0.0, 1.0]);
+        assert_eq!(
+            at(2.0),
+            vec![0.0, 1.0],
+            "past the scored lead: the longest leads' weights"
+        );
+        // halfway between the first two centres
+        let mid = at(0.25);
+        assert!((mid[0] - 0.8).abs() < 1e-12 && (mid[0] + mid[1] - 1.0).abs() < 1e-12);
+        // a bucket without weights: none where it is needed, the others still
+        let gap = [w(1.0), None, w(0.2), w(0.0)];
+        assert_eq!(weights_at(&gap, 0.25, 1.0), None);
+        let late = weights_at(&gap, 0.7, 1.0).expect("buckets 2 and 3 have weights");
+        assert!(
+            (late[0] - 0.14).abs() < 1e-12 && (late[1] - 0.86).abs() < 1e-12,
+            "{late:?}"
+        );
+        assert_eq!(weights_at(&[], 0.5, 1.0), None);
+    }
+
+    #[test]
+    fn a_slot_exact_at_short_leads_scores_best_there_and_worst_at_long_ones() {
+        // truth x = t; slot 0 right for 0.5 s then 0.2 m off, slot 1 always 0.1 m off
+        let mut sc = LeadScorer::new(2, 1.0);
+        sc.observe(Sample::new(0.0, [0.0; 3]));
+        let mut next = 0.1;
+        for k in 1..=60 {
+            let x = 0.1 * k as f64;
+            if x >= next - 1e-9 {
+                let t: Vec<f64> = (1..=10).map(|j| x + 0.1 * j as f64).collect();
+                let short: Vec<[f64; 3]> = t
+                    .iter()
+                    .map(|&u| [u, if u - x <= 0.5 + 1e-9 { 0.0 } else { 0.2 }, 0.0])
+                    .collect();
+                let off: Vec<[f64; 3]> = t.iter().map(|&u| [u, 0.1, 0.0]).collect();
+                sc.add(x, &t, &[Some(&short), Some(&off)], 1.0);
+                next += 0.1;
+            }
+            sc.observe(Sample::new(x + 1e-3, [x + 1e-3, 0.0, 0.0]));
+        }
+        let (s0, s1) = (sc.score(0, None).unwrap(), sc.score(1, None).unwrap());
+        let b = |slot, k| sc.score_bucket(slot, k, None).unwrap();
+        assert!(b(0, 0) < 1e-4 && b(0, 1) < 1e-4, "{} {}", b(0, 0), b(0, 1));
+        assert!((b(0, 3) - 0.04).abs() < 1e-3 && (b(1, 3) - 0.01).abs() < 1e-3);
+        assert!(b(0, 0) < b(1, 0) && b(0, 3) > b(1, 3));
+        // the whole-lead score mixes the two
+        assert!(s0 > b(0, 0) && s0 < b(0, 3) && (s1 - 0.01).abs() < 1e-3);
+        // a new scorer: too few points in a bucket, no score there
+        let mut fresh = LeadScorer::new(1, 1.0);
+        fresh.observe(Sample::new(0.0, [0.0; 3]));
+        assert_eq!(fresh.score_bucket(0, 0, None), None);
     }
 
     #[test]

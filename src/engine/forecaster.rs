@@ -1904,17 +1904,21 @@ mod tests {
         (fc, req, n, partial)
     }
 
+    /// Sample `k` (50 Hz) of a slalom along x with about 5 mm of noise per axis.
+    fn slalom_sample(k: usize) -> Sample {
+        let t = k as f64 / 50.0;
+        let p = [t, 0.5 * (1.5 * t).sin(), 1.0];
+        let e = |a: usize| 0.005 * if (k * 7 + a * 3) % 5 < 2 { 1.0 } else { -0.67 };
+        Sample::new(t, std::array::from_fn(|a| p[a] + e(a)))
+    }
+
     #[test]
     fn the_cv_candidate_is_the_best_scored_bank_filter_where_it_beats_the_line_fit() {
         // a slalom: no line is clean for long, and the filters' short memories follow it
-        let slalom = |t: f64| [t, 0.5 * (1.5 * t).sin(), 1.0];
         let (mut fc, req, n, partial) = ladder_fixture();
         let (mut from_bank, mut checked) = (0, 0);
         for k in 0..500 {
-            let t = k as f64 / 50.0;
-            let p = slalom(t);
-            let e = |a: usize| 0.005 * if (k * 7 + a * 3) % 5 < 2 { 1.0 } else { -0.67 };
-            fc.push(Sample::new(t, std::array::from_fn(|a| p[a] + e(a))));
+            fc.push(slalom_sample(k));
             if k % 5 != 0 || k == 0 {
                 continue;
             }
@@ -1956,15 +1960,11 @@ mod tests {
 
     #[test]
     fn the_blend_weighs_each_lead_by_the_scores_at_that_lead() {
-        // a slalom with 5 mm noise: the candidates' errors grow differently with lead
-        let slalom = |t: f64| [t, 0.5 * (1.5 * t).sin(), 1.0];
+        // the slalom: the candidates' errors grow differently with lead
         let (mut fc, req, _, partial) = ladder_fixture();
         let mut checked = 0;
         for k in 0..400 {
-            let t = k as f64 / 50.0;
-            let p = slalom(t);
-            let e = |a: usize| 0.005 * if (k * 7 + a * 3) % 5 < 2 { 1.0 } else { -0.67 };
-            fc.push(Sample::new(t, std::array::from_fn(|a| p[a] + e(a))));
+            fc.push(slalom_sample(k));
             if k % 5 != 0 || k == 0 {
                 continue;
             }

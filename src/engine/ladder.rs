@@ -126,14 +126,17 @@ struct Pending {
     origin: f64,
 }
 
-/// Lead buckets of [`LeadScorer::score_bucket`]: equal parts of the scored lead (chosen on the
-/// tuning sets: see [`MIN_BUCKET_POINTS`]).
-pub const LEAD_BUCKETS: usize = 4;
+/// Lead buckets of [`LeadScorer::score_bucket`]: equal parts of the scored lead. Chosen on the
+/// tuning sets (`scripts/split.json`'s; the simulator recordings of `scripts/sim_tuning.sh`): 2, 3,
+/// 4 and 8 buckets gave 0.5244 / 0.800, 0.5249 / 0.799, 0.5256 / 0.799 and 0.5273 (against 0.5292 /
+/// 0.804 with whole-lead weights); 3 is the best on both together.
+pub const LEAD_BUCKETS: usize = 3;
 
 /// Fewest (decayed) scored points in a lead bucket before a slot has a score there: a bucket's
 /// few points early in a track would swing the blend's weights at that lead (at 1.5 points, as for
-/// the whole-lead scores, UAV_takeoff_new went 1.02 → 1.10 × its best peer; the tuning set scored
-/// 0.5266 at 1.5, 0.5263 at 5 and 0.5268 at 10 points, against 0.5292 with whole-lead weights).
+/// the whole-lead scores, UAV_takeoff_new went 1.02 → 1.10 × its best peer; with 4 buckets and each
+/// step weighted by its own bucket's scores the tuning set scored 0.5266 at 1.5, 0.5263 at 5 and
+/// 0.5268 at 10 points, against 0.5292 with whole-lead weights).
 pub const MIN_BUCKET_POINTS: f64 = 5.0;
 
 /// Scores of candidate paths on the samples that already arrived (see the module doc).
@@ -373,24 +376,17 @@ mod tests {
 
     #[test]
     fn leads_fall_in_equal_buckets_and_weights_run_between_their_centres() {
-        assert_eq!(LEAD_BUCKETS, 4);
+        let nb = LEAD_BUCKETS as f64;
         let b = |lead| bucket_of(lead, 1.0);
-        assert_eq!(
-            [
-                b(0.0),
-                b(0.05),
-                b(0.25),
-                b(0.26),
-                b(0.5),
-                b(0.75),
-                b(0.76),
-                b(1.0)
-            ],
-            [0, 0, 0, 1, 1, 2, 3, 3]
-        );
+        for k in 0..LEAD_BUCKETS {
+            let (lo, hi) = (k as f64 / nb, (k + 1) as f64 / nb);
+            assert_eq!((b(lo + 1e-6), b(hi)), (k, k), "bucket {k}: ({lo}, {hi}]");
+        }
+        assert_eq!(b(0.0), 0);
+        let last = LEAD_BUCKETS - 1;
         assert_eq!(
             (b(7.0), b(f64::NAN)),
-            (3, 0),
+            (last, 0),
             "beyond the lead: the last; no lead: the first"
         );
         let w = |a: f64| Some(vec![a, 1.0 - a]);
@@ -440,11 +436,14 @@ mod tests {
         }
         let (s0, s1) = (sc.score(0, None).unwrap(), sc.score(1, None).unwrap());
         let b = |slot, k| sc.score_bucket(slot, k, None).unwrap();
-        assert!(b(0, 0) < 1e-4 && b(0, 1) < 1e-4, "{} {}", b(0, 0), b(0, 1));
-        assert!((b(0, 3) - 0.04).abs() < 1e-3 && (b(1, 3) - 0.01).abs() < 1e-3);
-        assert!(b(0, 0) < b(1, 0) && b(0, 3) > b(1, 3));
+        // the first bucket's leads are at most 0.5 s, the last one's beyond 0.5 s
+        assert!(LEAD_BUCKETS >= 2);
+        let l = LEAD_BUCKETS - 1;
+        assert!(b(0, 0) < 1e-4, "{}", b(0, 0));
+        assert!((b(0, l) - 0.04).abs() < 1e-3 && (b(1, l) - 0.01).abs() < 1e-3);
+        assert!(b(0, 0) < b(1, 0) && b(0, l) > b(1, l));
         // the whole-lead score mixes the two
-        assert!(s0 > b(0, 0) && s0 < b(0, 3) && (s1 - 0.01).abs() < 1e-3);
+        assert!(s0 > b(0, 0) && s0 < b(0, l) && (s1 - 0.01).abs() < 1e-3);
         // a new scorer: too few points in a bucket, no score there
         let mut fresh = LeadScorer::new(1, 1.0);
         fresh.observe(Sample::new(0.0, [0.0; 3]));

@@ -1528,7 +1528,7 @@ impl Forecaster {
     /// parts' scores at its lead where every part has them ([`Forecaster::bucket_weights`],
     /// `ladder::weights_at`; the same pruning at each step): a candidate that forecasts the next
     /// tenths of a second best and the next second worse leads the path's start, not its end.
-    /// Chosen on the tuning sets: `scripts/split.json`'s 0.5292 → 0.5256, the simulator tuning
+    /// Chosen on the tuning sets: `scripts/split.json`'s 0.5292 → 0.5249, the simulator tuning
     /// recordings 0.804 → 0.799; holding the longest leads' weights past `score_horizon_s` gave
     /// ADE@2 0.4 % lower there than the whole-lead weights.
     ///

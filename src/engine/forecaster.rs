@@ -708,6 +708,21 @@ enum Pick {
     Imm,
 }
 
+impl Pick {
+    /// Its slot of the choice's scores ([`SLOTS`]: model 1, CV 2, CA 3, still 4, IMM 5); `None` for
+    /// hold, which is never scored.
+    fn slot(self) -> Option<usize> {
+        match self {
+            Pick::Model => Some(1),
+            Pick::Cv => Some(2),
+            Pick::Ca => Some(3),
+            Pick::Still => Some(4),
+            Pick::Imm => Some(5),
+            Pick::Hold => None,
+        }
+    }
+}
+
 fn default_fallback(c: &Candidates) -> Pick {
     if c.cv.is_some() {
         Pick::Cv
@@ -1538,6 +1553,7 @@ impl Forecaster {
         &self,
         c: &Candidates,
         scores: &[Option<f64>; SLOTS],
+        score_n: usize,
         f: &mut Forecast,
     ) -> Option<Vec<(Pick, f64)>> {
         let wt = |s: f64| 1.0 / s.max(1e-12);
@@ -1561,7 +1577,7 @@ impl Forecaster {
         if parts.len() < 2 || !(total > 0.0 && total.is_finite()) {
             return None;
         }
-        let by_bucket = self.bucket_weights(c, &parts);
+        let by_bucket = self.bucket_weights(c, &parts, score_n);
         let (origin, lead_s) = (self.blend_slots.1, self.cfg.score_horizon_s);
         for k in 0..f.len() {
             let lead = c.t.get(k).map_or(f64::INFINITY, |t| t - origin);
@@ -1569,12 +1585,11 @@ impl Forecaster {
             let at = by_bucket
                 .as_ref()
                 .and_then(|b| ladder::weights_at(b, lead, lead_s))
-                .map(|w| {
+                .map(|mut w| {
                     let best = w.iter().copied().fold(0.0, f64::max);
-                    let w: Vec<f64> = w
-                        .iter()
-                        .map(|&x| if x * BLEND_PRUNE >= best { x } else { 0.0 })
-                        .collect();
+                    w.iter_mut()
+                        .filter(|x| **x * BLEND_PRUNE < best)
+                        .for_each(|x| *x = 0.0);
                     let sum: f64 = w.iter().sum();
                     (w, sum)
                 })
@@ -1601,29 +1616,18 @@ impl Forecaster {
     }
 
     /// Per lead bucket of the ladder's scorer, the blend parts' weights (summing to 1) from their
-    /// scores over that bucket's leads, as the choice prices the whole-lead scores (less the
-    /// samples' noise, the model's plus its members' spread); `None` for a bucket where a part has
+    /// scores over that bucket's leads, priced as the whole-lead ones (`without_sample_noise`,
+    /// `priced_model_score` over the first `score_n` steps); `None` for a bucket where a part has
     /// no such score, and for all without the ladder.
     fn bucket_weights(
         &self,
         c: &Candidates,
         parts: &[(&Vec<[f64; 3]>, f64, Pick)],
+        score_n: usize,
     ) -> Option<Vec<Option<Vec<f64>>>> {
         let (slots, _) = self.blend_slots;
         slots[1]?;
         let partial = (self.cfg.partial_score_min_s > 0.0).then_some(self.cfg.partial_score_min_s);
-        let dt = if c.t.len() >= 2 { c.t[1] - c.t[0] } else { 1.0 };
-        let score_n =
-            ((self.cfg.score_horizon_s / dt - 1e-9).ceil() as usize).clamp(1, c.t.len().max(1));
-        let spread = c.model.as_ref().map_or(0.0, |m| m.members_msd(score_n));
-        let choice_slot = |p: Pick| match p {
-            Pick::Model => Some(1),
-            Pick::Cv => Some(2),
-            Pick::Ca => Some(3),
-            Pick::Still => Some(4),
-            Pick::Imm => Some(5),
-            Pick::Hold => None,
-        };
         Some(
             (0..ladder::LEAD_BUCKETS)
                 .map(|b| {
@@ -1631,14 +1635,10 @@ impl Forecaster {
                     for (s, slot) in sc.iter_mut().zip(slots) {
                         *s = slot.and_then(|k| self.lead.score_bucket(k, b, partial));
                     }
-                    let sc = without_sample_noise(sc, c.noise);
+                    let sc = priced_model_score(without_sample_noise(sc, c.noise), c, score_n);
                     let w: Option<Vec<f64>> = parts
                         .iter()
-                        .map(|p| {
-                            let i = choice_slot(p.2)?;
-                            let s = sc[i]? + if i == 1 { spread } else { 0.0 };
-                            Some(1.0 / s.max(1e-12))
-                        })
+                        .map(|p| Some(1.0 / sc[p.2.slot()?]?.max(1e-12)))
                         .collect();
                     let w = w.filter(|w| w.iter().all(|x| x.is_finite() && *x > 0.0))?;
                     let sum: f64 = w.iter().sum();
@@ -1806,7 +1806,7 @@ impl Predictor for Forecaster {
         let scale = self.cfg.band_normalized.then(|| difficulty(&c));
         let mut f = assemble(&c, pick, w, Some(&self.band), scale.as_deref());
         let weights = match self.cfg.choice {
-            Choice::Blend if !line => self.blend(&c, &scores, &mut f),
+            Choice::Blend if !line => self.blend(&c, &scores, score_n, &mut f),
             _ => None,
         };
         f.hypotheses = hypotheses(&c, weights.unwrap_or_else(|| vec![(pick, 1.0)]));
@@ -1974,7 +1974,10 @@ mod tests {
                 continue;
             };
             let parts = [(cv, 1.0, Pick::Cv), (ca, 1.0, Pick::Ca)];
-            let by_bucket = fc.bucket_weights(&c, &parts).expect("the ladder's slots");
+            let score_n = (fc.cfg.score_horizon_s / req.dt_s - 1e-9).ceil() as usize;
+            let by_bucket = fc
+                .bucket_weights(&c, &parts, score_n)
+                .expect("the ladder's slots");
             assert_eq!(by_bucket.len(), ladder::LEAD_BUCKETS);
             let (slots, _) = fc.blend_slots;
             for (b, w) in by_bucket.iter().enumerate() {
@@ -2169,13 +2172,13 @@ mod tests {
         let mut f = assemble(&c, Pick::Cv, 1.0, None, None);
         // MSE: CV 1, CA 9.9 (within BLEND_PRUNE = 10 times), IMM 10.1 (beyond), still none
         let scores = [None, None, Some(1.0), Some(9.9), None, Some(10.1)];
-        let w = fc.blend(&c, &scores, &mut f).expect("two candidates left");
+        let w = fc.blend(&c, &scores, 10, &mut f).expect("two candidates left");
         let picks: Vec<Pick> = w.iter().map(|x| x.0).collect();
         assert_eq!(picks, [Pick::Cv, Pick::Ca]);
         assert!((w[0].1 - 9.9 / 10.9).abs() < 1e-12, "{w:?}");
         // one candidate left: the pick alone
         let scores = [None, None, Some(1.0), Some(10.5), None, Some(20.0)];
-        assert!(fc.blend(&c, &scores, &mut f).is_none());
+        assert!(fc.blend(&c, &scores, 10, &mut f).is_none());
     }
 
     #[test]

@@ -295,7 +295,7 @@ impl LeadScorer {
     ///
     /// [`clear`]: LeadScorer::clear
     pub fn score(&self, slot: usize, partial: Option<f64>) -> Option<f64> {
-        let [(sq, w), (sq_slow, w_slow)] = *self.sums.get(slot)?;
+        let sums = *self.sums.get(slot)?;
         let from = self.full_from[slot]?;
         let first = self
             .full_from
@@ -306,17 +306,22 @@ impl LeadScorer {
         let last = self.last?.t;
         let reached = |min: f64| self.first_origin.is_some_and(|o| last - o >= min - 1e-9);
         let full = from <= last || (partial.is_some_and(reached) && from == first);
-        // the slow sums hold at least the fast ones' points (w_slow ≥ w ≥ MIN_POINTS)
-        (full && w >= MIN_POINTS).then(|| (sq / w * (sq_slow / w_slow)).sqrt())
+        full.then(|| memories_mean(sums, MIN_POINTS)).flatten()
     }
 
     /// [`LeadScorer::score`] over the points of lead bucket `b` alone (m²): `None` where the slot
     /// has no score or that bucket fewer than [`MIN_BUCKET_POINTS`] points.
     pub fn score_bucket(&self, slot: usize, b: usize, partial: Option<f64>) -> Option<f64> {
         self.score(slot, partial)?;
-        let [(sq, w), (sq_slow, w_slow)] = *self.bucket_sums.get(slot)?.get(b)?;
-        (w >= MIN_BUCKET_POINTS && w_slow > 0.0).then(|| (sq / w * (sq_slow / w_slow)).sqrt())
+        memories_mean(*self.bucket_sums.get(slot)?.get(b)?, MIN_BUCKET_POINTS)
     }
+}
+
+/// The geometric mean of the short and the long memory's mean squared errors of `sums` (decayed
+/// sums of squared errors and of points), once the short one has `min_points` points (the long
+/// one holds at least as many).
+fn memories_mean([(sq, w), (sq_slow, w_slow)]: [(f64, f64); 2], min_points: f64) -> Option<f64> {
+    (w >= min_points && w_slow > 0.0).then(|| (sq / w * (sq_slow / w_slow)).sqrt())
 }
 
 /// The lead bucket (`0..LEAD_BUCKETS`) of lead `lead` (s) over the scored lead `lead_s`: bucket

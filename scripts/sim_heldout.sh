@@ -10,7 +10,7 @@ cargo build --release --bin obstacle_forecaster
 B=target/release/obstacle_forecaster
 OUT=target/sim_heldout
 rm -rf "$OUT" && mkdir -p "$OUT"
-SCENARIOS="uav_takeoff uav_takeoff_circle_land uav_abrupt uav_square uav_figure8 uav_hover_wind projectile frisbee"
+SCENARIOS="uav_takeoff uav_takeoff_circle_land uav_abrupt uav_square uav_figure8 uav_hover_wind projectile frisbee pedestrian"
 for sc in $SCENARIOS; do
   "$B" simulate --scenario "$sc" --out "$OUT/$sc" --csv --seed 7 > /dev/null
   f=$(ls "$OUT/$sc"/*_pose.csv | grep -v truth)

@@ -3,14 +3,14 @@
 # noise, 2 ms stamp jitter, 1 % dropouts, 0.2 % outliers) at seeds 11, 12 and 13, scored with the
 # horizon protocol. Seed 7 is the held-out check (scripts/sim_heldout.sh) and is never used here.
 # Prints, per scenario, wsindy's ADE@1 over the best of cv-kf / ca-kf / hold for each seed, their
-# geometric mean and wsindy's 90 % coverage; then the geometric mean over all 24 recordings.
+# geometric mean and wsindy's 90 % coverage; then the geometric mean over all 27 recordings.
 # Usage: scripts/sim_tuning.sh [CONFIG.yaml]   (a ROS 2 parameter file for `eval --config`)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release --bin obstacle_forecaster >&2
 B=target/release/obstacle_forecaster
 T=target/sim_tuning
-SC="uav_takeoff uav_takeoff_circle_land uav_abrupt uav_square uav_figure8 uav_hover_wind projectile frisbee"
+SC="uav_takeoff uav_takeoff_circle_land uav_abrupt uav_square uav_figure8 uav_hover_wind projectile frisbee pedestrian"
 mkdir -p "$T"
 for s in 11 12 13; do
   for sc in $SC; do

@@ -23,6 +23,7 @@ const BAGS: &[(&str, &str)] = &[
     ("uav_hover_wind", "uav"),
     ("projectile", "projectile"),
     ("frisbee", "frisbee"),
+    ("pedestrian", "pedestrian"),
 ];
 
 fn command(name: &str) -> String {

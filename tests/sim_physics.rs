@@ -187,6 +187,60 @@ fn quadrotor_takes_off_overshoots_and_holds_altitude() {
 }
 
 #[test]
+fn the_pedestrian_walks_on_the_ground_at_walking_speeds_turning_no_faster_than_its_legs() {
+    for seed in [1, 2, 3] {
+        let r = sim::scenario(
+            "pedestrian",
+            &SimOptions {
+                seed,
+                sensor: perfect(50.0),
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let truth = &r.tracks[0].truth;
+        assert_eq!(r.tracks[0].id, "pedestrian");
+        assert_eq!(truth.len(), 1001, "20 s at 50 Hz");
+        assert!(
+            truth.iter().all(|s| s.p[2] == 0.0),
+            "seed {seed}: off the ground"
+        );
+        let vel: Vec<[f64; 2]> = truth
+            .windows(2)
+            .map(|w| {
+                let dt = w[1].t - w[0].t;
+                [(w[1].p[0] - w[0].p[0]) / dt, (w[1].p[1] - w[0].p[1]) / dt]
+            })
+            .collect();
+        let speed: Vec<f64> = vel.iter().map(|v| v[0].hypot(v[1])).collect();
+        assert!(
+            speed.iter().all(|&s| s < 1.6 + 1e-3),
+            "seed {seed}: too fast"
+        );
+        assert!(
+            speed[0] > 0.99,
+            "seed {seed}: not walking at the start ({})",
+            speed[0]
+        );
+        // the heading turns at most at a curve's 0.5 rad/s (where the walker moves)
+        for (w, s) in vel.windows(2).zip(speed.windows(2)) {
+            if s[0] > 0.3 && s[1] > 0.3 {
+                let turn = (w[0][0] * w[1][1] - w[0][1] * w[1][0])
+                    .atan2(w[0][0] * w[1][0] + w[0][1] * w[1][1]);
+                assert!(
+                    turn.abs() / 0.02 < 0.71,
+                    "seed {seed}: turning at {} rad/s",
+                    turn / 0.02
+                );
+            }
+        }
+        // it covers ground: at least 10 m of path in 20 s
+        let path: f64 = speed.iter().sum::<f64>() * 0.02;
+        assert!(path > 10.0, "seed {seed}: walked only {path} m");
+    }
+}
+
+#[test]
 fn quadrotor_circles_at_the_radius_and_banks_into_the_turn() {
     let r = run("uav_takeoff_circle", perfect(100.0));
     let t0 = r.t0_ns as f64 * 1e-9;
@@ -310,13 +364,22 @@ fn same_seed_same_run_other_seed_other_noise() {
         seed,
         ..Default::default()
     };
-    for name in ["uav_takeoff_circle", "uav_hover_wind", "frisbee"] {
+    for name in [
+        "uav_takeoff_circle",
+        "uav_hover_wind",
+        "frisbee",
+        "pedestrian",
+    ] {
         let a = sim::scenario(name, &opts(7)).unwrap();
         let b = sim::scenario(name, &opts(7)).unwrap();
         assert_eq!(a, b, "{name}: same seed, different run");
         let c = sim::scenario(name, &opts(8)).unwrap();
         assert_ne!(a.tracks[0].measured, c.tracks[0].measured, "{name}");
-        if name != "uav_hover_wind" {
+        if name == "pedestrian" {
+            // the seed draws the walker's route
+            assert_ne!(a.tracks[0].truth, c.tracks[0].truth, "{name}");
+        }
+        if !matches!(name, "uav_hover_wind" | "pedestrian") {
             // In calm air the seed only moves the sensor: without jitter the truth is the same.
             let still = |seed| {
                 let mut o = opts(seed);

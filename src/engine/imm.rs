@@ -26,7 +26,7 @@
 //!   probabilities 1/3 each.
 //!
 //! The fixed parameter set ([`ImmConfig::default`]): `q_cv = 0.1 m²/s³`, `q_ca = 2 m²/s⁵`,
-//! `q_ct = 0.1 m²/s³`, `q_turn = 0.1 rad²/s³`, `sojourn_s = 2 s`, `init_speed_sd = 10 m/s`,
+//! `q_ct = 0.01 m²/s³`, `q_turn = 0.01 rad²/s³`, `sojourn_s = 2 s`, `init_speed_sd = 10 m/s`,
 //! `init_accel_sd = 10 m/s²`, `init_turn_sd = 1 rad/s`, `r = max(σ̂², (0.01 m)²)` (see
 //! [`MeasNoise::AtLeast`]).
 //!

@@ -1,4 +1,4 @@
-//! The built-in simulator: quadrotor missions, projectiles and frisbees, seen through a noisy,
+//! The built-in simulator: quadrotor missions, projectiles, frisbees and a walking pedestrian, seen through a noisy,
 //! jittery, lossy position sensor. Pure Rust and deterministic: the same options and seed give
 //! bit-identical output (no wall clock, no global state; randomness from seeded ChaCha8).
 //!
@@ -21,6 +21,7 @@ pub mod body;
 pub mod frisbee;
 pub mod geometric;
 pub mod mission;
+pub mod pedestrian;
 pub mod plot;
 pub mod projectile;
 pub mod quadrotor;

@@ -4,6 +4,7 @@ use super::body::Body;
 use super::frisbee::{DiscParams, Frisbee};
 use super::geometric::GeometricGains;
 use super::mission::{Mission, Segment};
+use super::pedestrian::{Pedestrian, Route};
 use super::projectile::{Projectile, ProjectileParams};
 use super::quadrotor::QuadParams;
 use super::uav::Uav;
@@ -19,15 +20,18 @@ pub enum Kind {
     Projectile,
     /// A thrown disc.
     Frisbee,
+    /// A person walking on the ground.
+    Pedestrian,
 }
 
 impl Kind {
-    /// The obstacle id used in topic names: `uav`, `projectile`, `frisbee`.
+    /// The obstacle id used in topic names: `uav`, `projectile`, `frisbee`, `pedestrian`.
     pub fn id(&self) -> &'static str {
         match self {
             Kind::Uav => "uav",
             Kind::Projectile => "projectile",
             Kind::Frisbee => "frisbee",
+            Kind::Pedestrian => "pedestrian",
         }
     }
 }
@@ -104,6 +108,13 @@ pub const SCENARIOS: &[ScenarioInfo] = &[
         description: "Ultrastar disc (Hummel/frispy model) thrown level at 13 m/s from 1 m, 62 rad/s spin, until it lands",
         kind: Kind::Frisbee,
         default_duration_s: 10.0,
+        windy: false,
+    },
+    ScenarioInfo {
+        name: "pedestrian",
+        description: "a person walking on the ground at 1.0-1.6 m/s: seeded straight legs, curves (0.15-0.5 rad/s) and stops",
+        kind: Kind::Pedestrian,
+        default_duration_s: 20.0,
         windy: false,
     },
 ];
@@ -192,7 +203,8 @@ pub fn mission_segments(name: &str) -> Option<Vec<Segment>> {
     })
 }
 
-/// Builds the body of scenario `info` for a run of `duration_s`, drawing wind from `wind_rng`.
+/// Builds the body of scenario `info` for a run of `duration_s`, drawing wind (or a walker's
+/// route) from `wind_rng`.
 pub fn build(
     info: &ScenarioInfo,
     wind: Option<&WindConfig>,
@@ -229,5 +241,6 @@ pub fn build(
         }
         Kind::Projectile => Box::new(Projectile::new(ProjectileParams::baseball())?),
         Kind::Frisbee => Box::new(Frisbee::new(DiscParams::default())?),
+        Kind::Pedestrian => Box::new(Pedestrian::new(Route::draw(duration_s, wind_rng))?),
     })
 }

@@ -112,11 +112,13 @@ const BLEND_PRUNE: f64 = 10.0;
 const CLEAN_LINE_S: f64 = 1.5;
 
 /// Process-noise scales of the IMM filters run beside the fits (multiples of the in-project
-/// peer's fixed set, `ImmConfig::default`): the peer's own, and one for manoeuvring flight;
-/// the better-scored one is the candidate (chosen on the tuning set of `scripts/split.json`; a third
-/// filter at 0.003–0.3 × scored 0.558–0.560 there against 0.563, but 0.691–0.710 on the validation
-/// set against 0.694, so the tuning set could not choose its scale and it was left out).
-const IMM_Q_SCALES: [f64; 2] = [1.0, 100.0];
+/// peer's fixed set, `ImmConfig::default`): the peer's own, one for manoeuvring flight and one for
+/// smooth motion (a walker's easy curves, a long steady turn); the best-scored one is the candidate
+/// (chosen on the tuning sets: `scripts/split.json`'s 0.5249 → 0.5199 / 0.5197 / 0.5201 / 0.5207 /
+/// 0.5213 with a third filter at 0.1 / 0.03 / 0.15 / 0.2 / 0.3 ×, 0.5202 at 0.01 ×, the simulator
+/// tuning recordings 0.797 → 0.793 / 0.796 / 0.792 / 0.792 / 0.791, 0.801 at 0.01 ×; 0.15 × is the
+/// best on both together).
+const IMM_Q_SCALES: [f64; 3] = [1.0, 100.0, 0.15];
 
 /// Number of IMM filters (their slots of the ladder's per-sample scorer follow the rungs', CV's,
 /// CA's and still's).
@@ -2136,7 +2138,7 @@ mod tests {
             let t = 6.0 + 0.02 * k as f64;
             fc.push(Sample::new(t, circle(t)));
         }
-        let (c, _, _) = fc.ladder_candidates(&req, [None, None]);
+        let (c, _, _) = fc.ladder_candidates(&req, std::array::from_fn(|_| None));
         let m = c.model.as_ref().expect("the installed model is simulated");
         let miss = |k: usize| {
             let q = circle(6.3 + 0.1 * (k + 1) as f64);

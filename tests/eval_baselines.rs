@@ -190,3 +190,111 @@ fn no_panic_on_degenerate_input() {
         }
     }
 }
+
+/// The Kalman and IMM filters, gated (their defaults) or not.
+fn gated_filters(gate: bool) -> Vec<(&'static str, Box<dyn Predictor>)> {
+    use obstacle_forecaster::engine::imm::{Imm, ImmConfig};
+    let g = |on: bool, v: Option<f64>| if on { v } else { None };
+    let cv = KalmanConfig::cv();
+    let ca = KalmanConfig::ca();
+    let imm = ImmConfig::default();
+    vec![
+        (
+            "cv-kf",
+            Box::new(CvKalman::new(KalmanConfig {
+                gate: g(gate, cv.gate),
+                ..cv
+            })),
+        ),
+        (
+            "ca-kf",
+            Box::new(CaKalman::new(KalmanConfig {
+                gate: g(gate, ca.gate),
+                ..ca
+            })),
+        ),
+        (
+            "imm",
+            Box::new(Imm::new(ImmConfig {
+                gate: g(gate, imm.gate),
+                ..imm
+            })),
+        ),
+    ]
+}
+
+/// Largest distance over a forecast's steps from the line `at` (m).
+fn miss(p: &mut dyn Predictor, t_last: f64, at: impl Fn(f64) -> [f64; 3]) -> f64 {
+    let f = p.forecast(&req());
+    f.median
+        .iter()
+        .enumerate()
+        .map(|(k, m)| {
+            let q = at(t_last + (k + 1) as f64 * 0.1);
+            (0..3).map(|a| (m[a] - q[a]).powi(2)).sum::<f64>().sqrt()
+        })
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn the_gate_skips_an_isolated_outlier_and_follows_a_jump_that_persists() {
+    let at = |t: f64| [1.0 + 1.2 * t, -0.5 * t, 2.0];
+    let ts = stamps(200);
+    let n = ts.len();
+    for gate in [true, false] {
+        for (name, mut f) in gated_filters(gate) {
+            // a 1 m outlier ten samples before the end, then the newest sample an outlier too
+            for (i, &t) in ts.iter().enumerate() {
+                let mut p = at(t);
+                if i == n - 10 {
+                    p[0] += 1.0;
+                }
+                f.push(Sample::new(t, p));
+            }
+            let before_last = miss(f.as_mut(), ts[n - 1], at);
+            let mut q = at(ts[n - 1] + 0.02);
+            q[1] += 1.0;
+            f.push(Sample::new(ts[n - 1] + 0.02, q));
+            let after_last = miss(f.as_mut(), ts[n - 1] + 0.02, at);
+            if gate {
+                assert!(before_last < 1e-3, "{name}: {before_last} m off the line");
+                assert!(after_last < 1e-3, "{name}: {after_last} m off the line");
+            } else {
+                assert!(
+                    before_last.max(after_last) > 0.05,
+                    "{name}: ungated, the outliers should show ({before_last}, {after_last})"
+                );
+            }
+        }
+    }
+    // a jump that persists: taken from its second sample on, the gated filters follow it as the
+    // ungated ones do, one sample late
+    let jump = |gate: bool| -> Vec<(&'static str, f64)> {
+        gated_filters(gate)
+            .into_iter()
+            .map(|(name, mut f)| {
+                for &t in &ts {
+                    f.push(Sample::new(t, at(t)));
+                }
+                let t0 = ts[n - 1];
+                for k in 1..=30 {
+                    let t = t0 + 0.02 * k as f64;
+                    let mut p = at(t);
+                    p[2] += 1.0;
+                    f.push(Sample::new(t, p));
+                }
+                (name, f.forecast(&req()).median[0][2])
+            })
+            .collect()
+    };
+    for ((name, z), (_, z_ungated)) in jump(true).into_iter().zip(jump(false)) {
+        assert!(
+            z > 2.5,
+            "{name}: 0.6 s after the 1 m jump the forecast starts at z = {z}"
+        );
+        assert!(
+            (z - z_ungated).abs() < 0.1,
+            "{name}: gated z = {z}, ungated {z_ungated}"
+        );
+    }
+}

@@ -19,6 +19,12 @@
 //!   estimate raises it on data noisier than that. With [`MeasNoise::Fixed`], `r` as given.
 //! - Start: `p` = first sample, `v` = 0, `a` = 0, with standard deviations
 //!   `sqrt(r)`, `init_speed_sd` (m/s) and `init_accel_sd` (m/s²).
+//! - Validation gate (`gate`, default [`OUTLIER_GATE`]): a sample whose innovation's squared
+//!   Mahalanobis distance (over the three axes) exceeds it is skipped as an outlier — the filter
+//!   keeps its state and predicts over the sample — unless the sample before it was outside the
+//!   gate too: a jump that persists (a manoeuvre, a teleport) is followed from its second sample
+//!   on, every sample taken until one falls inside the gate again. Forecasts count
+//!   their lead from the newest accepted sample whether or not the filter took it.
 //!
 //! Defaults ([`KalmanConfig::cv`], [`KalmanConfig::ca`]): `r = max(σ̂², (0.05 m)²)`,
 //! `q = 1 m²/s³` (CV) and `q = 10 m²/s⁵` (CA), fixed (not scaled with the data),
@@ -55,6 +61,12 @@ use nalgebra::{SMatrix, SVector};
 
 /// Most forecast steps a baseline produces for one request (guards absurd requests).
 pub const MAX_STEPS: usize = 100_000;
+
+/// The Kalman and IMM filters' validation gate: the squared Mahalanobis distance of a position
+/// innovation (3 degrees of freedom) beyond which an isolated sample is skipped as an outlier
+/// (a χ²₃ variable exceeds 25 with probability 1.6 · 10⁻⁵), unless the sample before it was
+/// outside the gate too.
+pub const OUTLIER_GATE: f64 = 25.0;
 
 /// χ² quantiles for 1, 2, 3 degrees of freedom at 50 % and 90 %.
 const CHI2_50: [f64; 3] = [0.454_936_4, 1.386_294_4, 2.365_973_9];
@@ -318,6 +330,9 @@ pub struct KalmanConfig {
     pub init_accel_sd: f64,
     /// A step longer than this, s, restarts the history and the filter.
     pub gap_s: f64,
+    /// Validation gate (squared Mahalanobis distance of the innovation) beyond which a sample is
+    /// skipped when the one before it was inside; `None`: every sample updates.
+    pub gate: Option<f64>,
 }
 
 impl KalmanConfig {
@@ -330,6 +345,7 @@ impl KalmanConfig {
             init_speed_sd: 10.0,
             init_accel_sd: 10.0,
             gap_s: 1.0,
+            gate: Some(OUTLIER_GATE),
         }
     }
     /// Default CA settings: `q = 10 m²/s⁵`, `r = max(σ̂², (0.05 m)²)`.
@@ -341,6 +357,7 @@ impl KalmanConfig {
             init_speed_sd: 10.0,
             init_accel_sd: 10.0,
             gap_s: 1.0,
+            gate: Some(OUTLIER_GATE),
         }
     }
 }
@@ -358,6 +375,8 @@ struct AxisFilter<const N: usize> {
     t: f64,
     /// Updates since the (re)start.
     updates: usize,
+    /// Whether the last sample was outside the gate (skipped, or taken after a skipped one).
+    outside: bool,
 }
 
 impl<const N: usize> AxisFilter<N> {
@@ -368,6 +387,7 @@ impl<const N: usize> AxisFilter<N> {
             p: SMatrix::zeros(),
             t: 0.0,
             updates: 0,
+            outside: false,
         }
     }
 
@@ -413,6 +433,7 @@ impl<const N: usize> AxisFilter<N> {
         }
         self.t = s.t;
         self.updates = 1;
+        self.outside = false;
     }
 
     fn update(&mut self, s: &Sample, r: f64) {
@@ -421,6 +442,13 @@ impl<const N: usize> AxisFilter<N> {
         let x = f * self.x;
         let p = f * self.p * f.transpose() + self.process(dt);
         let innov_var = p[(0, 0)] + r;
+        let d2 = (0..3).map(|a| (s.p[a] - x[(0, a)]).powi(2)).sum::<f64>() / innov_var;
+        let out = self.cfg.gate.is_some_and(|g| d2 > g);
+        let skip = out && !self.outside;
+        self.outside = out;
+        if skip {
+            return;
+        }
         let k: SVector<f64, N> = p.column(0) / innov_var;
         let mut xn = x;
         for a in 0..3 {
@@ -615,8 +643,10 @@ impl<const N: usize> Predictor for KalmanPredictor<N> {
         };
         let r = self.measurement_variance();
         let filter = &self.filter;
+        // the lead counts from the newest sample, which the gate may have skipped
+        let lag = (last.t - filter.t).max(0.0);
         let mut f = gaussian_forecast(last, self.hist.as_slice(), req, |tau| {
-            let (p, var) = filter.predict(tau, r);
+            let (p, var) = filter.predict(lag + tau, r);
             Some((p, isotropic(var)))
         });
         f.state = filter.state();

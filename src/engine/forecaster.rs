@@ -2174,7 +2174,9 @@ mod tests {
         let mut f = assemble(&c, Pick::Cv, 1.0, None, None);
         // MSE: CV 1, CA 9.9 (within BLEND_PRUNE = 10 times), IMM 10.1 (beyond), still none
         let scores = [None, None, Some(1.0), Some(9.9), None, Some(10.1)];
-        let w = fc.blend(&c, &scores, 10, &mut f).expect("two candidates left");
+        let w = fc
+            .blend(&c, &scores, 10, &mut f)
+            .expect("two candidates left");
         let picks: Vec<Pick> = w.iter().map(|x| x.0).collect();
         assert_eq!(picks, [Pick::Cv, Pick::Ca]);
         assert!((w[0].1 - 9.9 / 10.9).abs() < 1e-12, "{w:?}");

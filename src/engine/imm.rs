@@ -18,6 +18,9 @@
 //!   mix into CA starts from the acceleration of the turn), `az` carried.
 //! - Measurement: position with variance `r` (m²) on each axis: by default `max(σ̂², r)` with
 //!   `σ̂` estimated online from the data by [`NoiseEstimator`] ([`MeasNoise::AtLeast`]).
+//! - Validation gate (`gate`, default [`OUTLIER_GATE`]): a sample whose innovation is beyond
+//!   the gate under every mode is skipped as an outlier (the filter predicts over it), unless the
+//!   sample before it was outside the gate too, as for the Kalman baselines.
 //! - Mode switching: a continuous-time Markov chain with mean sojourn `sojourn_s` in each mode,
 //!   leaving it equally to either other mode: over a step `dt`, `π_ii = exp(−dt / sojourn_s)`,
 //!   `π_ij = (1 − π_ii) / 2` — so irregular steps switch as much per second as regular ones.
@@ -28,7 +31,7 @@
 //! The fixed parameter set ([`ImmConfig::default`]): `q_cv = 0.1 m²/s³`, `q_ca = 2 m²/s⁵`,
 //! `q_ct = 0.01 m²/s³`, `q_turn = 0.01 rad²/s³`, `sojourn_s = 2 s`, `init_speed_sd = 10 m/s`,
 //! `init_accel_sd = 10 m/s²`, `init_turn_sd = 1 rad/s`, `r = max(σ̂², (0.01 m)²)` (see
-//! [`MeasNoise::AtLeast`]).
+//! [`MeasNoise::AtLeast`]), `gate = 25`.
 //!
 //! # Forecast
 //! Each mode's posterior is predicted to the lead time `τ` in one step of its own model; the mode
@@ -39,7 +42,7 @@
 //! state is the mixture's position and velocity at the last update, with the covariance
 //! `Σ μ_j (P_j + (x_j − x)(x_j − x)ᵀ)` of those six components.
 
-use super::baselines::{early_forecast, filter_history, gaussian_forecast};
+use super::baselines::{early_forecast, filter_history, gaussian_forecast, OUTLIER_GATE};
 use super::history::History;
 use super::meas_noise::{MeasNoise, NoiseEstimator};
 use super::state::StateEstimate;
@@ -97,6 +100,11 @@ pub struct ImmConfig {
     pub init_turn_sd: f64,
     /// A step longer than this, s, restarts the history and the filter.
     pub gap_s: f64,
+    /// Validation gate: a sample whose innovation's squared Mahalanobis distance exceeds this
+    /// under every mode is skipped as an outlier (the filter predicts over it), unless the
+    /// sample before it was outside the gate too (a jump that persists is followed); `None`:
+    /// every sample updates.
+    pub gate: Option<f64>,
 }
 
 impl Default for ImmConfig {
@@ -113,6 +121,7 @@ impl Default for ImmConfig {
             init_accel_sd: 10.0,
             init_turn_sd: 1.0,
             gap_s: 1.0,
+            gate: Some(OUTLIER_GATE),
         }
     }
 }
@@ -321,8 +330,9 @@ fn sandwich(f: &M, m: &M) -> M {
 }
 
 /// Kalman update of `(x, p)` with position `z` of variance `r`; the log-likelihood of the
-/// innovation; `None` when the innovation covariance is not positive definite.
-fn update(x: &X, p: &M, z: &[f64; 3], r: f64) -> Option<(X, M, f64)> {
+/// innovation and its squared Mahalanobis distance; `None` when the innovation covariance is not
+/// positive definite.
+fn update(x: &X, p: &M, z: &[f64; 3], r: f64) -> Option<(X, M, f64, f64)> {
     let s = p.fixed_view::<3, 3>(0, 0) + SMatrix::<f64, 3, 3>::identity() * r;
     let chol = s.cholesky()?;
     let nu = SVector::<f64, 3>::new(z[0] - x[0], z[1] - x[1], z[2] - x[2]);
@@ -334,8 +344,9 @@ fn update(x: &X, p: &M, z: &[f64; 3], r: f64) -> Option<(X, M, f64)> {
     cols -= &k;
     let pn = sandwich(&ikh, p) + k * k.transpose() * r;
     let ln_det = 2.0 * chol.l().diagonal().iter().map(|d| d.ln()).sum::<f64>();
-    let ll = -0.5 * (nu.dot(&chol.solve(&nu)) + ln_det + 3.0 * LN_2PI);
-    Some((xn, (pn + pn.transpose()) * 0.5, ll))
+    let d2 = nu.dot(&chol.solve(&nu));
+    let ll = -0.5 * (d2 + ln_det + 3.0 * LN_2PI);
+    Some((xn, (pn + pn.transpose()) * 0.5, ll, d2))
 }
 
 /// The IMM predictor (see the module doc).
@@ -351,6 +362,8 @@ pub struct Imm {
     t: f64,
     /// Updates since the (re)start.
     updates: usize,
+    /// Whether the last sample was outside the gate (skipped, or taken after a skipped one).
+    outside: bool,
 }
 
 impl Imm {
@@ -362,9 +375,10 @@ impl Imm {
             return None;
         }
         let n = super::baselines::steps_of(req);
+        let lag = self.lag();
         let mut out = Vec::with_capacity(n);
         for k in 0..n {
-            let tau = (k + 1) as f64 * req.dt_s;
+            let tau = lag + (k + 1) as f64 * req.dt_s;
             let modes: [[f64; 3]; 3] =
                 std::array::from_fn(|j| stage_position(MODES[j], &self.x[j], tau));
             let mean: [f64; 3] =
@@ -375,6 +389,12 @@ impl Imm {
             out.push(mean);
         }
         Some(out)
+    }
+
+    /// Time from the last update to the newest accepted sample, s (> 0 when the gate skipped
+    /// that sample): forecasts count their lead from the sample.
+    fn lag(&self) -> f64 {
+        self.hist.last().map_or(0.0, |s| (s.t - self.t).max(0.0))
     }
 
     /// An IMM with the given settings.
@@ -388,6 +408,7 @@ impl Imm {
             mu: [1.0 / 3.0; 3],
             t: 0.0,
             updates: 0,
+            outside: false,
         }
     }
 
@@ -426,6 +447,7 @@ impl Imm {
         self.mu = [1.0 / 3.0; 3];
         self.t = s.t;
         self.updates = 1;
+        self.outside = false;
     }
 
     /// The mixed initial condition of mode `j`: the estimates of the modes weighed by `w`, each
@@ -526,12 +548,20 @@ impl Imm {
         let mut nx = [X::zeros(); 3];
         let mut np = [M::zeros(); 3];
         let mut ll = [0.0; 3];
+        let mut d2 = f64::INFINITY;
         for j in 0..3 {
             let w: [f64; 3] = std::array::from_fn(|i| pi(i, j) * self.mu[i] / c[j]);
             let (x0, p0) = self.mixed(j, &w);
             let (xp, pp) = predict(MODES[j], &self.cfg, &x0, &p0, dt);
-            let (xu, pu, l) = update(&xp, &pp, &s.p, r)?;
+            let (xu, pu, l, d) = update(&xp, &pp, &s.p, r)?;
             (nx[j], np[j], ll[j]) = (xu, pu, l + c[j].ln());
+            d2 = d2.min(d);
+        }
+        let out = self.cfg.gate.is_some_and(|g| d2 > g);
+        let skip = out && !self.outside;
+        self.outside = out;
+        if skip {
+            return Some(());
         }
         let top = ll.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         let e = ll.map(|l| (l - top).exp());
@@ -566,10 +596,11 @@ impl Predictor for Imm {
             return early_forecast(&self.hist, req);
         };
         let r = self.measurement_variance();
+        let lag = self.lag();
         let (cfg, x, p, mu) = (&self.cfg, &self.x, &self.p, self.mu);
         let mut f = gaussian_forecast(last, self.hist.as_slice(), req, |tau| {
             let modes: [([f64; 3], [[f64; 3]; 3]); 3] =
-                std::array::from_fn(|j| predict_position(MODES[j], cfg, &x[j], &p[j], tau));
+                std::array::from_fn(|j| predict_position(MODES[j], cfg, &x[j], &p[j], lag + tau));
             let mean: [f64; 3] =
                 std::array::from_fn(|a| (0..3).map(|j| mu[j] * modes[j].0[a]).sum());
             let mut cov = [[0.0; 3]; 3];
@@ -622,7 +653,7 @@ mod tests {
         }
         let dense = M::from_fn(|_, _| rnd());
         assert_eq!(sandwich(&dense, &p), dense * p * dense.transpose());
-        let (_, pu, _) = update(&x, &p, &[0.1, -0.2, 0.3], 1e-4).expect("positive definite");
+        let (_, pu, _, _) = update(&x, &p, &[0.1, -0.2, 0.3], 1e-4).expect("positive definite");
         let s = p.fixed_view::<3, 3>(0, 0) + SMatrix::<f64, 3, 3>::identity() * 1e-4;
         let kg = s
             .cholesky()

@@ -113,13 +113,12 @@ const CLEAN_LINE_S: f64 = 1.5;
 
 /// Process-noise scales of the IMM filters run beside the fits (multiples of the in-project
 /// peer's fixed set, `ImmConfig::default`): the peer's own, one for manoeuvring flight and one for
-/// smooth motion (a walker's easy curves, a long steady turn); the best-scored one is the candidate.
-/// Chosen on the tuning sets (`scripts/split.json`'s tuning set / the simulator tuning
-/// recordings), with the filters' validation gate: the manoeuvring filter at 10 / 15 / 30 / 50 /
-/// 100 / 300 × gave 0.5217 / 0.5208 / 0.5195 / 0.5202 / 0.5205 / 0.5203 and 0.767 / 0.769 / 0.767
-/// / 0.771 / 0.777 / 0.784; with it at 30 ×, the smooth one at 0.1 / 0.15 / 0.3 × gave 0.5193 /
-/// 0.5195 / 0.5207 and 0.769 / 0.767 / 0.766 (without a smooth filter and the gate: 0.5249, 0.797).
-const IMM_Q_SCALES: [f64; 3] = [1.0, 30.0, 0.15];
+/// smooth motion (a walker's easy curves, a long steady turn); the best-scored one is the candidate
+/// (chosen on the tuning sets: `scripts/split.json`'s 0.5249 → 0.5199 / 0.5197 / 0.5201 / 0.5207 /
+/// 0.5213 with a third filter at 0.1 / 0.03 / 0.15 / 0.2 / 0.3 ×, 0.5202 at 0.01 ×, the simulator
+/// tuning recordings 0.797 → 0.793 / 0.796 / 0.792 / 0.792 / 0.791, 0.801 at 0.01 ×; 0.15 × is the
+/// best on both together).
+const IMM_Q_SCALES: [f64; 3] = [1.0, 100.0, 0.15];
 
 /// Number of IMM filters (their slots of the ladder's per-sample scorer follow the rungs', CV's,
 /// CA's and still's).
@@ -130,15 +129,11 @@ const IMM_SLOTS: usize = IMM_Q_SCALES.len();
 const BANK_AFTER_RUNGS: usize = 3 + IMM_SLOTS;
 
 /// Process-noise PSDs of the CV Kalman filters run beside the fits, as multiples of the
-/// measurement variance (s⁻³; `baselines::CvBank`): two decades of long memories, from a line's
-/// slow drift to a walker's easy changes of speed (the IMM filters follow the manoeuvres). The
-/// best-scored one is the CV candidate where it scores better than the least-squares line. Chosen
-/// on the tuning sets with the filters' validation gate: {10², 10³, 10⁴}, {10¹, 10², 10³},
-/// {3, 30, 300}, {1, 10, 100}, {1, 10, 100, 10³} and {10¹, …, 10⁴} gave `scripts/split.json`'s
-/// tuning set 0.5195 / 0.5198 / 0.5199 / 0.5197 / 0.5198 / 0.5195 and the simulator tuning
-/// recordings 0.767 / 0.761 / 0.760 / 0.760 / 0.761 / 0.767 (without the gate, no bank and grids
-/// from one ratio to six between 1 and 10⁶ were tried; a CA bank as well, which lost).
-const CV_BANK_RATIOS: [f64; 3] = [1e0, 1e1, 1e2];
+/// measurement variance (s⁻³; `baselines::CvBank`): three decades from a line's slow drift to a
+/// pedestrian's or a drone's turns. The best-scored one is the CV candidate where it scores better
+/// than the least-squares line (chosen on the tuning set of `scripts/split.json`: no bank, and
+/// grids from one ratio to six between 1 and 10⁶ were tried; a CA bank as well, which lost).
+const CV_BANK_RATIOS: [f64; 3] = [1e2, 1e3, 1e4];
 
 /// Samples of the jerk fit: the cubic through the newest four kept samples of the shortest rung's
 /// (thinned) window, extrapolated with its jerk (`p + v t + a t²/2 + j t³/6`) up to

@@ -29,9 +29,9 @@
 //! 5. Fallbacks, always computed (they are cheap): least-squares constant velocity and constant
 //!    acceleration over the last `fallback_fit_s` of samples (at least 2 / 3 samples; with the
 //!    ladder, over the longest clean span, and in free fall with `gravity_mps2` fixed), and *still*
-//!    (`choice_still`): the CV fit's position at the newest stamp, held. With the ladder, two IMM
+//!    (`choice_still`): the CV fit's position at the newest stamp, held. With the ladder, three IMM
 //!    filters and a bank of CV Kalman filters run beside the fits on every sample
-//!    (`IMM_Q_SCALES`, `CV_BANK_RATIOS`): the better-scored IMM path is a candidate, and the
+//!    (`IMM_Q_SCALES`, `CV_BANK_RATIOS`): the best-scored IMM path is a candidate, and the
 //!    best-scored bank filter's path is the CV candidate where it scores better than the line.
 //!    The jerk fit (a cubic through the newest `JERK_FIT_SAMPLES` samples, extrapolated with its
 //!    jerk) is scored too: where no parabola is clean over a rung, it is the CA candidate when it
@@ -990,14 +990,14 @@ pub struct Forecaster {
     /// Window lengths of the ladder, s (`window_mode: ladder`).
     rungs: Vec<f64>,
     /// Per-sample scores of the rungs' models (slots `0..rungs.len()`), then CV, CA, still, the
-    /// two IMM filters, the filters of the CV bank and the jerk fit.
+    /// IMM filters, the filters of the CV bank and the jerk fit.
     lead: LeadScorer,
     /// The ladder scorer's slot of each choice slot (model, CV, CA, still, IMM) of the latest
     /// ladder candidates (`None`: not a ladder slot), and their origin (s): the blend's per-lead
     /// weights read those slots' scores.
     blend_slots: ([Option<usize>; SLOTS], f64),
     /// The interacting-multiple-model filters (CV, CA, coordinated turn; `imm.rs`) run on the same
-    /// samples, one per process-noise scale of [`IMM_Q_SCALES`]: the better-scored one's path is a
+    /// samples, one per process-noise scale of [`IMM_Q_SCALES`]: the best-scored one's path is a
     /// candidate of the choice ([`Candidates::imm`]; the elastic window uses the first).
     imm: [Imm; IMM_SLOTS],
     /// The CV Kalman filters of [`CV_BANK_RATIOS`], on the same samples (their measurement
@@ -1269,7 +1269,7 @@ impl Forecaster {
         self.imm[k].mean_path(req)
     }
 
-    /// The IMM filters this window mode uses: both for the ladder, the first for the elastic window.
+    /// The IMM filters this window mode uses: all for the ladder, the first for the elastic window.
     fn imm_used(&self) -> usize {
         match self.cfg.window_mode {
             WindowMode::Ladder => self.imm.len(),
@@ -1366,7 +1366,7 @@ impl Forecaster {
     /// every rung of the installed identification simulated from the newest samples, every rung's
     /// model path, the fallbacks, the IMM filters' paths `imm`, the CV bank's paths and the jerk
     /// fit's path registered with the per-sample scorer; the installed preferred rung (or, without
-    /// a model, the best-scored rung with one) gives the model, the better-scored IMM path is
+    /// a model, the best-scored rung with one) gives the model, the best-scored IMM path is
     /// [`Candidates::imm`], the best-scored bank filter replaces the least-squares
     /// [`Candidates::cv`] where it scores better and the line is not clean, and the jerk fit
     /// replaces the parabola of [`Candidates::ca`] where no parabola is clean and it scores below
@@ -1443,7 +1443,7 @@ impl Forecaster {
             self.lead
                 .add(origin, &c.t, &paths, self.cfg.score_horizon_s);
         }
-        // the better-scored IMM filter (the first while neither has a score)
+        // the best-scored IMM filter (the first while none has a score)
         let imm_k = (0..IMM_SLOTS)
             .filter_map(|k| score(n_rungs + 3 + k).map(|s| (k, s)))
             .min_by(by_score)

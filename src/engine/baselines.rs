@@ -68,6 +68,16 @@ pub const MAX_STEPS: usize = 100_000;
 /// outside the gate too.
 pub const OUTLIER_GATE: f64 = 25.0;
 
+/// The validation gate's decision on a sample at squared Mahalanobis distance `d2`: skip it when
+/// it is beyond `gate` and the sample before was not (`outside`, which this updates: whether the
+/// latest sample was beyond the gate).
+pub(crate) fn gate_skips(gate: Option<f64>, d2: f64, outside: &mut bool) -> bool {
+    let out = gate.is_some_and(|g| d2 > g);
+    let skip = out && !*outside;
+    *outside = out;
+    skip
+}
+
 /// χ² quantiles for 1, 2, 3 degrees of freedom at 50 % and 90 %.
 const CHI2_50: [f64; 3] = [0.454_936_4, 1.386_294_4, 2.365_973_9];
 const CHI2_90: [f64; 3] = [2.705_543_5, 4.605_170_2, 6.251_388_6];
@@ -443,10 +453,7 @@ impl<const N: usize> AxisFilter<N> {
         let p = f * self.p * f.transpose() + self.process(dt);
         let innov_var = p[(0, 0)] + r;
         let d2 = (0..3).map(|a| (s.p[a] - x[(0, a)]).powi(2)).sum::<f64>() / innov_var;
-        let out = self.cfg.gate.is_some_and(|g| d2 > g);
-        let skip = out && !self.outside;
-        self.outside = out;
-        if skip {
+        if gate_skips(self.cfg.gate, d2, &mut self.outside) {
             return;
         }
         let k: SVector<f64, N> = p.column(0) / innov_var;

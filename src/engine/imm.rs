@@ -42,7 +42,9 @@
 //! state is the mixture's position and velocity at the last update, with the covariance
 //! `Σ μ_j (P_j + (x_j − x)(x_j − x)ᵀ)` of those six components.
 
-use super::baselines::{early_forecast, filter_history, gaussian_forecast, OUTLIER_GATE};
+use super::baselines::{
+    early_forecast, filter_history, gate_skips, gaussian_forecast, OUTLIER_GATE,
+};
 use super::history::History;
 use super::meas_noise::{MeasNoise, NoiseEstimator};
 use super::state::StateEstimate;
@@ -557,10 +559,7 @@ impl Imm {
             (nx[j], np[j], ll[j]) = (xu, pu, l + c[j].ln());
             d2 = d2.min(d);
         }
-        let out = self.cfg.gate.is_some_and(|g| d2 > g);
-        let skip = out && !self.outside;
-        self.outside = out;
-        if skip {
+        if gate_skips(self.cfg.gate, d2, &mut self.outside) {
             return Some(());
         }
         let top = ll.iter().copied().fold(f64::NEG_INFINITY, f64::max);

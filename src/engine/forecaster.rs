@@ -1581,26 +1581,26 @@ impl Forecaster {
         }
         let by_bucket = self.bucket_weights(c, &parts, score_n);
         let (origin, lead_s) = (self.blend_slots.1, self.cfg.score_horizon_s);
+        let mut w = Vec::with_capacity(parts.len());
         for k in 0..f.len() {
             let lead = c.t.get(k).map_or(f64::INFINITY, |t| t - origin);
             // the parts' weights at this lead (those far behind the best left out), else overall
             let at = by_bucket
                 .as_ref()
-                .and_then(|b| ladder::weights_at(b, lead, lead_s))
-                .map(|mut w| {
+                .filter(|b| ladder::weights_at(b, lead, lead_s, &mut w))
+                .map(|_| {
                     let best = w.iter().copied().fold(0.0, f64::max);
                     w.iter_mut()
                         .filter(|x| **x * BLEND_PRUNE < best)
                         .for_each(|x| *x = 0.0);
-                    let sum: f64 = w.iter().sum();
-                    (w, sum)
+                    w.iter().sum::<f64>()
                 })
-                .filter(|(_, sum)| *sum > 0.0 && sum.is_finite());
-            let b: [f64; 3] = match &at {
-                Some((w, sum)) => std::array::from_fn(|i| {
+                .filter(|sum| *sum > 0.0 && sum.is_finite());
+            let b: [f64; 3] = match at {
+                Some(sum) => std::array::from_fn(|i| {
                     parts
                         .iter()
-                        .zip(w)
+                        .zip(&w)
                         .map(|((p, _, _), w)| p[k][i] * w)
                         .sum::<f64>()
                         / sum

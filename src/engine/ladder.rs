@@ -333,32 +333,46 @@ pub fn bucket_of(lead: f64, lead_s: f64) -> usize {
 }
 
 /// The blend's weights at lead `lead` (s) from the per-bucket weights `by_bucket` (each summing to
-/// 1, `None` where a bucket has none): linear between the buckets' centres, those of the first
-/// bucket below its centre and of the last one beyond its centre (also past `lead_s`, where no lead
-/// is scored: the longest scored leads are the best evidence there). `None` where a bucket it needs
-/// has none.
-pub fn weights_at(by_bucket: &[Option<Vec<f64>>], lead: f64, lead_s: f64) -> Option<Vec<f64>> {
+/// 1, `None` where a bucket has none), written into `out`: linear between the buckets' centres,
+/// those of the first bucket below its centre and of the last one beyond its centre (also past
+/// `lead_s`, where no lead is scored: the longest scored leads are the best evidence there).
+/// `false` (and `out` empty) where a bucket it needs has none.
+pub fn weights_at(
+    by_bucket: &[Option<Vec<f64>>],
+    lead: f64,
+    lead_s: f64,
+    out: &mut Vec<f64>,
+) -> bool {
+    out.clear();
     let nb = by_bucket.len();
     if nb == 0 {
-        return None;
+        return false;
     }
     let x = lead / lead_s.max(1e-9) * nb as f64 - 0.5;
-    if !(x > 0.0) {
-        return by_bucket[0].clone();
-    }
-    if x >= (nb - 1) as f64 {
-        return by_bucket[nb - 1].clone();
+    let held = if !(x > 0.0) {
+        Some(0)
+    } else if x >= (nb - 1) as f64 {
+        Some(nb - 1)
+    } else {
+        None
+    };
+    if let Some(i) = held {
+        return match &by_bucket[i] {
+            Some(w) => {
+                out.extend_from_slice(w);
+                true
+            }
+            None => false,
+        };
     }
     let i = x.floor() as usize;
     let fr = x - i as f64;
     match (&by_bucket[i], &by_bucket[i + 1]) {
-        (Some(a), Some(b)) if a.len() == b.len() => Some(
-            a.iter()
-                .zip(b)
-                .map(|(a, b)| a * (1.0 - fr) + b * fr)
-                .collect(),
-        ),
-        _ => None,
+        (Some(a), Some(b)) if a.len() == b.len() => {
+            out.extend(a.iter().zip(b).map(|(a, b)| a * (1.0 - fr) + b * fr));
+            true
+        }
+        _ => false,
     }
 }
 
@@ -394,6 +408,10 @@ mod tests {
             (last, 0),
             "beyond the lead: the last; no lead: the first"
         );
+        let weights_at = |by: &[Option<Vec<f64>>], lead, lead_s| {
+            let mut out = Vec::new();
+            weights_at(by, lead, lead_s, &mut out).then_some(out)
+        };
         let w = |a: f64| Some(vec![a, 1.0 - a]);
         let by = [w(1.0), w(0.6), w(0.2), w(0.0)];
         let at = |lead| weights_at(&by, lead, 1.0).unwrap();
